@@ -332,6 +332,9 @@ class ControllerConfig:
 
     Parameters
     ----------
+    type : str
+        The lateral controller, a name registered in
+        :data:`reachpark.control.registry.CONTROLLERS` (default ``"mpc"``).
     mpc, feedforward, longitudinal
         Sub-configurations.
     standstill_steering : bool
@@ -347,6 +350,7 @@ class ControllerConfig:
         Abort the run (status ``"diverged"``) when the lateral error exceeds this [m].
     """
 
+    type: str = "mpc"
     mpc: MPCConfig = field(default_factory=MPCConfig)
     feedforward: FeedforwardConfig = field(default_factory=FeedforwardConfig)
     longitudinal: LongitudinalConfig = field(default_factory=LongitudinalConfig)
@@ -357,6 +361,12 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         o = "ControllerConfig"
+        from reachpark.control.registry import CONTROLLERS
+
+        if self.type not in CONTROLLERS:
+            raise ConfigError(
+                f"{o}.type = {self.type!r}: expected one of {', '.join(map(repr, CONTROLLERS))}"
+            )
         for n, t in (
             ("mpc", MPCConfig),
             ("feedforward", FeedforwardConfig),

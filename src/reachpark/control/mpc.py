@@ -42,10 +42,11 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 import control as ct
-from reachpark.control.config import MPCConfig
+from reachpark.control.config import ControllerConfig, MPCConfig
+from reachpark.control.lateral import LateralCommand, LateralRequest
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["LateralMPC", "MPCStep", "OffsetEstimator"]
+__all__ = ["LateralMPC", "MPCController", "MPCStep", "OffsetEstimator"]
 
 log = logging.getLogger(__name__)
 
@@ -431,6 +432,48 @@ class LateralMPC:
         self.solve_ms.append(ms)
         self.solve_cpu_ms.append((time.thread_time() - c0) * 1e3)
         return MPCStep(u0, status, solved, source, ms, int(res.info.iter))
+
+
+class MPCController:
+    """The OSQP LTV-MPC behind the :class:`~reachpark.control.lateral.LateralController`
+    interface (``controller.type = "mpc"``).
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+    config : ControllerConfig
+        Uses ``config.mpc``.
+    """
+
+    def __init__(self, vehicle: VehicleParams, config: ControllerConfig) -> None:
+        self.mpc = LateralMPC(vehicle, config.mpc)
+        self.dt = config.mpc.dt
+        self.horizon = config.mpc.horizon
+
+    def reset(self) -> None:
+        """Drop the warm start and the last solved sequence."""
+        self.mpc.reset()
+
+    def command(self, request: LateralRequest) -> LateralCommand:
+        """One MPC step on the request's errors and preview."""
+        p = request.preview
+        res = self.mpc.step(
+            (request.e_lat, request.e_psi, request.steer),
+            p.v,
+            p.kappa,
+            p.delta_ff,
+            p.e_lat_ff,
+            p.e_psi_ff,
+            offset=request.offset,
+            scale=request.scale,
+        )
+        return LateralCommand(
+            steer=res.u,
+            source=res.source,
+            solved=res.solved,
+            solve_ms=res.solve_ms,
+            iterations=res.iterations,
+        )
 
 
 class OffsetEstimator:
