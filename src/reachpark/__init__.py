@@ -11,18 +11,38 @@ The stable entry points:
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from reachpark.errors import CacheMismatchError, ConfigError, ReachparkError, ScenarioError
-from reachpark.path import Path
-from reachpark.planning.pipeline import Plan, Planner, plan
-from reachpark.planning.reachable import ReachableSet
-from reachpark.scenario import Scenario, builtin_scenarios, load_scenario
-from reachpark.simulation.run import SimulationResult, simulate
-from reachpark.tpcap import load_tpcap
-from reachpark.vehicle import VehicleParams
+
+if TYPE_CHECKING:
+    from reachpark.path import Path
+    from reachpark.planning.pipeline import Plan, Planner, plan
+    from reachpark.planning.reachable import ReachableSet
+    from reachpark.scenario import Scenario, builtin_scenarios, load_scenario
+    from reachpark.simulation.run import SimulationResult, simulate
+    from reachpark.tpcap import load_tpcap
+    from reachpark.vehicle import VehicleParams
 
 __version__ = "0.1.0"
+
+#: Public names imported on first use (PEP 562): ``import reachpark`` stays cheap, so
+#: the command line starts without loading numba, shapely, CasADi or OSQP.
+_LAZY: dict[str, str] = {
+    "Path": "reachpark.path",
+    "Plan": "reachpark.planning.pipeline",
+    "Planner": "reachpark.planning.pipeline",
+    "plan": "reachpark.planning.pipeline",
+    "ReachableSet": "reachpark.planning.reachable",
+    "Scenario": "reachpark.scenario",
+    "builtin_scenarios": "reachpark.scenario",
+    "load_scenario": "reachpark.scenario",
+    "SimulationResult": "reachpark.simulation.run",
+    "simulate": "reachpark.simulation.run",
+    "load_tpcap": "reachpark.tpcap",
+    "VehicleParams": "reachpark.vehicle",
+}
 
 __all__ = [
     "CacheMismatchError",
@@ -44,6 +64,20 @@ __all__ = [
     "plan",
     "simulate",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name on first access (PEP 562)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'reachpark' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
 
 
 def compute_reachable_set(

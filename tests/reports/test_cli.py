@@ -54,3 +54,45 @@ def test_help_lists_commands(capsys):
         main(["--help"])
     out = capsys.readouterr().out
     assert "reproduce" in out and "report" in out
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["--version"], ["scenarios"]])
+def test_light_commands_import_nothing_numeric(argv):
+    """``--help``, ``--version`` and ``scenarios`` start without numba, shapely, CasADi,
+    OSQP, python-control or matplotlib (start-up time: ``benchmarks/bench_cli.py``)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from reachpark.cli.main import main\n"
+        "try:\n"
+        f"    main({argv!r})\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "heavy = ('numba', 'shapely', 'casadi', 'osqp', 'control', 'matplotlib', 'scipy')\n"
+        "print(sorted(m for m in heavy if m in sys.modules))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]", out
+
+
+def test_scenarios_listing_matches_the_loaded_scenarios(capsys):
+    from reachpark.scenario import builtin_scenarios, load_scenario
+
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [f"{n:10s} {load_scenario(n).description}" for n in builtin_scenarios()]
+
+
+def test_lazy_package_names():
+    import reachpark
+
+    assert set(reachpark.__all__) <= set(dir(reachpark))
+    for name in reachpark.__all__:
+        assert getattr(reachpark, name) is not None, name
+    assert reachpark.load_scenario("7m-free").name == "7m-free"
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = reachpark.nope

@@ -1,4 +1,10 @@
-"""Entry point of the ``reachpark`` command."""
+"""Entry point of the ``reachpark`` command.
+
+Start-up stays light: ``import reachpark`` imports nothing numeric (PEP 562 lazy
+names), the command modules only describe their arguments at import time and import
+their implementation (numba kernels, CasADi, OSQP, matplotlib) inside the handlers, and
+``reachpark scenarios`` lists the built-in scenario files without loading any of them.
+"""
 
 from __future__ import annotations
 
@@ -6,12 +12,14 @@ import argparse
 import importlib
 import logging
 import sys
-from collections.abc import Sequence
+import tomllib
+from collections.abc import Callable, Sequence
+from importlib import resources
 
 from reachpark import __version__
 from reachpark.errors import ReachparkError
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
 _COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
@@ -36,7 +44,51 @@ def build_parser() -> argparse.ArgumentParser:
                 continue
             raise
         mod.register(sub)
+    _light_scenarios_listing(sub)
     return parser
+
+
+#: Order of the paper's six scenarios in listings (others follow by name).
+_PAPER_ORDER = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
+
+
+def builtin_scenario_descriptions() -> dict[str, str]:
+    """``name -> description`` of the built-in scenarios, read from their TOML files
+    (no scenario is built, so nothing numeric is imported).
+
+    Examples
+    --------
+    >>> list(builtin_scenario_descriptions())[:3]
+    ['7m-free', '7m-top', '7m-bottom']
+    """
+    files = resources.files("reachpark").joinpath("scenarios")
+    found = {}
+    for f in files.iterdir():
+        if f.name.endswith(".toml"):
+            data = tomllib.loads(f.read_text(encoding="utf-8"))
+            found[f.name[:-5]] = str(data.get("description", ""))
+    names = [n for n in _PAPER_ORDER if n in found]
+    names += sorted(n for n in found if n not in _PAPER_ORDER)
+    return {n: found[n] for n in names}
+
+
+def _light_scenarios_listing(sub: argparse._SubParsersAction) -> None:
+    """``reachpark scenarios`` (without ``--json``) from the TOML files alone."""
+    parser = sub.choices.get("scenarios")
+    full: Callable[[argparse.Namespace], int] | None = (
+        parser.get_default("func") if parser is not None else None
+    )
+    if full is None:
+        return
+
+    def listing(args: argparse.Namespace) -> int:
+        if getattr(args, "json", False):
+            return full(args)
+        for name, description in builtin_scenario_descriptions().items():
+            print(f"{name:10s} {description}")
+        return 0
+
+    parser.set_defaults(func=listing)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

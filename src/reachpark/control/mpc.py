@@ -41,7 +41,6 @@ import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-import control as ct
 from reachpark.control.config import MPCConfig
 from reachpark.vehicle import VehicleParams
 
@@ -289,6 +288,8 @@ class LateralMPC:
         Q = np.diag([q_lat, cfg.q_psi, cfg.q_steer + cfg.r_rate]) + 1e-9 * np.eye(3)
         R = np.array([[cfg.r_steer + cfg.r_rate]])
         Nc = np.array([[0.0], [0.0], [-cfg.r_rate]])
+        import control as ct
+
         try:
             _, S, _ = ct.dlqr(A, B, Q, R, Nc)
         except Exception:  # pragma: no cover - dlqr fails only for degenerate weights
