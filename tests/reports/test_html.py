@@ -195,14 +195,14 @@ def test_build_report_same_scenario_twice(run_dir, tmp_path):
     assert (tmp_path / built.entries[1].figures["plan"]).is_file()
 
 
-def test_plan_figure_uses_cached_reachable_set(coarse_planner, sim_result, run_dir, tmp_path):
-    from reachpark.reports.html import _cached_reachable_set
+def test_plan_figure_usescached_reachable_set(coarse_planner, sim_result, run_dir, tmp_path):
+    from reachpark.reports.entries import cached_reachable_set
 
     cache = tmp_path / "cache"
     cache.mkdir()
-    assert _cached_reachable_set(sim_result.scenario, cache) is None
+    assert cached_reachable_set(sim_result.scenario, cache) is None
     coarse_planner.reachable_set.save(str(cache / f"{coarse_planner.key}.npz"))
-    rs = _cached_reachable_set(sim_result.scenario, cache)
+    rs = cached_reachable_set(sim_result.scenario, cache)
     assert rs is not None and rs.key == coarse_planner.key
     e = rh.make_entry(read_run_dir(run_dir), tmp_path / "rep", cache_dir=cache)
     assert (tmp_path / "rep" / e.figures["plan"]).is_file()

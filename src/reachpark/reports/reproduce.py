@@ -27,7 +27,9 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import ConfigError
-from reachpark.reports.html import ReportEntry, build_report, results_text
+from reachpark.reports.entries import ReportEntry
+from reachpark.reports.html import build_report
+from reachpark.reports.results import results_text
 
 __all__ = ["PAPER_CASES", "ReproduceResult", "reproduce", "run_scenario"]
 
@@ -131,7 +133,7 @@ def run_scenario(
     from reachpark.io import save_simulation
     from reachpark.planning.pipeline import Planner
     from reachpark.reports import plots
-    from reachpark.reports.html import make_entry
+    from reachpark.reports.entries import make_entry
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
