@@ -275,7 +275,7 @@ def rollout(
     Examples
     --------
     >>> r = rollout((8.0, 0.0, 0.0), VehicleParams())
-    >>> r.success, round(float(r.final_pose[1]), 9)
+    >>> bool(r.success), round(float(r.final_pose[1]), 9)
     (True, 0.0)
     """
     cfg = config or ClothoidConfig()
