@@ -68,7 +68,6 @@ def animate_run(
         If the run has no closed-loop log or ``frames < 2``.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.patches import Polygon
     from PIL import Image
 
     from reachpark.reports import plots
@@ -90,30 +89,9 @@ def animate_run(
         plots.draw_lot(ax, rv.plan.lot, labels=True, legend=False)
         plots._draw_path_by_stage(ax, rv.plan, lw=2.0, alpha=0.5, zorder=3)
         plots._map_limits(ax, rv.plan.lot)
-        (trail,) = ax.plot([], [], color=COLORS["actual"], lw=1.0, zorder=5)
-        body = Polygon(
-            np.zeros((4, 2)),
-            closed=True,
-            facecolor=COLORS["global"],
-            edgecolor="k",
-            alpha=0.6,
-            zorder=6,
-        )
-        ax.add_patch(body)
-        (nose,) = ax.plot([], [], "o", color="k", ms=3, zorder=7)
-        label = ax.text(
-            0.02,
-            0.98,
-            "",
-            transform=ax.transAxes,
-            va="top",
-            fontsize=8,
-            zorder=9,
-            bbox={"fc": "white", "alpha": 0.85, "ec": "none"},
-        )
+        artists = _moving_artists(ax)
         ax.set_title(title or f"{rv.name}: closed-loop maneuver")
         fig.tight_layout()
-        ratio = rv.vehicle.steering_ratio
         canvas = FigureCanvasAgg(fig)
         fig.set_dpi(dpi)
         canvas.draw()
@@ -121,22 +99,9 @@ def animate_run(
         size = canvas.get_width_height()
         images = []
         for i in idx:
-            pose = np.array([tr["x"][i], tr["y"][i], tr["psi"][i]])
-            corners = footprint(rv.vehicle, pose[None])[0]
-            body.set_xy(corners)
-            reverse = tr["direction"][i] < 0
-            body.set_facecolor(COLORS["local"] if reverse else COLORS["global"])
-            nose.set_data(
-                [0.5 * (corners[1, 0] + corners[2, 0])], [0.5 * (corners[1, 1] + corners[2, 1])]
-            )
-            trail.set_data(tr["x"][: i + 1], tr["y"][: i + 1])
-            label.set_text(
-                f"t = {t[i]:5.1f} s   gear {'R' if reverse else 'D'}   "
-                f"v = {tr['v'][i]:+.2f} m/s\n"
-                f"steering wheel {math.degrees(tr['steer'][i]) * ratio:+5.0f} deg"
-            )
+            _update_frame(rv, int(i), artists)
             canvas.restore_region(background)
-            for artist in (trail, body, nose, label):
+            for artist in artists:
                 ax.draw_artist(artist)
             frame = Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
             images.append(frame.convert("RGB").quantize(colors=64, method=Image.Quantize.MEDIANCUT))
@@ -151,3 +116,49 @@ def animate_run(
         fig.clear()
     logger.info("wrote %s (%d frames, %.0f kB)", out, len(idx), out.stat().st_size / 1e3)
     return out
+
+
+def _moving_artists(ax: Any) -> tuple[Any, Any, Any, Any]:
+    """The artists redrawn per frame: trail, vehicle body, nose marker, text label."""
+    from matplotlib.patches import Polygon
+
+    (trail,) = ax.plot([], [], color=COLORS["actual"], lw=1.0, zorder=5)
+    body = Polygon(
+        np.zeros((4, 2)),
+        closed=True,
+        facecolor=COLORS["global"],
+        edgecolor="k",
+        alpha=0.6,
+        zorder=6,
+    )
+    ax.add_patch(body)
+    (nose,) = ax.plot([], [], "o", color="k", ms=3, zorder=7)
+    label = ax.text(
+        0.02,
+        0.98,
+        "",
+        transform=ax.transAxes,
+        va="top",
+        fontsize=8,
+        zorder=9,
+        bbox={"fc": "white", "alpha": 0.85, "ec": "none"},
+    )
+    return trail, body, nose, label
+
+
+def _update_frame(rv: Any, i: int, artists: tuple[Any, Any, Any, Any]) -> None:
+    """Move the artists of :func:`_moving_artists` to log sample ``i``."""
+    trail, body, nose, label = artists
+    tr = rv.traj
+    pose = np.array([tr["x"][i], tr["y"][i], tr["psi"][i]])
+    corners = footprint(rv.vehicle, pose[None])[0]
+    body.set_xy(corners)
+    reverse = tr["direction"][i] < 0
+    body.set_facecolor(COLORS["local"] if reverse else COLORS["global"])
+    nose.set_data([0.5 * (corners[1, 0] + corners[2, 0])], [0.5 * (corners[1, 1] + corners[2, 1])])
+    trail.set_data(tr["x"][: i + 1], tr["y"][: i + 1])
+    label.set_text(
+        f"t = {tr['t'][i]:5.1f} s   gear {'R' if reverse else 'D'}   "
+        f"v = {tr['v'][i]:+.2f} m/s\n"
+        f"steering wheel {math.degrees(tr['steer'][i]) * rv.vehicle.steering_ratio:+5.0f} deg"
+    )

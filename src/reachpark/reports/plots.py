@@ -368,9 +368,6 @@ def plot_reachable_set(
     -------
     matplotlib.figure.Figure
     """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
     if kind not in ("2d", "3d"):
         raise ConfigError(f"kind = {kind!r}: expected '2d' or '3d'")
     if which not in ("both", "reachable", "collision_free"):
@@ -383,31 +380,59 @@ def plot_reachable_set(
             ("collision_free", rs.collision_free, f"$S_{{cfr}}$ ({rs.n_collision_free:,} poses)")
         )
     if kind == "2d":
-        fig, ax = _axes(ax, style.FIGSIZE_MAP)
-        handles = []
-        if lot is not None:
-            lv = lot_view(lot)
-            if not areas:
-                lv = LotView((), (), lv.workspace, lv.slot)
-            handles = draw_lot(ax, lv)
-        for key, mask, label in sets:
-            _projection_image(ax, rs, mask, COLORS[key], 0.9, shade=shade)
-            handles.append(Patch(color=COLORS[key], label=label))
-        if shade:
-            handles.append(Patch(color="none", label="opacity: share of headings in the set"))
-        (g,) = ax.plot(0, 0, "k*", ms=8, zorder=7, label="goal (0, 0, 0)")
-        handles.append(g)
-        if lot is not None:
-            _map_limits(ax, lot_view(lot))
-        else:
-            ax.set_xlim(rs.x[0] - 0.5, rs.x[-1] + 0.5)
-            ax.set_ylim(rs.y[0] - 0.5, rs.y[-1] + 0.5)
-            ax.set_aspect("equal", adjustable="box")
-            ax.set_xlabel("x [m]")
-            ax.set_ylabel("y [m]")
-        _map_legend(ax, handles)
-        ax.set_title(title or f"Reachable set, (x, y) projection ({rs.body} body model)")
-        return fig
+        return _reachable_set_2d(rs, lot, ax, sets, title=title, areas=areas, shade=shade)
+    return _reachable_set_3d(
+        rs, lot, ax, sets, title=title, areas=areas, max_points=max_points, seed=seed
+    )
+
+
+def _reachable_set_2d(
+    rs: Any, lot: Any, ax: Any, sets: list[Any], *, title: str | None, areas: bool, shade: bool
+):
+    """The ``(x, y)`` projection of :func:`plot_reachable_set`."""
+    from matplotlib.patches import Patch
+
+    fig, ax = _axes(ax, style.FIGSIZE_MAP)
+    handles = []
+    if lot is not None:
+        lv = lot_view(lot)
+        if not areas:
+            lv = LotView((), (), lv.workspace, lv.slot)
+        handles = draw_lot(ax, lv)
+    for key, mask, label in sets:
+        _projection_image(ax, rs, mask, COLORS[key], 0.9, shade=shade)
+        handles.append(Patch(color=COLORS[key], label=label))
+    if shade:
+        handles.append(Patch(color="none", label="opacity: share of headings in the set"))
+    (g,) = ax.plot(0, 0, "k*", ms=8, zorder=7, label="goal (0, 0, 0)")
+    handles.append(g)
+    if lot is not None:
+        _map_limits(ax, lot_view(lot))
+    else:
+        ax.set_xlim(rs.x[0] - 0.5, rs.x[-1] + 0.5)
+        ax.set_ylim(rs.y[0] - 0.5, rs.y[-1] + 0.5)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    _map_legend(ax, handles)
+    ax.set_title(title or f"Reachable set, (x, y) projection ({rs.body} body model)")
+    return fig
+
+
+def _reachable_set_3d(
+    rs: Any,
+    lot: Any,
+    ax: Any,
+    sets: list[Any],
+    *,
+    title: str | None,
+    areas: bool,
+    max_points: int,
+    seed: int,
+):
+    """The ``(x, y, psi)`` scatter of :func:`plot_reachable_set`."""
+    from matplotlib.lines import Line2D
+
     fig, ax = _axes(ax, (6.4, 5.6), projection="3d")
     if not hasattr(ax, "zaxis"):
         raise ConfigError("ax: kind='3d' needs a 3-D axes (projection='3d')")
@@ -434,27 +459,7 @@ def plot_reachable_set(
     z0 = float(np.degrees(rs.psi[0])) if len(rs.psi) else -90.0
     z1 = float(np.degrees(rs.psi[-1])) if len(rs.psi) else 90.0
     if lot is not None:
-        lv = lot_view(lot)
-        xmin, ymin, xmax, ymax = lv.bounds
-        if areas:
-            drawn = False
-            for poly, name in zip(lv.areas, lv.names, strict=True):
-                if name in ("wall", "curb"):
-                    continue
-                px = np.clip(np.append(poly[:, 0], poly[0, 0]), xmin, xmax)
-                py = np.clip(np.append(poly[:, 1], poly[0, 1]), ymin, ymax)
-                ax.plot(px, py, z0, color=COLORS["restricted"], lw=1.0)
-                drawn = True
-            if drawn:
-                handles.append(
-                    Line2D([], [], color=COLORS["restricted"], label="restricted areas (floor)")
-                )
-        if lv.slot is not None:
-            sl = np.vstack([lv.slot, lv.slot[:1]])
-            ax.plot(sl[:, 0], sl[:, 1], z0, color=COLORS["slot"], lw=0.8, ls=":")
-            handles.append(Line2D([], [], color=COLORS["slot"], ls=":", label="target slot"))
-        ax.set_xlim(xmin, xmax)
-        ax.set_ylim(ymin, ymax)
+        _lot_floor_3d(ax, lot_view(lot), z0, handles, areas=areas)
     ax.set_zlim(z0, z1)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -463,6 +468,32 @@ def plot_reachable_set(
     ax.legend(handles=handles, loc="upper left", fontsize=7)
     ax.set_title(title or f"Reachable set in (x, y, psi) ({rs.body} body model)")
     return fig
+
+
+def _lot_floor_3d(ax: Any, lv: LotView, z0: float, handles: list[Any], *, areas: bool) -> None:
+    """Restricted areas and the slot outline on the floor (psi = z0) of a 3-D axes."""
+    from matplotlib.lines import Line2D
+
+    xmin, ymin, xmax, ymax = lv.bounds
+    if areas:
+        drawn = False
+        for poly, name in zip(lv.areas, lv.names, strict=True):
+            if name in ("wall", "curb"):
+                continue
+            px = np.clip(np.append(poly[:, 0], poly[0, 0]), xmin, xmax)
+            py = np.clip(np.append(poly[:, 1], poly[0, 1]), ymin, ymax)
+            ax.plot(px, py, z0, color=COLORS["restricted"], lw=1.0)
+            drawn = True
+        if drawn:
+            handles.append(
+                Line2D([], [], color=COLORS["restricted"], label="restricted areas (floor)")
+            )
+    if lv.slot is not None:
+        sl = np.vstack([lv.slot, lv.slot[:1]])
+        ax.plot(sl[:, 0], sl[:, 1], z0, color=COLORS["slot"], lw=0.8, ls=":")
+        handles.append(Line2D([], [], color=COLORS["slot"], ls=":", label="target slot"))
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
 
 
 def save_reachable_set_figure(
