@@ -28,6 +28,7 @@ from reachpark.planning.clothoid import ClothoidConfig
 from reachpark.planning.hybrid_astar import HybridAStarConfig
 from reachpark.planning.reachable import ReachableConfig
 from reachpark.planning.selection import SelectionConfig
+from reachpark.planning.smoother import SmootherConfig
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
@@ -82,6 +83,8 @@ class PlannerConfig:
         Global planner.
     verify_step : float
         Sampling of the exact-footprint verification of every plan [m] (<= 0.05).
+    smoother : SmootherConfig
+        Smoothing of the global stage (:mod:`reachpark.planning.smoother`).
     """
 
     clothoid: ClothoidConfig = field(default_factory=ClothoidConfig)
@@ -89,6 +92,7 @@ class PlannerConfig:
     selection: SelectionConfig = field(default_factory=SelectionConfig)
     hybrid_astar: HybridAStarConfig = field(default_factory=HybridAStarConfig)
     verify_step: float = 0.05
+    smoother: SmootherConfig = field(default_factory=SmootherConfig)
 
     def __post_init__(self) -> None:
         v = check_positive("planner", "verify_step", self.verify_step)

@@ -29,6 +29,7 @@ from reachpark.planning.reachable import (
     reachable_params,
 )
 from reachpark.planning.selection import rank_candidates
+from reachpark.planning.smoother import smooth_global_stage
 from reachpark.planning.verify import Verification, verify_path
 from reachpark.scenario import Scenario
 
@@ -55,7 +56,8 @@ def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
 def new_timing() -> dict[str, float]:
     """Seconds per planning stage, all zero."""
     return dict.fromkeys(
-        ("reachable_set", "selection", "global", "local", "verification", "total"), 0.0
+        ("reachable_set", "selection", "global", "smoothing", "local", "verification", "total"),
+        0.0,
     )
 
 
@@ -80,8 +82,8 @@ class Plan:
     candidates_tried : int
         How many ranked intermediate poses were tried.
     timing_s : dict
-        Seconds per stage: ``reachable_set``, ``selection``, ``global``, ``local``,
-        ``verification``, ``total``.
+        Seconds per stage: ``reachable_set``, ``selection``, ``global``, ``smoothing``
+        (:mod:`reachpark.planning.smoother`), ``local``, ``verification``, ``total``.
     method : str
         ``"reachable"`` (the paper's pipeline) or ``"direct"`` (Hybrid A* straight to
         the goal, :mod:`reachpark.planning.direct`).
@@ -162,7 +164,7 @@ class Plan:
             path = {**self.path.to_dict(), "stage": [str(s) for s in self.stage]}
         t = {
             k: float(self.timing_s.get(k, 0.0))
-            for k in ("reachable_set", "selection", "global", "local", "total")
+            for k in ("reachable_set", "selection", "global", "smoothing", "local", "total")
         }
         return {
             "format": PLAN_FORMAT,
@@ -348,6 +350,23 @@ class Planner:
                     )
         return res
 
+    def _join_verify(self, gpath: Path | None, lpath: Path) -> tuple[Path, int, Verification]:
+        """The global and local stages joined, and their verification."""
+        cfg = self.scenario.planner
+        path = Path.concatenate([gpath, lpath] if gpath is not None else [lpath])
+        n_global = len(path) - len(lpath)
+        ver = verify_path(
+            path,
+            self.lot,
+            self.vehicle,
+            step=cfg.verify_step,
+            goal=(0.0, 0.0, 0.0),
+            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
+            eps_psi=cfg.clothoid.eps_psi,
+            local_start=n_global,
+        )
+        return path, n_global, ver
+
     def plan(self, start: ArrayLike | None = None, *, psi_pref_deg: float | None = None) -> Plan:
         """Plan from ``start`` (default: the scenario's) to the goal.
 
@@ -476,21 +495,29 @@ class Planner:
                     break  # the same for every candidate
                 continue
             gpath = ga.path if ga is not None else None
-            parts = [gpath, loc.path] if gpath is not None else [loc.path]
-            path = Path.concatenate(parts)
-            n_global = len(path) - len(loc.path)
-            stage = np.array(["global"] * n_global + ["local"] * len(loc.path))
+            # ---- smoothing of the global stage (reachpark.planning.smoother) ----
+            if gpath is not None:
+                sm = smooth_global_stage(
+                    gpath,
+                    self.lot,
+                    self.vehicle,
+                    cfg.smoother,
+                    end_curvature=float(loc.path.kappa[0]),
+                    end_direction=int(loc.path.direction[0]),
+                    verify_step=cfg.verify_step,
+                )
+                gpath = sm.path
+                timing["smoothing"] += sm.seconds
+                stats["smoother"] = sm.summary()
+            # ---- end of smoothing ----
             t0 = time.perf_counter()
-            ver = verify_path(
-                path,
-                self.lot,
-                self.vehicle,
-                step=cfg.verify_step,
-                goal=(0.0, 0.0, 0.0),
-                eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
-                eps_psi=cfg.clothoid.eps_psi,
-                local_start=n_global,
-            )
+            path, n_global, ver = self._join_verify(gpath, loc.path)
+            if not ver.ok and ga is not None and gpath is not ga.path:
+                # ---- the smoothed stage failed the joined verification: raw path ----
+                stats["smoother"]["status"] = "raw"
+                stats["smoother"]["message"] = f"raw path used: {ver.failures[0]}"
+                path, n_global, ver = self._join_verify(ga.path, loc.path)
+            stage = np.array(["global"] * n_global + ["local"] * (len(path) - n_global))
             timing["verification"] += time.perf_counter() - t0
             if not ver.ok:
                 logger.error("plan failed its own verification: %s", "; ".join(ver.failures))

@@ -1,0 +1,579 @@
+"""Smoothing of the global stage into a path a car can drive at speed.
+
+Hybrid A*'s motion primitives are arcs at a few fixed curvatures, so its curvature
+(and the reference steering ``atan(kappa l)``) jumps inside a driving segment; a
+tracker must then stop and steer at standstill, or drive the jump slowly and leave a
+heading error. :func:`smooth_global_stage` replaces every driving segment of such a
+path by the solution of a small nonlinear program (CasADi ``Opti``, IPOPT/MUMPS,
+``expand=True``), warm-started from the raw segment, with ``N`` intervals of equal
+length ``h = L / N`` (``L`` free):
+
+* states per node: ``x, y, psi, kappa``; curvature piecewise linear in the arc
+  length; ``psi' = d kappa``, ``(x, y)' = d (cos psi, sin psi)`` (``d`` the driving
+  direction), integrated with the midpoint rule (chord shortened by ``1 - dpsi^2/24``);
+* both end poses fixed (start, cusps, intermediate pose are kept exactly);
+* ``|kappa| <= tan(steer_fraction * max_steer) / l``;
+* curvature rate ``|dkappa/ds| <= rate / (l v(s) cos^2(delta))`` with ``rate =
+  rate_fraction * max_steer_rate`` and ``v(s)`` the planned speed profile (speed
+  limit, acceleration from and braking to standstill at the segment's ends): this is
+  the steering rate the car can follow at that speed, so slow stretches near cusps
+  may bend sharply and the tracker needs no stop inside a segment;
+* collision: every corner of the footprint moves by less than the exact clearance of
+  the raw pose's footprint (less ``clearance_margin``) from its raw position. The
+  footprint being convex and the displacement of its points affine in the point, the
+  largest displacement is at a corner, so every node's footprint stays in free space
+  (Apollo's iterative anchoring smoother uses free boxes around the raw path in the
+  same spirit);
+* cost: ``w_rate int kappa'^2 + w_kappa int kappa^2 + w_dev mean |p - p_raw|^2 +
+  w_length L``.
+
+**Junction at the intermediate pose.** The curvature at the end of the global stage is
+*constrained* to the local planner's initial curvature (``end_curvature``), so the
+reference steering is continuous where the Hybrid A* stage meets the clothoid. It is a
+constraint of the smoother and not a term of the selection cost: the selection ranks
+thousands of intermediate poses before any global path exists, when the global path's
+final curvature is unknown; the smoother, however, can meet any end curvature within
+the bound, because the end pose is fixed and only the last metres bend. When the
+constraint makes the problem infeasible (a short segment, little clearance), the
+segment is smoothed again without it and the result says so (``junction: false`` in
+its segment's statistics).
+
+The output is verified like every plan (exact footprint at ``verify_step``, curvature
+limit); a segment that fails to solve or to verify keeps the raw path, and
+:class:`SmoothingResult` says which and why. One problem structure is built per
+interval count (rounded up to a multiple of ``size_quantum``) and re-solved with new
+parameters.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from reachpark._validate import check_int, check_positive, check_range
+from reachpark.errors import ConfigError
+
+__all__ = ["SmootherConfig", "SmoothingResult", "SmoothingStatus", "smooth_global_stage"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SmootherConfig:
+    """Parameters of the global-stage smoother (``planner.smoother``).
+
+    Parameters
+    ----------
+    enabled : bool
+        Smooth the global stage (default True); False keeps Hybrid A*'s raw path.
+    ds : float
+        Target interval length [m] (default 0.2 m: 40 intervals for an 8 m segment).
+    size_quantum : int
+        The interval count is rounded up to a multiple of this, so few problem
+        structures are built (default 10).
+    max_intervals : int
+        Upper bound of intervals per segment (default 200).
+    min_length : float
+        Segments shorter than this [m] keep their raw shape (default 0.3 m).
+    steer_fraction, soft_steer_fraction : float
+        Hard and soft curvature bounds as fractions of ``max_steer`` (default 1.0 and
+        0.9): Hybrid A*'s shortest connections run at its own bound (0.9), and a
+        curvature-continuous path through the same end poses generally needs a little
+        more somewhere; curvature beyond the soft bound costs ``w_excess``, so the
+        plan leaves the tracking feedback its margin wherever it can.
+    rate_fraction : float
+        Fraction of ``max_steer_rate`` the curvature rate may ask for at the planned
+        speed (default 0.7, the feedforward's ``rate_margin``).
+    speed_fraction, accel_fraction : float
+        Fractions of ``max_speed`` / ``max_accel`` of the planned speed profile
+        (default 1.0 / 0.45, the feedforward's margins).
+    clearance_margin : float
+        Safety distance [m] subtracted from the raw footprint's clearance (default
+        0.02 m).
+    junction : bool
+        Constrain the final curvature of the global stage to the local planner's
+        initial curvature (default True).
+    w_rate, w_kappa, w_dev, w_length, w_time, w_excess : float
+        Cost weights: curvature rate, curvature, deviation from the raw path, length,
+        time lost by slowing below the planned speed, curvature beyond the soft bound.
+    min_speed_scale : float
+        Lowest scale of the planned speed per interval (default 0.05). Where a
+        segment must bend faster than the steering rate allows at the planned speed
+        (a short segment into the junction), the problem slows that stretch down
+        (at the cost ``w_time`` of the time lost) rather than fail.
+    max_iter : int
+        IPOPT iteration limit (default 150).
+    tol : float
+        IPOPT tolerance (default 1e-6).
+    """
+
+    enabled: bool = True
+    ds: float = 0.2
+    size_quantum: int = 10
+    max_intervals: int = 200
+    min_length: float = 0.3
+    steer_fraction: float = 1.0
+    soft_steer_fraction: float = 0.9
+    rate_fraction: float = 0.7
+    speed_fraction: float = 1.0
+    accel_fraction: float = 0.45
+    clearance_margin: float = 0.02
+    junction: bool = True
+    w_rate: float = 1.0
+    w_kappa: float = 0.1
+    w_dev: float = 0.1
+    w_length: float = 0.01
+    w_time: float = 1.0
+    w_excess: float = 1000.0
+    min_speed_scale: float = 0.05
+    max_iter: int = 150
+    tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        o = "planner.smoother"
+        for name in ("enabled", "junction"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{o}.{name} = {getattr(self, name)!r}: expected True or False")
+        for name in ("ds", "min_length", "tol"):
+            object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
+        for name in (
+            "clearance_margin",
+            "w_rate",
+            "w_kappa",
+            "w_dev",
+            "w_length",
+            "w_time",
+            "w_excess",
+        ):
+            object.__setattr__(
+                self, name, check_positive(o, name, getattr(self, name), allow_zero=True)
+            )
+        for name in (
+            "steer_fraction",
+            "soft_steer_fraction",
+            "rate_fraction",
+            "speed_fraction",
+            "accel_fraction",
+            "min_speed_scale",
+        ):
+            check_range(o, name, getattr(self, name), 0.0, 1.0, lo_open=True)
+        for name, lo in (("size_quantum", 1), ("max_intervals", 2), ("max_iter", 1)):
+            object.__setattr__(self, name, check_int(o, name, getattr(self, name), minimum=lo))
+
+
+class SmoothingStatus(StrEnum):
+    """Outcome of :func:`smooth_global_stage`."""
+
+    SMOOTHED = "smoothed"  # every segment long enough was smoothed and verified
+    PARTIAL = "partial"  # some segments kept their raw shape (failed to solve / verify)
+    RAW = "raw"  # nothing smoothed: the raw path is returned
+    DISABLED = "disabled"  # planner.smoother.enabled = False
+
+
+@dataclass(frozen=True, eq=False)
+class SmoothingResult:
+    """The smoothed global stage.
+
+    Attributes
+    ----------
+    success : bool
+        True if the returned path is the smoothed one (status ``smoothed``/``partial``).
+    status : SmoothingStatus
+    message : str
+    path : Path
+        The path to use: smoothed where that succeeded and verified, else raw.
+    raw : Path
+        The input path.
+    seconds : float
+        Wall time (problem builds, solves, verification) [s].
+    stats : dict
+        Per segment: ``intervals``, ``ipopt_status``, ``solve_s``, ``used``
+        (``"smoothed"``, ``"raw"``) and ``reason``.
+    """
+
+    success: bool
+    status: SmoothingStatus
+    message: str
+    path: Any
+    raw: Any
+    seconds: float
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready figures for the plan's ``stats``."""
+        return {
+            "status": str(self.status),
+            "message": self.message,
+            "seconds": self.seconds,
+            **self.stats,
+        }
+
+
+# ----------------------------------------------------------------- problem
+class _SegmentNLP:
+    """One Opti problem with ``n`` intervals, built once and re-solved."""
+
+    def __init__(self, n: int, max_iter: int, tol: float) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.n = n
+        opti = ca.Opti()
+        Z = opti.variable(4, n + 1)  # x, y, psi, kappa
+        L = opti.variable()
+        S = opti.variable(1, n)  # speed scale of the planned speed per interval
+        E = opti.variable(1, n + 1)  # curvature beyond the soft bound
+        p = {
+            "start": opti.parameter(3),
+            "end": opti.parameter(3),
+            "raw": opti.parameter(3, n + 1),
+            "clear": opti.parameter(1, n + 1),
+            "vel": opti.parameter(1, n),
+            "k0": opti.parameter(2),  # bounds of the initial curvature
+            "kn": opti.parameter(2),  # bounds of the final curvature
+            "kmax": opti.parameter(),
+            "ksoft": opti.parameter(),
+            "rate": opti.parameter(),
+            "dir": opti.parameter(),
+            "l": opti.parameter(),
+            "lbound": opti.parameter(2),
+            "corners": opti.parameter(2, 4),
+            "w": opti.parameter(6),
+            "smin": opti.parameter(),
+        }
+        h = L / n
+        x, y, psi, k = Z[0, :], Z[1, :], Z[2, :], Z[3, :]
+        dpsi = p["dir"] * h * 0.5 * (k[:n] + k[1:])
+        pm = psi[:n] + 0.5 * dpsi
+        chord = p["dir"] * h * (1 - dpsi**2 / 24)
+        opti.subject_to(psi[1:] == psi[:n] + dpsi)
+        opti.subject_to(x[1:] == x[:n] + chord * ca.cos(pm))
+        opti.subject_to(y[1:] == y[:n] + chord * ca.sin(pm))
+        opti.subject_to(Z[0:3, 0] == p["start"])
+        opti.subject_to(Z[0:3, n] == p["end"])
+        opti.subject_to(opti.bounded(-p["kmax"], k, p["kmax"]))
+        opti.subject_to(opti.bounded(-p["ksoft"] - E, k, p["ksoft"] + E))
+        opti.subject_to(E >= 0)
+        opti.subject_to(opti.bounded(p["k0"][0], k[0], p["k0"][1]))
+        opti.subject_to(opti.bounded(p["kn"][0], k[n], p["kn"][1]))
+        opti.subject_to(opti.bounded(p["lbound"][0], L, p["lbound"][1]))
+        # steering rate at the planned speed: l v |dk| <= h rate (1 + (l k)^2)
+        dk = k[1:] - k[:n]
+        km = 0.5 * (k[1:] + k[:n])
+        cap = h * p["rate"] * (1 + (p["l"] * km) ** 2)
+        opti.subject_to(opti.bounded(-cap, p["l"] * p["vel"] * S * dk, cap))
+        opti.subject_to(opti.bounded(p["smin"], S, 1))
+        # every footprint corner stays within the raw footprint's clearance
+        c, s = ca.cos(psi), ca.sin(psi)
+        cr, sr = ca.cos(p["raw"][2, :]), ca.sin(p["raw"][2, :])
+        for j in range(4):
+            cx, cy = p["corners"][0, j], p["corners"][1, j]
+            ex = x - p["raw"][0, :] + (c - cr) * cx - (s - sr) * cy
+            ey = y - p["raw"][1, :] + (s - sr) * cx + (c - cr) * cy
+            opti.subject_to(ex**2 + ey**2 <= p["clear"] ** 2)
+        dev = (x - p["raw"][0, :]) ** 2 + (y - p["raw"][1, :]) ** 2
+        w = p["w"]
+        cost = w[0] * ca.sumsqr(dk) / h + w[1] * h * ca.sumsqr(k) + w[2] * ca.sum2(dev) / (n + 1)
+        # time lost by slowing down below the planned speed (where bending needs it)
+        lost = h * ca.sum2(1 / S - 1)
+        excess = h * ca.sumsqr(E)
+        opti.minimize(cost + w[3] * L + w[4] * lost + w[5] * excess)
+        opti.solver(
+            "ipopt",
+            {"expand": True, "print_time": False},
+            {"print_level": 0, "sb": "yes", "max_iter": max_iter, "tol": tol},
+        )
+        self.opti, self.Z, self.L, self.S, self.E, self.p = opti, Z, L, S, E, p
+        self.build_time = time.perf_counter() - t0
+
+    def solve(
+        self, values: dict[str, Any], z0: NDArray[np.float64], l0: float
+    ) -> tuple[bool, str, NDArray[np.float64] | None, float]:
+        opti = self.opti
+        for key, val in values.items():
+            opti.set_value(self.p[key], val)
+        opti.set_initial(self.Z, z0)
+        opti.set_initial(self.L, l0)
+        opti.set_initial(self.S, 1.0)
+        opti.set_initial(self.E, 0.0)
+        try:
+            sol = opti.solve()
+        except RuntimeError as exc:
+            return False, str(opti.stats().get("return_status", exc)), None, math.nan
+        st = str(sol.stats().get("return_status", "unknown"))
+        self.last_scale = np.atleast_1d(np.asarray(sol.value(self.S), dtype=float))
+        return True, st, np.asarray(sol.value(self.Z), dtype=float), float(sol.value(self.L))
+
+
+_NLP_CACHE: dict[tuple[int, int, float], _SegmentNLP] = {}
+
+
+def _get_nlp(n: int, cfg: SmootherConfig) -> tuple[_SegmentNLP, bool]:
+    key = (n, cfg.max_iter, cfg.tol)
+    nlp = _NLP_CACHE.get(key)
+    if nlp is None:
+        nlp = _NLP_CACHE[key] = _SegmentNLP(n, cfg.max_iter, cfg.tol)
+        return nlp, True
+    return nlp, False
+
+
+# ----------------------------------------------------------------- helpers
+def planned_speed(
+    s: NDArray[np.float64], length: float, v_max: float, a_max: float, *, stop_at_end: bool = True
+) -> NDArray[np.float64]:
+    """Speed magnitude along a segment: ``v_max``, accelerating from standstill at
+    ``a_max`` and (``stop_at_end``) braking to standstill at its end [m/s]."""
+    v = np.minimum(v_max, np.sqrt(2.0 * a_max * np.maximum(s, 0.0)))
+    if stop_at_end:
+        v = np.minimum(v, np.sqrt(2.0 * a_max * np.maximum(length - s, 0.0)))
+    return v
+
+
+def _intervals(length: float, cfg: SmootherConfig) -> int:
+    q = cfg.size_quantum
+    n = max(q, math.ceil(length / cfg.ds / q) * q)
+    return min(n, max(q, cfg.max_intervals // q * q))
+
+
+def _resample(seg: Any, n: int) -> NDArray[np.float64]:
+    """Raw segment at ``n + 1`` equally spaced arc lengths: rows x, y, psi, kappa."""
+    s = seg.s - seg.s[0]
+    su, iu = np.unique(s, return_index=True)
+    sg = np.linspace(0.0, float(s[-1]), n + 1)
+    rows = (seg.x, seg.y, np.unwrap(seg.psi), seg.kappa)
+    return np.vstack([np.interp(sg, su, a[iu]) for a in rows])
+
+
+def _densify(z: NDArray[np.float64], length: float, d: int, step: float):
+    """Path through the nodes ``z`` (rows x, y, psi, kappa), each interval integrated
+    in ``m`` sub-steps of its linear curvature (the node poses are kept exactly)."""
+    from reachpark.path import Path
+
+    n = z.shape[1] - 1
+    h = length / n
+    m = max(1, math.ceil(h / step))
+    hs = h / m
+    xs, ys, ps, ks = [z[0, :1]], [z[1, :1]], [z[2, :1]], [z[3, :1]]
+    x, y, p = z[0, :-1].copy(), z[1, :-1].copy(), z[2, :-1].copy()
+    for j in range(1, m + 1):
+        ka = z[3, :-1] + (z[3, 1:] - z[3, :-1]) * (j - 0.5) / m
+        dp = d * hs * ka
+        ch = d * hs * (1 - dp**2 / 24)
+        x = x + ch * np.cos(p + 0.5 * dp)
+        y = y + ch * np.sin(p + 0.5 * dp)
+        p = p + dp
+        if j == m:
+            x, y, p = z[0, 1:], z[1, 1:], z[2, 1:]
+        xs.append(x)
+        ys.append(y)
+        ps.append(p)
+        ks.append(z[3, :-1] + (z[3, 1:] - z[3, :-1]) * j / m)
+    # interleave: sample (i, j) -> index i * m + j
+    X = np.concatenate([xs[0], np.column_stack(xs[1:]).ravel()])
+    Y = np.concatenate([ys[0], np.column_stack(ys[1:]).ravel()])
+    P = np.concatenate([ps[0], np.column_stack(ps[1:]).ravel()])
+    K = np.concatenate([ks[0], np.column_stack(ks[1:]).ravel()])
+    s = hs * np.arange(len(X))
+    return Path(s, X, Y, P, K, np.full(len(X), d, np.int8))
+
+
+_OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def _smooth_segment(
+    seg: Any,
+    lot: Any,
+    vehicle: Any,
+    cfg: SmootherConfig,
+    *,
+    stop_at_end: bool,
+    end_curvature: float | None,
+    step: float,
+    verify_step: float,
+) -> tuple[Any | None, dict[str, Any]]:
+    """One driving segment smoothed and verified, or None (and why)."""
+    from reachpark.planning.verify import verify_path
+    from reachpark.vehicle import footprint
+
+    d = int(seg.direction[0])
+    length = float(seg.length)
+    n = _intervals(length, cfg)
+    info: dict[str, Any] = {"intervals": n, "length_m": length}
+    l = vehicle.wheelbase
+    kmax = math.tan(cfg.steer_fraction * vehicle.max_steer) / l
+    z0 = _resample(seg, n)
+    z0[3] = np.clip(z0[3], -kmax, kmax)
+    clear = lot.footprint_clearance(z0[:3].T, vehicle) - cfg.clearance_margin
+    clear = np.maximum(clear, 1e-4)
+    s_mid = (np.arange(n) + 0.5) * length / n
+    vel = planned_speed(
+        s_mid,
+        length,
+        cfg.speed_fraction * vehicle.max_speed,
+        cfg.accel_fraction * vehicle.max_accel,
+        stop_at_end=stop_at_end,
+    )
+    kn = (-kmax, kmax)
+    if end_curvature is not None:
+        kj = float(np.clip(end_curvature, -kmax, kmax))
+        kn = (kj, kj)
+        z0[3, -1] = kj
+    corners = footprint(vehicle, np.zeros((1, 3)))[0].T  # (2, 4) in the body frame
+    chord = float(np.hypot(*(z0[:2, -1] - z0[:2, 0])))
+    values = {
+        "start": z0[:3, 0],
+        "end": z0[:3, -1],
+        "raw": z0[:3],
+        "clear": clear[None, :],
+        "vel": vel[None, :],
+        "k0": [-kmax, kmax],
+        "kn": list(kn),
+        "kmax": kmax,
+        "rate": cfg.rate_fraction * vehicle.max_steer_rate,
+        "dir": float(d),
+        "l": l,
+        "lbound": [max(chord, 0.8 * length), 1.5 * length],
+        "corners": corners,
+        "ksoft": min(kmax, math.tan(cfg.soft_steer_fraction * vehicle.max_steer) / l),
+        "w": [cfg.w_rate, cfg.w_kappa, cfg.w_dev, cfg.w_length, cfg.w_time, cfg.w_excess],
+        "smin": cfg.min_speed_scale,
+    }
+    nlp, built = _get_nlp(n, cfg)
+    info["build_s"] = nlp.build_time if built else 0.0
+    t0 = time.perf_counter()
+    ok, status, z, length_opt = nlp.solve(values, z0, length)
+    info["solve_s"] = time.perf_counter() - t0
+    info["ipopt_status"] = status
+    if not ok or z is None or status not in _OK or not np.all(np.isfinite(z)):
+        info["reason"] = f"IPOPT: {status}"
+        return None, info
+    z[:3, 0], z[:3, -1] = z0[:3, 0], z0[:3, -1]
+    out = _densify(z, length_opt, d, step)
+    ver = verify_path(out, lot, vehicle, step=verify_step)
+    if not ver.ok:
+        info["reason"] = f"verification: {ver.failures[0]}"
+        return None, info
+    info["length_smoothed_m"] = length_opt
+    info["min_speed_scale"] = float(nlp.last_scale.min())
+    return out, info
+
+
+def smooth_global_stage(
+    path: Any,
+    lot: Any,
+    vehicle: Any,
+    config: SmootherConfig | None = None,
+    *,
+    end_curvature: float | None = None,
+    end_direction: int | None = None,
+    step: float = 0.05,
+    verify_step: float = 0.05,
+) -> SmoothingResult:
+    """Smooth every driving segment of a global-stage path (see the module docstring).
+
+    Parameters
+    ----------
+    path : Path
+        The raw path (Hybrid A*'s, cusps repeated).
+    lot : Lot
+        Restricted areas (exact footprint clearance and verification).
+    vehicle : VehicleParams
+    config : SmootherConfig, optional
+    end_curvature : float, optional
+        Curvature the last segment must end with (the local planner's initial
+        curvature at the junction); None: free. Applied when ``config.junction`` and
+        the car drives through the junction (``end_direction`` equal to the last
+        segment's direction); at a cusp the wheels are re-aligned at standstill.
+    end_direction : int, optional
+        Driving direction of what follows the path: when it equals the last segment's,
+        the car does not stop at the path's end (the planned speed does not brake).
+    step : float
+        Sample spacing of the returned path [m].
+    verify_step : float
+        Resampling step of the exact-footprint verification [m].
+
+    Returns
+    -------
+    SmoothingResult
+        Never raises on solver failure: segments that fail keep the raw shape.
+
+    Examples
+    --------
+    >>> from reachpark.lot import Lot
+    >>> from reachpark.path import Path
+    >>> from reachpark.vehicle import VehicleParams
+    >>> from shapely.geometry import box
+    >>> lot = Lot((), box(-10.0, -10.0, 20.0, 10.0))
+    >>> s = np.linspace(0.0, 4.0, 81)
+    >>> k = np.where(s < 2.0, 0.2, -0.2)   # a curvature jump inside the segment
+    >>> psi = np.where(s < 2.0, 0.2 * s, 0.8 - 0.2 * s)
+    >>> raw = Path.from_poses(np.column_stack([s, np.zeros_like(s), psi]), 1, k)
+    >>> raw = Path(raw.s, *np.array([np.cumsum(np.r_[0, np.cos(psi[:-1]) * 0.05]),
+    ...     np.cumsum(np.r_[0, np.sin(psi[:-1]) * 0.05])]), psi, k, raw.direction)
+    >>> res = smooth_global_stage(raw, lot, VehicleParams())
+    >>> str(res.status), bool(np.abs(np.diff(res.path.kappa)).max() < 0.05)
+    ('smoothed', True)
+    """
+    from reachpark.path import Path
+
+    cfg = config or SmootherConfig()
+    t0 = time.perf_counter()
+    if not cfg.enabled:
+        return SmoothingResult(
+            False, SmoothingStatus.DISABLED, "smoothing disabled", path, path, 0.0, {}
+        )
+    segs = path.segments()
+    parts: list[Any] = []
+    infos: list[dict[str, Any]] = []
+    n_smoothed = n_failed = 0
+    for i, seg in enumerate(segs):
+        last = i == len(segs) - 1
+        d = int(seg.direction[0])
+        if len(seg) < 3 or seg.length < cfg.min_length:
+            parts.append(seg)
+            infos.append({"used": "raw", "reason": "shorter than min_length"})
+            continue
+        # the junction constraint holds where the car drives through it; at a cusp
+        # the wheels are re-aligned at standstill anyway
+        k_end = end_curvature if (last and cfg.junction and end_direction == d) else None
+        kw = dict(stop_at_end=not (last and end_direction == d), step=step, verify_step=verify_step)
+        out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=k_end, **kw)
+        if k_end is not None:
+            info["junction"] = out is not None
+            if out is None:  # too little room to meet the local stage's curvature
+                first = info
+                out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **kw)
+                info["junction"] = False
+                info["junction_reason"] = first["reason"]
+                info["solve_s"] += first["solve_s"]
+        if out is None:
+            n_failed += 1
+            parts.append(seg)
+            info["used"] = "raw"
+            log.info("smoother: segment %d keeps its raw shape: %s", i, info["reason"])
+        else:
+            n_smoothed += 1
+            parts.append(out)
+            info["used"] = "smoothed"
+        infos.append(info)
+    result_path = Path.concatenate(parts) if n_smoothed else path
+    seconds = time.perf_counter() - t0
+    stats = {"segments": infos}
+    if n_smoothed and not n_failed:
+        status, msg = SmoothingStatus.SMOOTHED, f"{n_smoothed} segment(s) smoothed"
+    elif n_smoothed:
+        status = SmoothingStatus.PARTIAL
+        msg = f"{n_smoothed} segment(s) smoothed, {n_failed} kept raw"
+    else:
+        status = SmoothingStatus.RAW
+        reasons = [f["reason"] for f in infos if f.get("reason")]
+        msg = "raw path used: " + ("; ".join(reasons[:2]) if reasons else "nothing to smooth")
+    ok = status in (SmoothingStatus.SMOOTHED, SmoothingStatus.PARTIAL)
+    return SmoothingResult(ok, status, msg, result_path, path, seconds, stats)
