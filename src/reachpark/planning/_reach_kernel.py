@@ -8,7 +8,7 @@ import numba
 import numpy as np
 
 from reachpark.lot import df_lower_bound
-from reachpark.planning.clothoid import _kappa
+from reachpark.planning.clothoid import curvature_law
 
 __all__ = ["reach_slice", "triangles_hit_rect"]
 
@@ -107,6 +107,8 @@ def reach_slice(
     pg,
     d,
     kmax,
+    ga,
+    gb,
     step,
     x_stop,
     max_len,
@@ -165,7 +167,7 @@ def reach_slice(
             if px <= x_stop + 1e-12:
                 ok = True
                 break
-            kap = _kappa(px, py, pp, d, kmax)
+            kap = curvature_law(px, py, pp, d, kmax, ga, gb)
             if time_mode == 0:
                 sig = step
                 if c > 1e-3 and px - sig * c < x_stop:
@@ -229,6 +231,8 @@ def reach_slice_lanes(
     pg,
     d,
     kmax,
+    ga,
+    gb,
     step,
     x_stop,
     max_len,
@@ -306,10 +310,7 @@ def reach_slice_lanes(
             for q in range(LANES):
                 if not act[q]:
                     continue
-                X = px[q] + d
-                X = max(X, 1e-9)
-                kap = (4.0 * X * pp[q] - 6.0 * py[q]) / (X * X)
-                kap = min(max(kap, -kmax), kmax)
+                kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb)
                 sig = step
                 if c[q] > 1e-3 and px[q] - sig * c[q] < x_stop:
                     sig = max((px[q] - x_stop) / c[q], 1e-6)

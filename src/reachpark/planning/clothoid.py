@@ -31,7 +31,19 @@ from reachpark.errors import ConfigError
 from reachpark.path import Path
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["ClothoidConfig", "RolloutResult", "clothoid_curvature", "rollout"]
+__all__ = [
+    "CURVATURE_LAWS",
+    "ClothoidConfig",
+    "RolloutResult",
+    "clothoid_curvature",
+    "curvature_law",
+    "rollout",
+]
+
+#: Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2`` by name.
+#: ``"paper"``: the cubic ``y = c2 X^2 + c3 X^3`` (paper eq. (5)); ``"quartic"``: the
+#: polynomial ``y = c3 X^3 + c4 X^4`` with zero curvature at the (virtual) goal.
+CURVATURE_LAWS: dict[str, tuple[float, float]] = {"paper": (4.0, 6.0), "quartic": (6.0, 12.0)}
 
 
 @dataclass(frozen=True)
@@ -65,6 +77,17 @@ class ClothoidConfig:
     ts, nu : float
         Sampling time [s] and gain ``nu`` [1/s] of the paper's time-stepped rollout
         ``v = -nu x``; ``0 < nu Ts < 2`` is required (``|1 - nu Ts| < 1``).
+    law : {"quartic", "paper"}
+        Curvature law (:data:`CURVATURE_LAWS`). ``"paper"`` fits the cubic of the
+        paper: its curvature at the goal is ``2 c2 != 0``, so the car parks with its
+        wheels turned (up to 20 deg on the paper's scenarios). ``"quartic"`` (default)
+        fits ``y = c3 X^3 + c4 X^4`` through the goal with zero slope *and* zero
+        curvature, ``kappa = (6 X psi - 12 y) / X^2``: the closed loop along ``X``
+        is the Euler equation ``X^2 y'' - a X y' + b y = 0`` with solutions ``X^m``,
+        ``m^2 - (a + 1) m + b = 0``, i.e. ``m = 2, 3`` for the paper's law and
+        ``m = 3, 4`` for the quartic, whose curvature falls linearly to zero at the
+        goal. See ``benchmarks/bench_clothoid_laws.py`` for the comparison with a
+        longer towing distance and a final straight stretch.
     steer_fraction : float
         The planner saturates the steering at this fraction of ``vehicle.max_steer``
         (default 0.9, as Hybrid A*): a reference that asks for the full steering limit
@@ -81,6 +104,12 @@ class ClothoidConfig:
     ts: float = 0.01
     nu: float = 0.5
     steer_fraction: float = 0.9
+    law: str = "quartic"
+
+    @property
+    def law_gains(self) -> tuple[float, float]:
+        """Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2``."""
+        return CURVATURE_LAWS[self.law]
 
     def max_curvature(self, vehicle: VehicleParams) -> float:
         """Saturation of the planner's curvature, ``tan(steer_fraction max_steer) / l``."""
@@ -103,18 +132,31 @@ class ClothoidConfig:
             raise ConfigError(f"{o}.nu = {self.nu!r}: expected 0 < nu * ts < 2 (ts = {self.ts!r})")
         check_range(o, "step", self.step, 0.0, 1.0, lo_open=True)
         check_range(o, "steer_fraction", self.steer_fraction, 0.0, 1.0, lo_open=True)
+        if self.law not in CURVATURE_LAWS:
+            raise ConfigError(
+                f"{o}.law = {self.law!r}: expected one of {', '.join(map(repr, CURVATURE_LAWS))}"
+            )
 
 
 @numba.njit(cache=True, inline="always")
-def _kappa(x, y, psi, d, kmax):  # pragma: no cover - numba
+def curvature_law(x, y, psi, d, kmax, ga, gb):  # pragma: no cover - numba
+    """The local planner's curvature at one pose (numba-callable, also from kernels):
+    ``(ga X psi - gb y) / X**2`` with ``X = x + d``, saturated at ``kmax``; the gains
+    are :attr:`ClothoidConfig.law_gains`."""
     X = x + d
     X = max(X, 1e-9)
-    k = (4.0 * X * psi - 6.0 * y) / (X * X)
+    k = (ga * X * psi - gb * y) / (X * X)
     if k > kmax:
         k = kmax
     elif k < -kmax:
         k = -kmax
     return k
+
+
+@numba.njit(cache=True, inline="always")
+def _kappa(x, y, psi, d, kmax):  # pragma: no cover - numba
+    """The paper's law (kept for callers without gains)."""
+    return curvature_law(x, y, psi, d, kmax, 4.0, 6.0)
 
 
 @numba.njit(cache=True, inline="always")
@@ -130,7 +172,9 @@ def _arc_reverse(x, y, psi, k, sigma):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
-def _rollout_geometric(x, y, psi, d, kmax, step, x_stop, max_len, record):  # pragma: no cover
+def _rollout_geometric(
+    x, y, psi, d, kmax, ga, gb, step, x_stop, max_len, record
+):  # pragma: no cover
     n_max = int(max_len / step) + 3
     n_rec = n_max if record else 1
     xs = np.empty(n_rec)
@@ -142,7 +186,7 @@ def _rollout_geometric(x, y, psi, d, kmax, step, x_stop, max_len, record):  # pr
     s = 0.0
     ok = False
     for _ in range(n_max):
-        k = _kappa(x, y, psi, d, kmax)
+        k = curvature_law(x, y, psi, d, kmax, ga, gb)
         if record:
             xs[n] = x
             ys[n] = y
@@ -172,12 +216,14 @@ def _rollout_geometric(x, y, psi, d, kmax, step, x_stop, max_len, record):  # pr
 
 
 @numba.njit(cache=True)
-def _rollout_time(x, y, psi, d, kmax, wheelbase, ts, nu, vmax, x_stop, max_len):  # pragma: no cover
+def _rollout_time(  # pragma: no cover - numba
+    x, y, psi, d, kmax, ga, gb, wheelbase, ts, nu, vmax, x_stop, max_len
+):
     n_max = 2_000_000
     xs = [x]
     ys = [y]
     ps = [psi]
-    ks = [_kappa(x, y, psi, d, kmax)]
+    ks = [curvature_law(x, y, psi, d, kmax, ga, gb)]
     ss = [0.0]
     s = 0.0
     ok = False
@@ -187,7 +233,7 @@ def _rollout_time(x, y, psi, d, kmax, wheelbase, ts, nu, vmax, x_stop, max_len):
             break
         v = -nu * x
         v = max(v, -vmax)
-        k = _kappa(x, y, psi, d, kmax)
+        k = curvature_law(x, y, psi, d, kmax, ga, gb)
         delta = math.atan(k * wheelbase)
         x, y, psi = (
             x + ts * v * math.cos(psi),
@@ -198,7 +244,7 @@ def _rollout_time(x, y, psi, d, kmax, wheelbase, ts, nu, vmax, x_stop, max_len):
         xs.append(x)
         ys.append(y)
         ps.append(psi)
-        ks.append(_kappa(x, y, psi, d, kmax))
+        ks.append(curvature_law(x, y, psi, d, kmax, ga, gb))
         ss.append(s)
         if s > max_len:
             break
@@ -212,7 +258,8 @@ def clothoid_curvature(
     cfg = config or ClothoidConfig()
     p = np.asarray(pose, dtype=float)
     X = np.maximum(p[..., 0] + cfg.towing_distance, 1e-9)
-    k = (4.0 * X * p[..., 2] - 6.0 * p[..., 1]) / X**2
+    ga, gb = cfg.law_gains
+    k = (ga * X * p[..., 2] - gb * p[..., 1]) / X**2
     kmax = cfg.max_curvature(vehicle)
     return np.clip(k, -kmax, kmax)
 
@@ -290,6 +337,7 @@ def rollout(
             p[2],
             cfg.towing_distance,
             cfg.max_curvature(vehicle),
+            *cfg.law_gains,
             st,
             cfg.x_stop,
             cfg.max_length,
@@ -302,6 +350,7 @@ def rollout(
             p[2],
             cfg.towing_distance,
             cfg.max_curvature(vehicle),
+            *cfg.law_gains,
             vehicle.wheelbase,
             cfg.ts,
             cfg.nu,

@@ -389,6 +389,7 @@ def compute_reachable_set_for_lot(
         law = (
             clothoid.towing_distance,
             clothoid.max_curvature(vehicle),
+            *clothoid.law_gains,
             clothoid.step,
             clothoid.x_stop,
             clothoid.max_length,
@@ -470,6 +471,7 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df):
     free = ~hit(x, y, p)
     kmax = clothoid.max_curvature(vehicle)
     d = clothoid.towing_distance
+    ga, gb = clothoid.law_gains
     n_max = int(clothoid.max_length / clothoid.step) + 3
     for _ in range(n_max):
         done = active & (x <= clothoid.x_stop + 1e-12)
@@ -480,7 +482,7 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df):
             break
         xa, ya, pa = x[idx], y[idx], p[idx]
         Xv = np.maximum(xa + d, 1e-9)
-        k = np.clip((4.0 * Xv * pa - 6.0 * ya) / (Xv * Xv), -kmax, kmax)
+        k = np.clip((ga * Xv * pa - gb * ya) / (Xv * Xv), -kmax, kmax)
         sig = np.full(idx.size, clothoid.step)
         cp = np.cos(pa)
         short = (cp > 1e-3) & (xa - sig * cp < clothoid.x_stop)
