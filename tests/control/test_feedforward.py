@@ -76,3 +76,21 @@ def test_no_standstill_steering_keeps_steering_continuous_across_cusps():
     assert len(segs) == 2  # not split at steering jumps without standstill steering
     assert abs(segs[1].delta[0] - segs[0].delta[-1]) < 1e-6
     assert abs(segs[0].delta[0]) < 1e-6  # starts with the wheels straight
+
+
+def test_one_part_per_driving_segment_by_default_and_split_on_request():
+    path, ls = parking_path(3)
+    ff = compute_feedforward(path, VEH, ControllerConfig(), local_start=ls)
+    assert [s.index for s in ff.segments] == list(range(len(path.segment_slices())))
+    assert all(s.part == 0 for s in ff.segments)
+    split = ControllerConfig(feedforward=FeedforwardConfig(standstill_jump=np.radians(20.0)))
+    ff2 = compute_feedforward(path, VEH, split, local_start=ls)
+    assert len(ff2.segments) >= len(ff.segments)
+
+
+def test_final_maneuver_ends_with_the_plans_final_steering():
+    path = arc_path(radius=8.0, angle=0.6, direction=-1)
+    ff = compute_feedforward(path, VEH, local_start=0)
+    seg = ff.segments[-1]
+    plan_end = float(np.arctan(seg.kappa[-1] * VEH.wheelbase))
+    assert abs(seg.delta[-1] - plan_end) <= np.radians(0.5) + 1e-6

@@ -28,7 +28,7 @@ def test_straight_reverse_reaches_the_goal_exactly(mode, x0):
 
 def test_curvature_law_matches_the_cubic():
     # kappa = (4 X psi - 6 y) / X^2 with X = x + d
-    cfg = ClothoidConfig(towing_distance=0.1)
+    cfg = ClothoidConfig(towing_distance=0.1, law="paper")
     x, y, psi = 6.0, 1.0, 0.3
     X = x + 0.1
     assert clothoid_curvature((x, y, psi), V, cfg) == pytest.approx((4 * X * psi - 6 * y) / X**2)
@@ -80,3 +80,35 @@ def test_bad_input():
     with pytest.raises(ConfigError, match="mode"):
         rollout((8.0, 0.0, 0.0), V, mode="magic")
     assert math.isfinite(ClothoidConfig().eps_psi)
+
+
+def test_quartic_law_is_the_default_and_the_paper_law_is_selectable():
+    x, y, psi = 6.0, 1.0, 0.3
+    X = x + ClothoidConfig().towing_distance
+    assert ClothoidConfig().law == "quartic"
+    assert clothoid_curvature((x, y, psi), V) == pytest.approx((6 * X * psi - 12 * y) / X**2)
+    paper = ClothoidConfig(law="paper")
+    assert clothoid_curvature((x, y, psi), V, paper) == pytest.approx((4 * X * psi - 6 * y) / X**2)
+    with pytest.raises(ConfigError, match=r"planner\.clothoid\.law"):
+        ClothoidConfig(law="cubic")
+
+
+@pytest.mark.parametrize("pose", [(8.0, 2.5, 0.9), (7.5, -3.0, -0.7), (9.0, 1.0, 0.5)])
+def test_quartic_law_parks_with_straight_wheels(pose):
+    # the paper's cubic ends with the curvature 2 c2 != 0; the quartic with ~0
+    q = rollout(pose, V)
+    p = rollout(pose, V, ClothoidConfig(law="paper"))
+    assert q.success and p.success
+    assert abs(math.degrees(math.atan(q.path.kappa[-1] * V.wheelbase))) <= 2.0
+    assert abs(q.final_pose[2]) < abs(p.final_pose[2])
+
+
+def test_quartic_rollout_follows_the_closed_form_polynomial():
+    # unsaturated: y = c3 X^3 + c4 X^4 through the pose with the slope psi (small angles)
+    cfg = ClothoidConfig(towing_distance=0.0, x_stop=0.01, steer_fraction=1.0)
+    x0, y0, psi0 = 9.0, 0.2, 0.05
+    c3 = (4 * y0 - x0 * psi0) / x0**3
+    c4 = (x0 * psi0 - 3 * y0) / x0**4
+    r = rollout((x0, y0, psi0), V, cfg, step=0.01)
+    xs = r.path.x
+    assert np.allclose(r.path.y, c3 * xs**3 + c4 * xs**4, atol=2e-3)

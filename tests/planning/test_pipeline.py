@@ -39,7 +39,14 @@ def test_paper_scenarios_plan_and_verify(planners, name):
     doc = p.to_dict()
     assert doc["format"] == "reachpark.plan/1"
     assert len(doc["path"]["stage"]) == len(doc["path"]["x"])
-    assert set(doc["timing_s"]) == {"reachable_set", "selection", "global", "local", "total"}
+    assert set(doc["timing_s"]) == {
+        "reachable_set",
+        "selection",
+        "global",
+        "smoothing",
+        "local",
+        "total",
+    }
 
 
 def test_fallback_to_next_candidate(planners, monkeypatch):

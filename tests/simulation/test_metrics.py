@@ -97,3 +97,55 @@ def test_summarize_has_all_keys():
     assert out["rmse_lat_m"] == pytest.approx(0.1)
     assert out["rmse_lat_m_local"] == pytest.approx(0.1)
     assert out["mpc_failures"] == 1 and out["collision_free"] is True
+
+
+def test_stops_not_at_cusps_counts_only_stops_within_a_direction():
+    v = [0.0, 0.5, 0.5, 0.0, 0.0, 0.4, 0.0, -0.3, -0.3, 0.0, -0.2, 0.0]
+    assert M.stops_not_at_cusps(v) == 2  # one forward stop, one reverse stop
+    assert M.stops_not_at_cusps([0.0, 1.0, 0.0, -1.0, 0.0]) == 0
+    assert M.stops_not_at_cusps([]) == 0
+
+
+def test_steer_rate_rms_and_time_to_park_closed_form():
+    t = np.linspace(0.0, 2.0, 201)
+    steer = 0.3 * t  # constant rate
+    assert M.steer_rate_rms(t, steer) == pytest.approx(0.3)
+    v = np.where(t < 1.5, 1.0, 0.0)
+    assert M.time_to_park(t, v) == pytest.approx(1.5)
+
+
+def test_max_ref_steer_jump_of_a_curvature_step():
+    s = np.linspace(0.0, 2.0, 41)
+    k = np.where(s < 1.0, 0.2, -0.2)
+    path = Path(s, s, np.zeros(41), np.zeros(41), k, np.ones(41, np.int8))
+    assert M.max_ref_steer_jump(path, 2.63) == pytest.approx(2 * math.atan(0.2 * 2.63))
+    # a cusp between two constant-curvature segments is not a jump
+    d = np.where(s < 1.0, 1, -1).astype(np.int8)
+    path2 = Path(s, s, np.zeros(41), np.zeros(41), k, d)
+    assert M.max_ref_steer_jump(path2, 2.63) == pytest.approx(0.0)
+
+
+def test_summarize_reports_the_reference_metrics():
+    t = np.linspace(0.0, 1.0, 11)
+    z = np.zeros(11)
+    v = np.r_[0.0, np.ones(9), 0.0]
+    steer = np.linspace(0.0, 0.1, 11)
+    path = Path(t, t, z, z, z, np.ones(11, np.int8))
+    out = M.summarize(
+        t=t,
+        x=t,
+        y=z,
+        psi=z,
+        v=v,
+        steer=steer,
+        e_lat=z,
+        e_psi=z,
+        stage=z,
+        path=path,
+        wheelbase=2.63,
+    )
+    assert out["stops_not_at_cusps"] == 0
+    assert out["final_steer_rad"] == pytest.approx(0.1)
+    assert out["steer_rate_rms_rad_s"] == pytest.approx(0.1)
+    assert out["time_to_park_s"] == pytest.approx(1.0)
+    assert out["max_ref_steer_jump_rad"] == 0.0

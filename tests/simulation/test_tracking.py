@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from synthetic_paths import arc_path, parking_path, straight_path
 
-from reachpark.control import ControllerConfig, MPCConfig
+from reachpark.control import ControllerConfig, FeedforwardConfig, MPCConfig
 from reachpark.errors import ConfigError
 from reachpark.simulation import LOG_COLUMNS, DisturbanceConfig, PlantConfig, track
 from reachpark.vehicle import VehicleParams
@@ -98,13 +98,21 @@ def test_steering_rate_never_above_limit_in_closed_loop():
 
 def test_standstill_steering_switch_changes_behaviour_at_the_cusp():
     path, ls = parking_path(1)
-    on = track(path, vehicle=VEH, local_start=ls, disturbance=NONE)
+    # the synthetic path's steering jumps inside its segments: stop and steer there
+    ff = FeedforwardConfig(standstill_jump=0.349)
+    on = track(
+        path,
+        vehicle=VEH,
+        local_start=ls,
+        disturbance=NONE,
+        controller=ControllerConfig(feedforward=ff),
+    )
     off = track(
         path,
         vehicle=VEH,
         local_start=ls,
         disturbance=NONE,
-        controller=ControllerConfig(standstill_steering=False),
+        controller=ControllerConfig(standstill_steering=False, feedforward=ff),
     )
     assert on.status == off.status == "parked"
     assert on.metrics["gear_shifts"] == off.metrics["gear_shifts"] == 1

@@ -56,3 +56,18 @@ def test_paper_targets_except_orientation(plans, name):
 def test_paper_orientation_target(plans, name):
     r = _run(plans, name)
     assert r.metrics["rmse_psi_rad"] <= TARGETS[name][1]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["7m-bottom", "6m-bottom"])
+def test_smoothed_plans_stop_only_at_cusps(name):
+    run = reachpark.simulate(reachpark.load_scenario(name), seed=0)
+    m = run.metrics
+    assert run.success
+    assert m["stops_not_at_cusps"] == 0
+    # before the smoother the tracker stopped twice inside 7m-bottom's reverse segment
+    raw = reachpark.load_scenario(name).with_overrides(
+        {"planner.smoother.enabled": False, "controller.feedforward.standstill_jump": 0.349}
+    )
+    m_raw = reachpark.simulate(raw, seed=0).metrics
+    assert m_raw["stops_not_at_cusps"] >= (2 if name == "7m-bottom" else 0)

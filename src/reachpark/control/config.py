@@ -223,7 +223,10 @@ class FeedforwardConfig:
         Window [m] over which steering jumps are measured.
     standstill_jump : float
         With standstill steering on, a steering jump of the plan larger than this [rad]
-        is driven as stop, steer at standstill, go on (0 disables it).
+        is driven as stop, steer at standstill, go on. Default 0 (off): plans are
+        smoothed (:mod:`reachpark.planning.smoother`), so their steering is continuous
+        within each driving segment and the car stops only at cusps; a value such as
+        0.35 (20 deg) suits raw Hybrid A* paths (``planner.smoother.enabled = false``).
     min_speed : float
         Speed floor [m/s] used only to integrate the time along the profile near
         standstill (the profile itself reaches 0 at cusps).
@@ -247,7 +250,7 @@ class FeedforwardConfig:
     steer_window: float = 0.4
     jump_heading_error: float = 0.01
     jump_window: float = 0.1
-    standstill_jump: float = math.radians(20.0)
+    standstill_jump: float = 0.0
     min_speed: float = 0.02
     max_iter: int = 300
     tol: float = 1e-7

@@ -64,9 +64,10 @@ class SegmentReference:
     index : int
         Number of the driving segment (``path.segment_slices()``) this part belongs to.
     part : int
-        Part number within the segment: a segment is split where the plan's steering
-        jumps by more than ``FeedforwardConfig.standstill_jump`` (only when the car may
-        steer at standstill); the car stops there and steers at standstill.
+        Part number within the segment (0 unless split): with
+        ``FeedforwardConfig.standstill_jump > 0`` (off by default) and standstill
+        steering, a segment is split where the plan's steering jumps by more than that;
+        the car stops there and steers at standstill.
     direction : int
         +1 forward, -1 reverse.
     path_slice : slice
@@ -448,6 +449,11 @@ def compute_feedforward(
                 local_from = float(path.s[local_start] - path.s[sl.start])
             elif local_start < sl.start + 1:
                 local_from = 0.0
+        if local_from is not None:
+            # park with the plan's final wheel angle (straight wheels with the quartic
+            # law): the OCP would otherwise keep some steering over the last
+            # centimetres, where errors hardly cost anything any more
+            dlim[-1] = min(dlim[-1], abs(float(dpath[-1])) + math.radians(0.5))
         prof: SpeedProfile = speed_profile(
             sg,
             dpath,

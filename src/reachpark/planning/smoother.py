@@ -407,7 +407,8 @@ def _smooth_segment(
     n = _intervals(length, cfg)
     info: dict[str, Any] = {"intervals": n, "length_m": length}
     l = vehicle.wheelbase
-    kmax = math.tan(cfg.steer_fraction * vehicle.max_steer) / l
+    # IPOPT may cross a bound by its tolerance: keep the hard bound a hair inside
+    kmax = math.tan(cfg.steer_fraction * vehicle.max_steer) / l * (1.0 - 1e-6)
     z0 = _resample(seg, n)
     z0[3] = np.clip(z0[3], -kmax, kmax)
     clear = lot.footprint_clearance(z0[:3].T, vehicle) - cfg.clearance_margin
@@ -455,6 +456,7 @@ def _smooth_segment(
         info["reason"] = f"IPOPT: {status}"
         return None, info
     z[:3, 0], z[:3, -1] = z0[:3, 0], z0[:3, -1]
+    z[3] = np.clip(z[3], -kmax, kmax)
     out = _densify(z, length_opt, d, step)
     ver = verify_path(out, lot, vehicle, step=verify_step)
     if not ver.ok:

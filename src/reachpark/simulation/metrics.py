@@ -17,6 +17,7 @@ Conventions:
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -32,9 +33,13 @@ __all__ = [
     "final_error",
     "gear_shifts",
     "max_abs",
+    "max_ref_steer_jump",
     "max_steer_rate",
     "rmse",
+    "steer_rate_rms",
+    "stops_not_at_cusps",
     "summarize",
+    "time_to_park",
     "tracking_errors",
 ]
 
@@ -187,6 +192,70 @@ def max_steer_rate(t: ArrayLike, steer: ArrayLike) -> float:
     return float(np.max(np.abs(np.diff(d)) / np.where(dt > 0, dt, np.inf)))
 
 
+def _motion_runs(v: NDArray[np.float64], eps: float) -> list[int]:
+    """Signs of the successive runs of motion of a speed log (standstill between)."""
+    moving = np.abs(v) > eps
+    signs: list[int] = []
+    prev = False
+    for m, sv in zip(moving, np.sign(v), strict=True):
+        if m and not prev:
+            signs.append(int(sv))
+        elif m and signs and int(sv) != signs[-1]:
+            signs.append(int(sv))  # a direction change without standstill sample
+        prev = bool(m)
+    return signs
+
+
+def stops_not_at_cusps(v: ArrayLike, eps: float = 1e-4) -> int:
+    """Number of standstills between two runs of motion in the *same* direction (a
+    stop inside a driving segment); stops at a direction change do not count.
+
+    Examples
+    --------
+    >>> stops_not_at_cusps([0, 1, 1, 0, 1, 0, -1, 0])
+    1
+    """
+    signs = _motion_runs(np.asarray(v, dtype=float), eps)
+    return int(sum(a == b for a, b in itertools.pairwise(signs)))
+
+
+def max_ref_steer_jump(path: Path, wheelbase: float, window: float = 0.1) -> float:
+    """Largest change of the reference steering ``atan(kappa l)`` over ``window`` [m]
+    of arc length within a driving segment of ``path`` [rad] (cusps excluded)."""
+    out = 0.0
+    for seg in path.segments():
+        if len(seg) < 2:
+            continue
+        s = seg.s - seg.s[0]
+        su, iu = np.unique(s, return_index=True)
+        d = np.arctan(seg.kappa[iu] * wheelbase)
+        ahead = np.interp(np.minimum(su + window, su[-1]), su, d)
+        out = max(out, float(np.max(np.abs(ahead - d))))
+    return out
+
+
+def steer_rate_rms(t: ArrayLike, steer: ArrayLike) -> float:
+    """Time-weighted RMS of the steering rate of a log [rad/s]."""
+    tt, d = np.asarray(t, dtype=float), np.asarray(steer, dtype=float)
+    dt = np.diff(tt)
+    ok = dt > 0
+    if not ok.any():
+        return 0.0
+    r = np.diff(d)[ok] / dt[ok]
+    return float(np.sqrt(np.sum(r * r * dt[ok]) / np.sum(dt[ok])))
+
+
+def time_to_park(t: ArrayLike, v: ArrayLike, eps: float = 1e-4) -> float:
+    """Time from the first sample until the car stands for good [s]."""
+    tt, vv = np.asarray(t, dtype=float), np.asarray(v, dtype=float)
+    moving = np.flatnonzero(np.abs(vv) > eps)
+    if not len(tt):
+        return math.nan
+    if not len(moving):
+        return 0.0
+    return float(tt[min(moving[-1] + 1, len(tt) - 1)] - tt[0])
+
+
 def summarize(
     *,
     t: ArrayLike,
@@ -203,6 +272,8 @@ def summarize(
     mpc_failures: int = 0,
     wall_s: float = math.nan,
     goal: Sequence[float] = (0.0, 0.0, 0.0),
+    path: Path | None = None,
+    wheelbase: float | None = None,
 ) -> dict[str, Any]:
     """All metrics of a run as a flat dict.
 
@@ -210,7 +281,9 @@ def summarize(
     the same with suffixes ``_global`` / ``_local`` (stage 0 / stage 1),
     ``final_long_m, final_lat_m, final_psi_rad, gear_shifts, collision_free,
     max_steer_rate_rad_s, duration_s, mpc_solve_ms_median, mpc_solve_ms_p99,
-    mpc_failures, wall_s``.
+    mpc_failures, wall_s``, ``stops_not_at_cusps, steer_rate_rms_rad_s,
+    final_steer_rad, time_to_park_s`` and (with ``path`` and ``wheelbase``: the plan
+    tracked) ``max_ref_steer_jump_rad``.
     """
     el, ep = np.asarray(e_lat, dtype=float), np.asarray(e_psi, dtype=float)
     st = np.asarray(stage, dtype=int)
@@ -245,5 +318,18 @@ def summarize(
         mpc_solve_ms_p99=float(np.percentile(ms, 99)) if ms.size else math.nan,
         mpc_failures=int(mpc_failures),
         wall_s=float(wall_s),
+    )
+    vv = np.asarray(v, dtype=float)
+    sv = np.asarray(steer, dtype=float)
+    out.update(
+        stops_not_at_cusps=stops_not_at_cusps(vv),
+        steer_rate_rms_rad_s=steer_rate_rms(tt, sv),
+        final_steer_rad=float(sv[-1]) if len(sv) else math.nan,
+        time_to_park_s=time_to_park(tt, vv),
+        max_ref_steer_jump_rad=(
+            max_ref_steer_jump(path, wheelbase)
+            if path is not None and wheelbase is not None
+            else math.nan
+        ),
     )
     return out

@@ -480,6 +480,8 @@ def track(
         solve_ms=mpc.solve_ms,
         mpc_failures=mpc.failures,
         wall_s=wall,
+        path=path,
+        wheelbase=vehicle.wheelbase,
     )
     ms = np.asarray(mpc.solve_ms)
     stats = {
