@@ -1,4 +1,5 @@
-"""Configuration of the tracking controller (feedforward, MPC, longitudinal).
+"""Configuration of the tracking controller (feedforward, lateral controllers,
+longitudinal).
 
 Every tunable of the controller lives here, in frozen validated dataclasses; the
 defaults are the values the project's tracking results are reported with. Limits of
@@ -16,7 +17,15 @@ from typing import Any
 from reachpark._validate import check_in, check_int, check_positive, check_range
 from reachpark.errors import ConfigError
 
-__all__ = ["ControllerConfig", "FeedforwardConfig", "LongitudinalConfig", "MPCConfig"]
+__all__ = [
+    "ControllerConfig",
+    "FeedforwardConfig",
+    "LQRConfig",
+    "LongitudinalConfig",
+    "MPCConfig",
+    "PurePursuitConfig",
+    "StanleyConfig",
+]
 
 
 def _pos(obj: Any, owner: str, names: tuple[str, ...], *, allow_zero: bool = False) -> None:
@@ -173,6 +182,180 @@ class MPCConfig:
     def from_dict(cls, data: dict[str, Any]) -> MPCConfig:
         """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
         return _from_dict(cls, data, "MPCConfig")
+
+
+@dataclass(frozen=True)
+class LQRConfig:
+    """Gain-scheduled discrete LQR on the MPC's error model (``controller.type = "lqr"``).
+
+    States ``(e_lat, e_psi, delta)`` as deviations from the feedforward, input the
+    steering command through the actuator lag, discretised at ``dt`` (the MPC's model
+    at the feedforward steering 0). The gain ``K`` of ``control.dlqr`` is tabulated
+    over the speed, per direction, once at construction and interpolated linearly in
+    ``|v|``; the command is ``u = delta_ff - offset - K x`` clipped to the limits.
+    The defaults are the MPC's weights: the LQR is then the MPC with an infinite
+    horizon and no constraints (the stage cost is the same).
+
+    Parameters
+    ----------
+    dt : float
+        Control sample time [s] (default 0.05 s, as the MPC).
+    q_lat, q_psi, q_steer : float
+        Weights on the lateral [1/m^2] and heading errors and the wheel angle
+        [1/rad^2] (defaults 60, 350, 0.2, the MPC's).
+    r_steer : float
+        Weight on the command's deviation from the feedforward (default 0.05).
+    r_rate : float
+        Weight on ``(u - delta)^2``, proportional to the actuator's steering rate
+        (default 0.3); it enters ``dlqr`` as the cross term ``N``.
+    lat_speed_ref : float
+        Below this speed [m/s] the lateral weight falls with ``(|v| / lat_speed_ref)^2``,
+        as in the MPC (default 0.4; 0 disables it).
+    min_speed : float
+        Lowest speed [m/s] of the gain table: at standstill the error model is not
+        stabilisable; slower speeds use this gain (default 0.1).
+    n_speeds : int
+        Speeds in the gain table, from ``min_speed`` to ``vehicle.max_speed`` (default
+        20: between neighbours the gains differ by a few per cent).
+    steer_margin, rate_margin : float
+        Fractions of ``max_steer`` / ``max_steer_rate`` the command may use (default 1,
+        as the MPC's hard constraints).
+    """
+
+    dt: float = 0.05
+    q_lat: float = 60.0
+    q_psi: float = 350.0
+    q_steer: float = 0.2
+    r_steer: float = 0.05
+    r_rate: float = 0.3
+    lat_speed_ref: float = 0.4
+    min_speed: float = 0.1
+    n_speeds: int = 20
+    steer_margin: float = 1.0
+    rate_margin: float = 1.0
+
+    def __post_init__(self) -> None:
+        o = "LQRConfig"
+        _pos(self, o, ("dt", "min_speed", "r_rate"))
+        _pos(self, o, ("q_lat", "q_psi", "q_steer", "r_steer", "lat_speed_ref"), allow_zero=True)
+        _frac(self, o, ("steer_margin", "rate_margin"))
+        object.__setattr__(self, "n_speeds", check_int(o, "n_speeds", self.n_speeds, minimum=2))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> LQRConfig:
+        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
+        return _from_dict(cls, data, "LQRConfig")
+
+
+@dataclass(frozen=True)
+class StanleyConfig:
+    """Stanley steering (``controller.type = "stanley"``).
+
+    Forward: ``delta = delta_ff - e_psi - atan(k e_f / (v_soft + |v|))`` with ``e_f``
+    the front axle's cross-track error from the reference's front-axle path. Reverse,
+    the mirrored geometry (heading flipped, the rear axle leads):
+    ``delta = delta_ff + e_psi - atan(k_reverse e_lat / (v_soft + |v|))`` with the rear
+    axle's cross-track error. Errors are deviations from the feedforward.
+
+    Parameters
+    ----------
+    dt : float
+        Control sample time [s] (default 0.05 s).
+    k : float
+        Cross-track gain [1/s] forward (default 1.0): the front axle's error decays
+        like ``exp(-k s / (v_soft + |v|))`` over the travelled distance ``s``, an
+        e-folding distance of 1 m at 0.5 m/s; the rear axle follows it within about
+        a wheelbase (its error has a second pole at ``-1 / l`` per metre), so larger
+        gains gain little.
+    k_reverse : float
+        Cross-track gain [1/s] in reverse (default 0.25). With the rear axle as the
+        control point the linearised error obeys, per travelled distance,
+        ``e'' + e' / l + k e / (l (v_soft + |v|)) = 0``: its poles sum to ``-1 / l``
+        whatever the gain (an e-folding distance of at least ``2 l``, 5.3 m), and the
+        damping is ``sqrt((v_soft + |v|) / (k l)) / 2``: 0.62 at 0.5 m/s, 0.44 at
+        standstill with the defaults (measured overshoot of a lateral step: 9 % at
+        0.5 m/s, 15 % at 0.2 m/s). The forward gain would leave 0.31.
+    softening_speed : float
+        ``v_soft`` [m/s]: keeps the gain finite at standstill (default 0.5).
+    feedforward : bool
+        Add the feedforward steering (taken one actuator lag ahead); without it the
+        law is the classic one and leaves a steady error on arcs (default True).
+    steer_margin, rate_margin : float
+        Fractions of ``max_steer`` / ``max_steer_rate`` the command may use (default 1).
+    """
+
+    dt: float = 0.05
+    k: float = 1.0
+    k_reverse: float = 0.25
+    softening_speed: float = 0.5
+    feedforward: bool = True
+    steer_margin: float = 1.0
+    rate_margin: float = 1.0
+
+    def __post_init__(self) -> None:
+        o = "StanleyConfig"
+        _pos(self, o, ("dt", "k", "k_reverse", "softening_speed"))
+        _frac(self, o, ("steer_margin", "rate_margin"))
+        object.__setattr__(self, "feedforward", _bool(o, "feedforward", self.feedforward))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> StanleyConfig:
+        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
+        return _from_dict(cls, data, "StanleyConfig")
+
+
+@dataclass(frozen=True)
+class PurePursuitConfig:
+    """Pure pursuit of the rear axle (``controller.type = "pure_pursuit"``).
+
+    The target is where the reference polyline leaves the circle of radius
+    ``L = max(min_lookahead, lookahead_gain |v|)`` around the rear axle, ahead along
+    the driving direction (past the part's end: on the end's tangent); the arc to it
+    has curvature ``2 sin(alpha) / L`` (``alpha`` the target's bearing from the
+    heading, flipped in reverse), the steering ``atan`` of that times the wheelbase.
+    Linearised on a straight the lateral error obeys, per travelled distance,
+    ``e'' + 2 e' / L + 2 e / L^2 = 0``: damping 0.71 whatever ``L``, in both
+    directions (the mirrored car is kinematically the same).
+
+    Parameters
+    ----------
+    dt : float
+        Control sample time [s] (default 0.05 s).
+    min_lookahead : float
+        Smallest look-ahead distance [m] (default 1.0 m: the error decays over about
+        ``L``, and the actuator lag, ``|v| T`` = 0.1 m at 1 m/s, stays small
+        against it).
+    lookahead_gain : float
+        ``k_v`` [s]: look-ahead per unit speed (default 1.5 s, so ``L`` = 1 m up to
+        0.67 m/s and 1.5 m at 1 m/s; with ``L`` = 1 m at 1 m/s the actuator lag
+        raised the overshoot of a lateral step from 4 % to 17 %).
+    feedforward : bool
+        Replace the pure pursuit curvature of the reference itself (the same law seen
+        from the reference pose) by the feedforward's, taken one actuator lag ahead:
+        on the reference the command is then the feedforward, off it pure pursuit
+        corrects (default True).
+    steer_margin, rate_margin : float
+        Fractions of ``max_steer`` / ``max_steer_rate`` the command may use (default 1).
+    """
+
+    dt: float = 0.05
+    min_lookahead: float = 1.0
+    lookahead_gain: float = 1.5
+    feedforward: bool = True
+    steer_margin: float = 1.0
+    rate_margin: float = 1.0
+
+    def __post_init__(self) -> None:
+        o = "PurePursuitConfig"
+        _pos(self, o, ("dt", "min_lookahead"))
+        _pos(self, o, ("lookahead_gain",), allow_zero=True)
+        _frac(self, o, ("steer_margin", "rate_margin"))
+        object.__setattr__(self, "feedforward", _bool(o, "feedforward", self.feedforward))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PurePursuitConfig:
+        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
+        return _from_dict(cls, data, "PurePursuitConfig")
 
 
 @dataclass(frozen=True)
@@ -335,7 +518,9 @@ class ControllerConfig:
     type : str
         The lateral controller, a name registered in
         :data:`reachpark.control.registry.CONTROLLERS` (default ``"mpc"``).
-    mpc, feedforward, longitudinal
+    mpc, lqr, stanley, pure_pursuit
+        The lateral controllers' parameters (only the one named by ``type`` is used).
+    feedforward, longitudinal
         Sub-configurations.
     standstill_steering : bool
         At each cusp, after stopping, steer at standstill (within the rate limit) to the
@@ -352,6 +537,9 @@ class ControllerConfig:
 
     type: str = "mpc"
     mpc: MPCConfig = field(default_factory=MPCConfig)
+    lqr: LQRConfig = field(default_factory=LQRConfig)
+    stanley: StanleyConfig = field(default_factory=StanleyConfig)
+    pure_pursuit: PurePursuitConfig = field(default_factory=PurePursuitConfig)
     feedforward: FeedforwardConfig = field(default_factory=FeedforwardConfig)
     longitudinal: LongitudinalConfig = field(default_factory=LongitudinalConfig)
     standstill_steering: bool = True
@@ -369,6 +557,9 @@ class ControllerConfig:
             )
         for n, t in (
             ("mpc", MPCConfig),
+            ("lqr", LQRConfig),
+            ("stanley", StanleyConfig),
+            ("pure_pursuit", PurePursuitConfig),
             ("feedforward", FeedforwardConfig),
             ("longitudinal", LongitudinalConfig),
         ):
@@ -385,6 +576,9 @@ class ControllerConfig:
         d = dict(data)
         for n, t in (
             ("mpc", MPCConfig),
+            ("lqr", LQRConfig),
+            ("stanley", StanleyConfig),
+            ("pure_pursuit", PurePursuitConfig),
             ("feedforward", FeedforwardConfig),
             ("longitudinal", LongitudinalConfig),
         ):

@@ -52,6 +52,20 @@ class Preview:
     e_lat_ff: NDArray[np.float64]
     e_psi_ff: NDArray[np.float64]
 
+    def delta_ff_ahead(self, steps: float) -> float:
+        """The feedforward steering ``steps`` control steps ahead (linear between the
+        samples, the last one past the horizon).
+
+        Examples
+        --------
+        >>> z = np.zeros(3)
+        >>> p = Preview(z, z[:2], z, np.array([0.0, 0.1, 0.2]), z, z)
+        >>> round(p.delta_ff_ahead(1.5), 6), p.delta_ff_ahead(5.0)
+        (0.15, 0.2)
+        """
+        d = self.delta_ff
+        return float(np.interp(steps, np.arange(len(d)), d))
+
 
 @dataclass(frozen=True, eq=False)
 class LateralRequest:

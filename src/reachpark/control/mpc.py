@@ -22,7 +22,8 @@ steering rate ``|u[k] - delta[k]| / T <= rate_margin max_steer_rate`` (for a fir
 order lag the rate is largest at the start of each interval, so this bounds it over
 the whole interval). Terminal cost: ``P`` from ``control.dlqr`` of the model at the
 speed predicted at the horizon's end (a table over speed and direction is computed at
-construction).
+construction; :mod:`reachpark.control.lqr` holds the model and imports python-control
+only then).
 
 If OSQP does not report ``"solved"``, the controller applies the last solved input
 sequence shifted by the steps since it was computed (clipped to the constraints), or
@@ -41,9 +42,10 @@ import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-import control as ct
 from reachpark.control.config import ControllerConfig, MPCConfig
 from reachpark.control.lateral import LateralCommand, LateralRequest
+from reachpark.control.limits import SteeringLimits
+from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["LateralMPC", "MPCController", "MPCStep", "OffsetEstimator"]
@@ -105,10 +107,10 @@ class LateralMPC:
         self.l = vehicle.wheelbase
         T = vehicle.steer_time_constant
         self.a = math.exp(-dt / T) if T > 1e-9 else 0.0
-        self.dmax = cfg.steer_margin * vehicle.max_steer
-        rate = cfg.rate_margin * vehicle.max_steer_rate
+        self.limits = SteeringLimits.from_vehicle(vehicle, dt, cfg.steer_margin, cfg.rate_margin)
+        self.dmax = self.limits.max_steer
         # the step of the command that keeps the actuator's rate within its limit
-        self.du_max = T * rate if T > 1e-9 else rate * dt
+        self.du_max = self.limits.max_step
         nx = 3
         self.nxv = nxv = nx * (n_h + 1)
         nv = nxv + n_h
@@ -283,19 +285,14 @@ class LateralMPC:
 
     def _terminal(self, v: float) -> NDArray[np.float64]:
         cfg = self.cfg
-        vdt = v * cfg.dt
-        A = np.array([[1.0, vdt, 0.0], [0.0, 1.0, vdt / self.l], [0.0, 0.0, self.a]])
-        B = np.array([[0.0], [0.0], [1.0 - self.a]])
+        A, B = error_model(v, cfg.dt, self.l, self.vehicle.steer_time_constant)
         q_lat = cfg.q_lat * self._lat_factor(abs(v))
-        Q = np.diag([q_lat, cfg.q_psi, cfg.q_steer + cfg.r_rate]) + 1e-9 * np.eye(3)
-        R = np.array([[cfg.r_steer + cfg.r_rate]])
-        Nc = np.array([[0.0], [0.0], [-cfg.r_rate]])
+        Q, R, Nc = lqr_weights(q_lat, cfg.q_psi, cfg.q_steer, cfg.r_steer, cfg.r_rate)
         try:
-            _, S, _ = ct.dlqr(A, B, Q, R, Nc)
-        except Exception:  # pragma: no cover - dlqr fails only for degenerate weights
+            _, S = lqr_gain(A, B, Q, R, Nc)
+        except (ValueError, np.linalg.LinAlgError):  # pragma: no cover - degenerate weights
             log.warning("dlqr failed at v = %.3f; terminal cost = stage cost", v)
             S = Q
-        S = np.asarray(S, dtype=float)
         sc = np.array([0.01, 0.01, 1.0])
         return cfg.terminal_weight * (sc[:, None] * S * sc[None, :])
 
@@ -427,7 +424,7 @@ class LateralMPC:
                 u0, source = float(dff[0]), "feedforward"
             log.debug("OSQP status %s: using %s input", status, source)
         # always inside the hard limits (a solved QP already is, up to tolerance)
-        u0 = min(max(u0, delta0 - self.du_max, -self.dmax), delta0 + self.du_max, self.dmax)
+        u0 = self.limits.clip(u0, delta0)
         ms = (time.perf_counter() - t0) * 1e3
         self.solve_ms.append(ms)
         self.solve_cpu_ms.append((time.thread_time() - c0) * 1e3)

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from reachpark.vehicle import VehicleParams
 
 __all__ = [
+    "BUILTIN_CONTROLLERS",
     "CONTROLLERS",
     "ControllerFactory",
     "controller_names",
@@ -53,8 +54,34 @@ def _mpc(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
     return MPCController(vehicle, config)
 
 
+def _lqr(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
+    from reachpark.control.lqr import LQRController
+
+    return LQRController(vehicle, config)
+
+
+def _stanley(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
+    from reachpark.control.stanley import StanleyController
+
+    return StanleyController(vehicle, config)
+
+
+def _pure_pursuit(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
+    from reachpark.control.pure_pursuit import PurePursuitController
+
+    return PurePursuitController(vehicle, config)
+
+
 #: Name -> factory ``(vehicle, controller_config) -> LateralController``.
-CONTROLLERS: dict[str, ControllerFactory] = {"mpc": _mpc}
+CONTROLLERS: dict[str, ControllerFactory] = {
+    "mpc": _mpc,
+    "lqr": _lqr,
+    "stanley": _stanley,
+    "pure_pursuit": _pure_pursuit,
+}
+
+#: The names that come with reachpark (they cannot be unregistered).
+BUILTIN_CONTROLLERS: tuple[str, ...] = tuple(CONTROLLERS)
 
 
 def controller_names() -> tuple[str, ...]:
@@ -85,9 +112,9 @@ def register_controller(name: str, factory: ControllerFactory, *, replace: bool 
 
 
 def unregister_controller(name: str) -> None:
-    """Remove a registered controller (the built-in ``"mpc"`` cannot be removed)."""
-    if name == "mpc":
-        raise ConfigError("controller 'mpc': the built-in MPC cannot be unregistered")
+    """Remove a registered controller (the built-in ones cannot be removed)."""
+    if name in BUILTIN_CONTROLLERS:
+        raise ConfigError(f"controller {name!r}: a built-in controller cannot be unregistered")
     CONTROLLERS.pop(name, None)
 
 
