@@ -1,9 +1,10 @@
 """A small closed loop for the lateral controllers, independent of the tracking loop.
 
 References are straights and circular arcs (forward or reverse), whose tracking errors
-have closed forms; the plant is the kinematic bicycle of the rear axle with the
-steering actuator of :class:`reachpark.vehicle.VehicleParams` (first-order lag, rate
-and angle limits), driven at a constant speed and stepped at ``ts``; the controller is
+have closed forms; the plant is the kinematic bicycle of the rear axle (exact arcs per
+step) with the steering actuator of :class:`reachpark.vehicle.VehicleParams`
+(first-order lag, rate and angle limits), driven at a constant speed and stepped at
+``ts``; the controller is
 called every ``controller.dt`` and its command held in between.
 """
 
@@ -24,14 +25,20 @@ __all__ = ["Arc", "LoopLog", "request_at", "run_loop"]
 @dataclass(frozen=True)
 class Arc:
     """The reference: from ``start`` (rear-axle pose), ``length`` metres driven in
-    ``direction`` at curvature ``kappa`` (0: a straight), at ``speed`` m/s."""
+    ``direction`` at curvature ``kappa`` (0: a straight; the geometric curvature,
+    positive turning left when driving forward), at ``speed`` m/s."""
 
     direction: int = 1
     kappa: float = 0.0
     length: float = 20.0
     speed: float = 0.5
-    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    psi0: float = 0.0
     ds: float = 0.05
+
+    @property
+    def start(self) -> tuple[float, float, float]:
+        """Start pose: (1, 2) with heading ``psi0``."""
+        return (1.0, 2.0, self.psi0)
 
     def pose(self, s):
         """Plan pose at arc length ``s`` (exact)."""
@@ -189,10 +196,17 @@ def run_loop(
             ("cmd", u),
         ):
             out[key][k] = val
-        # kinematics (the plant's Euler step), then the actuator
-        x += ts * v * math.cos(psi)
-        y += ts * v * math.sin(psi)
-        psi += ts * v * math.tan(delta + steer_offset) / l
+        # kinematics: the exact arc of the wheel angle held over the step (so that a car
+        # on an arc stays on it), then the actuator
+        c = math.tan(delta + steer_offset) / l
+        dpsi = ts * v * c
+        if abs(dpsi) > 1e-9:
+            x += (math.sin(psi + dpsi) - math.sin(psi)) / c
+            y -= (math.cos(psi + dpsi) - math.cos(psi)) / c
+        else:
+            x += ts * v * math.cos(psi + 0.5 * dpsi)
+            y += ts * v * math.sin(psi + 0.5 * dpsi)
+        psi += dpsi
         r = (u - delta) / T if T > 0 else (u - delta) / ts
         r = min(max(r, -rate), rate)
         delta = min(max(delta + ts * r, -dmax), dmax)
