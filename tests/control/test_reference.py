@@ -31,8 +31,10 @@ def test_projection_on_a_circle(ang, r, direction):
     chord = DS**2 / (8 * R)
     # s is linear along each chord: exact at the nodes, within a fraction of DS between
     assert math.isclose(s, R * ang, abs_tol=DS / 2)
-    # left of the driving direction: inside the circle when driving counter-clockwise
-    assert math.isclose(e, direction * (R - r), abs_tol=chord + 1e-9)
+    # left of the driving direction: inside the circle when driving counter-clockwise;
+    # within the chord error h, seen from radius r: the chord's line lies R cos(ds/2R)
+    # from the centre, the point up to r (1 - cos(ds/2R)) = r h / R off its radius
+    assert math.isclose(e, direction * (R - r), abs_tol=(1.0 + r / R) * chord + 1e-9)
 
 
 def test_projection_extends_the_end_pieces():
