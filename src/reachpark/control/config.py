@@ -348,6 +348,10 @@ class ControllerConfig:
         ... or after this long [s] at standstill.
     max_deviation : float
         Abort the run (status ``"diverged"``) when the lateral error exceeds this [m].
+    estimator : {"none", "ekf"}
+        Pose the controller acts on: ``"none"`` the latest raw pose fix (held between
+        fixes), ``"ekf"`` the pose EKF of :mod:`reachpark.simulation.estimator` (tuned
+        by ``plant.ekf``).
     """
 
     type: str = "mpc"
@@ -358,9 +362,11 @@ class ControllerConfig:
     align_tolerance: float = 0.002
     align_timeout: float = 5.0
     max_deviation: float = 1.0
+    estimator: str = "none"
 
     def __post_init__(self) -> None:
         o = "ControllerConfig"
+        check_in(o, "estimator", self.estimator, ("none", "ekf"))
         from reachpark.control.registry import CONTROLLERS
 
         if self.type not in CONTROLLERS:

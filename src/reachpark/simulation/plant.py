@@ -1,10 +1,18 @@
 """The simulated vehicle: the paper's discrete kinematic model with actuators.
 
+The plant is the TRUE car: ``plant.vehicle`` (None: the scenario's, i.e. the
+controller's nominal vehicle) with the run's calibration errors
+(``disturbance.wheelbase_error``, ``steer_gain_error``, ...) applied on top, so that the
+controller's model and the car differ exactly as configured.
+
 Per plant step ``Ts`` (scalar math, no numpy: the loop runs thousands of times):
 
-* steering actuator: first-order lag ``delta' = (u - delta) / T`` (``vehicle.
+* steering: the command waits ``dead_steps`` plant steps (transport delay), then drives
+  the actuator: first-order lag ``delta' = (u - delta) / T`` (``vehicle.
   steer_time_constant``), the rate clipped to ``vehicle.max_steer_rate`` and the angle
-  to ``vehicle.max_steer``; the road wheels see ``delta + steer_offset``;
+  to ``vehicle.max_steer``; the road wheels follow the actuator angle ``delta``
+  through the backlash (a play of ``backlash`` rad: they move only once it is taken
+  up) and see ``(steer_gain + steer_gain_speed |v|) * wheel + steer_offset``;
 * powertrain (paper, Remark 1): ``a(k+1) = (1 - Ts/tau) a(k) + Ts/tau a^d(k)`` with
   ``|a^d| <= vehicle.max_accel``, ``v(k+1) = v(k) + Ts a(k)``; the gear selects the
   sign of ``v``: the brakes hold the car at ``v = 0`` instead of rolling against the
@@ -16,10 +24,12 @@ Per plant step ``Ts`` (scalar math, no numpy: the loop runs thousands of times):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from reachpark._validate import check_positive
+from reachpark.errors import ConfigError
 from reachpark.simulation.disturbance import DisturbanceRealisation
+from reachpark.simulation.estimator import EKFConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["Plant", "PlantConfig"]
@@ -27,33 +37,56 @@ __all__ = ["Plant", "PlantConfig"]
 
 @dataclass(frozen=True)
 class PlantConfig:
-    """Simulation settings of the plant.
+    """The simulated vehicle platform: step, duration, the true car, its pose filter.
 
     Parameters
     ----------
     ts : float
-        Plant step [s] (default 0.01 s).
+        Plant step [s] (default 0.01 s), also the odometry rate.
     max_duration : float
         Limit of the simulated duration [s]; a run that has not parked by then ends
         with status ``"timeout"``.
+    vehicle : VehicleParams or None
+        The true car (its wheelbase, steering limit, rate limit and lag, powertrain
+        lag, ...) when it differs from the controller's nominal vehicle; None (default):
+        the scenario's vehicle. In a scenario file give the whole table
+        (``[plant.vehicle]``; unset fields take the :class:`VehicleParams` defaults, not
+        the scenario's); small calibration errors are easier as the relative
+        ``disturbance.wheelbase_error`` / ``steer_gain_error``.
+    ekf : EKFConfig
+        Tuning of the localisation filter used when ``controller.estimator = "ekf"``
+        (the filter belongs to the vehicle platform, like its sensors).
     """
 
     ts: float = 0.01
     max_duration: float = 120.0
+    vehicle: VehicleParams | None = None
+    ekf: EKFConfig = field(default_factory=EKFConfig)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "ts", check_positive("PlantConfig", "ts", self.ts))
         object.__setattr__(
             self, "max_duration", check_positive("PlantConfig", "max_duration", self.max_duration)
         )
+        if self.vehicle is not None and not isinstance(self.vehicle, VehicleParams):
+            raise ConfigError(
+                f"PlantConfig.vehicle = {self.vehicle!r}: expected a VehicleParams or None"
+            )
+        if not isinstance(self.ekf, EKFConfig):
+            raise ConfigError(f"PlantConfig.ekf = {self.ekf!r}: expected an EKFConfig")
 
 
 class Plant:
     """Disturbed discrete vehicle model (state as plain float attributes).
 
+    Attributes ``x, y, psi, v, steer`` (actuator angle), ``wheel`` (road-wheel angle
+    behind the backlash, before gain and offset; used only with a backlash) and
+    ``odo`` (signed wheel distance since the start) are the true state.
+
     Parameters
     ----------
     vehicle : VehicleParams
+        The true car (before the realisation's relative errors).
     config : PlantConfig
     disturbance : DisturbanceRealisation
     pose : tuple of float
@@ -64,8 +97,12 @@ class Plant:
 
     __slots__ = (
         "_a",
+        "_delay",
         "_dlat",
         "_dpsi",
+        "_gain",
+        "_gain_v",
+        "_half_play",
         "_hold",
         "_k",
         "_lat",
@@ -79,6 +116,7 @@ class Plant:
         "max_accel",
         "max_rate",
         "max_steer",
+        "odo",
         "offset",
         "psi",
         "steer",
@@ -87,6 +125,7 @@ class Plant:
         "ts",
         "tsteer",
         "v",
+        "wheel",
         "x",
         "y",
     )
@@ -100,7 +139,7 @@ class Plant:
         steer: float = 0.0,
     ) -> None:
         self.ts = config.ts
-        self._wheelbase = vehicle.wheelbase
+        self._wheelbase = vehicle.wheelbase * disturbance.wheelbase_scale
         self.max_steer = vehicle.max_steer
         self.max_rate = vehicle.max_steer_rate
         self.max_accel = vehicle.max_accel
@@ -109,6 +148,13 @@ class Plant:
         self.x, self.y, self.psi = (float(p) for p in pose)
         self.steer = min(max(float(steer), -self.max_steer), self.max_steer)
         self.steer_rate = 0.0
+        self.wheel = self.steer
+        self.odo = 0.0
+        self._gain = disturbance.steer_gain
+        self._gain_v = disturbance.steer_gain_speed
+        self._half_play = 0.5 * disturbance.backlash
+        n_dead = disturbance.dead_steps
+        self._delay = [self.steer] * n_dead if n_dead > 0 else None
         self.v = 0.0
         self.a = 0.0
         self.gear = 1
@@ -130,7 +176,8 @@ class Plant:
         ts = self.ts
         # --- kinematics (eq. 2) with the state at step k
         v_true = self._scale * self.v
-        d_eff = self.steer + self.offset
+        g = self._gain + self._gain_v * abs(self.v)
+        d_eff = g * (self.wheel if self._half_play > 0.0 else self.steer) + self.offset
         c, s = math.cos(self.psi), math.sin(self.psi)
         j = self._k // self._hold
         if self._speed_scaled:
@@ -145,7 +192,12 @@ class Plant:
         self.x += ts * (v_true * c - w_lat * s)
         self.y += ts * (v_true * s + w_lat * c)
         self.psi += ts * (v_true / self._wheelbase * math.tan(d_eff) + w_psi)
-        # --- steering actuator: lag, rate limit, angle limit
+        self.odo += ts * self.v
+        # --- steering: dead time, actuator lag, rate limit, angle limit, backlash
+        buf = self._delay
+        if buf is not None:
+            i = self._k % len(buf)
+            buf[i], steer_cmd = steer_cmd, buf[i]
         if self.tsteer > 0:
             rate = (steer_cmd - self.steer) / self.tsteer
         else:
@@ -154,6 +206,12 @@ class Plant:
         new = min(max(self.steer + ts * rate, -self.max_steer), self.max_steer)
         self.steer_rate = (new - self.steer) / ts
         self.steer = new
+        h = self._half_play
+        if h > 0.0:
+            if new - self.wheel > h:
+                self.wheel = new - h
+            elif new - self.wheel < -h:
+                self.wheel = new + h
         # --- powertrain (Remark 1) and gear / brakes
         ad = min(max(accel_cmd, -self.max_accel), self.max_accel)
         v_new = self.v + ts * self.a

@@ -1,30 +1,77 @@
-"""Closed-loop tracking of a planned path: feedforward + MPC + longitudinal control
-against the disturbed plant.
+"""Closed-loop tracking of a planned path: feedforward, a lateral controller, speed
+control, sensors and a pose estimator against the simulated car.
 
-The feedforward (:func:`reachpark.control.compute_feedforward`) cuts the plan into
-driving *parts*: its single-direction segments, and, when the car may steer at
-standstill, these again where the plan's steering jumps by more than
-``FeedforwardConfig.standstill_jump``. The loop then runs, per plant step ``Ts``
-(scalar math; the MPC runs every ``MPCConfig.dt / Ts`` plant steps and its command is
-held in between, which is exactly the zero-order hold its model assumes; a faster MPC
-measured no better, see the benchmark):
+:class:`TrackingLoop` is the stepper (in the style of SciPy's ``OdeSolver``: set up
+once, then :meth:`~TrackingLoop.step` until ``running`` is False, then
+:meth:`~TrackingLoop.result`); :func:`track` is the convenience that runs it. The
+feedforward (:func:`reachpark.control.compute_feedforward`) cuts the plan into driving
+*parts*: its single-direction segments, and, when the car may steer at standstill,
+these again where the plan's steering jumps by more than
+``FeedforwardConfig.standstill_jump``. Per plant step ``Ts`` the loop reads the sensors
+(:class:`~reachpark.simulation.sensors.Sensors`: odometry every step, pose fixes at
+their own rate and latency), updates the pose estimator
+(:mod:`reachpark.simulation.estimator`, ``controller.estimator``), runs the phase it is
+in, logs, and steps the plant (:class:`~reachpark.simulation.plant.Plant`):
 
 * ALIGN (``ControllerConfig.standstill_steering``): before the first part and at every
-  cusp or steering jump, the standing car steers, within the rate limit, to the next
-  part's initial feedforward steering (less the estimated steering offset); then the
-  gear is selected and the part starts;
-* DRIVE a part: the measured pose is projected on the part's polyline (a running
+  cusp or steering jump, the standing car steers, within the vehicle's rate limit, to
+  the next part's initial feedforward steering (less the estimated steering offset);
+  then the gear is selected and the part starts (:meth:`~TrackingLoop.next_part`);
+* DRIVE a part: the estimated pose is projected on the part's polyline (a running
   index, never onto another part); the speed demand is the part's profile, on the
   final reverse maneuver the paper's ``v^d = -nu x``, near a part's end at most
-  ``k_stop * distance``; the MPC computes the steering command;
+  ``k_stop * distance``; every ``dt`` of the lateral controller (its command held in
+  between, the zero-order hold an MPC model assumes) the controller gets a
+  :class:`~reachpark.control.lateral.LateralRequest` (errors, measured speed and
+  steering, the preview over its horizon) and returns the steering command;
 * STOP: the car brakes when the distance to go equals its braking distance through the
   powertrain lag (plus ``stop_tolerance``); on the final maneuver when ``x <= x_stop``.
 
-A run ends with status ``"parked"`` (final maneuver completed), ``"timeout"`` (the
-simulated duration reached ``PlantConfig.max_duration``), ``"diverged"`` (lateral
-error above ``ControllerConfig.max_deviation``) or ``"no_feedforward"``; with a
-collision check, a completed run whose trajectory is not free has status
-``"collision"``. Failures are data: :func:`track` raises only on invalid arguments.
+A run ends with a :class:`TrackingStatus`: ``"parked"`` (final maneuver completed),
+``"timeout"`` (the simulated duration reached ``PlantConfig.max_duration``),
+``"diverged"`` (lateral error above ``ControllerConfig.max_deviation``) or
+``"no_feedforward"``; with a collision check, a completed run whose trajectory is not
+free has status ``"collision"``. Failures are data: :func:`track` raises only on
+invalid arguments.
+
+Plugging in a controller
+------------------------
+The lateral controller is any object with the
+:class:`~reachpark.control.lateral.LateralController` interface (``dt``, ``horizon``,
+``reset()``, ``command(request) -> LateralCommand``). Register a factory under a name
+(then ``controller.type = "name"`` selects it in a scenario file) or hand an instance
+to :func:`track` / :class:`TrackingLoop` as ``lateral=``. A proportional law on the
+errors, on top of the feedforward steering:
+
+>>> import numpy as np
+>>> from reachpark.control import ControllerConfig, FeedforwardConfig
+>>> from reachpark.control.lateral import LateralCommand
+>>> from reachpark.path import Path
+>>> from reachpark.simulation import DisturbanceConfig
+>>> from reachpark.vehicle import VehicleParams
+>>> class PLaw:
+...     dt, horizon = 0.05, 0
+...     def reset(self):
+...         pass
+...     def command(self, req):
+...         fb = -req.direction * (1.0 * req.e_lat + 2.0 * req.e_psi)
+...         return LateralCommand(steer=float(req.preview.delta_ff[0]) + fb, source="p")
+>>> s = np.linspace(0.0, 2.0, 41)
+>>> path = Path(s, 6.0 - s, 0 * s, 0 * s, 0 * s, -np.ones(41, dtype=int))
+>>> cfg = ControllerConfig(feedforward=FeedforwardConfig(method="curvature"))
+>>> r = track(path, vehicle=VehicleParams(), controller=cfg, lateral=PLaw(),
+...           disturbance=DisturbanceConfig.profile("none"))
+>>> str(r.status), r.stats["mpc_sources"]["p"] > 0
+('parked', True)
+
+The same loop stepped by hand (e.g. to inspect or perturb the state between steps):
+
+>>> loop = TrackingLoop(path, vehicle=VehicleParams(), controller=cfg, lateral=PLaw(),
+...                     disturbance=DisturbanceConfig.profile("none"))
+>>> while loop.running:
+...     loop.step()
+>>> loop.result().success
+True
 """
 
 from __future__ import annotations
@@ -34,6 +81,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum, StrEnum
 from typing import Any
 
 import numpy as np
@@ -41,16 +89,20 @@ from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig
 from reachpark.control.feedforward import Feedforward, SegmentReference, compute_feedforward
+from reachpark.control.lateral import LateralCommand, LateralController, LateralRequest, Preview
 from reachpark.control.longitudinal import SpeedController
-from reachpark.control.mpc import LateralMPC, OffsetEstimator
+from reachpark.control.mpc import OffsetEstimator
+from reachpark.control.registry import make_controller
 from reachpark.errors import ConfigError
 from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
+from reachpark.simulation.estimator import PoseEstimator, make_estimator
 from reachpark.simulation.plant import Plant, PlantConfig
+from reachpark.simulation.sensors import Sensors
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["LOG_COLUMNS", "TrackingResult", "track"]
+__all__ = ["LOG_COLUMNS", "Phase", "TrackingLoop", "TrackingResult", "TrackingStatus", "track"]
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +122,38 @@ LOG_COLUMNS: tuple[str, ...] = (
     "e_psi",
 )
 
-_DRIVE, _STOP, _ALIGN, _DONE = 0, 1, 2, 3
+_EXTRA_COLUMNS: tuple[str, ...] = (
+    "stage",
+    "segment",
+    "phase",
+    "v_des",
+    "accel_cmd",
+    "x_est",
+    "y_est",
+    "psi_est",
+)
+
+
+class TrackingStatus(StrEnum):
+    """Outcome of a closed-loop run (a ``str``: JSON stays readable)."""
+
+    PARKED = "parked"
+    TIMEOUT = "timeout"
+    DIVERGED = "diverged"
+    COLLISION = "collision"
+    NO_FEEDFORWARD = "no_feedforward"
+
+
+class Phase(IntEnum):
+    """Phase of the loop (logged as ``phase``)."""
+
+    DRIVE = 0
+    STOP = 1
+    ALIGN = 2
+    DONE = 3
+
+
+_DRIVE, _STOP, _ALIGN, _DONE = (int(p) for p in Phase)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,27 +164,29 @@ class TrackingResult:
     ----------
     success : bool
         True if the car completed the final maneuver (status ``"parked"``).
-    status : str
-        ``"parked"``, ``"timeout"``, ``"diverged"``, ``"collision"`` or
-        ``"no_feedforward"``.
+    status : TrackingStatus
     message : str
     log : dict of ndarray
-        Per plant step: the :data:`LOG_COLUMNS` plus ``stage`` (0 global / Hybrid-A*
-        stage, 1 local / clothoid stage), ``segment`` (index into
-        ``path.segment_slices()``), ``phase`` (0 drive, 1 stop, 2 standstill steering),
-        ``v_des``, ``accel_cmd``.
+        Per plant step: the :data:`LOG_COLUMNS` (true car state, commands, plan
+        errors) plus ``stage`` (0 global / Hybrid-A* stage, 1 local / clothoid stage),
+        ``segment`` (index into ``path.segment_slices()``), ``phase`` (:class:`Phase`),
+        ``v_des``, ``accel_cmd`` and ``x_est, y_est, psi_est`` (the pose the controller
+        acted on: the estimate, or the held raw fix without estimator).
     metrics : dict
-        See :func:`reachpark.simulation.metrics.summarize`.
+        See :func:`reachpark.simulation.metrics.summarize`, plus
+        ``steer_rate_rms_rad_s`` (RMS of the actuator's steering rate while driving)
+        and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the acted-on pose
+        against the true one).
     stats : dict
-        Feedforward solve time and status, MPC solve times (``mpc_solve_ms``: every
-        step's wall time; median, p99; thread CPU time), failures and the source of
-        each applied command, true and estimated steering offset and speed scale,
-        wall time.
+        Feedforward solve time and status, lateral-controller solve times
+        (``mpc_solve_ms``: every command's wall time; median, p99; thread CPU time),
+        failures and the source of each applied command, true and estimated steering
+        offset and speed scale, estimator and sensor counts, wall time.
     feedforward : Feedforward or None
     """
 
     success: bool
-    status: str
+    status: TrackingStatus
     message: str
     log: dict[str, NDArray[np.float64]]
     metrics: dict[str, Any]
@@ -215,6 +300,447 @@ def _demand_accel(
     return a
 
 
+class TrackingLoop:
+    """The closed loop as a stepper: one :meth:`step` per plant step.
+
+    Parameters
+    ----------
+    path, vehicle, controller, plant, disturbance, seed, local_start, initial_pose,
+    initial_steer
+        As for :func:`track`.
+    lateral : LateralController, optional
+        The steering controller; default: ``make_controller(controller.type, vehicle,
+        controller)``.
+    estimator : PoseEstimator, optional
+        Default: the one ``controller.estimator`` names, tuned by ``plant.ekf``.
+    car : Plant, optional
+        The simulated car (anything with ``x, y, psi, v, steer, odo`` and
+        ``step(steer_cmd, accel_cmd, gear)``); default: a :class:`Plant` of the true car
+        ``plant.vehicle`` (None: ``vehicle``) with the seeded disturbances.
+
+    Attributes
+    ----------
+    running : bool
+        False once the run has ended (then :meth:`result`).
+    status : TrackingStatus or None
+        None while running.
+    k : int
+        Index of the next plant step.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        *,
+        vehicle: VehicleParams,
+        controller: ControllerConfig | None = None,
+        plant: PlantConfig | None = None,
+        disturbance: DisturbanceConfig | None = None,
+        seed: int = 0,
+        local_start: int | None = None,
+        initial_pose: tuple[float, float, float] | None = None,
+        initial_steer: float = 0.0,
+        lateral: LateralController | None = None,
+        estimator: PoseEstimator | None = None,
+        car: Plant | None = None,
+    ) -> None:
+        self._wall0 = time.perf_counter()
+        self.cfg = cfg = controller or ControllerConfig()
+        self.pcfg = pcfg = plant or PlantConfig()
+        self.dcfg = disturbance if disturbance is not None else DisturbanceConfig.profile("paper")
+        if not isinstance(path, Path) or len(path) < 2:
+            raise ConfigError(f"path = {path!r}: expected a reachpark.path.Path with >= 2 samples")
+        if local_start is not None and not 0 <= int(local_start) < len(path):
+            raise ConfigError(
+                f"local_start = {local_start!r}: expected an index in [0, {len(path)})"
+            )
+        self.path, self.vehicle, self.seed = path, vehicle, seed
+        self.ts = ts = pcfg.ts
+        self.lateral = lateral if lateral is not None else make_controller(cfg.type, vehicle, cfg)
+        ratio = self.lateral.dt / ts
+        self._every = round(ratio)
+        if self._every < 1 or abs(ratio - self._every) > 1e-9 * max(1.0, ratio):
+            who = "MPCConfig.dt" if lateral is None and cfg.type == "mpc" else "controller dt"
+            raise ConfigError(
+                f"{who} = {self.lateral.dt!r}: expected an integer multiple of "
+                f"PlantConfig.ts = {ts!r}"
+            )
+        lon = cfg.longitudinal
+        if not lon.nu * ts < 2.0:
+            raise ConfigError(
+                f"LongitudinalConfig.nu = {lon.nu!r}: expected nu < 2 / Ts = {2 / ts}"
+            )
+        self.running = True
+        self.status: TrackingStatus | None = None
+        self.message = ""
+        self.k = 0
+        self.ff = ff = compute_feedforward(
+            path, vehicle, cfg, local_start=local_start, initial_steer=initial_steer
+        )
+        if not ff.success:
+            self._finish(TrackingStatus.NO_FEEDFORWARD, ff.message)
+            return
+        self._setup(initial_pose, initial_steer, estimator, car)
+
+    def _setup(
+        self,
+        initial_pose: tuple[float, float, float] | None,
+        initial_steer: float,
+        estimator: PoseEstimator | None,
+        car: Plant | None,
+    ) -> None:
+        cfg, pcfg, vehicle, ts = self.cfg, self.pcfg, self.vehicle, self.ts
+        lon = cfg.longitudinal
+        self.segs = [_SegTrack(r, lon.start_speed) for r in self.ff.segments]
+        self._n_max = math.ceil(pcfg.max_duration / ts)
+        self.dist = dist = realise(self.dcfg, self.seed, self._n_max + 1, ts)
+        pose0 = initial_pose if initial_pose is not None else tuple(self.path.start)
+        true_car = pcfg.vehicle if pcfg.vehicle is not None else vehicle
+        self.car = car if car is not None else Plant(true_car, pcfg, dist, pose0, initial_steer)
+        self.sensors = Sensors(dist, ts)
+        self.estimator = (
+            estimator
+            if estimator is not None
+            else make_estimator(cfg.estimator, vehicle, pcfg.ekf, ts)
+        )
+        self.offsets = OffsetEstimator(cfg.mpc, vehicle, ts)
+        self.speed = SpeedController(lon, vehicle, ts)
+        # the loop's own steering at standstill uses the vehicle's limits
+        T = vehicle.steer_time_constant
+        self._dmax = cfg.mpc.steer_margin * vehicle.max_steer
+        rate = cfg.mpc.rate_margin * vehicle.max_steer_rate
+        self._du_max = T * rate if T > 1e-9 else rate * ts
+        self._a_pred = cfg.feedforward.accel_margin * vehicle.max_accel
+        self._kk = np.arange(self.lateral.horizon)
+        self._log: dict[str, list[float]] = {k: [] for k in (*LOG_COLUMNS[:8], *_EXTRA_COLUMNS)}
+        # with standstill steering the car first steers (standing) to the first part's
+        # initial feedforward steering: j = -1 is that alignment phase
+        self.j = -1 if cfg.standstill_steering else 0
+        self.seg = self.segs[0]
+        self._final_j = len(self.segs) - 1
+        self.phase = _ALIGN if cfg.standstill_steering else _DRIVE
+        self.steer_cmd = self.car.steer
+        self.gear = self.seg.d
+        self.stage = 0
+        self.v_des = self.a_cmd = 0.0
+        self._align_t0 = 0.0
+        self.sources: dict[str, int] = {"mpc": 0, "shifted": 0, "feedforward": 0}
+        self.solve_ms: list[float] = []
+        self.cpu_ms: list[float] = []
+        self.failures = 0
+
+    # ------------------------------------------------------------------ stepping
+    def step(self) -> None:
+        """Advance the loop by one plant step (sense, estimate, control, log, move)."""
+        if not self.running:
+            raise RuntimeError("TrackingLoop.step: the run has ended")
+        k, car = self.k, self.car
+        t = k * self.ts
+        odo = self.sensors.odometry(car)
+        fix = self.sensors.pose_fix(k, car)
+        est = self.offsets
+        mx, my, mp = self.estimator.update(k, odo, fix, est.offset, est.scale)
+        v_meas, d_meas = odo[0], odo[1]
+        self.v_des = self.a_cmd = 0.0
+        if self.phase == _DRIVE and self._drive(k, t, mx, my, mp, v_meas, d_meas):
+            self._log_step(t, mx, my, mp)
+            return
+        if self.phase == _STOP:
+            self._stop(t, mp, v_meas)
+        if self.phase == _ALIGN:
+            self._align(t, mp, d_meas)
+        self._log_step(t, mx, my, mp)
+        if self.phase == _DONE:
+            self.running = False
+            return
+        est.update(mp, v_meas, d_meas)
+        car.step(self.steer_cmd, self.a_cmd, self.gear)
+        self.k = k + 1
+        if self.k > self._n_max:
+            self._finish(
+                TrackingStatus.TIMEOUT,
+                f"simulated duration reached {self.pcfg.max_duration} s",
+            )
+
+    def run(self) -> TrackingLoop:
+        """Step until the run ends; returns ``self``."""
+        while self.running:
+            self.step()
+        return self
+
+    def _finish(self, status: TrackingStatus, message: str) -> None:
+        self.status, self.message, self.running = status, message, False
+
+    # ------------------------------------------------------------------ phases
+    def _drive(
+        self, k: int, t: float, mx: float, my: float, mp: float, v_meas: float, d_meas: float
+    ) -> bool:
+        """DRIVE: speed and steering commands along the part; True if it diverged."""
+        cfg, vehicle, seg = self.cfg, self.vehicle, self.seg
+        lon = cfg.longitudinal
+        final = self.j == self._final_j
+        s_p, e_lat, psi_p = seg.project(mx, my)
+        if abs(e_lat) > cfg.max_deviation:
+            msg = f"lateral error {e_lat:.3f} m above max_deviation at t = {t:.2f} s"
+            self._finish(TrackingStatus.DIVERGED, msg)
+            return True
+        vmag, local = _speed_demand(seg, s_p, mx, final, cfg, vehicle)
+        self.stage = 1 if local else 0
+        self.v_des = seg.d * vmag
+        tau = vehicle.powertrain_tau
+        # reference acceleration (feedforward of the speed loop)
+        if local and vmag >= lon.nu * max(mx, 0.0) - 1e-12:
+            a_ff = -lon.nu * v_meas * math.cos(mp)
+            a_ref = a_ff
+        else:
+            # the demand's acceleration d(v^2 / 2)/ds here and a powertrain lag ahead
+            # (the acceleration responds tau late, so the demand of tau later is fed
+            # forward); braking is scaled by the car's speed over the demand's, so a
+            # car below the profile is not braked by it
+            va = abs(v_meas)
+            a_ref = seg.d * _demand_accel(seg, s_p, va, vmag, mx, final, cfg, vehicle)
+            s1 = s_p + va * tau
+            v1, _ = _speed_demand(seg, s1, mx, final, cfg, vehicle)
+            a_ff = seg.d * _demand_accel(seg, s1, va, v1, mx, final, cfg, vehicle)
+        self.a_cmd = self.speed.command(self.v_des, v_meas, a_ff, a_ref)
+        # brake when the distance to go is what braking through the powertrain lag
+        # needs (about v tau / 2 + v^2 / (2 a_max) from a steady speed)
+        va = abs(v_meas)
+        if final and local:
+            d_brake = lon.stop_tolerance
+        else:
+            d_brake = max(
+                0.5 * va * tau + va * va / (2.0 * vehicle.max_accel), 0.2 * lon.stop_tolerance
+            )
+        if (final and local and mx <= lon.x_stop) or (s_p >= seg.length - d_brake):
+            self.phase = _STOP
+        elif k % self._every == 0:
+            req = LateralRequest(
+                t=t,
+                pose=(mx, my, mp),
+                v=v_meas,
+                steer=d_meas,
+                direction=seg.d,
+                s=s_p,
+                e_lat=e_lat,
+                e_psi=math.remainder(mp - psi_p, 2 * math.pi),
+                reference=seg.ref,
+                preview=self._preview(s_p, v_meas, mx, final, local),
+                offset=self.offsets.offset,
+                scale=self.offsets.scale,
+            )
+            c0 = time.thread_time()
+            cmd = self.lateral.command(req)
+            self.cpu_ms.append((time.thread_time() - c0) * 1e3)
+            self._record(cmd)
+            self.steer_cmd = cmd.steer
+        return False
+
+    def _preview(self, s_p: float, v_meas: float, mx: float, final: bool, local: bool) -> Preview:
+        """The reference over the controller's horizon: the predicted progress (speed
+        profile, local law and stop caps, the feasible acceleration) and the plan and
+        feedforward interpolated at it."""
+        seg, lon = self.seg, self.cfg.longitudinal
+        n_h, dt_m, kk = self.lateral.horizon, self.lateral.dt, self._kk
+        v0 = abs(v_meas)
+        vk = np.full(n_h, max(v0, lon.start_speed))
+        for _ in range(2):
+            sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
+            cap = np.minimum(
+                np.interp(sk[:-1], seg.s, seg.v_cap), np.interp(sk[:-1], seg.s, seg.v_prof)
+            )
+            if seg.local_from is not None:
+                xk = np.interp(sk[:-1], seg.s, seg.x_path) + (
+                    mx - float(np.interp(s_p, seg.s, seg.x_path))
+                )
+                cap = np.where(
+                    sk[:-1] >= seg.local_from,
+                    np.minimum(cap, lon.nu * np.maximum(xk, 0.0)),
+                    cap,
+                )
+            if not (final and local):
+                cap = np.minimum(cap, lon.k_stop * np.maximum(seg.length - sk[:-1], 0.0))
+            vk = np.minimum(cap, v0 + self._a_pred * (kk + 0.5) * dt_m)
+        sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
+        r = seg.ref
+        return Preview(
+            s=sk,
+            v=seg.d * vk,
+            kappa=np.interp(sk, r.s, r.kappa),
+            delta_ff=np.interp(sk, r.s, r.delta),
+            e_lat_ff=np.interp(sk, r.s, r.e_lat),
+            e_psi_ff=np.interp(sk, r.s, r.e_psi),
+        )
+
+    def _record(self, cmd: LateralCommand) -> None:
+        self.sources[cmd.source] = self.sources.get(cmd.source, 0) + 1
+        self.solve_ms.append(cmd.solve_ms)
+        if not cmd.solved:
+            self.failures += 1
+
+    def _stop(self, t: float, mp: float, v_meas: float) -> None:
+        """STOP: brake firmly; at standstill end the run, align, or start the next part."""
+        self.v_des = 0.0
+        # the brakes hold the car at standstill
+        amax = self.vehicle.max_accel
+        self.a_cmd = -math.copysign(amax, v_meas) if v_meas != 0.0 else 0.0
+        if v_meas == 0.0:
+            if self.j == self._final_j:
+                self.phase = _DONE
+                self._finish(TrackingStatus.PARKED, f"final maneuver completed at t = {t:.2f} s")
+            elif self.cfg.standstill_steering:
+                self.phase = _ALIGN
+                self._align_t0 = t
+            else:
+                self.next_part(mp)
+
+    def _align(self, t: float, mp: float, d_meas: float) -> None:
+        """ALIGN: steer at standstill to the next part's initial feedforward steering."""
+        nxt = self.segs[self.j + 1]
+        target = float(nxt.ref.delta[0]) - self.offsets.offset
+        target = min(max(target, -self._dmax), self._dmax)
+        du = self._du_max
+        self.steer_cmd = d_meas + min(max(target - d_meas, -du), du)
+        cfg = self.cfg
+        if abs(d_meas - target) <= cfg.align_tolerance or t - self._align_t0 > cfg.align_timeout:
+            self.next_part(mp)
+
+    def next_part(self, psi: float) -> None:
+        """Start the next driving part (gear, resets of the controllers)."""
+        self.j += 1
+        self.seg = self.segs[self.j]
+        self.gear = self.seg.d
+        self.phase = _DRIVE
+        self.lateral.reset()
+        self.speed.reset()
+        self.offsets.restart_window(psi)
+
+    def _log_step(self, t: float, mx: float, my: float, mp: float) -> None:
+        L, car = self._log, self.car
+        L["t"].append(t)
+        L["x"].append(car.x)
+        L["y"].append(car.y)
+        L["psi"].append(car.psi)
+        L["v"].append(car.v)
+        L["steer"].append(car.steer)
+        L["steer_cmd"].append(self.steer_cmd)
+        L["direction"].append(self.gear)
+        L["stage"].append(self.stage)
+        L["segment"].append(self.seg.ref.index)
+        L["phase"].append(self.phase)
+        L["v_des"].append(self.v_des)
+        L["accel_cmd"].append(self.a_cmd)
+        L["x_est"].append(mx)
+        L["y_est"].append(my)
+        L["psi_est"].append(mp)
+
+    # ------------------------------------------------------------------ result
+    def result(
+        self, collision_check: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None
+    ) -> TrackingResult:
+        """The :class:`TrackingResult` of the ended run (errors, metrics, statistics).
+
+        Parameters
+        ----------
+        collision_check : callable, optional
+            ``poses (N, 3) -> bool array`` (True = free), applied to the trajectory.
+        """
+        if self.running:
+            raise RuntimeError("TrackingLoop.result: the run has not ended (call step())")
+        if self.status == TrackingStatus.NO_FEEDFORWARD:
+            stats = {"feedforward_status": self.ff.status}
+            return TrackingResult(False, self.status, self.message, {}, {}, stats, self.ff)
+        status, message = self.status, self.message
+        logs = {k: np.asarray(v, dtype=float) for k, v in self._log.items()}
+        err = _metrics.tracking_errors(
+            logs["x"], logs["y"], logs["psi"], self.path, logs["segment"].astype(int)
+        )
+        logs.update(err)
+        coll_free: bool | None = None
+        if collision_check is not None:
+            poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
+            free = np.asarray(collision_check(poses), dtype=bool)
+            coll_free = bool(np.all(free))
+            if status == TrackingStatus.PARKED and not coll_free:
+                status = TrackingStatus.COLLISION
+                message = f"trajectory not collision-free at {int(np.count_nonzero(~free))} samples"
+        wall = time.perf_counter() - self._wall0
+        mets = _metrics.summarize(
+            t=logs["t"],
+            x=logs["x"],
+            y=logs["y"],
+            psi=logs["psi"],
+            v=logs["v"],
+            steer=logs["steer"],
+            e_lat=logs["e_lat"],
+            e_psi=logs["e_psi"],
+            stage=logs["stage"],
+            collision_free=coll_free,
+            solve_ms=self.solve_ms,
+            mpc_failures=self.failures,
+            wall_s=wall,
+        )
+        mets.update(loop_metrics(logs, self.ts))
+        return TrackingResult(
+            success=status == TrackingStatus.PARKED,
+            status=TrackingStatus(status),
+            message=message,
+            log=logs,
+            metrics=mets,
+            stats=self._stats(wall),
+            feedforward=self.ff,
+        )
+
+    def _stats(self, wall: float) -> dict[str, Any]:
+        ff, dist = self.ff, self.dist
+        ms, cpu = np.asarray(self.solve_ms), np.asarray(self.cpu_ms)
+        stats: dict[str, Any] = {
+            "feedforward_status": ff.status,
+            "feedforward_message": ff.message,
+            "feedforward_fallback": ff.fallback_used,
+            "feedforward_solve_s": ff.solve_time_s,
+            "feedforward_ipopt": [s.ipopt_status for s in ff.segments],
+            "controller": self.cfg.type,
+            "mpc_steps": len(ms),
+            "mpc_solve_ms": ms,
+            "mpc_solve_ms_median": float(np.median(ms)) if ms.size else math.nan,
+            "mpc_solve_ms_p99": float(np.percentile(ms, 99)) if ms.size else math.nan,
+            "mpc_cpu_ms_median": float(np.median(cpu)) if cpu.size else math.nan,
+            "mpc_cpu_ms_p99": float(np.percentile(cpu, 99)) if cpu.size else math.nan,
+            "mpc_failures": self.failures,
+            "mpc_sources": dict(self.sources),
+            "steer_offset_true": dist.steer_offset,
+            "steer_offset_est": self.offsets.offset,
+            "speed_scale_true": dist.speed_scale,
+            "speed_scale_est": self.offsets.scale,
+            "estimator": self.cfg.estimator,
+            "disturbance": self.dcfg.name,
+            "disturbance_scale": self.dcfg.scale,
+            "seed": self.seed,
+            "wall_s": wall,
+        }
+        for name in ("fixes", "dropped"):
+            if hasattr(self.estimator, name):
+                stats[f"estimator_{name}"] = getattr(self.estimator, name)
+        return stats
+
+
+def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, float]:
+    """Metrics of the loop itself: ``steer_rate_rms_rad_s`` (RMS of the actuator's
+    steering rate over the driving phase; standstill steering, at the rate limit on
+    purpose, excluded) and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the
+    pose the controller acted on against the true pose)."""
+    rate = np.diff(log["steer"]) / ts
+    drive = log["phase"][:-1] == _DRIVE
+    ex, ey = log["x_est"] - log["x"], log["y_est"] - log["y"]
+    epsi = np.remainder(log["psi_est"] - log["psi"] + math.pi, 2 * math.pi) - math.pi
+    return {
+        "steer_rate_rms_rad_s": _metrics.rmse(rate[drive]),
+        "pose_error_rms_xy_m": float(np.sqrt(np.mean(ex * ex + ey * ey))),
+        "pose_error_rms_psi_rad": _metrics.rmse(epsi),
+    }
+
+
 def track(
     path: Path,
     *,
@@ -227,16 +753,20 @@ def track(
     collision_check: Callable[[NDArray[np.float64]], NDArray[np.bool_]] | None = None,
     initial_pose: tuple[float, float, float] | None = None,
     initial_steer: float = 0.0,
+    lateral: LateralController | None = None,
+    estimator: PoseEstimator | None = None,
 ) -> TrackingResult:
-    """Simulate the closed loop on ``path``.
+    """Simulate the closed loop on ``path`` (runs a :class:`TrackingLoop` to its end).
 
     Parameters
     ----------
     path : Path
         The plan (rear-axle poses, direction per sample, cusps repeated).
     vehicle : VehicleParams
+        The controller's nominal vehicle.
     controller : ControllerConfig, optional
     plant : PlantConfig, optional
+        Step, duration, the true car (``plant.vehicle``), the EKF's tuning.
     disturbance : DisturbanceConfig, optional
         Default: the ``"paper"`` profile.
     seed : int
@@ -250,289 +780,26 @@ def track(
         Start pose of the car (default: the path's first pose).
     initial_steer : float
         Initial wheel angle [rad].
+    lateral : LateralController, optional
+        A steering controller object (default: built from ``controller.type``).
+    estimator : PoseEstimator, optional
+        A pose estimator object (default: the one ``controller.estimator`` names).
 
     Returns
     -------
     TrackingResult
     """
-    wall0 = time.perf_counter()
-    cfg = controller or ControllerConfig()
-    pcfg = plant or PlantConfig()
-    dcfg = disturbance if disturbance is not None else DisturbanceConfig.profile("paper")
-    if not isinstance(path, Path) or len(path) < 2:
-        raise ConfigError(f"path = {path!r}: expected a reachpark.path.Path with >= 2 samples")
-    if local_start is not None and not 0 <= int(local_start) < len(path):
-        raise ConfigError(f"local_start = {local_start!r}: expected an index in [0, {len(path)})")
-    ts = pcfg.ts
-    ratio = cfg.mpc.dt / ts
-    m_every = round(ratio)
-    if m_every < 1 or abs(ratio - m_every) > 1e-9 * max(1.0, ratio):
-        raise ConfigError(
-            f"MPCConfig.dt = {cfg.mpc.dt!r}: expected an integer multiple of PlantConfig.ts "
-            f"= {ts!r}"
-        )
-    lon = cfg.longitudinal
-    if not lon.nu * ts < 2.0:
-        raise ConfigError(f"LongitudinalConfig.nu = {lon.nu!r}: expected nu < 2 / Ts = {2 / ts}")
-
-    # ------------------------------------------------------------- feedforward
-    ff = compute_feedforward(
-        path, vehicle, cfg, local_start=local_start, initial_steer=initial_steer
+    loop = TrackingLoop(
+        path,
+        vehicle=vehicle,
+        controller=controller,
+        plant=plant,
+        disturbance=disturbance,
+        seed=seed,
+        local_start=local_start,
+        initial_pose=initial_pose,
+        initial_steer=initial_steer,
+        lateral=lateral,
+        estimator=estimator,
     )
-    if not ff.success:
-        return TrackingResult(
-            False, "no_feedforward", ff.message, {}, {}, {"feedforward_status": ff.status}, ff
-        )
-    segs = [_SegTrack(r, lon.start_speed) for r in ff.segments]
-    n_steps_max = int(math.ceil(pcfg.max_duration / ts))
-    dist = realise(dcfg, seed, n_steps_max + 1, ts)
-    pose0 = initial_pose if initial_pose is not None else tuple(path.start)
-    car = Plant(vehicle, pcfg, dist, pose0, steer=initial_steer)
-    mpc = LateralMPC(vehicle, cfg.mpc)
-    est = OffsetEstimator(cfg.mpc, vehicle, ts)
-    spd = SpeedController(lon, vehicle, ts)
-    noise = dist.noise.tolist() if dist.noise is not None else None
-
-    n_h, dt_m = cfg.mpc.horizon, cfg.mpc.dt
-    a_pred = cfg.feedforward.accel_margin * vehicle.max_accel
-    kk = np.arange(n_h)
-    du_max = mpc.du_max
-    tau = vehicle.powertrain_tau
-
-    L: dict[str, list[float]] = {
-        k: []
-        for k in (
-            "t",
-            "x",
-            "y",
-            "psi",
-            "v",
-            "steer",
-            "steer_cmd",
-            "direction",
-            "stage",
-            "segment",
-            "phase",
-            "v_des",
-            "accel_cmd",
-        )
-    }
-
-    # with standstill steering the car first steers (standing) to the first segment's
-    # initial feedforward steering: j = -1 is that alignment phase
-    j = -1 if cfg.standstill_steering else 0
-    seg = segs[0]
-    final_j = len(segs) - 1
-    phase = _ALIGN if cfg.standstill_steering else _DRIVE
-    steer_cmd = car.steer
-    gear = seg.d
-    status, message = "timeout", f"simulated duration reached {pcfg.max_duration} s"
-    align_t0 = 0.0
-    stage = 0
-    sources = {"mpc": 0, "shifted": 0, "feedforward": 0}
-    for k in range(n_steps_max + 1):
-        t = k * ts
-        # ---- measurement
-        if noise is not None:
-            nz = noise[k]
-            mx, my, mp = car.x + nz[0], car.y + nz[1], car.psi + nz[2]
-        else:
-            mx, my, mp = car.x, car.y, car.psi
-        v_meas, d_meas = car.v, car.steer
-        final = j == final_j
-        v_des = 0.0
-        a_cmd = 0.0
-        if phase == _DRIVE:
-            s_p, e_lat, psi_p = seg.project(mx, my)
-            if abs(e_lat) > cfg.max_deviation:
-                status = "diverged"
-                message = f"lateral error {e_lat:.3f} m above max_deviation at t = {t:.2f} s"
-                _log_step(L, t, car, steer_cmd, gear, stage, seg, phase, v_des, a_cmd)
-                break
-            vmag, local = _speed_demand(seg, s_p, mx, final, cfg, vehicle)
-            stage = 1 if local else 0
-            v_des = seg.d * vmag
-            # reference acceleration (feedforward of the speed loop)
-            if local and vmag >= lon.nu * max(mx, 0.0) - 1e-12:
-                a_ff = -lon.nu * v_meas * math.cos(mp)
-                a_ref = a_ff
-            else:
-                # the demand's acceleration d(v^2 / 2)/ds here and a powertrain lag ahead
-                # (the acceleration responds tau late, so the demand of tau later is fed
-                # forward); braking is scaled by the car's speed over the demand's, so a
-                # car below the profile is not braked by it
-                va = abs(v_meas)
-                a_ref = seg.d * _demand_accel(seg, s_p, va, vmag, mx, final, cfg, vehicle)
-                s1 = s_p + va * tau
-                v1, _ = _speed_demand(seg, s1, mx, final, cfg, vehicle)
-                a_ff = seg.d * _demand_accel(seg, s1, va, v1, mx, final, cfg, vehicle)
-            a_cmd = spd.command(v_des, v_meas, a_ff, a_ref)
-            # brake when the distance to go is what braking through the powertrain lag
-            # needs (about v tau / 2 + v^2 / (2 a_max) from a steady speed)
-            va = abs(v_meas)
-            if final and local:
-                d_brake = lon.stop_tolerance
-            else:
-                d_brake = max(
-                    0.5 * va * tau + va * va / (2.0 * vehicle.max_accel), 0.2 * lon.stop_tolerance
-                )
-            done = (final and local and mx <= lon.x_stop) or (s_p >= seg.length - d_brake)
-            if done:
-                phase = _STOP
-            elif k % m_every == 0:
-                e_psi = math.remainder(mp - psi_p, 2 * math.pi)
-                # prediction of the progress along the horizon
-                v0 = abs(v_meas)
-                vk = np.full(n_h, max(v0, lon.start_speed))
-                for _ in range(2):
-                    sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
-                    cap = np.minimum(
-                        np.interp(sk[:-1], seg.s, seg.v_cap), np.interp(sk[:-1], seg.s, seg.v_prof)
-                    )
-                    if seg.local_from is not None:
-                        xk = np.interp(sk[:-1], seg.s, seg.x_path) + (
-                            mx - float(np.interp(s_p, seg.s, seg.x_path))
-                        )
-                        cap = np.where(
-                            sk[:-1] >= seg.local_from,
-                            np.minimum(cap, lon.nu * np.maximum(xk, 0.0)),
-                            cap,
-                        )
-                    if not (final and local):
-                        cap = np.minimum(cap, lon.k_stop * np.maximum(seg.length - sk[:-1], 0.0))
-                    vk = np.minimum(cap, v0 + a_pred * (kk + 0.5) * dt_m)
-                sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
-                r = seg.ref
-                res = mpc.step(
-                    (e_lat, e_psi, d_meas),
-                    seg.d * vk,
-                    np.interp(sk, r.s, r.kappa),
-                    np.interp(sk, r.s, r.delta),
-                    np.interp(sk, r.s, r.e_lat),
-                    np.interp(sk, r.s, r.e_psi),
-                    offset=est.offset,
-                    scale=est.scale,
-                )
-                sources[res.source] += 1
-                steer_cmd = res.u
-        if phase == _STOP:
-            v_des = 0.0
-            # brake firmly; the brakes hold the car at standstill
-            a_cmd = -math.copysign(vehicle.max_accel, v_meas) if v_meas != 0.0 else 0.0
-            if v_meas == 0.0:
-                if final:
-                    status, message = "parked", f"final maneuver completed at t = {t:.2f} s"
-                    phase = _DONE
-                elif cfg.standstill_steering:
-                    phase = _ALIGN
-                    align_t0 = t
-                else:
-                    j, seg = _next(j, segs)
-                    gear = seg.d
-                    phase = _DRIVE
-                    mpc.reset()
-                    spd.reset()
-                    est.restart_window(mp)
-        if phase == _ALIGN:
-            nxt = segs[j + 1]
-            target = float(nxt.ref.delta[0]) - est.offset
-            target = min(max(target, -mpc.dmax), mpc.dmax)
-            steer_cmd = d_meas + min(max(target - d_meas, -du_max), du_max)
-            if abs(d_meas - target) <= cfg.align_tolerance or t - align_t0 > cfg.align_timeout:
-                j, seg = _next(j, segs)
-                gear = seg.d
-                phase = _DRIVE
-                mpc.reset()
-                spd.reset()
-                est.restart_window(mp)
-        _log_step(L, t, car, steer_cmd, gear, stage, seg, phase, v_des, a_cmd)
-        if phase == _DONE:
-            break
-        est.update(mp, v_meas, d_meas)
-        car.step(steer_cmd, a_cmd, gear)
-
-    # ------------------------------------------------------------- evaluation
-    logs = {k: np.asarray(v, dtype=float) for k, v in L.items()}
-    err = _metrics.tracking_errors(
-        logs["x"], logs["y"], logs["psi"], path, logs["segment"].astype(int)
-    )
-    logs.update(err)
-    coll_free: bool | None = None
-    if collision_check is not None:
-        poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
-        free = np.asarray(collision_check(poses), dtype=bool)
-        coll_free = bool(np.all(free))
-        if status == "parked" and not coll_free:
-            status = "collision"
-            message = f"trajectory not collision-free at {int(np.count_nonzero(~free))} samples"
-    wall = time.perf_counter() - wall0
-    mets = _metrics.summarize(
-        t=logs["t"],
-        x=logs["x"],
-        y=logs["y"],
-        psi=logs["psi"],
-        v=logs["v"],
-        steer=logs["steer"],
-        e_lat=logs["e_lat"],
-        e_psi=logs["e_psi"],
-        stage=logs["stage"],
-        collision_free=coll_free,
-        solve_ms=mpc.solve_ms,
-        mpc_failures=mpc.failures,
-        wall_s=wall,
-    )
-    ms = np.asarray(mpc.solve_ms)
-    stats = {
-        "feedforward_status": ff.status,
-        "feedforward_message": ff.message,
-        "feedforward_fallback": ff.fallback_used,
-        "feedforward_solve_s": ff.solve_time_s,
-        "feedforward_ipopt": [s.ipopt_status for s in ff.segments],
-        "mpc_steps": len(ms),
-        "mpc_solve_ms": ms,
-        "mpc_solve_ms_median": float(np.median(ms)) if ms.size else math.nan,
-        "mpc_solve_ms_p99": float(np.percentile(ms, 99)) if ms.size else math.nan,
-        "mpc_cpu_ms_median": float(np.median(mpc.solve_cpu_ms)) if ms.size else math.nan,
-        "mpc_cpu_ms_p99": float(np.percentile(mpc.solve_cpu_ms, 99)) if ms.size else math.nan,
-        "mpc_failures": mpc.failures,
-        "mpc_sources": sources,
-        "steer_offset_true": dist.steer_offset,
-        "steer_offset_est": est.offset,
-        "speed_scale_true": dist.speed_scale,
-        "speed_scale_est": est.scale,
-        "disturbance": dcfg.name,
-        "seed": seed,
-        "wall_s": wall,
-    }
-    return TrackingResult(status == "parked", status, message, logs, mets, stats, ff)
-
-
-def _next(j: int, segs: list[_SegTrack]) -> tuple[int, _SegTrack]:
-    return j + 1, segs[j + 1]
-
-
-def _log_step(
-    L: dict[str, list[float]],
-    t: float,
-    car: Plant,
-    steer_cmd: float,
-    gear: int,
-    stage: int,
-    seg: _SegTrack,
-    phase: int,
-    v_des: float,
-    a_cmd: float,
-) -> None:
-    L["t"].append(t)
-    L["x"].append(car.x)
-    L["y"].append(car.y)
-    L["psi"].append(car.psi)
-    L["v"].append(car.v)
-    L["steer"].append(car.steer)
-    L["steer_cmd"].append(steer_cmd)
-    L["direction"].append(gear)
-    L["stage"].append(stage)
-    L["segment"].append(seg.ref.index)
-    L["phase"].append(phase)
-    L["v_des"].append(v_des)
-    L["accel_cmd"].append(a_cmd)
+    return loop.run().result(collision_check)
