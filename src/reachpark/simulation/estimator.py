@@ -1,26 +1,28 @@
 """Pose estimation between the sensors and the controller.
 
 Two estimators share one small interface (:class:`PoseEstimator`): per plant step
-``update(k, odometry, fix, offset, scale) -> (x, y, psi)``, where ``odometry`` is
-``(v, steer, ds)`` (wheel speed, steering angle, wheel distance since the previous
-step) and ``fix`` the pose fix that arrived at this step, ``(k_stamp, x, y, psi)``, or
-None.
+``update(k, odometry, fix) -> (x, y, psi)``, where ``odometry`` is ``(v, steer, ds)``
+(wheel speed, steering angle, wheel distance since the previous step) and ``fix`` the
+pose fix that arrived at this step, ``(k_stamp, x, y, psi)``, or None. An estimator
+that also estimates the steering offset and the speed scale error exposes them as
+``offset`` and ``scale``; the loop then uses them instead of its separate
+:class:`~reachpark.control.mpc.OffsetEstimator`.
 
 * :class:`HeldFix` (``controller.estimator = "none"``): the latest fix, held. With a
-  fix every plant step and no latency it is the raw measurement (the original loop).
-* :class:`PoseEKF` (``"ekf"``): an extended Kalman filter of ``(x, y, psi)``. The
-  prediction is the kinematic model driven by the odometry (wheel distance scaled by
-  ``1 + scale``, steering angle plus ``offset``, both estimated by
-  :class:`~reachpark.control.mpc.OffsetEstimator`); the correction is the pose fix
-  (``H = I``). A fix taken ``d`` steps ago is applied at its time stamp and the state
-  re-propagated to the present over a ring buffer of the stored states, covariances
-  and odometry (latency compensation), so the controller acts on the present pose.
-
-The steering offset and speed scale are NOT states of the filter: the existing
-recursive least-squares :class:`~reachpark.control.mpc.OffsetEstimator` keeps
-estimating them, from the filtered heading, and the filter uses its estimates (a 3x3
-filter stays cheap in scalar Python: the prediction is written out with plain floats;
-the correction, at the fix rate, uses small numpy arrays).
+  fix every plant step and no latency it is the raw measurement (the original loop);
+  the offset and scale come from the recursive least-squares ``OffsetEstimator``.
+* :class:`PoseEKF` (``"ekf"``): an extended Kalman filter of ``(x, y, psi, o, e)``, the
+  pose plus the steering offset and the speed scale error, i.e. the offset estimator
+  folded into the filter's state. The prediction is the kinematic model driven by the
+  odometry; the correction is the pose fix. A fix taken ``d`` steps ago is applied at
+  its time stamp and the state re-propagated to the present over a ring buffer of the
+  stored states, covariances and odometry (latency compensation), so the controller
+  acts on the present pose. Folding the offset and scale in matters: the pose fixes
+  observe the speed scale directly (distance driven against wheel distance), while the
+  least-squares fit sees it only through heading increments in curves, where a heading
+  disturbance makes it wander (measured: 4 cm position error from a wrong scale).
+  The filter is 5x5: the prediction writes into preallocated arrays, the correction
+  (at the fix rate) uses small numpy arrays.
 
 The filter's tuning, :class:`EKFConfig`, is ``plant.ekf``: the localisation filter is
 part of the simulated vehicle platform (its sensors and their fusion), the controller
@@ -45,7 +47,6 @@ __all__ = ["ESTIMATORS", "EKFConfig", "HeldFix", "PoseEKF", "PoseEstimator", "ma
 ESTIMATORS: tuple[str, ...] = ("none", "ekf")
 
 Fix = tuple[int, float, float, float]
-_TRIU = np.triu_indices(3)
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,12 @@ class EKFConfig:
     steer_std : float
         Standard deviation [rad] of the effective wheel angle about the compensated
         measurement (offset residual, backlash, gain error).
+    offset_walk, scale_walk : float
+        Random walk of the steering offset [rad/sqrt(m)] and the speed scale error
+        [1/sqrt(m)] per metre driven (how fast the filter forgets old evidence).
+    offset_max, scale_max : float
+        Bounds of the offset and scale estimates (their prior standard deviation is
+        half of it).
     buffer_time : float
         Length [s] of the state buffer for latency compensation; older fixes are
         dropped.
@@ -79,13 +86,24 @@ class EKFConfig:
     heading_rate_psd: float = 6e-5
     distance_std: float = 0.02
     steer_std: float = math.radians(0.3)
+    offset_walk: float = 1e-3
+    scale_walk: float = 2e-3
+    offset_max: float = math.radians(3.0)
+    scale_max: float = 0.2
     buffer_time: float = 0.5
 
     def __post_init__(self) -> None:
         o = "EKFConfig"
-        for n in ("pose_std_xy", "pose_std_psi", "buffer_time"):
+        for n in ("pose_std_xy", "pose_std_psi", "buffer_time", "offset_max", "scale_max"):
             object.__setattr__(self, n, check_positive(o, n, getattr(self, n)))
-        for n in ("lateral_rate_psd", "heading_rate_psd", "distance_std", "steer_std"):
+        for n in (
+            "lateral_rate_psd",
+            "heading_rate_psd",
+            "distance_std",
+            "steer_std",
+            "offset_walk",
+            "scale_walk",
+        ):
             object.__setattr__(self, n, check_positive(o, n, getattr(self, n), allow_zero=True))
 
 
@@ -94,12 +112,7 @@ class PoseEstimator(Protocol):
     """What the tracking loop needs of a pose estimator."""
 
     def update(
-        self,
-        k: int,
-        odometry: tuple[float, float, float],
-        fix: Fix | None,
-        offset: float,
-        scale: float,
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
     ) -> tuple[float, float, float]:
         """The pose estimate at plant step ``k``."""
         ...
@@ -111,9 +124,9 @@ class HeldFix:
     Examples
     --------
     >>> e = HeldFix()
-    >>> e.update(0, (0.0, 0.0, 0.0), (0, 1.0, 2.0, 0.1), 0.0, 0.0)
+    >>> e.update(0, (0.0, 0.0, 0.0), (0, 1.0, 2.0, 0.1))
     (1.0, 2.0, 0.1)
-    >>> e.update(1, (0.5, 0.0, 0.005), None, 0.0, 0.0)
+    >>> e.update(1, (0.5, 0.0, 0.005), None)
     (1.0, 2.0, 0.1)
     """
 
@@ -123,13 +136,9 @@ class HeldFix:
         self._pose: tuple[float, float, float] | None = None
 
     def update(
-        self,
-        k: int,
-        odometry: tuple[float, float, float],
-        fix: Fix | None,
-        offset: float,
-        scale: float,
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
     ) -> tuple[float, float, float]:
+        """The latest fix's pose."""
         if fix is not None:
             self._pose = (fix[1], fix[2], fix[3])
         if self._pose is None:
@@ -138,7 +147,18 @@ class HeldFix:
 
 
 class PoseEKF:
-    """EKF of the rear-axle pose with odometry prediction and delayed fixes.
+    """EKF of the pose, the steering offset and the speed scale, with delayed fixes.
+
+    State ``(x, y, psi, o, e)``: rear-axle pose, steering offset ``o`` [rad] and speed
+    scale error ``e`` (true distance over wheel distance, less 1). Prediction per plant
+    step with the wheel distance ``ds`` and the steering angle ``delta`` of the
+    previous step (``D = (1 + e) ds``)::
+
+        x += D cos psi,  y += D sin psi,  psi += D tan(delta + o) / l,  o, e constant
+
+    (plus random walks of ``o`` and ``e`` per metre driven). A pose fix observes
+    ``(x, y, psi)``; it is applied at its time stamp and the filter re-propagated to
+    the present over the stored odometry.
 
     Parameters
     ----------
@@ -150,6 +170,9 @@ class PoseEKF:
 
     Attributes
     ----------
+    offset, scale : float
+        Present estimates of the steering offset and the speed scale error (used by
+        the loop instead of the separate offset estimator).
     fixes, dropped : int
         Fixes applied, and fixes older than the buffer (ignored).
 
@@ -159,139 +182,138 @@ class PoseEKF:
     as the fix:
 
     >>> f = PoseEKF(VehicleParams(), EKFConfig(), 0.01)
-    >>> f.update(0, (0.0, 0.0, 0.0), (0, 0.0, 0.0, 0.0), 0.0, 0.0)
+    >>> f.update(0, (0.0, 0.0, 0.0), (0, 0.0, 0.0, 0.0))
     (0.0, 0.0, 0.0)
-    >>> x, y, psi = f.update(1, (0.0, 0.0, 0.0), (1, 0.02, 0.0, 0.0), 0.0, 0.0)
+    >>> x, y, psi = f.update(1, (0.0, 0.0, 0.0), (1, 0.02, 0.0, 0.0))
     >>> round(x, 6)
     0.01
     """
 
-    __slots__ = (
-        "_buf",
-        "_inp",
-        "_l",
-        "_n",
-        "_q_ds2",
-        "_q_lat",
-        "_q_psi",
-        "_q_st2",
-        "_r",
-        "_steer",
-        "dropped",
-        "fixes",
-        "k",
-        "ts",
-    )
-
     def __init__(self, vehicle: VehicleParams, config: EKFConfig, ts: float) -> None:
+        c = config
         self.ts = ts
         self._l = vehicle.wheelbase
-        self._q_lat = config.lateral_rate_psd * ts
-        self._q_psi = config.heading_rate_psd * ts
-        self._q_ds2 = config.distance_std**2
-        self._q_st2 = config.steer_std**2
-        self._r = np.diag([config.pose_std_xy**2, config.pose_std_xy**2, config.pose_std_psi**2])
-        self._n = max(2, math.ceil(config.buffer_time / ts) + 1)
-        # ring buffers: posterior (x, y, psi, p00, p01, p02, p11, p12, p22) at step k,
-        # and the prediction input (distance, curvature) that led from k - 1 to k
-        self._buf: list[list[float] | None] = [None] * self._n
-        self._inp: list[tuple[float, float, float]] = [(0.0, 0.0, 1.0)] * self._n
+        self._q_lat = c.lateral_rate_psd * ts
+        self._q_psi = c.heading_rate_psd * ts
+        self._q_ds2 = c.distance_std**2
+        self._q_st2 = c.steer_std**2
+        self._q_o2 = c.offset_walk**2
+        self._q_e2 = c.scale_walk**2
+        self._o_max, self._e_max = c.offset_max, c.scale_max
+        self._r = np.diag([c.pose_std_xy**2, c.pose_std_xy**2, c.pose_std_psi**2])
+        self._p0 = np.diag([0.0, 0.0, 0.0, c.offset_max**2 / 4.0, c.scale_max**2 / 4.0])
+        self._n = n = max(2, math.ceil(c.buffer_time / ts) + 1)
+        # ring buffers: posterior at step k (stamp -1: none), and the odometry (wheel
+        # distance, steering angle) that led from k - 1 to k
+        self._X = np.zeros((n, 5))
+        self._P = np.zeros((n, 5, 5))
+        self._stamp = [-1] * n
+        self._inp: list[tuple[float, float]] = [(0.0, 0.0)] * n
+        self._F = np.eye(5)
+        self._T = np.empty((5, 5))
         self._steer = 0.0
         self.k = -1
+        self.offset = 0.0
+        self.scale = 0.0
         self.fixes = 0
         self.dropped = 0
 
     @property
     def state(self) -> tuple[float, float, float]:
-        """The present estimate ``(x, y, psi)``."""
-        s = self._buf[self.k % self._n]
-        if s is None:
+        """The present pose estimate ``(x, y, psi)``."""
+        i = self.k % self._n
+        if self._stamp[i] != self.k:
             raise RuntimeError("PoseEKF: no pose fix received yet")
-        return (s[0], s[1], s[2])
+        x = self._X[i]
+        return (float(x[0]), float(x[1]), float(x[2]))
 
     @property
     def covariance(self) -> NDArray[np.float64]:
-        """The present 3x3 covariance."""
-        s = self._buf[self.k % self._n]
-        if s is None:
-            raise RuntimeError("PoseEKF: no pose fix received yet")
-        return _full(s)
+        """The present 5x5 covariance (pose block: ``[:3, :3]``)."""
+        return self._P[self.k % self._n].copy()
 
     def update(
-        self,
-        k: int,
-        odometry: tuple[float, float, float],
-        fix: Fix | None,
-        offset: float,
-        scale: float,
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
     ) -> tuple[float, float, float]:
         """Predict to step ``k`` with the previous steering and this step's distance,
         then apply ``fix`` (at its time stamp) if one arrived."""
         n = self._n
-        prev = self._buf[self.k % n] if self.k >= 0 else None
-        d = (1.0 + scale) * odometry[2]
-        kap = math.tan(self._steer + offset) / self._l
-        c = math.cos(self._steer + offset)
-        self._inp[k % n] = (d, kap, c)
-        self._buf[k % n] = self._predict(prev, d, kap, c) if prev is not None else None
+        self._inp[k % n] = (odometry[2], self._steer)
+        if self.k >= 0 and self._stamp[self.k % n] == self.k:
+            self._predict(self.k % n, k % n)
+            self._stamp[k % n] = k
         self._steer = odometry[1]
         self.k = k
         if fix is not None:
             self._apply(fix)
+        i = k % n
+        if self._stamp[i] == k:
+            self.offset, self.scale = float(self._X[i, 3]), float(self._X[i, 4])
         return self.state
 
-    def _predict(self, s: list[float], d: float, kap: float, c: float) -> list[float]:
-        x, y, psi, p00, p01, p02, p11, p12, p22 = s
+    def _predict(self, src: int, dst: int) -> None:
+        ds, steer = self._inp[dst]
+        X = self._X
+        x, y, psi, o, e = X[src].tolist()
+        D = (1.0 + e) * ds
         cs, sn = math.cos(psi), math.sin(psi)
-        a, b = -d * sn, d * cs
-        n00 = p00 + 2.0 * a * p02 + a * a * p22
-        n01 = p01 + a * p12 + b * p02 + a * b * p22
-        n02 = p02 + a * p22
-        n11 = p11 + 2.0 * b * p12 + b * b * p22
-        n12 = p12 + b * p22
-        if d != 0.0:
+        dl = steer + o
+        cd = math.cos(dl)
+        kap = math.tan(dl) / self._l
+        X[dst, 0] = x + D * cs
+        X[dst, 1] = y + D * sn
+        X[dst, 2] = psi + D * kap
+        X[dst, 3] = o
+        X[dst, 4] = e
+        F = self._F
+        dd = D / (self._l * cd * cd)
+        F[0, 2], F[0, 4] = -D * sn, ds * cs
+        F[1, 2], F[1, 4] = D * cs, ds * sn
+        F[2, 3], F[2, 4] = dd, ds * kap
+        P = self._P[dst]
+        np.matmul(F, self._P[src], out=self._T)
+        np.matmul(self._T, F.T, out=P)
+        if D != 0.0:
             ql = self._q_lat
-            qt = self._q_ds2 * d * d
-            n00 += ql * sn * sn + qt * cs * cs
-            n01 += (qt - ql) * sn * cs
-            n11 += ql * cs * cs + qt * sn * sn
-            dd = d / (self._l * c * c)
-            p22 = p22 + self._q_psi + self._q_st2 * dd * dd + qt * kap * kap
-        return [x + d * cs, y + d * sn, psi + d * kap, n00, n01, n02, n11, n12, p22]
+            qt = self._q_ds2 * D * D
+            P[0, 0] += ql * sn * sn + qt * cs * cs
+            P[0, 1] += (qt - ql) * sn * cs
+            P[1, 0] = P[0, 1]
+            P[1, 1] += ql * cs * cs + qt * sn * sn
+            P[2, 2] += self._q_psi + self._q_st2 * dd * dd + qt * kap * kap
+            P[3, 3] += self._q_o2 * abs(D)
+            P[4, 4] += self._q_e2 * abs(D)
 
     def _apply(self, fix: Fix) -> None:
         kf, fx, fy, fpsi = fix
-        n = self._n
-        k = self.k
+        n, k = self._n, self.k
         if k - kf >= n or kf > k:
             self.dropped += 1
             return
-        s = self._buf[kf % n]
-        if s is None:  # first fix: initialise with the measurement's covariance
-            r = self._r
-            s = [fx, fy, fpsi, float(r[0, 0]), 0.0, 0.0, float(r[1, 1]), 0.0, float(r[2, 2])]
+        i = kf % n
+        if self._stamp[i] != kf:  # first fix: initialise at the measurement
+            self._X[i] = (fx, fy, fpsi, 0.0, 0.0)
+            self._P[i] = self._p0
+            self._P[i, :3, :3] = self._r
+            self._stamp[i] = kf
         else:
-            s = self._correct(s, fx, fy, fpsi)
-        self._buf[kf % n] = s
+            self._correct(i, fx, fy, fpsi)
         for j in range(kf + 1, k + 1):
-            d, kap, c = self._inp[j % n]
-            s = self._predict(s, d, kap, c)
-            self._buf[j % n] = s
+            self._predict((j - 1) % n, j % n)
+            self._stamp[j % n] = j
         self.fixes += 1
 
-    def _correct(self, s: list[float], fx: float, fy: float, fpsi: float) -> list[float]:
-        P = _full(s)
-        nu = np.array([fx - s[0], fy - s[1], math.remainder(fpsi - s[2], 2.0 * math.pi)])
-        S = P + self._r
-        K = np.linalg.solve(S, P).T  # P S^-1 (P and S symmetric)
-        xn = np.array(s[:3]) + K @ nu
-        IK = np.eye(3) - K
-        Pn = IK @ P @ IK.T + K @ self._r @ K.T  # Joseph form
-        return [*xn.tolist(), *Pn[_TRIU].tolist()]
-
-
-def _full(s: list[float]) -> NDArray[np.float64]:
-    return np.array([[s[3], s[4], s[5]], [s[4], s[6], s[7]], [s[5], s[7], s[8]]])
+    def _correct(self, i: int, fx: float, fy: float, fpsi: float) -> None:
+        X, P, R = self._X[i], self._P[i], self._r
+        nu = np.array([fx - X[0], fy - X[1], math.remainder(fpsi - X[2], 2.0 * math.pi)])
+        S = P[:3, :3] + R
+        K = np.linalg.solve(S, P[:3, :]).T  # P H' S^-1 (S symmetric)
+        X += K @ nu
+        X[3] = min(max(X[3], -self._o_max), self._o_max)
+        X[4] = min(max(X[4], -self._e_max), self._e_max)
+        IK = np.eye(5)
+        IK[:, :3] -= K
+        P[:] = IK @ P @ IK.T + K @ R @ K.T  # Joseph form
 
 
 def make_estimator(

@@ -404,6 +404,8 @@ class TrackingLoop:
             else make_estimator(cfg.estimator, vehicle, pcfg.ekf, ts)
         )
         self.offsets = OffsetEstimator(cfg.mpc, vehicle, ts)
+        # an estimator with its own offset / scale estimates replaces the RLS fit
+        self._own_offsets = hasattr(self.estimator, "offset") and hasattr(self.estimator, "scale")
         self.speed = SpeedController(lon, vehicle, ts)
         # the loop's own steering at standstill uses the vehicle's limits
         T = vehicle.steer_time_constant
@@ -439,7 +441,9 @@ class TrackingLoop:
         odo = self.sensors.odometry(car)
         fix = self.sensors.pose_fix(k, car)
         est = self.offsets
-        mx, my, mp = self.estimator.update(k, odo, fix, est.offset, est.scale)
+        mx, my, mp = self.estimator.update(k, odo, fix)
+        if self._own_offsets:
+            est.offset, est.scale = self.estimator.offset, self.estimator.scale  # type: ignore[attr-defined]
         v_meas, d_meas = odo[0], odo[1]
         self.v_des = self.a_cmd = 0.0
         if self.phase == _DRIVE and self._drive(k, t, mx, my, mp, v_meas, d_meas):
@@ -453,7 +457,8 @@ class TrackingLoop:
         if self.phase == _DONE:
             self.running = False
             return
-        est.update(mp, v_meas, d_meas)
+        if not self._own_offsets:
+            est.update(mp, v_meas, d_meas)
         car.step(self.steer_cmd, self.a_cmd, self.gear)
         self.k = k + 1
         if self.k > self._n_max:
