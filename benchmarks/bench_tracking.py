@@ -9,6 +9,12 @@ feedforward solve time, wall time of the whole run, and the simulated duration.
 
 For scale, the same MPC problem is also solved through cvxpy (if importable), with
 the parameters updated per step, on the states logged by one run.
+
+``--realistic`` instead times the loop on 7m-bottom (planned once, feedforward
+included) with the original setting ("paper", no estimator) against the realistic one
+("mismatch": true car not the model, 20 Hz delayed fixes, EKF on): the median wall time
+of one in-process run and the throughput of ``--workers`` processes over seeds, both in
+the same invocation so that the ratio is meaningful on a loaded machine.
 """
 
 from __future__ import annotations
@@ -113,11 +119,65 @@ def _cvxpy_mpc_ms(vehicle: VehicleParams, cfg: MPCConfig, steps: int = 200) -> f
     return float(np.median(times))
 
 
+_PLAN: dict[str, object] = {}
+
+
+def _one_run(job: tuple[str, str, int]) -> float:
+    """Wall time [s] of one closed loop (profile, estimator, seed) on 7m-bottom."""
+    import dataclasses
+
+    import reachpark
+
+    if not _PLAN:
+        sc = reachpark.load_scenario("7m-bottom")
+        _PLAN.update(sc=sc, plan=reachpark.plan(sc))
+    sc, pl = _PLAN["sc"], _PLAN["plan"]
+    prof, est, seed = job
+    t0 = time.perf_counter()
+    track(
+        pl.path,
+        vehicle=sc.vehicle,
+        controller=dataclasses.replace(sc.controller, estimator=est),
+        plant=sc.plant,
+        disturbance=DisturbanceConfig.profile(prof),
+        seed=seed,
+        local_start=pl.local_start,
+    )
+    return time.perf_counter() - t0
+
+
+def realistic(repeat: int, workers: int, n_sweep: int) -> None:
+    """Original against realistic loop: in-process wall time and sweep throughput."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    settings = (("paper", "none"), ("mismatch", "ekf"))
+    _one_run(("paper", "none", 0))  # plan and warm up
+    print(f"7m-bottom, median of {repeat} in-process runs; sweep of {n_sweep} seeds")
+    print(f"{'setting':<16} {'run s':>7} {'ratio':>6} {'runs/s':>7} ({workers} workers)")
+    base = None
+    for prof, est in settings:
+        walls = [_one_run((prof, est, s)) for s in range(repeat)]
+        med = statistics.median(walls)
+        jobs = [(prof, est, s) for s in range(n_sweep)]
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(workers) as ex:
+            list(ex.map(_one_run, jobs))
+        rate = n_sweep / (time.perf_counter() - t0)
+        base = base or med
+        print(f"{prof + '/' + est:<16} {med:7.3f} {med / base:6.2f} {rate:7.2f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--synthetic", action="store_true", help="use the synthetic test paths")
+    ap.add_argument("--realistic", action="store_true", help="original vs realistic loop")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--sweep", type=int, default=12, help="seeds of the throughput sweep")
     args = ap.parse_args(argv)
+    if args.realistic:
+        realistic(args.repeat, args.workers, args.sweep)
+        return 0
     cases = []
     if not args.synthetic:
         try:

@@ -1,0 +1,182 @@
+"""Tracking against a realistic car: the targets of the robust-tracking work, measured.
+
+Run ``python benchmarks/bench_robust_tracking.py [--seeds 50] [--cases 7m-bottom,6m-bottom]
+[--profiles harsh,mismatch] [--estimators ekf] [--out DIR]``.
+
+Every scenario is planned once; then, for every profile, estimator and seed, the
+closed loop runs, its ``trajectory.csv`` is written (``reachpark.io``) and the errors
+are recomputed from that file alone, independently of the loop's own metrics: the part
+driven at each row is the count of gear changes in the ``direction`` column, the
+lateral and heading errors come from shapely's projection of the rear axle on that
+part's polyline (heading interpolated along the plan's arc length), the final error is
+the last row. The table gives, per case, the 95th percentile over the seeds of the
+lateral / heading RMSE, the largest lateral error and the final errors, the number of
+collisions (exact footprint) and the largest disagreement between the recomputed and
+the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import tempfile
+import time
+from pathlib import Path as FsPath
+
+import numpy as np
+import shapely
+
+import reachpark
+from reachpark.io import write_trajectory_csv
+from reachpark.simulation import DisturbanceConfig, track
+
+TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
+    "7m-bottom": (0.02, 0.006),
+    "6m-bottom": (0.04, 0.01),
+}
+
+
+def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
+    """RMSEs, max lateral error and final error recomputed from ``trajectory.csv``."""
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    x, y, psi, d = data["x"], data["y"], data["psi"], data["direction"]
+    part = np.concatenate([[0], np.cumsum(np.diff(d) != 0)])
+    e_lat = np.empty(len(x))
+    e_psi = np.empty(len(x))
+    for j, sl in enumerate(path.segment_slices()):
+        m = part == j
+        if not m.any():
+            continue
+        px, py, pp = path.x[sl], path.y[sl], path.psi[sl]
+        line = shapely.LineString(np.column_stack([px, py]))
+        pts = shapely.points(x[m], y[m])
+        s = shapely.line_locate_point(line, pts)
+        near = shapely.get_coordinates(shapely.line_interpolate_point(line, s))
+        # the polyline's own arc length (shapely) against the plan's s: same up to rounding
+        seg_len = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(px), np.diff(py)))])
+        heading = np.interp(s, seg_len, np.unwrap(pp))
+        dx, dy = x[m] - near[:, 0], y[m] - near[:, 1]
+        e_lat[m] = -dx * np.sin(heading) + dy * np.cos(heading)
+        e_psi[m] = np.remainder(psi[m] - heading + math.pi, 2 * math.pi) - math.pi
+    return {
+        "rmse_lat_m": float(np.sqrt(np.mean(e_lat**2))),
+        "rmse_psi_rad": float(np.sqrt(np.mean(e_psi**2))),
+        "max_lat_m": float(np.max(np.abs(e_lat))),
+        "final_pos_m": float(math.hypot(x[-1], y[-1])),
+        "final_psi_rad": float(abs(math.remainder(psi[-1], 2 * math.pi))),
+    }
+
+
+def run_case(name, plan, sc, profile, estimator, seeds, out: FsPath, scale: float = 1.0):
+    cfg = dataclasses.replace(sc.controller, estimator=estimator)
+    dist = DisturbanceConfig.profile(profile, scale=scale)
+    lot, veh = plan.lot, sc.vehicle
+    rows = []
+    for seed in seeds:
+        t0 = time.perf_counter()
+        r = track(
+            plan.path,
+            vehicle=veh,
+            controller=cfg,
+            plant=sc.plant,
+            disturbance=dist,
+            seed=seed,
+            local_start=plan.local_start,
+            collision_check=lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh),
+        )
+        wall = time.perf_counter() - t0
+        csv = out / f"{name}_{profile}_{estimator}_{seed}.csv"
+        write_trajectory_csv(r, csv)
+        e = errors_from_csv(csv, plan.path)
+        m = r.metrics
+        e["status"] = str(r.status)
+        e["dev"] = max(
+            abs(e["rmse_lat_m"] - m["rmse_lat_m"]), abs(e["rmse_psi_rad"] - m["rmse_psi_rad"])
+        )
+        e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
+        e["wall_s"] = wall
+        rows.append(e)
+    return rows
+
+
+def summarise(rows) -> dict[str, float]:
+    def p95(k):
+        return float(np.percentile([r[k] for r in rows], 95))
+
+    return {
+        "n": len(rows),
+        "p95_rmse_lat_m": p95("rmse_lat_m"),
+        "p95_rmse_psi_rad": p95("rmse_psi_rad"),
+        "max_lat_m": float(max(r["max_lat_m"] for r in rows)),
+        "p95_final_pos_m": p95("final_pos_m"),
+        "p95_final_psi_deg": math.degrees(p95("final_psi_rad")),
+        "max_final_pos_m": float(max(r["final_pos_m"] for r in rows)),
+        "max_final_psi_deg": math.degrees(max(r["final_psi_rad"] for r in rows)),
+        "collisions": sum(r["status"] == "collision" for r in rows),
+        "not_parked": sum(r["status"] not in ("parked", "collision") for r in rows),
+        "median_steer_rate_rms": float(np.median([r["steer_rate_rms"] for r in rows])),
+        "median_wall_s": float(np.median([r["wall_s"] for r in rows])),
+        "max_csv_vs_loop": float(max(r["dev"] for r in rows)),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=50)
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--cases", default="7m-bottom,6m-bottom")
+    ap.add_argument("--profiles", default="harsh,mismatch")
+    ap.add_argument("--estimators", default="ekf")
+    ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--out", default=None, help="keep the CSV files and summary.json here")
+    args = ap.parse_args(argv)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    tmp = None
+    if args.out:
+        out = FsPath(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+    else:
+        tmp = tempfile.TemporaryDirectory()
+        out = FsPath(tmp.name)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"seeds {seeds.start}..{seeds.stop - 1}, scale {args.scale}, load {load:.1f}")
+    hdr = (
+        f"{'case':<10} {'profile':<9} {'est':<4} {'p95 lat':>8} {'p95 psi':>8} {'max lat':>8} "
+        f"{'p95 fpos':>8} {'p95 fdeg':>8} {'max fpos':>8} {'max fdeg':>8} {'coll':>4} "
+        f"{'fail':>4} {'rate rms':>8} {'wall s':>6} {'csv dev':>8} target"
+    )
+    print(hdr)
+    print("-" * len(hdr))
+    summary = {}
+    for name in args.cases.split(","):
+        sc = reachpark.load_scenario(name)
+        plan = reachpark.plan(sc)
+        for prof in args.profiles.split(","):
+            for est in args.estimators.split(","):
+                rows = run_case(name, plan, sc, prof, est, seeds, out, args.scale)
+                s = summarise(rows)
+                summary[f"{name}/{prof}/{est}"] = s
+                lat, psi = TARGETS.get(name, (math.nan, math.nan))
+                f = 1.5 if prof == "mismatch" else 1.0
+                target = f"<= {f * lat:.3f} m / {f * psi:.4f} rad" if prof != "paper" else ""
+                print(
+                    f"{name:<10} {prof:<9} {est:<4} {s['p95_rmse_lat_m']:8.4f} "
+                    f"{s['p95_rmse_psi_rad']:8.4f} {s['max_lat_m']:8.4f} "
+                    f"{s['p95_final_pos_m']:8.4f} {s['p95_final_psi_deg']:8.3f} "
+                    f"{s['max_final_pos_m']:8.4f} {s['max_final_psi_deg']:8.3f} "
+                    f"{s['collisions']:4d} {s['not_parked']:4d} {s['median_steer_rate_rms']:8.4f} "
+                    f"{s['median_wall_s']:6.2f} {s['max_csv_vs_loop']:8.1e} {target}",
+                    flush=True,
+                )
+    if args.out:
+        (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    if tmp is not None:
+        tmp.cleanup()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
