@@ -1,0 +1,325 @@
+"""Pose estimation between the sensors and the controller.
+
+Two estimators share one small interface (:class:`PoseEstimator`): per plant step
+``update(k, odometry, fix) -> (x, y, psi)``, where ``odometry`` is ``(v, steer, ds)``
+(wheel speed, steering angle, wheel distance since the previous step) and ``fix`` the
+pose fix that arrived at this step, ``(k_stamp, x, y, psi)``, or None. An estimator
+that also estimates the steering offset and the speed scale error exposes them as
+``offset`` and ``scale``; the loop then uses them instead of its separate
+:class:`~reachpark.control.mpc.OffsetEstimator`.
+
+* :class:`HeldFix` (``controller.estimator = "none"``): the latest fix, held. With a
+  fix every plant step and no latency it is the raw measurement (the original loop);
+  the offset and scale come from the recursive least-squares ``OffsetEstimator``.
+* :class:`PoseEKF` (``"ekf"``): an extended Kalman filter of ``(x, y, psi, o, e)``, the
+  pose plus the steering offset and the speed scale error, i.e. the offset estimator
+  folded into the filter's state. The prediction is the kinematic model driven by the
+  odometry; the correction is the pose fix. A fix taken ``d`` steps ago is applied at
+  its time stamp and the state re-propagated to the present over a ring buffer of the
+  stored states, covariances and odometry (latency compensation), so the controller
+  acts on the present pose. Folding the offset and scale in matters: the pose fixes
+  observe the speed scale directly (distance driven against wheel distance), while the
+  least-squares fit sees it only through heading increments in curves, where a heading
+  disturbance makes it wander (measured: 4 cm position error from a wrong scale).
+  The filter is 5x5: the prediction writes into preallocated arrays, the correction
+  (at the fix rate) uses small numpy arrays.
+
+The filter's tuning, :class:`EKFConfig`, is ``plant.ekf``: the localisation filter is
+part of the simulated vehicle platform (its sensors and their fusion), the controller
+only chooses whether it acts on the filtered or the raw pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from reachpark._validate import check_positive
+from reachpark.vehicle import VehicleParams
+
+__all__ = ["ESTIMATORS", "EKFConfig", "HeldFix", "PoseEKF", "PoseEstimator", "make_estimator"]
+
+#: ``controller.estimator`` values.
+ESTIMATORS: tuple[str, ...] = ("none", "ekf")
+
+Fix = tuple[int, float, float, float]
+
+
+@dataclass(frozen=True)
+class EKFConfig:
+    """Tuning of the pose EKF (``plant.ekf``). Defaults match the ``"harsh"`` profile.
+
+    Parameters
+    ----------
+    pose_std_xy, pose_std_psi : float
+        Assumed standard deviation of a pose fix [m, rad] (the measurement noise R).
+    lateral_rate_psd : float
+        Power spectral density [m^2/s] of the white noise on the lateral position rate
+        (a drift held ``T`` seconds with variance ``s^2`` has ``s^2 T``; the "harsh"
+        U(+-0.05 m/s) held 0.2 s: 1.7e-4). Applied only while the car moves.
+    heading_rate_psd : float
+        Likewise for the heading rate [rad^2/s] ("harsh": 0.03 rad/s held 0.2 s: 6e-5).
+    distance_std : float
+        Relative standard deviation of the odometry distance per step (residual speed
+        scale error, quantisation).
+    steer_std : float
+        Standard deviation [rad] of the effective wheel angle about the compensated
+        measurement (offset residual, backlash, gain error).
+    offset_walk, scale_walk : float
+        Random walk of the steering offset [rad/sqrt(m)] and the speed scale error
+        [1/sqrt(m)] per metre driven (how fast the filter forgets old evidence).
+    offset_max, scale_max : float
+        Bounds of the offset and scale estimates (their prior standard deviation is
+        half of it).
+    buffer_time : float
+        Length [s] of the state buffer for latency compensation; older fixes are
+        dropped.
+    """
+
+    pose_std_xy: float = 0.02
+    pose_std_psi: float = math.radians(0.5)
+    lateral_rate_psd: float = 1.7e-4
+    heading_rate_psd: float = 6e-5
+    distance_std: float = 0.02
+    steer_std: float = math.radians(0.3)
+    offset_walk: float = 1e-3
+    scale_walk: float = 2e-3
+    offset_max: float = math.radians(3.0)
+    scale_max: float = 0.2
+    buffer_time: float = 0.5
+
+    def __post_init__(self) -> None:
+        o = "EKFConfig"
+        for n in ("pose_std_xy", "pose_std_psi", "buffer_time", "offset_max", "scale_max"):
+            object.__setattr__(self, n, check_positive(o, n, getattr(self, n)))
+        for n in (
+            "lateral_rate_psd",
+            "heading_rate_psd",
+            "distance_std",
+            "steer_std",
+            "offset_walk",
+            "scale_walk",
+        ):
+            object.__setattr__(self, n, check_positive(o, n, getattr(self, n), allow_zero=True))
+
+
+@runtime_checkable
+class PoseEstimator(Protocol):
+    """What the tracking loop needs of a pose estimator."""
+
+    def update(
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
+    ) -> tuple[float, float, float]:
+        """The pose estimate at plant step ``k``."""
+        ...
+
+
+class HeldFix:
+    """No estimation: the latest pose fix, held until the next one arrives.
+
+    Examples
+    --------
+    >>> e = HeldFix()
+    >>> e.update(0, (0.0, 0.0, 0.0), (0, 1.0, 2.0, 0.1))
+    (1.0, 2.0, 0.1)
+    >>> e.update(1, (0.5, 0.0, 0.005), None)
+    (1.0, 2.0, 0.1)
+    """
+
+    __slots__ = ("_pose",)
+
+    def __init__(self) -> None:
+        self._pose: tuple[float, float, float] | None = None
+
+    def update(
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
+    ) -> tuple[float, float, float]:
+        """The latest fix's pose."""
+        if fix is not None:
+            self._pose = (fix[1], fix[2], fix[3])
+        if self._pose is None:
+            raise RuntimeError("HeldFix: no pose fix received yet")
+        return self._pose
+
+
+class PoseEKF:
+    """EKF of the pose, the steering offset and the speed scale, with delayed fixes.
+
+    State ``(x, y, psi, o, e)``: rear-axle pose, steering offset ``o`` [rad] and speed
+    scale error ``e`` (true distance over wheel distance, less 1). Prediction per plant
+    step with the wheel distance ``ds`` and the steering angle ``delta`` of the
+    previous step (``D = (1 + e) ds``)::
+
+        x += D cos psi,  y += D sin psi,  psi += D tan(delta + o) / l,  o, e constant
+
+    (plus random walks of ``o`` and ``e`` per metre driven). A pose fix observes
+    ``(x, y, psi)``; it is applied at its time stamp and the filter re-propagated to
+    the present over the stored odometry.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The nominal vehicle (its wheelbase is the filter's model).
+    config : EKFConfig
+    ts : float
+        Plant step [s] (the odometry rate).
+
+    Attributes
+    ----------
+    offset, scale : float
+        Present estimates of the steering offset and the speed scale error (used by
+        the loop instead of the separate offset estimator).
+    fixes, dropped : int
+        Fixes applied, and fixes older than the buffer (ignored).
+
+    Examples
+    --------
+    Standing still, a fix pulls the estimate half-way when the prior is as uncertain
+    as the fix:
+
+    >>> f = PoseEKF(VehicleParams(), EKFConfig(), 0.01)
+    >>> f.update(0, (0.0, 0.0, 0.0), (0, 0.0, 0.0, 0.0))
+    (0.0, 0.0, 0.0)
+    >>> x, y, psi = f.update(1, (0.0, 0.0, 0.0), (1, 0.02, 0.0, 0.0))
+    >>> round(x, 6)
+    0.01
+    """
+
+    def __init__(self, vehicle: VehicleParams, config: EKFConfig, ts: float) -> None:
+        c = config
+        self.ts = ts
+        self._l = vehicle.wheelbase
+        self._q_lat = c.lateral_rate_psd * ts
+        self._q_psi = c.heading_rate_psd * ts
+        self._q_ds2 = c.distance_std**2
+        self._q_st2 = c.steer_std**2
+        self._q_o2 = c.offset_walk**2
+        self._q_e2 = c.scale_walk**2
+        self._o_max, self._e_max = c.offset_max, c.scale_max
+        self._r = np.diag([c.pose_std_xy**2, c.pose_std_xy**2, c.pose_std_psi**2])
+        self._p0 = np.diag([0.0, 0.0, 0.0, c.offset_max**2 / 4.0, c.scale_max**2 / 4.0])
+        self._n = n = max(2, math.ceil(c.buffer_time / ts) + 1)
+        # ring buffers: posterior at step k (stamp -1: none), and the odometry (wheel
+        # distance, steering angle) that led from k - 1 to k
+        self._X = np.zeros((n, 5))
+        self._P = np.zeros((n, 5, 5))
+        self._stamp = [-1] * n
+        self._inp: list[tuple[float, float]] = [(0.0, 0.0)] * n
+        self._F = np.eye(5)
+        self._T = np.empty((5, 5))
+        self._steer = 0.0
+        self.k = -1
+        self.offset = 0.0
+        self.scale = 0.0
+        self.fixes = 0
+        self.dropped = 0
+
+    @property
+    def state(self) -> tuple[float, float, float]:
+        """The present pose estimate ``(x, y, psi)``."""
+        i = self.k % self._n
+        if self._stamp[i] != self.k:
+            raise RuntimeError("PoseEKF: no pose fix received yet")
+        x = self._X[i]
+        return (float(x[0]), float(x[1]), float(x[2]))
+
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """The present 5x5 covariance (pose block: ``[:3, :3]``)."""
+        return self._P[self.k % self._n].copy()
+
+    def update(
+        self, k: int, odometry: tuple[float, float, float], fix: Fix | None
+    ) -> tuple[float, float, float]:
+        """Predict to step ``k`` with the previous steering and this step's distance,
+        then apply ``fix`` (at its time stamp) if one arrived."""
+        n = self._n
+        self._inp[k % n] = (odometry[2], self._steer)
+        if self.k >= 0 and self._stamp[self.k % n] == self.k:
+            self._predict(self.k % n, k % n)
+            self._stamp[k % n] = k
+        self._steer = odometry[1]
+        self.k = k
+        if fix is not None:
+            self._apply(fix)
+        i = k % n
+        if self._stamp[i] == k:
+            self.offset, self.scale = float(self._X[i, 3]), float(self._X[i, 4])
+        return self.state
+
+    def _predict(self, src: int, dst: int) -> None:
+        ds, steer = self._inp[dst]
+        X = self._X
+        x, y, psi, o, e = X[src].tolist()
+        D = (1.0 + e) * ds
+        cs, sn = math.cos(psi), math.sin(psi)
+        dl = steer + o
+        cd = math.cos(dl)
+        kap = math.tan(dl) / self._l
+        X[dst, 0] = x + D * cs
+        X[dst, 1] = y + D * sn
+        X[dst, 2] = psi + D * kap
+        X[dst, 3] = o
+        X[dst, 4] = e
+        F = self._F
+        dd = D / (self._l * cd * cd)
+        F[0, 2], F[0, 4] = -D * sn, ds * cs
+        F[1, 2], F[1, 4] = D * cs, ds * sn
+        F[2, 3], F[2, 4] = dd, ds * kap
+        P = self._P[dst]
+        np.matmul(F, self._P[src], out=self._T)
+        np.matmul(self._T, F.T, out=P)
+        if D != 0.0:
+            ql = self._q_lat
+            qt = self._q_ds2 * D * D
+            P[0, 0] += ql * sn * sn + qt * cs * cs
+            P[0, 1] += (qt - ql) * sn * cs
+            P[1, 0] = P[0, 1]
+            P[1, 1] += ql * cs * cs + qt * sn * sn
+            P[2, 2] += self._q_psi + self._q_st2 * dd * dd + qt * kap * kap
+            P[3, 3] += self._q_o2 * abs(D)
+            P[4, 4] += self._q_e2 * abs(D)
+
+    def _apply(self, fix: Fix) -> None:
+        kf, fx, fy, fpsi = fix
+        n, k = self._n, self.k
+        if k - kf >= n or kf > k:
+            self.dropped += 1
+            return
+        i = kf % n
+        if self._stamp[i] != kf:  # first fix: initialise at the measurement
+            self._X[i] = (fx, fy, fpsi, 0.0, 0.0)
+            self._P[i] = self._p0
+            self._P[i, :3, :3] = self._r
+            self._stamp[i] = kf
+        else:
+            self._correct(i, fx, fy, fpsi)
+        for j in range(kf + 1, k + 1):
+            self._predict((j - 1) % n, j % n)
+            self._stamp[j % n] = j
+        self.fixes += 1
+
+    def _correct(self, i: int, fx: float, fy: float, fpsi: float) -> None:
+        X, P, R = self._X[i], self._P[i], self._r
+        nu = np.array([fx - X[0], fy - X[1], math.remainder(fpsi - X[2], 2.0 * math.pi)])
+        S = P[:3, :3] + R
+        K = np.linalg.solve(S, P[:3, :]).T  # P H' S^-1 (S symmetric)
+        X += K @ nu
+        X[3] = min(max(X[3], -self._o_max), self._o_max)
+        X[4] = min(max(X[4], -self._e_max), self._e_max)
+        IK = np.eye(5)
+        IK[:, :3] -= K
+        P[:] = IK @ P @ IK.T + K @ R @ K.T  # Joseph form
+
+
+def make_estimator(
+    name: str, vehicle: VehicleParams, config: EKFConfig, ts: float
+) -> PoseEstimator:
+    """The estimator ``controller.estimator`` names (``"none"`` or ``"ekf"``)."""
+    if name == "ekf":
+        return PoseEKF(vehicle, config, ts)
+    return HeldFix()
