@@ -18,8 +18,10 @@ Two collision queries, both vectorised over many poses:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numba
 import numpy as np
@@ -217,7 +219,7 @@ class Lot:
     corridor: Polygon | None = None
     params: CorridorLotParams | None = None
     grid_region: tuple[float, float, float, float] | None = None
-    _cache: dict[float, DistanceField] = field(default_factory=dict, repr=False)
+    _cache: dict[Any, Any] = field(default_factory=dict, repr=False)
 
     # ------------------------------------------------------------ construction
     @classmethod
@@ -302,6 +304,25 @@ class Lot:
         shapely.prepare(w)
         return w
 
+    def cached(self, key: Any, build: Callable[[], Any]) -> Any:
+        """``build()`` computed once per ``key`` for this lot (derived collision tables)."""
+        if key not in self._cache:
+            self._cache[key] = build()
+        return self._cache[key]
+
+    @cached_property
+    def obstacle_triangles(self) -> NDArray[np.float64]:
+        """The restricted areas and the outside of the workspace (within 50 m) as
+        triangles, rows ``(x0, y0, x1, y1, x2, y2)`` (constrained Delaunay)."""
+        xmin, ymin, xmax, ymax = self.bounds
+        outside = box(xmin - 50, ymin - 50, xmax + 50, ymax + 50).difference(self.workspace)
+        tris = [
+            np.asarray(t.exterior.coords)[:3].ravel()
+            for g in (*self.restricted_areas, outside)
+            for t in shapely.get_parts(shapely.constrained_delaunay_triangles(g))
+        ]
+        return np.ascontiguousarray(np.asarray(tris, dtype=float).reshape(-1, 6))
+
     # -------------------------------------------------------------- queries
     def distance_field(self, resolution: float = 0.025, margin: float = 0.5) -> DistanceField:
         """A conservative distance field of the lot (cached per resolution).
@@ -311,7 +332,7 @@ class Lot:
         a lower bound of the true clearance of every point in the cell.
         """
         resolution = check_positive("distance_field", "resolution", resolution)
-        key = round(resolution, 9)
+        key = ("distance_field", round(resolution, 9))
         if key in self._cache:
             return self._cache[key]
         xmin, ymin, xmax, ymax = self.bounds
@@ -357,10 +378,14 @@ class Lot:
         d = self.distance_field(resolution).query(c[..., 0], c[..., 1])
         return np.all(d >= body.radius, axis=-1)
 
-    def footprint_free(self, poses: ArrayLike, vehicle: VehicleParams) -> NDArray[np.bool_]:
-        """Exact test of the rectangular footprint against the restricted areas and the
-        workspace boundary (touching counts as collision). A bool per pose."""
-        corners = footprint(vehicle, poses)
+    def footprint_free(
+        self, poses: ArrayLike, vehicle: VehicleParams, margin: float = 0.0
+    ) -> NDArray[np.bool_]:
+        """Exact test of the rectangular footprint, grown by ``margin`` [m] on every
+        side, against the restricted areas and the workspace boundary (touching counts
+        as collision). A bool per pose (shapely; the reference of the fast checks in
+        :mod:`reachpark.planning.collision`)."""
+        corners = footprint(_grown(vehicle, margin), poses)
         polys = shapely.polygons(corners)
         inside = shapely.within(polys, self._workspace_prepared)
         if not self.restricted_areas:
@@ -368,12 +393,15 @@ class Lot:
         hit = shapely.intersects(polys, self.obstacles)
         return inside & ~hit
 
-    def footprint_clearance(self, poses: ArrayLike, vehicle: VehicleParams) -> NDArray[np.float64]:
-        """Exact distance of each footprint to the nearest restricted area (0 if hit)."""
-        polys = shapely.polygons(footprint(vehicle, poses))
+    def footprint_clearance(
+        self, poses: ArrayLike, vehicle: VehicleParams, margin: float = 0.0
+    ) -> NDArray[np.float64]:
+        """Exact distance of each footprint (grown by ``margin``) to the nearest
+        restricted area or the workspace boundary (0 if hit)."""
+        polys = shapely.polygons(footprint(_grown(vehicle, margin), poses))
         d = shapely.distance(polys, self.obstacles) if self.restricted_areas else np.inf
         d_ws = shapely.distance(polys, self.workspace.exterior)
-        ok = self.footprint_free(poses, vehicle)
+        ok = self.footprint_free(poses, vehicle, margin)
         return np.where(ok, np.minimum(d, d_ws), 0.0)
 
     def contains_pose(self, pose: ArrayLike) -> bool:
@@ -394,3 +422,18 @@ class Lot:
             "slot": coords(self.slot) if self.slot is not None else None,
             "corridor": coords(self.corridor) if self.corridor is not None else None,
         }
+
+
+def _grown(vehicle: VehicleParams, margin: float) -> VehicleParams:
+    """The vehicle with its body rectangle grown by ``margin`` on every side."""
+    margin = check_positive("footprint", "margin", margin, allow_zero=True)
+    if margin == 0.0:
+        return vehicle
+    from dataclasses import replace
+
+    return replace(
+        vehicle,
+        length=vehicle.length + 2 * margin,
+        width=vehicle.width + 2 * margin,
+        rear_overhang=vehicle.rear_overhang + margin,
+    )

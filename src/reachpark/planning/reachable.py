@@ -19,19 +19,19 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
 from reachpark._validate import check_in, check_positive
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
-from reachpark.lot import Lot
+from reachpark.lot import DistanceField, Lot
 from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
 from reachpark.planning.clothoid import ClothoidConfig, _arc_reverse, _kappa
-from reachpark.vehicle import VehicleParams, body_circles
+from reachpark.planning.collision import BodyModel, CollisionModel, collision_model, parse_body
+from reachpark.vehicle import VehicleParams
 
 __all__ = [
-    "BODY_MODELS",
+    "BodyModel",
     "ReachableConfig",
     "ReachableSet",
     "compute_reachable_set_for_lot",
@@ -39,9 +39,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-#: Names of the body models accepted wherever a body model is chosen.
-BODY_MODELS = ("circles2", "circles3", "circles4", "exact")
 
 ProgressFn = Callable[[int, int], None]
 
@@ -56,9 +53,21 @@ class ReachableConfig:
         Grid spacing [m]. Default 0.1 m (paper-like).
     resolution_psi_deg : float
         Heading spacing [deg]. Default 1 deg.
-    body : {"circles2", "circles3", "circles4", "exact"}
-        Body model of the collision test: the paper's two circles (default), more
-        circles, or the exact rectangular footprint.
+    body : BodyModel or str
+        Body model of the collision test: ``"exact"`` (default, the rectangular
+        footprint), or a circle cover ``"circles2"`` (the paper's), ``"circles3"``,
+        ``"circles4"``, ``"circles6"``, ``"circles8"``.
+    safety_margin : float
+        The body is grown by this much on every side [m] (default 0.0; use the same
+        value as ``planner.hybrid_astar.safety_margin``; plans are verified with it).
+    rollout_allowance : float
+        Extra growth [m] covering the difference between the set's rollouts (arc-length
+        step ``planner.clothoid.step``) and the plan's local path (``plan_step``): the
+        body of the plan's path stays within 0.023 m of the set's on the six paper
+        scenarios (``tests/planning/test_reachable.py``). Default 0.03 m.
+        Every step is also checked with the body grown by what it sweeps
+        (:mod:`reachpark.planning.collision`), so S_cfr is sound for the continuous
+        motion.
     x_range, y_range : (float, float) or None
         Grid bounds [m]; None = the paper's bounds for a corridor lot
         (x from the slot front + l_vl/2 to the far wall - l_vl/2, y over the corridor).
@@ -71,7 +80,9 @@ class ReachableConfig:
     resolution_x: float = 0.1
     resolution_y: float = 0.1
     resolution_psi_deg: float = 1.0
-    body: str = "circles2"
+    body: BodyModel = BodyModel.EXACT
+    safety_margin: float = 0.0
+    rollout_allowance: float = 0.03
     x_range: tuple[float, float] | None = None
     y_range: tuple[float, float] | None = None
     psi_range_deg: tuple[float, float] = (-90.0, 90.0)
@@ -81,7 +92,11 @@ class ReachableConfig:
         o = "planner.reachable"
         for name in ("resolution_x", "resolution_y", "resolution_psi_deg", "df_resolution"):
             object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
-        check_in(o, "body", self.body, BODY_MODELS)
+        object.__setattr__(self, "body", parse_body(o, self.body))
+        for name in ("safety_margin", "rollout_allowance"):
+            object.__setattr__(
+                self, name, check_positive(o, name, getattr(self, name), allow_zero=True)
+            )
         for name in ("x_range", "y_range", "psi_range_deg"):
             r = getattr(self, name)
             if r is not None:
@@ -305,32 +320,8 @@ def reachable_params(
     return out
 
 
-def _collision_model(lot: Lot, vehicle: VehicleParams, config: ReachableConfig):
-    df = lot.distance_field(config.df_resolution)
-    if config.body == "exact":
-        kind = 1
-        bc = body_circles(vehicle, 1)
-        offsets = np.zeros(0)
-        radius = 0.0
-        xr, xf = -vehicle.rear_overhang, vehicle.length - vehicle.rear_overhang
-        hd = math.hypot(vehicle.length / 2, vehicle.width / 2)
-        rect = np.array([xr, xf, vehicle.width / 2, bc.offsets[0], hd])
-        xmin, ymin, xmax, ymax = lot.bounds
-        outside = shapely.box(xmin - 50, ymin - 50, xmax + 50, ymax + 50).difference(lot.workspace)
-        geoms = [*lot.restricted_areas, outside]
-        tris = []
-        for g in geoms:
-            for t in shapely.get_parts(shapely.constrained_delaunay_triangles(g)):
-                tris.append(np.asarray(t.exterior.coords)[:3].ravel())
-        tris_a = np.asarray(tris, dtype=float).reshape(-1, 6)
-    else:
-        kind = 0
-        bc = body_circles(vehicle, int(config.body[-1]))
-        offsets = np.asarray(bc.offsets)
-        radius = bc.radius
-        rect = np.zeros(5)
-        tris_a = np.zeros((0, 6))
-    return kind, offsets, radius, rect, tris_a, df
+def _collision_model(lot: Lot, vehicle: VehicleParams, config: ReachableConfig) -> CollisionModel:
+    return collision_model(lot, vehicle, config.body, config.safety_margin, config.df_resolution)
 
 
 def compute_reachable_set_for_lot(
@@ -375,7 +366,8 @@ def compute_reachable_set_for_lot(
     params = reachable_params(lot, vehicle, clothoid, config)
     key = config_hash(params)
     t0 = time.perf_counter()
-    kind, offsets, radius, rect, tris, df = _collision_model(lot, vehicle, config)
+    cm = _collision_model(lot, vehicle, config)
+    extra = config.rollout_allowance
     t_setup = time.perf_counter() - t0
     shape = (len(xs), len(ys), len(ps))
     reach = np.zeros(shape, dtype=np.bool_)
@@ -385,7 +377,7 @@ def compute_reachable_set_for_lot(
         mirror = bool(
             np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12)
         )
-        lanes = mirror and mode == "geometric" and kind == 0
+        lanes = mirror and mode == "geometric"
         law = (
             clothoid.towing_distance,
             clothoid.max_curvature(vehicle),
@@ -395,29 +387,21 @@ def compute_reachable_set_for_lot(
             clothoid.eps_y,
             clothoid.eps_psi,
         )
-        field_ = (df.values, df.x0, df.y0, df.resolution)
+        timed = (clothoid.ts, clothoid.nu, vehicle.max_speed)
         for i, x in enumerate(xs):
             if lanes:
-                reach_slice_lanes(
-                    float(x), ys, ps, *law, offsets, radius, *field_, reach[i], free[i]
-                )
+                reach_slice_lanes(float(x), ys, ps, law, extra, cm.arrays, reach[i], free[i])
             else:
                 reach_slice(
                     float(x),
                     ys,
                     ps,
-                    *law,
+                    law,
                     0 if mode == "geometric" else 1,
                     vehicle.wheelbase,
-                    clothoid.ts,
-                    clothoid.nu,
-                    vehicle.max_speed,
-                    kind,
-                    offsets,
-                    radius,
-                    rect,
-                    tris,
-                    *field_,
+                    *timed,
+                    extra,
+                    cm.arrays,
                     reach[i],
                     free[i],
                     mirror,
@@ -425,11 +409,11 @@ def compute_reachable_set_for_lot(
             if progress is not None:
                 progress(i + 1, len(xs))
     else:
-        if mode != "geometric" or kind != 0:
+        if mode != "geometric" or cm.body is BodyModel.EXACT:
             raise ConfigError(
                 "backend = 'numpy': supports only mode 'geometric' with a circle body model"
             )
-        reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df)
+        reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra)
     seconds = time.perf_counter() - t1
     n = int(np.prod(shape))
     stats = {
@@ -451,8 +435,13 @@ def compute_reachable_set_for_lot(
     return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
 
 
-def _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df):
-    """Algorithm 1 with all poses stepped together (numpy reference implementation)."""
+def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra):
+    """Algorithm 1 with all poses stepped together (numpy reference implementation of
+    the circle-cover kernel: every step checked at its midpoint, the circles grown by
+    what the step sweeps plus ``extra``)."""
+    offsets, radius = cm.arrays[1], cm.arrays[4]
+    values, x0, y0, res = cm.arrays[9:13]
+    df = DistanceField(x0, y0, res, values)
     X, Y, P = np.meshgrid(xs, ys, ps, indexing="ij")
     x, y, p = X.ravel().copy(), Y.ravel().copy(), P.ravel().copy()
     n = x.size
@@ -460,14 +449,14 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df):
     active = np.ones(n, dtype=bool)
     s = np.zeros(n)
 
-    def hit(xa, ya, pa):
+    def hit(xa, ya, pa, grow):
         c, sn = np.cos(pa), np.sin(pa)
         out = np.zeros(xa.shape, dtype=bool)
         for o in offsets:
-            out |= df.query(xa + o * c, ya + o * sn) < radius
+            out |= df.query(xa + o * c, ya + o * sn) < radius + grow
         return out
 
-    free = ~hit(x, y, p)
+    free = ~hit(x, y, p, extra)
     kmax = clothoid.max_curvature(vehicle)
     d = clothoid.towing_distance
     n_max = int(clothoid.max_length / clothoid.step) + 3
@@ -489,9 +478,11 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, offsets, radius, df):
         with np.errstate(invalid="ignore", divide="ignore"):
             chord = np.where(np.abs(h) < 1e-6, sig * (1 - h * h / 6), np.sin(h) / h * sig)
         pm = pa - h
-        x[idx], y[idx], p[idx] = xa - chord * np.cos(pm), ya - chord * np.sin(pm), pa - 2 * h
+        cm_, sm_ = np.cos(pm), np.sin(pm)
+        grow = 0.5 * (chord + cm.rho * np.abs(2 * h)) + np.abs(2 * h) * sig * 0.125 + extra
+        free[idx] &= ~hit(xa - 0.5 * chord * cm_, ya - 0.5 * chord * sm_, pm, grow)
+        x[idx], y[idx], p[idx] = xa - chord * cm_, ya - chord * sm_, pa - 2 * h
         s[idx] += sig
-        free[idx] &= ~hit(x[idx], y[idx], p[idx])
         active[idx[s[idx] > clothoid.max_length]] = False
     r = ok & (np.abs(y) <= clothoid.eps_y) & (np.abs(p) <= clothoid.eps_psi)
     shape = (len(xs), len(ys), len(ps))
