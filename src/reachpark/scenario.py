@@ -82,6 +82,10 @@ class PlannerConfig:
         Global planner.
     verify_step : float
         Sampling of the exact-footprint verification of every plan [m] (<= 0.05).
+
+    The safety margin of the body (``reachable.safety_margin``,
+    ``hybrid_astar.safety_margin``) must be the same in both; plans are verified with
+    it (:attr:`safety_margin`).
     """
 
     clothoid: ClothoidConfig = field(default_factory=ClothoidConfig)
@@ -94,6 +98,17 @@ class PlannerConfig:
         v = check_positive("planner", "verify_step", self.verify_step)
         if v > 0.05:
             raise ConfigError(f"planner.verify_step = {v!r}: expected at most 0.05 m")
+        m_r, m_h = self.reachable.safety_margin, self.hybrid_astar.safety_margin
+        if m_r != m_h:
+            raise ConfigError(
+                f"planner.hybrid_astar.safety_margin = {m_h!r}: expected the same as "
+                f"planner.reachable.safety_margin = {m_r!r}"
+            )
+
+    @property
+    def safety_margin(self) -> float:
+        """Safety margin of the body [m] in search, reachable set and verification."""
+        return self.reachable.safety_margin
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ def test_direct_plans_are_verified_plans(planners, name):
     assert v.ok, v.failures
     d = p.to_dict()
     assert d["method"] == "direct" and d["intermediate"] is None
-    assert d["body_model"] == pl.scenario.planner.hybrid_astar.body_model
+    assert d["body_model"] == pl.scenario.planner.hybrid_astar.body
 
 
 def test_metrics_compare_both_methods(planners):

@@ -14,8 +14,8 @@ from reachpark.errors import ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
 from reachpark.path import Path
+from reachpark.planning.collision import BodyModel
 from reachpark.planning.hybrid_astar import (
-    BODY_MODELS,
     HybridAStar,
     HybridAStarConfig,
     HybridAStarResult,
@@ -62,8 +62,9 @@ def _check_solved(res: HybridAStarResult, lot: Lot, planner: HybridAStar, start,
     assert len(path) >= 2
     assert np.allclose(path.start, start, atol=1e-12)
     assert _end_error(path, goal) <= 1e-6
-    # exact footprint at every sample
+    # exact footprint at every sample, and swept between the samples (1 cm)
     assert lot.footprint_free(path.poses, VEH).all()
+    assert lot.footprint_free(path.resample(0.01).poses, VEH).all()
     # curvature within the planner's (and so the vehicle's) limit
     assert np.all(np.abs(path.kappa) <= planner.max_curvature + 1e-12)
     assert planner.max_curvature < VEH.max_curvature
@@ -77,7 +78,7 @@ def _check_solved(res: HybridAStarResult, lot: Lot, planner: HybridAStar, start,
     # heading changes agree with curvature and direction
     ds = np.diff(path.s)
     assert np.allclose(np.diff(path.psi), path.kappa[1:] * path.direction[1:] * ds, atol=1e-6)
-    assert res.body_model == planner.config.body_model
+    assert res.body_model == planner.config.body
     assert res.stats.expansions >= 1
     assert res.stats.time_s > 0
     assert math.isfinite(res.cost)
@@ -142,13 +143,13 @@ def test_repeated_queries_are_deterministic(planner: HybridAStar) -> None:
 def test_result_to_dict(planner: HybridAStar) -> None:
     d = planner.plan(START_UP, INTERMEDIATE).to_dict()
     assert d["success"] is True and d["status"] == "solved"
-    assert d["body_model"] == "circles4"
+    assert d["body_model"] == "exact"
     assert set(d["path"]) == {"s", "x", "y", "psi", "kappa", "direction"}
     f = planner.plan((8.15, -4.5, -math.pi / 2), INTERMEDIATE).to_dict()
     assert f["path"] is None and f["cost"] is None
 
 
-def test_collision_test_matches_lot_circles(planner: HybridAStar, lot: Lot) -> None:
+def test_collision_test_matches_the_exact_footprint(planner: HybridAStar, lot: Lot) -> None:
     rng = np.random.default_rng(3)
     xmin, ymin, xmax, ymax = lot.bounds
     poses = np.column_stack(
@@ -159,9 +160,24 @@ def test_collision_test_matches_lot_circles(planner: HybridAStar, lot: Lot) -> N
         ]
     )
     ours = np.array([planner.pose_free(p) for p in poses])
-    ref = lot.circles_free(poses, planner.body, planner.config.distance_field_resolution)
-    assert np.array_equal(ours, ref)
+    assert np.array_equal(ours, lot.footprint_free(poses, VEH))
     assert 0 < ours.sum() < len(ours)
+
+
+def test_circle_cover_matches_lot_circles(lot: Lot) -> None:
+    rng = np.random.default_rng(4)
+    xmin, ymin, xmax, ymax = lot.bounds
+    poses = np.column_stack(
+        [
+            rng.uniform(xmin, xmax, 400),
+            rng.uniform(ymin, ymax, 400),
+            rng.uniform(-math.pi, math.pi, 400),
+        ]
+    )
+    ha = HybridAStar(lot, VEH, HybridAStarConfig(body="circles4"))
+    ours = np.array([ha.pose_free(p) for p in poses])
+    ref = lot.circles_free(poses, body_circles(VEH, 4), ha.config.distance_field_resolution)
+    assert np.array_equal(ours, ref)
     # circle-free poses are footprint-free (the cover contains the body)
     assert np.all(lot.footprint_free(poses[ours], VEH))
 
@@ -212,7 +228,7 @@ def test_start_in_collision(planner: HybridAStar) -> None:
     # heading -y at the bottom end of the corridor: the nose is in the wall
     res = planner.plan((8.15, -4.5, -math.pi / 2), INTERMEDIATE)
     _check_failed(res, "start_in_collision")
-    assert "start" in res.message and "circles4" in res.message
+    assert "start" in res.message and "exact" in res.message
 
 
 def test_goal_in_collision(planner: HybridAStar) -> None:
@@ -233,8 +249,8 @@ def test_no_path_when_the_corridor_is_blocked() -> None:
 
 
 # ------------------------------------------------------------------ body models
-@pytest.mark.parametrize("model", BODY_MODELS)
-def test_body_models_cover_the_footprint(model: str) -> None:
+@pytest.mark.parametrize("model", [m for m in BodyModel if m is not BodyModel.EXACT])
+def test_body_models_cover_the_footprint(model: BodyModel) -> None:
     body = body_circles(VEH, int(model.removeprefix("circles")))
     xr, xf, hw = -VEH.rear_overhang, VEH.length - VEH.rear_overhang, VEH.width / 2
     u, v = np.meshgrid(np.linspace(xr, xf, 80), np.linspace(-hw, hw, 30))
@@ -244,9 +260,9 @@ def test_body_models_cover_the_footprint(model: str) -> None:
     assert np.all(d.min(axis=1) <= body.radius + 1e-12)
 
 
-@pytest.mark.parametrize("model", ["circles2", "circles3"])
+@pytest.mark.parametrize("model", ["circles2", "circles3", "circles4"])
 def test_other_body_models_plan(lot: Lot, model: str) -> None:
-    ha = HybridAStar(lot, VEH, HybridAStarConfig(body_model=model))
+    ha = HybridAStar(lot, VEH, HybridAStarConfig(body=model))
     res = ha.plan(START_UP, INTERMEDIATE)
     assert res.body_model == model
     if res.success:
@@ -272,8 +288,9 @@ def test_other_body_models_plan(lot: Lot, model: str) -> None:
         ("max_expansions", 0),
         ("collision_step", 0.2),
         ("path_step", 0.1),
-        ("body_model", "circles9"),
-        ("collision_margin", -0.1),
+        ("body", "circles9"),
+        ("body", "circles"),
+        ("safety_margin", -0.1),
         ("verify_footprint", "yes"),
     ],
 )
@@ -370,7 +387,9 @@ class _RejectingLot:
     def __getattr__(self, name: str) -> object:
         return getattr(self._lot, name)
 
-    def footprint_free(self, poses: np.ndarray, vehicle: VehicleParams) -> np.ndarray:
+    def footprint_free(
+        self, poses: np.ndarray, vehicle: VehicleParams, margin: float = 0.0
+    ) -> np.ndarray:
         return np.zeros(len(np.atleast_2d(poses)), dtype=bool)
 
 

@@ -141,6 +141,7 @@ class DirectPlanner:
             lot,
             veh,
             step=cfg.verify_step,
+            margin=cfg.safety_margin,
             goal=(0.0, 0.0, 0.0),
             eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
             eps_psi=cfg.clothoid.eps_psi,

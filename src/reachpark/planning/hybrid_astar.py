@@ -12,12 +12,13 @@ goal is small, an *analytic expansion* tries the Reeds-Shepp words from the node
 goal (cheapest first under the same cost model); the first collision-free one ends the
 search, so the path reaches the goal exactly.
 
-Collision checking uses a circle cover of the body (``circles2`` is the paper's model,
-``circles4`` the default: each circle circumscribes a quarter of the body, so the exact
-rectangle is covered) against the lot's conservative distance field, all in numba. The
-output is sampled exactly (arcs) at ``path_step``; with ``path_step == collision_step``
-(the default) the output samples are exactly the checked poses. Every returned path is
-finally checked with the exact rectangular footprint (:meth:`Lot.footprint_free`).
+Collision checking uses :mod:`reachpark.planning.collision`: the exact rectangular
+footprint by default (or a circle cover, ``circles2`` being the paper's model), grown by
+``safety_margin``; every arc is checked in sub-steps of at most ``collision_step``, each
+at its midpoint with the body grown by what the sub-step sweeps, so the continuous
+motion is collision-free, not only the samples. The output is sampled exactly (arcs) at
+``path_step``. Every returned path is finally checked with the exact rectangular
+footprint (:meth:`Lot.footprint_free`, shapely).
 
 Examples
 --------
@@ -42,11 +43,18 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark._validate import check_in, check_int, check_positive, check_range
+from reachpark._validate import check_int, check_positive, check_range
 from reachpark.errors import ConfigError
-from reachpark.lot import Lot, df_lower_bound
+from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.planning._grid_heuristic import GridHeuristic
+from reachpark.planning.collision import (
+    BodyModel,
+    arc_hits,
+    collision_model,
+    parse_body,
+    pose_hits,
+)
 from reachpark.planning.reeds_shepp import (
     _LEFT,
     _RIGHT,
@@ -55,10 +63,10 @@ from reachpark.planning.reeds_shepp import (
     _rs_candidates,
     _rs_length,
 )
-from reachpark.vehicle import VehicleParams, body_circles
+from reachpark.vehicle import VehicleParams
 
 __all__ = [
-    "BODY_MODELS",
+    "BodyModel",
     "HybridAStar",
     "HybridAStarConfig",
     "HybridAStarResult",
@@ -67,9 +75,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-#: Body models a configuration may name (circle covers of the body rectangle).
-BODY_MODELS: tuple[str, ...] = ("circles2", "circles3", "circles4", "circles6", "circles8")
 
 _TWO_PI = 2.0 * math.pi
 
@@ -130,12 +135,12 @@ class HybridAStarConfig:
     path_step : float
         Spacing of the samples of the returned path [m], in (0, 0.05]. Default 0.05
         (equal to ``collision_step``, so that every output sample is a checked pose).
-    body_model : str
-        Circle cover used by the search: one of :data:`BODY_MODELS`. Default
-        ``"circles4"``.
-    collision_margin : float
-        Extra clearance added to the circle radius [m] (e.g. for tracking errors).
-        Default 0.0.
+    body : BodyModel or str
+        Body model of the search's collision test: ``"exact"`` (default, the
+        rectangular footprint) or a circle cover ``"circles2"`` ... ``"circles8"``.
+    safety_margin : float
+        The body is grown by this much on every side [m] (e.g. for tracking errors);
+        the returned path is verified with the same margin. Default 0.0.
     distance_field_resolution : float
         Resolution of the lot's distance field used by the collision test [m].
         Default 0.025.
@@ -161,8 +166,8 @@ class HybridAStarConfig:
     max_expansions: int = 20000
     collision_step: float = 0.05
     path_step: float = 0.05
-    body_model: str = "circles4"
-    collision_margin: float = 0.0
+    body: BodyModel = BodyModel.EXACT
+    safety_margin: float = 0.0
     distance_field_resolution: float = 0.025
     verify_footprint: bool = True
 
@@ -183,7 +188,7 @@ class HybridAStarConfig:
             "steer_cost",
             "steer_change_cost",
             "rs_near_distance",
-            "collision_margin",
+            "safety_margin",
         ):
             put(name, check_positive(o, name, getattr(self, name), allow_zero=True))
         put(
@@ -211,7 +216,7 @@ class HybridAStarConfig:
             check_int(o, "rs_max_candidates", self.rs_max_candidates, minimum=1),
         )
         put("max_expansions", check_int(o, "max_expansions", self.max_expansions, minimum=1))
-        check_in(o, "body_model", self.body_model, BODY_MODELS)
+        put("body", parse_body(o, self.body))
         if not isinstance(self.verify_footprint, bool):
             raise ConfigError(
                 f"{o}.verify_footprint = {self.verify_footprint!r}: expected true or false"
@@ -321,28 +326,16 @@ def _arc(pose: tuple[float, float, float], k: float, s: float) -> tuple[float, f
 
 @njit(cache=True)
 def _pose_free(pose: tuple[float, float, float], col: Any) -> bool:
-    """Circle test of one pose; ``col = (offsets, radius, values, x0, y0, res)``."""
-    offsets, radius, values, x0, y0, res = col
-    x, y, th = pose
-    c = math.cos(th)
-    s = math.sin(th)
-    for o in offsets:
-        if df_lower_bound(values, x0, y0, res, x + o * c, y + o * s) < radius:
-            return False
-    return True
+    """Collision test of one pose; ``col = CollisionModel.arrays``."""
+    return not pose_hits(pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2]), 0.0, col)
 
 
 @njit(cache=True)
 def _segment_free(
     pose: tuple[float, float, float], k: float, length: float, step: float, col: Any
 ) -> bool:
-    """Circle test at the samples ``j / n`` (``j = 1..n``) of one arc."""
-    n = max(1, math.ceil(abs(length) / step))
-    for j in range(1, n + 1):
-        a = length if j == n else length * j / n
-        if not _pose_free(_arc(pose, k, a), col):
-            return False
-    return True
+    """Swept test of one arc, in sub-steps of at most ``step`` (:func:`arc_hits`)."""
+    return not arc_hits(pose[0], pose[1], pose[2], k, length, step, col)
 
 
 @njit(cache=True)
@@ -668,10 +661,10 @@ def _as_pose(name: str, pose: ArrayLike) -> tuple[float, float, float]:
 class HybridAStar:
     """Hybrid A* planner bound to one lot and vehicle.
 
-    Construction precomputes what every query on the lot reuses: the distance field
-    and circle cover for the collision test, the motion primitives and their costs, and
-    the free cells of the 2-D grid heuristic (whose Dijkstra table is cached per goal
-    cell).
+    Construction precomputes what every query on the lot reuses: the collision model
+    (:func:`reachpark.planning.collision.collision_model`), the motion primitives and
+    their costs, and the free cells of the 2-D grid heuristic (whose Dijkstra table is
+    cached per goal cell).
 
     Parameters
     ----------
@@ -696,17 +689,10 @@ class HybridAStar:
         self.vehicle = vehicle
         self.config = config
         cfg = config
-        n_circles = int(cfg.body_model.removeprefix("circles"))
-        self.body = body_circles(vehicle, n_circles)
-        df = lot.distance_field(cfg.distance_field_resolution)
-        self._col = (
-            np.asarray(self.body.offsets, dtype=float),
-            float(self.body.radius + cfg.collision_margin),
-            np.ascontiguousarray(df.values, dtype=float),
-            float(df.x0),
-            float(df.y0),
-            float(df.resolution),
+        self.collision = collision_model(
+            lot, vehicle, cfg.body, cfg.safety_margin, cfg.distance_field_resolution
         )
+        self._col = self.collision.arrays
         self.max_steer = vehicle.max_steer * cfg.steer_fraction
         self.max_curvature = math.tan(self.max_steer) / vehicle.wheelbase
         self.turning_radius = 1.0 / self.max_curvature
@@ -750,7 +736,7 @@ class HybridAStar:
     def _fail(self, status: str, message: str, t0: float, **stats: Any) -> HybridAStarResult:
         st = HybridAStarStats(time_s=time.perf_counter() - t0, **stats)
         logger.info("hybrid A*: %s (%s)", status, message)
-        return HybridAStarResult(False, status, message, None, st, self.config.body_model)
+        return HybridAStarResult(False, status, message, None, st, self.config.body)
 
     # ----------------------------------------------------------------- query
     def plan(self, start: ArrayLike, goal: ArrayLike) -> HybridAStarResult:
@@ -772,7 +758,7 @@ class HybridAStar:
         s = _as_pose("start", start)
         g = _as_pose("goal", goal)
         col = self._col
-        model = cfg.body_model
+        model = cfg.body
         if not _pose_free(s, col):
             return self._fail(
                 "start_in_collision",
@@ -780,10 +766,10 @@ class HybridAStar:
                 t0,
             )
         if not _pose_free(g, col):
-            exact = bool(self.lot.footprint_free(np.array([g]), self.vehicle)[0])
+            exact = bool(self.lot.footprint_free(np.array([g]), self.vehicle, cfg.safety_margin)[0])
             extra = (
                 " (its exact footprint is free: the circle cover is conservative there)"
-                if exact
+                if exact and model != BodyModel.EXACT
                 else ""
             )
             return self._fail(
@@ -922,7 +908,9 @@ class HybridAStar:
         )  # fmt: skip
         cost = float(g_a[found_node] + rs_cost)
         if cfg.verify_footprint:
-            free = np.asarray(self.lot.footprint_free(path.poses, self.vehicle), dtype=bool)
+            free = np.asarray(
+                self.lot.footprint_free(path.poses, self.vehicle, cfg.safety_margin), dtype=bool
+            )
             if not free.all():
                 bad = int(np.flatnonzero(~free)[0])
                 return self._fail(

@@ -128,7 +128,7 @@ class Plan:
         """Body model of the reachable set's collision test (of the Hybrid A* search
         for a direct plan)."""
         if self.method == "direct":
-            return self.scenario.planner.hybrid_astar.body_model
+            return self.scenario.planner.hybrid_astar.body
         return self.scenario.planner.reachable.body
 
     def in_frame(self, frame: str) -> Plan:
@@ -174,7 +174,7 @@ class Plan:
             "message": self.message,
             "vehicle": self.scenario.vehicle.to_dict(),
             "body_model": self.body_model,
-            "global_body_model": self.scenario.planner.hybrid_astar.body_model,
+            "global_body_model": self.scenario.planner.hybrid_astar.body,
             "restricted_areas": self.lot.to_dict()["restricted_areas"],
             "lot": self.lot.to_dict(),
             "start": [float(v) for v in self.start],
@@ -290,10 +290,10 @@ class Planner:
         if res.status not in ("start_in_collision", "goal_in_collision"):
             return res
         for model in _FALLBACK_BODIES:
-            if model == self.scenario.planner.hybrid_astar.body_model:
+            if model == self.scenario.planner.hybrid_astar.body:
                 continue
             if model not in self._fallback:
-                cfg = replace(self.scenario.planner.hybrid_astar, body_model=model)
+                cfg = replace(self.scenario.planner.hybrid_astar, body=model)
                 self._fallback[model] = HybridAStar(self.lot, self.vehicle, cfg)
             alt = self._fallback[model].plan(start, goal)
             if alt.status not in ("start_in_collision", "goal_in_collision") and (
@@ -444,7 +444,9 @@ class Planner:
             t0 = time.perf_counter()
             loc = rollout(inter, self.vehicle, cfg.clothoid)
             v_loc = (
-                verify_path(loc.path, self.lot, self.vehicle, step=cfg.verify_step)
+                verify_path(
+                    loc.path, self.lot, self.vehicle, step=cfg.verify_step, margin=cfg.safety_margin
+                )
                 if loc.success
                 else None
             )
@@ -486,6 +488,7 @@ class Planner:
                 self.lot,
                 self.vehicle,
                 step=cfg.verify_step,
+                margin=cfg.safety_margin,
                 goal=(0.0, 0.0, 0.0),
                 eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
                 eps_psi=cfg.clothoid.eps_psi,

@@ -1,6 +1,7 @@
 """Verification of every plan before it is returned.
 
-Checks, with the *exact* rectangular footprint against the exact restricted areas:
+Checks, with the *exact* rectangular footprint (grown by the planner's safety margin)
+against the exact restricted areas:
 collision-free at every sample and between samples (resampled at ``step`` <= 5 cm),
 curvature within the steering limit, the final pose within the tolerances, and the last
 stage a single reverse maneuver.
@@ -54,6 +55,7 @@ def verify_path(
     eps_psi: float | None = None,
     local_start: int | None = None,
     curvature_tol: float = 1e-6,
+    margin: float = 0.0,
 ) -> Verification:
     """Check a path against the lot and the vehicle's limits.
 
@@ -71,12 +73,15 @@ def verify_path(
         Final pose and tolerances (checked when the tolerances are given).
     local_start : int, optional
         Index where the final single reverse maneuver begins (checked when given).
+    margin : float
+        Safety margin [m] the footprint is grown by on every side (the planners'
+        ``safety_margin``).
     """
     failures: list[str] = []
     fine = path.resample(step)
     poses = fine.poses
-    free = lot.footprint_free(poses, vehicle)
-    clearance = lot.footprint_clearance(poses[:: max(1, len(poses) // 400)], vehicle)
+    free = lot.footprint_free(poses, vehicle, margin)
+    clearance = lot.footprint_clearance(poses[:: max(1, len(poses) // 400)], vehicle, margin)
     if not free.all():
         bad = poses[~free][0]
         failures.append(
