@@ -61,7 +61,7 @@ def compute_reachable_set(
         Lot, vehicle and local-planner parameters.
     resolution : (dx [m], dy [m], dpsi [deg]), optional
         Grid spacing; default the scenario's (0.1 m, 0.1 m, 1 deg).
-    body : {"circles2", "circles3", "circles4", "exact"}, optional
+    body : {"exact", "circles2", "circles3", "circles4", "circles6", "circles8"}, optional
         Body model of the collision test; default the scenario's (``"circles2"``).
     progress : callable, optional
         ``progress(done, total)`` per x slice.

@@ -8,7 +8,7 @@ every side (rectangle) or in radius (circles).
 
 The exact test runs in three tiers, against the lot's conservative distance field
 (:meth:`reachpark.lot.Lot.distance_field`, a lower bound ``lb`` of the clearance; the
-true clearance is at most ``lb + 2 sqrt(2) res``):
+true clearance is at most ``lb + 5.66 res``, :func:`df_upper_slack`):
 
 1. *free*: the body is covered by ``n`` circles on its centre line; if ``lb`` at every
    centre exceeds the cover radius, the body is free;
@@ -65,6 +65,7 @@ __all__ = [
     "arc_hits",
     "collision_model",
     "cover_radius",
+    "df_upper_slack",
     "parse_body",
     "pose_check",
     "pose_hits",
@@ -97,7 +98,7 @@ def parse_body(owner: str, value: Any) -> BodyModel:
 
 #: Circles of the free-tier cover of the exact test (more circles: a tighter cover,
 #: fewer separating-axis tests, one more field look-up per check).
-EXACT_COVER_CIRCLES = 8
+EXACT_COVER_CIRCLES = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -213,9 +214,21 @@ def _build(
         float(df.x0),
         float(df.y0),
         float(df.resolution),
-        2.0 * math.sqrt(2.0) * float(df.resolution),
+        df_upper_slack(float(df.resolution)),
     )
     return CollisionModel(body=body, margin=margin, rho=float(rho), arrays=arrays)
+
+
+def df_upper_slack(res: float) -> float:
+    """How far the true clearance may exceed the distance field's lower bound [m].
+
+    A query point is within ``res / sqrt 2`` of its cell centre, whose lower bound is
+    ``edt - res sqrt 2`` (``edt``: distance to the nearest occupied cell centre, or 0),
+    and an occupied centre lies inside an obstacle grown by ``h = res / sqrt 2`` with
+    mitred joins, which reach at most ``5 h`` (shapely's mitre limit) from it.
+    """
+    h = res / math.sqrt(2.0)
+    return h + res * math.sqrt(2.0) + 5.0 * h
 
 
 # ------------------------------------------------------------------- numba kernels
