@@ -1,10 +1,12 @@
 """Benchmark: S_r + S_cfr at the paper's default resolution (about 591k grid poses).
 
-Median of 5 warm runs of the numba kernel for ``7m-free`` and ``7m-bottom``, and in the
-same run the plain numpy-vectorised implementation of Algorithm 1 (all poses stepped
-together, same curvature law and step) for the ratio; peak memory; and the wall time of
-two successive ``reachpark reachable-set`` commands (the second must not JIT-compile
-again). Run: ``python benchmarks/bench_reachable.py [--numpy-runs N]``.
+Median of 5 warm runs of the numba kernel for ``7m-free`` and ``7m-bottom`` with the
+exact footprint (the default body, swept steps) and with the paper's two circles; in
+the same run the plain numpy-vectorised implementation of Algorithm 1 (two circles, all
+poses stepped together, same curvature law and step) for the ratio; peak memory; and
+the wall time of two successive ``reachpark reachable-set`` commands (the second must
+not JIT-compile again). Target: the exact body at most 0.5 s on 7m-bottom.
+Run: ``python benchmarks/bench_reachable.py [--numpy-runs N]``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 
 import reachpark
 from reachpark.planning.reachable import compute_reachable_set_for_lot
@@ -42,31 +45,39 @@ def main() -> None:
     for name in ("7m-free", "7m-bottom"):
         s = reachpark.load_scenario(name)
         lot, v = s.build_lot(), s.vehicle
-        c, r = s.planner.clothoid, s.planner.reachable
-        compute_reachable_set_for_lot(lot, v, c, r)  # warm-up (JIT, distance field)
-        t_nb, rs = timed(
-            lambda lot=lot, v=v, c=c, r=r: compute_reachable_set_for_lot(lot, v, c, r), args.runs
-        )
+        c = s.planner.clothoid
+        times = {}
+        sets = {}
+        for body in ("exact", "circles2"):
+            r = replace(s.planner.reachable, body=body)
+            compute_reachable_set_for_lot(lot, v, c, r)  # warm-up (JIT, distance field)
+            times[body], sets[body] = timed(
+                lambda lot=lot, v=v, c=c, r=r: compute_reachable_set_for_lot(lot, v, c, r),
+                args.runs,
+            )
+        r2 = replace(s.planner.reachable, body="circles2")
         t_np, rs_np = timed(
-            lambda lot=lot, v=v, c=c, r=r: compute_reachable_set_for_lot(
+            lambda lot=lot, v=v, c=c, r=r2: compute_reachable_set_for_lot(
                 lot, v, c, r, backend="numpy"
             ),
             args.numpy_runs,
         )
+        rs = sets["circles2"]
         same = bool(
             (rs.collision_free == rs_np.collision_free).all()
             and (rs.reachable == rs_np.reachable).all()
         )
-        rows.append((name, rs.grid_points, rs.n_reachable, rs.n_collision_free, t_nb, t_np, same))
+        rows.append((name, rs.grid_points, rs.n_reachable, sets, times, t_np, same))
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(
-        f"{'scenario':10s} {'grid':>8s} {'|S_r|':>8s} {'|S_cfr|':>8s} {'numba s':>8s} "
-        f"{'Mroll/s':>8s} {'numpy s':>8s} {'ratio':>6s} same"
+        f"{'scenario':10s} {'grid':>8s} {'|S_r|':>8s} {'|S_cfr| ex':>10s} {'exact s':>8s} "
+        f"{'|S_cfr| c2':>10s} {'circ2 s':>8s} {'numpy s':>8s} {'np/c2':>6s} same"
     )
-    for name, n, nr, nc, tn, tp, same in rows:
+    for name, n, nr, sets, times, tp, same in rows:
+        te, tc = times["exact"], times["circles2"]
         print(
-            f"{name:10s} {n:8d} {nr:8d} {nc:8d} {tn:8.3f} {n / tn / 1e6:8.2f} {tp:8.2f} "
-            f"{tp / tn:6.1f} {same}"
+            f"{name:10s} {n:8d} {nr:8d} {sets['exact'].n_collision_free:10d} {te:8.3f} "
+            f"{sets['circles2'].n_collision_free:10d} {tc:8.3f} {tp:8.2f} {tp / tc:6.1f} {same}"
         )
     print(f"peak memory (this process, numpy baseline included): {peak_mb:.0f} MiB")
     # whole-command wall times: first call may compile, second must hit the JIT cache

@@ -45,7 +45,7 @@ def test_free_lot_is_symmetric(rs_free):
 
 def test_numba_kernel_equals_numpy_reference(free7):
     lot = free7.build_lot()
-    cfg = ReachableConfig(resolution_x=0.2, resolution_y=0.4, resolution_psi_deg=4)
+    cfg = ReachableConfig(resolution_x=0.2, resolution_y=0.4, resolution_psi_deg=4, body="circles2")
     a = compute_reachable_set_for_lot(lot, free7.vehicle, config=cfg)
     b = compute_reachable_set_for_lot(lot, free7.vehicle, config=cfg, backend="numpy")
     assert np.array_equal(a.reachable, b.reachable)
@@ -55,7 +55,11 @@ def test_numba_kernel_equals_numpy_reference(free7):
 def test_asymmetric_grid_uses_the_plain_kernel(free7):
     lot = free7.build_lot()
     cfg = ReachableConfig(
-        resolution_x=0.3, resolution_y=0.35, resolution_psi_deg=4, y_range=(-5.0, 6.0)
+        resolution_x=0.3,
+        resolution_y=0.35,
+        resolution_psi_deg=4,
+        y_range=(-5.0, 6.0),
+        body="circles2",
     )
     a = compute_reachable_set_for_lot(lot, free7.vehicle, config=cfg)
     b = compute_reachable_set_for_lot(lot, free7.vehicle, config=cfg, backend="numpy")
@@ -84,12 +88,35 @@ def test_cfr_rollouts_are_exactly_collision_free(body):
     for p in pick:
         r = rollout(p, scen.vehicle, cfg, step=cfg.step)
         assert r.success
-        fine = r.path.resample(0.05)
-        if body != "exact":
-            # circle covers are conservative: the exact footprint is free at every sample
-            assert lot.footprint_free(fine.poses, scen.vehicle).all()
-        else:
-            assert lot.footprint_free(r.path.poses, scen.vehicle).all()
+        # circle covers are conservative; the exact body is checked swept: the exact
+        # footprint is free at every 5 cm
+        assert lot.footprint_free(r.path.resample(0.05).poses, scen.vehicle).all()
+
+
+def test_exact_lanes_kernel_equals_the_plain_kernel(free7):
+    """The lanes kernel skips checks while the cover is provably clear; same sets as
+    the plain kernel, which checks every step (asymmetric grid)."""
+    scen = reachpark.load_scenario("6m-top")
+    lot = scen.build_lot()
+    base = dict(resolution_x=0.2, resolution_y=0.3, resolution_psi_deg=3)
+    a = compute_reachable_set_for_lot(lot, scen.vehicle, config=ReachableConfig(**base))
+    b = compute_reachable_set_for_lot(
+        lot, scen.vehicle, config=ReachableConfig(**base, y_range=(-6.0, 6.0 + 1e-6))
+    )
+    assert a.n_collision_free > 0
+    assert np.array_equal(a.collision_free, b.collision_free[:, : a.shape[1]])
+
+
+def test_safety_margin_shrinks_cfr(free7):
+    lot = free7.build_lot()
+    base = dict(resolution_x=0.3, resolution_y=0.3, resolution_psi_deg=3)
+    a = compute_reachable_set_for_lot(lot, free7.vehicle, config=ReachableConfig(**base))
+    b = compute_reachable_set_for_lot(
+        lot, free7.vehicle, config=ReachableConfig(**base, safety_margin=0.1)
+    )
+    assert not np.any(b.collision_free & ~a.collision_free)
+    assert b.n_collision_free < a.n_collision_free
+    assert a.body == "exact"
 
 
 def test_coarse_step_agrees_with_ts_level_rollouts(free7):
@@ -99,7 +126,10 @@ def test_coarse_step_agrees_with_ts_level_rollouts(free7):
     coarse = compute_reachable_set_for_lot(lot, free7.vehicle, ClothoidConfig(), cfg)
     fine = compute_reachable_set_for_lot(lot, free7.vehicle, ClothoidConfig(), cfg, mode="time")
     assert (coarse.reachable == fine.reachable).mean() >= 0.99
-    assert (coarse.collision_free == fine.collision_free).mean() >= 0.99
+    # the exact body's check grows with the step's sweep (0.05-0.09 m at 0.1 m, under
+    # 1 cm at Ts), so S_cfr from the coarse steps is a little smaller: 98.9 % measured
+    assert (coarse.collision_free == fine.collision_free).mean() >= 0.985
+    assert (coarse.collision_free & ~fine.collision_free).mean() <= 0.002
 
 
 def test_save_load_and_hash_check(tmp_path, free7):
@@ -114,3 +144,26 @@ def test_save_load_and_hash_check(tmp_path, free7):
     assert other.key != rs.key
     with pytest.raises(CacheMismatchError, match="other parameters"):
         ReachableSet.load(str(f), expected_key=other.key)
+
+
+@pytest.mark.parametrize("name", ["7m-bottom", "6m-top"])
+def test_plan_rollout_stays_within_the_rollout_allowance(name):
+    """The body along the plan's local path (plan_step) stays within
+    ReachableConfig.rollout_allowance of the body along the set's rollout (step)."""
+    from reachpark.vehicle import footprint
+
+    scen = reachpark.load_scenario(name)
+    rs = reachpark.compute_reachable_set(scen, resolution=COARSE)
+    poses = rs.poses("reachable")
+    rng = np.random.default_rng(1)
+    c, v = scen.planner.clothoid, scen.vehicle
+    worst = 0.0
+    for p in poses[rng.choice(len(poses), 300, replace=False)]:
+        a = rollout(p, v, c, step=c.step).path
+        b = rollout(p, v, c).path
+        at = np.column_stack(
+            [np.interp(b.s, a.s, a.x), np.interp(b.s, a.s, a.y), np.interp(b.s, a.s, a.psi)]
+        )
+        d = np.linalg.norm(footprint(v, at) - footprint(v, b.poses), axis=-1)
+        worst = max(worst, float(d.max()))
+    assert worst < scen.planner.reachable.rollout_allowance

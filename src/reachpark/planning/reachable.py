@@ -61,13 +61,14 @@ class ReachableConfig:
         The body is grown by this much on every side [m] (default 0.0; use the same
         value as ``planner.hybrid_astar.safety_margin``; plans are verified with it).
     rollout_allowance : float
-        Extra growth [m] covering the difference between the set's rollouts (arc-length
-        step ``planner.clothoid.step``) and the plan's local path (``plan_step``): the
-        body of the plan's path stays within 0.023 m of the set's on the six paper
-        scenarios (``tests/planning/test_reachable.py``). Default 0.03 m.
-        Every step is also checked with the body grown by what it sweeps
-        (:mod:`reachpark.planning.collision`), so S_cfr is sound for the continuous
-        motion.
+        Exact body only: extra growth [m] covering the difference between the set's
+        rollouts (arc-length step ``planner.clothoid.step``) and the plan's local path
+        (``plan_step``); the body of the plan's path stayed within 0.022 m of the set's
+        over sampled poses of the paper scenarios
+        (``tests/planning/test_reachable.py``). Default 0.03 m. Every step is also
+        checked with the body grown by what it sweeps (:mod:`reachpark.planning.collision`),
+        so S_cfr is sound for the continuous motion of the plan's local path. Circle
+        covers are checked at the rollout samples, as in the paper's Algorithm 1.
     x_range, y_range : (float, float) or None
         Grid bounds [m]; None = the paper's bounds for a corridor lot
         (x from the slot front + l_vl/2 to the far wall - l_vl/2, y over the corridor).
@@ -413,7 +414,7 @@ def compute_reachable_set_for_lot(
             raise ConfigError(
                 "backend = 'numpy': supports only mode 'geometric' with a circle body model"
             )
-        reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra)
+        reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm)
     seconds = time.perf_counter() - t1
     n = int(np.prod(shape))
     stats = {
@@ -435,10 +436,9 @@ def compute_reachable_set_for_lot(
     return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
 
 
-def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra):
+def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
     """Algorithm 1 with all poses stepped together (numpy reference implementation of
-    the circle-cover kernel: every step checked at its midpoint, the circles grown by
-    what the step sweeps plus ``extra``)."""
+    the circle-cover kernel: the circles at every sample)."""
     offsets, radius = cm.arrays[1], cm.arrays[4]
     values, x0, y0, res = cm.arrays[9:13]
     df = DistanceField(x0, y0, res, values)
@@ -456,7 +456,7 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra):
             out |= df.query(xa + o * c, ya + o * sn) < radius + grow
         return out
 
-    free = ~hit(x, y, p, extra)
+    free = ~hit(x, y, p, 0.0)
     kmax = clothoid.max_curvature(vehicle)
     d = clothoid.towing_distance
     n_max = int(clothoid.max_length / clothoid.step) + 3
@@ -478,11 +478,9 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm, extra):
         with np.errstate(invalid="ignore", divide="ignore"):
             chord = np.where(np.abs(h) < 1e-6, sig * (1 - h * h / 6), np.sin(h) / h * sig)
         pm = pa - h
-        cm_, sm_ = np.cos(pm), np.sin(pm)
-        grow = 0.5 * (chord + cm.rho * np.abs(2 * h)) + np.abs(2 * h) * sig * 0.125 + extra
-        free[idx] &= ~hit(xa - 0.5 * chord * cm_, ya - 0.5 * chord * sm_, pm, grow)
-        x[idx], y[idx], p[idx] = xa - chord * cm_, ya - chord * sm_, pa - 2 * h
+        x[idx], y[idx], p[idx] = xa - chord * np.cos(pm), ya - chord * np.sin(pm), pa - 2 * h
         s[idx] += sig
+        free[idx] &= ~hit(x[idx], y[idx], p[idx], 0.0)
         active[idx[s[idx] > clothoid.max_length]] = False
     r = ok & (np.abs(y) <= clothoid.eps_y) & (np.abs(p) <= clothoid.eps_psi)
     shape = (len(xs), len(ys), len(ps))
