@@ -60,7 +60,8 @@ def test_fallback_to_next_candidate(planners, monkeypatch):
 
     monkeypatch.setattr(pl, "_global", flaky)
     p = pl.plan()
-    assert p.success and p.candidates_tried == 3
+    # candidates whose local path fails are tried too (without a global search)
+    assert p.success and len(calls) == 3 and p.candidates_tried >= 3
     assert np.allclose(p.intermediate, calls[-1])
 
 
@@ -115,9 +116,21 @@ def test_random_starts_plan_or_fail_with_reason(planners, x, y, psi_deg):
 
 def test_start_closer_to_a_wall_than_the_circle_covers(planners):
     """Exact footprint free, every circle cover collides: an escape move gets out."""
-    pl = planners["6m-free"]
+    import dataclasses
+
+    base = planners["6m-free"]
     start = np.array([8.25, 2.17, math.pi / 2])  # nose 0.35 m from the corridor's end
-    assert pl.lot.footprint_free(start[None], pl.vehicle)[0]
+    assert base.lot.footprint_free(start[None], base.vehicle)[0]
+    assert base.hybrid_astar.pose_free(start)  # the default exact body searches from it
+    assert base.plan(start).success
+    cfg = base.scenario.planner
+    scen = dataclasses.replace(
+        base.scenario,
+        planner=dataclasses.replace(
+            cfg, hybrid_astar=dataclasses.replace(cfg.hybrid_astar, body="circles4")
+        ),
+    )
+    pl = Planner(scen, reachable_set=base.reachable_set)
     assert not pl.hybrid_astar.pose_free(start)
     p = pl.plan(start)
     assert p.success, p.message
