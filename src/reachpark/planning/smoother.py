@@ -397,6 +397,7 @@ def _smooth_segment(
     end_curvature: float | None,
     step: float,
     verify_step: float,
+    margin: float = 0.0,
 ) -> tuple[Any | None, dict[str, Any]]:
     """One driving segment smoothed and verified, or None (and why)."""
     from reachpark.planning.verify import verify_path
@@ -458,7 +459,7 @@ def _smooth_segment(
     z[:3, 0], z[:3, -1] = z0[:3, 0], z0[:3, -1]
     z[3] = np.clip(z[3], -kmax, kmax)
     out = _densify(z, length_opt, d, step)
-    ver = verify_path(out, lot, vehicle, step=verify_step)
+    ver = verify_path(out, lot, vehicle, step=verify_step, margin=margin)
     if not ver.ok:
         info["reason"] = f"verification: {ver.failures[0]}"
         return None, info
@@ -477,6 +478,7 @@ def smooth_global_stage(
     end_direction: int | None = None,
     step: float = 0.05,
     verify_step: float = 0.05,
+    margin: float = 0.0,
 ) -> SmoothingResult:
     """Smooth every driving segment of a global-stage path (see the module docstring).
 
@@ -500,6 +502,8 @@ def smooth_global_stage(
         Sample spacing of the returned path [m].
     verify_step : float
         Resampling step of the exact-footprint verification [m].
+    margin : float
+        Safety margin of the footprint in that verification [m].
 
     Returns
     -------
@@ -545,7 +549,12 @@ def smooth_global_stage(
         # the junction constraint holds where the car drives through it; at a cusp
         # the wheels are re-aligned at standstill anyway
         k_end = end_curvature if (last and cfg.junction and end_direction == d) else None
-        kw = dict(stop_at_end=not (last and end_direction == d), step=step, verify_step=verify_step)
+        kw = dict(
+            stop_at_end=not (last and end_direction == d),
+            step=step,
+            verify_step=verify_step,
+            margin=margin,
+        )
         out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=k_end, **kw)
         if k_end is not None:
             info["junction"] = out is not None
