@@ -147,23 +147,25 @@ def test_save_load_and_hash_check(tmp_path, free7):
 
 
 @pytest.mark.parametrize("name", ["7m-bottom", "6m-top"])
-def test_plan_rollout_stays_within_the_rollout_allowance(name):
-    """The body along the plan's local path (plan_step) stays within
-    ReachableConfig.rollout_allowance of the body along the set's rollout (step)."""
-    from reachpark.vehicle import footprint
+def test_plan_local_path_is_the_sets_rollout(name):
+    """A plan's local path (``rollout`` with the defaults) follows the very exact arcs
+    the set's rollout took (step ``planner.clothoid.step``): the set's rollout nodes are
+    samples of the plan's path, to rounding, and its end is the set rollout's end."""
+    from reachpark.planning.clothoid import _rollout_geometric
 
     scen = reachpark.load_scenario(name)
     rs = reachpark.compute_reachable_set(scen, resolution=COARSE)
     poses = rs.poses("reachable")
     rng = np.random.default_rng(1)
     c, v = scen.planner.clothoid, scen.vehicle
-    worst = 0.0
-    for p in poses[rng.choice(len(poses), 300, replace=False)]:
-        a = rollout(p, v, c, step=c.step).path
-        b = rollout(p, v, c).path
-        at = np.column_stack(
-            [np.interp(b.s, a.s, a.x), np.interp(b.s, a.s, a.y), np.interp(b.s, a.s, a.psi)]
-        )
-        d = np.linalg.norm(footprint(v, at) - footprint(v, b.poses), axis=-1)
-        worst = max(worst, float(d.max()))
-    assert worst < scen.planner.reachable.rollout_allowance
+    for p in poses[rng.choice(len(poses), 100, replace=False)]:
+        b = rollout(p, v, c)
+        ok, *_, xs, ys, ps, _ks, ss = _rollout_geometric(
+            *p, c.towing_distance, c.max_curvature(v), *c.law_gains, c.step,
+            c.x_stop, c.max_length, True, c.step,
+        )  # fmt: skip
+        assert ok and b.success
+        assert np.max(np.diff(b.path.s)) <= c.plan_step + 1e-9
+        at = np.searchsorted(b.path.s, ss - 1e-12)
+        assert np.allclose(b.path.s[at], ss, atol=1e-9)
+        assert np.allclose(b.path.poses[at], np.column_stack([xs, ys, ps]), atol=1e-9)

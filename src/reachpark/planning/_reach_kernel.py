@@ -13,7 +13,7 @@ import math
 import numba
 import numpy as np
 
-from reachpark.planning.clothoid import curvature_law
+from reachpark.planning.clothoid import curvature_law, step_length
 from reachpark.planning.collision import cover_radius, pose_check, pose_hits, sweep_growth
 
 __all__ = ["reach_slice", "reach_slice_lanes"]
@@ -63,7 +63,7 @@ def reach_slice(
     d, kmax, ga, gb, step, x_stop, max_len, eps_y, eps_psi = law
     ny = yg.shape[0]
     npsi = pg.shape[0]
-    n_max = int(max_len / step) + 3 if time_mode == 0 else 4_000_000
+    n_max = int(max_len / step) + 64 if time_mode == 0 else 4_000_000
     n_items = ny * npsi
     if mirror:
         n_items = (n_items + 1) // 2
@@ -86,9 +86,7 @@ def reach_slice(
                 break
             kap = curvature_law(px, py, pp, d, kmax, ga, gb)
             if time_mode == 0:
-                sig = step
-                if c > 1e-3 and px - sig * c < x_stop:
-                    sig = max((px - x_stop) / c, 1e-6)
+                sig = step_length(px, c, d, step, x_stop)
                 h, chord, cm, sm, c, s = _arc_step(px, py, c, s, kap, sig)
                 mx = px - 0.5 * chord * cm
                 my = py - 0.5 * chord * sm
@@ -137,7 +135,7 @@ def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no c
     LANES = 32
     ny = yg.shape[0]
     npsi = pg.shape[0]
-    n_max = int(max_len / step) + 3
+    n_max = int(max_len / step) + 64
     nj = (ny + 1) // 2
     nb = (npsi + LANES - 1) // LANES
     exact = col[0] == 1
@@ -196,9 +194,7 @@ def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no c
                 if not act[q]:
                     continue
                 kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb)
-                sig = step
-                if c[q] > 1e-3 and px[q] - sig * c[q] < x_stop:
-                    sig = max((px[q] - x_stop) / c[q], 1e-6)
+                sig = step_length(px[q], c[q], d, step, x_stop)
                 h, chord, cm, sm, c[q], s[q] = _arc_step(px[q], py[q], c[q], s[q], kap, sig)
                 mx[q] = px[q] - 0.5 * chord * cm
                 my[q] = py[q] - 0.5 * chord * sm

@@ -37,7 +37,9 @@ __all__ = [
     "RolloutResult",
     "clothoid_curvature",
     "curvature_law",
+    "max_steps",
     "rollout",
+    "step_length",
 ]
 
 #: Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2`` by name.
@@ -67,10 +69,11 @@ class ClothoidConfig:
         The rollout stops at ``x <= x_stop`` [m] (the paper's ``while x > 0`` never ends
         with ``v = -nu x``). Default 0.005 m.
     step : float
-        Arc-length step of the geometric rollout [m]. Default 0.1 m for reachable sets;
-        plans are re-rolled at ``plan_step``.
+        Arc-length step of the geometric rollout [m], for reachable sets and plans
+        alike (default 0.1 m): a plan's local path is exactly the rollout the set
+        tested, so every pose of S_cfr gives a local path that passes verification.
     plan_step : float
-        Arc-length step of the rollout that becomes the local path of a plan [m].
+        Sample spacing of a plan's local path along those arcs [m] (default 0.02 m).
     max_length : float
         Step budget as a travelled length [m]; a rollout that has not reached
         ``x <= x_stop`` by then fails.
@@ -154,6 +157,27 @@ def curvature_law(x, y, psi, d, kmax, ga, gb):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, inline="always")
+def step_length(x, cos_psi, d, step, x_stop):  # pragma: no cover - numba
+    """Arc length of the next step of a geometric rollout (numba-callable, also from
+    the reachable-set kernels, so that sets and plans take the same steps).
+
+    ``step``, shortened near the goal to a quarter of ``X = x + d`` (the curvature
+    law's gain grows as ``1 / X**2``, so a fixed step would be too coarse there; not
+    below ``step / 10``), and so that the step ends at ``x = x_stop``.
+    """
+    sig = min(step, max(0.25 * (x + d), 0.1 * step))
+    if cos_psi > 1e-3 and x - sig * cos_psi < x_stop:
+        sig = max((x - x_stop) / cos_psi, 1e-6)
+    return sig
+
+
+def max_steps(max_len: float, step: float) -> int:
+    """Step budget of a rollout of at most ``max_len`` [m] (the shortened steps near the
+    goal included)."""
+    return int(max_len / step) + 64
+
+
+@numba.njit(cache=True, inline="always")
 def _kappa(x, y, psi, d, kmax):  # pragma: no cover - numba
     """The paper's law (kept for callers without gains)."""
     return curvature_law(x, y, psi, d, kmax, 4.0, 6.0)
@@ -173,10 +197,13 @@ def _arc_reverse(x, y, psi, k, sigma):  # pragma: no cover - numba
 
 @numba.njit(cache=True)
 def _rollout_geometric(
-    x, y, psi, d, kmax, ga, gb, step, x_stop, max_len, record
+    x, y, psi, d, kmax, ga, gb, step, x_stop, max_len, record, rec_step
 ):  # pragma: no cover
-    n_max = int(max_len / step) + 3
-    n_rec = n_max if record else 1
+    """Exact arcs of length ``step``; with ``record``, samples every ``rec_step`` or
+    closer ALONG those arcs (the geometry does not depend on ``rec_step``)."""
+    n_max = int(max_len / step) + 64
+    m = max(1, int(math.ceil(step / rec_step - 1e-9)))
+    n_rec = n_max * m + 1 if record else 1
     xs = np.empty(n_rec)
     ys = np.empty(n_rec)
     ps = np.empty(n_rec)
@@ -197,10 +224,16 @@ def _rollout_geometric(
         if x <= x_stop + 1e-12:
             ok = True
             break
-        sig = step
-        cp = math.cos(psi)
-        if cp > 1e-3 and x - sig * cp < x_stop:
-            sig = max((x - x_stop) / cp, 1e-6)
+        sig = step_length(x, math.cos(psi), d, step, x_stop)
+        if record:
+            for j in range(1, m):
+                xj, yj, pj = _arc_reverse(x, y, psi, k, sig * j / m)
+                xs[n] = xj
+                ys[n] = yj
+                ps[n] = pj
+                ks[n] = k
+                ss[n] = s + sig * j / m
+                n += 1
         x, y, psi = _arc_reverse(x, y, psi, k, sig)
         s += sig
         if s > max_len:
@@ -310,7 +343,10 @@ def rollout(
     config : ClothoidConfig, optional
         Planner parameters; defaults if omitted.
     step : float, optional
-        Arc-length step of the geometric rollout; default ``config.plan_step``.
+        Arc-length step of the geometric rollout (its exact arcs); default
+        ``config.step``, the step of the reachable set, so that a plan's local path is
+        exactly the rollout that put its start pose into S_cfr. The path is sampled
+        along those arcs every ``config.plan_step`` or closer.
     mode : {"geometric", "time"}
         ``"geometric"``: exact arcs of length ``step``; ``"time"``: the paper's eq. (2)
         at ``config.ts`` with ``v = -nu x`` limited to ``vehicle.max_speed``.
@@ -330,7 +366,7 @@ def rollout(
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ConfigError(f"pose = {pose!r}: expected three finite numbers (x, y, psi)")
     if mode == "geometric":
-        st = cfg.plan_step if step is None else check_positive("rollout", "step", step)
+        st = cfg.step if step is None else check_positive("rollout", "step", step)
         ok, *_, xs, ys, ps, ks, ss = _rollout_geometric(
             p[0],
             p[1],
@@ -342,6 +378,7 @@ def rollout(
             cfg.x_stop,
             cfg.max_length,
             True,
+            min(st, cfg.plan_step),
         )
     elif mode == "time":
         ok, xs, ys, ps, ks, ss = _rollout_time(

@@ -26,7 +26,7 @@ from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.lot import DistanceField, Lot
 from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
-from reachpark.planning.clothoid import ClothoidConfig
+from reachpark.planning.clothoid import ClothoidConfig, max_steps
 from reachpark.planning.collision import BodyModel, CollisionModel, collision_model, parse_body
 from reachpark.vehicle import VehicleParams
 
@@ -61,11 +61,10 @@ class ReachableConfig:
         The body is grown by this much on every side [m] (default 0.0; use the same
         value as ``planner.hybrid_astar.safety_margin``; plans are verified with it).
     rollout_allowance : float
-        Exact body only: extra growth [m] covering the difference between the set's
-        rollouts (arc-length step ``planner.clothoid.step``) and the plan's local path
-        (``plan_step``); the body of the plan's path stayed within 0.022 m of the set's
-        over sampled poses of the paper scenarios
-        (``tests/planning/test_reachable.py``). Default 0.03 m. Every step is also
+        Exact body only: extra growth [m] of the body in the set's collision test.
+        Default 0.0: a plan's local path is the very rollout the set tested (same exact
+        arcs of ``planner.clothoid.step``, only sampled more densely), so no allowance
+        is needed (``tests/planning/test_reachable.py``). Every step is also
         checked with the body grown by what it sweeps (:mod:`reachpark.planning.collision`),
         so S_cfr is sound for the continuous motion of the plan's local path. Circle
         covers are checked at the rollout samples, as in the paper's Algorithm 1.
@@ -83,7 +82,7 @@ class ReachableConfig:
     resolution_psi_deg: float = 1.0
     body: BodyModel = BodyModel.EXACT
     safety_margin: float = 0.0
-    rollout_allowance: float = 0.03
+    rollout_allowance: float = 0.0
     x_range: tuple[float, float] | None = None
     y_range: tuple[float, float] | None = None
     psi_range_deg: tuple[float, float] = (-90.0, 90.0)
@@ -461,7 +460,7 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
     kmax = clothoid.max_curvature(vehicle)
     d = clothoid.towing_distance
     ga, gb = clothoid.law_gains
-    n_max = int(clothoid.max_length / clothoid.step) + 3
+    n_max = max_steps(clothoid.max_length, clothoid.step)
     for _ in range(n_max):
         done = active & (x <= clothoid.x_stop + 1e-12)
         ok |= done
@@ -472,8 +471,8 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
         xa, ya, pa = x[idx], y[idx], p[idx]
         Xv = np.maximum(xa + d, 1e-9)
         k = np.clip((ga * Xv * pa - gb * ya) / (Xv * Xv), -kmax, kmax)
-        sig = np.full(idx.size, clothoid.step)
         cp = np.cos(pa)
+        sig = np.minimum(clothoid.step, np.maximum(0.25 * (xa + d), 0.1 * clothoid.step))
         short = (cp > 1e-3) & (xa - sig * cp < clothoid.x_stop)
         sig[short] = np.maximum((xa[short] - clothoid.x_stop) / cp[short], 1e-6)
         h = 0.5 * k * sig
