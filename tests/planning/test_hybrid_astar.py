@@ -205,7 +205,10 @@ def test_expansion_limit_honoured(lot: Lot) -> None:
     assert res.stats.rs_attempts >= 1
     assert "expansion limit of 10" in res.message
     d = res.stats.to_dict()
-    assert set(d) == {"expansions", "time_s", "rs_attempts", "closest_approach_m", "n_nodes"}
+    assert set(d) == {
+        "expansions", "time_s", "rs_attempts", "closest_approach_m", "n_nodes",
+        "goal_records", "rejected",
+    }  # fmt: skip
 
 
 def test_start_in_collision(planner: HybridAStar) -> None:

@@ -42,8 +42,13 @@ def test_paper_scenarios_plan_and_verify(planners, name):
     assert set(doc["timing_s"]) == {"reachable_set", "selection", "global", "local", "total"}
 
 
+def _cost_j(pl):
+    scen = pl.scenario.with_overrides({"planner.selection.mode": "cost_j"})
+    return Planner(scen, reachable_set=pl.reachable_set, fallbacks=())
+
+
 def test_fallback_to_next_candidate(planners, monkeypatch):
-    pl = Planner(planners["7m-free"].scenario, reachable_set=planners["7m-free"].reachable_set)
+    pl = _cost_j(planners["7m-free"])
     real = pl._global
     calls = []
 
@@ -65,7 +70,7 @@ def test_fallback_to_next_candidate(planners, monkeypatch):
 
 
 def test_all_candidates_fail(planners, monkeypatch):
-    pl = Planner(planners["7m-free"].scenario, reachable_set=planners["7m-free"].reachable_set)
+    pl = _cost_j(planners["7m-free"])
     import dataclasses
 
     real = pl.hybrid_astar.plan
@@ -84,9 +89,10 @@ def test_all_candidates_fail(planners, monkeypatch):
 
 def test_empty_reachable_set_message(planners):
     scen = load_scenario("6m-free", {"lot.corridor_width": 4.5})
-    p = Planner(scen).plan()
+    p = Planner(scen, fallbacks=()).plan()
     assert not p.success and p.status == "empty_reachable_set"
     assert "S_cfr is empty" in p.message
+    assert [r["method"] for r in p.fallback_reasons] == ["reachable"]
 
 
 def test_mismatched_reachable_set_is_refused(planners):

@@ -7,6 +7,9 @@ point of it may satisfy this, using the exact clearance of the cell centre plus 
 cell diagonal, so the free set is optimistic. The heuristic of a cell is its shortest
 8-connected path length (edge weights = distances between cell centres) to the goal's
 cell over free cells, by Dijkstra from the goal (:func:`scipy.sparse.csgraph.dijkstra`).
+Towards a goal *set* with a cost of ending in each of its cells, the heuristic of a cell
+is the smallest sum of that path length and the end cell's cost (one Dijkstra from a
+virtual source joined to every end cell by an edge of its cost).
 """
 
 from __future__ import annotations
@@ -52,7 +55,7 @@ class GridHeuristic:
         clearance = np.asarray(lot.clearance(xx.ravel(), yy.ravel()), dtype=float)
         half_diag = resolution * math.sqrt(2.0) / 2.0
         self.free = (clearance + half_diag >= required_clearance).reshape(self.nx, self.ny)
-        self._cache: dict[int, NDArray[np.float64]] = {}
+        self._cache: dict[int | str, NDArray[np.float64]] = {}
         self._graph = self._build_graph(self.free)
 
     def _build_graph(self, free: NDArray[np.bool_]) -> Any:
@@ -108,4 +111,40 @@ class GridHeuristic:
         logger.debug(
             "grid heuristic for goal cell %s: %d reachable cells", c, int(np.isfinite(out).sum())
         )
+        return out
+
+    def distances_to_set(
+        self, key: str, cells: NDArray[np.int64], costs: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Smallest ``distance to an end cell + its cost`` of every cell, shape
+        ``(nx, ny)``; ``inf`` where no end cell can be reached (cached by ``key``).
+
+        Parameters
+        ----------
+        key : str
+            Identifies the set (with its costs) in the cache.
+        cells : ndarray of int, shape (M, 2)
+            End cells ``(i, j)`` (free or not: they are joined to the graph).
+        costs : ndarray, shape (M,)
+            Cost of ending in each (> 0).
+        """
+        if key in self._cache:
+            return self._cache[key]
+        n = self.nx * self.ny
+        if len(cells) == 0:
+            out = np.full((self.nx, self.ny), np.inf)
+        else:
+            free = self.free.copy()
+            free[cells[:, 0], cells[:, 1]] = True
+            g = self._build_graph(free).tocoo()
+            src = cells[:, 0] * self.ny + cells[:, 1]
+            rows = np.concatenate([g.row, np.full(len(src), n)])
+            cols = np.concatenate([g.col, src])
+            vals = np.concatenate([g.data, np.maximum(costs, 1e-9)])
+            graph = coo_matrix((vals, (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+            d = dijkstra(graph, directed=False, indices=n)
+            out = np.ascontiguousarray(d[:n].reshape(self.nx, self.ny))
+        if len(self._cache) >= 16:
+            self._cache.pop(next(iter(self._cache)))
+        self._cache[key] = out
         return out

@@ -27,7 +27,14 @@ from numpy.typing import ArrayLike
 
 from reachpark.path import Path
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig
-from reachpark.planning.pipeline import Plan, new_timing, with_start
+from reachpark.planning.pipeline import (
+    Plan,
+    PlanStatus,
+    check_endpoints,
+    lot_context,
+    new_timing,
+    with_start,
+)
 from reachpark.planning.verify import verify_path
 from reachpark.scenario import Scenario
 
@@ -58,7 +65,8 @@ class DirectPlanner:
         time_limit_s: float | None = None,
     ) -> None:
         self.scenario = scenario
-        self.lot = scenario.build_lot()
+        self.context = lot_context(scenario)
+        self.lot = self.context.lot
         self.vehicle = scenario.vehicle
         cfg = config or scenario.planner.hybrid_astar
         if config is None:
@@ -67,14 +75,11 @@ class DirectPlanner:
         if time_limit_s is not None:
             cfg = dataclasses.replace(cfg, time_limit_s=float(time_limit_s))
         self.config = cfg
-        self._hastar: HybridAStar | None = None
 
     @property
     def hybrid_astar(self) -> HybridAStar:
-        """The Hybrid A* planner of this lot."""
-        if self._hastar is None:
-            self._hastar = HybridAStar(self.lot, self.vehicle, self.config)
-        return self._hastar
+        """The Hybrid A* planner of this lot (shared through :func:`lot_context`)."""
+        return self.context.hybrid_astar(self.config)
 
     def plan(self, start: ArrayLike | None = None) -> Plan:
         """Plan from ``start`` (parking frame; default the scenario's) to the goal."""
@@ -118,22 +123,16 @@ class DirectPlanner:
             )
 
         lot, veh = self.lot, self.vehicle
-        if not (lot.contains_pose(start_pose) and lot.footprint_free(start_pose[None], veh)[0]):
-            return result(
-                False,
-                "start_in_collision",
-                "the start pose collides with a restricted area or lies outside the lot",
-            )
-        if not lot.footprint_free(goal[None], veh)[0]:
-            return result(
-                False, "goal_in_collision", "the goal footprint collides with a restricted area"
-            )
+        pre = check_endpoints(scen, lot, veh)
+        if pre is not None:
+            status, message, path0 = pre
+            return result(status == PlanStatus.ALREADY_PARKED, status, message, path0)
         t0 = time.perf_counter()
         ga = self.hybrid_astar.plan(start_pose, goal)
         timing["global"] = time.perf_counter() - t0
         stats["hybrid_astar"].append(ga.stats.to_dict())
         if not ga.success or ga.path is None:
-            return result(False, "no_path", f"Hybrid A*: {ga.status}: {ga.message}", ga=ga)
+            return result(False, PlanStatus.NO_PATH, f"Hybrid A*: {ga.status}: {ga.message}", ga=ga)
         path = ga.path
         t0 = time.perf_counter()
         ver = verify_path(
@@ -149,13 +148,17 @@ class DirectPlanner:
         if not ver.ok:
             logger.error("direct plan failed its verification: %s", "; ".join(ver.failures))
             return result(
-                False, "verification_failed", f"verification: {ver.failures[0]}", ga=ga, ver=ver
+                False,
+                PlanStatus.VERIFICATION_FAILED,
+                f"verification: {ver.failures[0]}",
+                ga=ga,
+                ver=ver,
             )
         msg = (
             f"planned (direct Hybrid A*): {path.n_direction_changes} gear shift(s), "
             f"{path.length:.2f} m, {ga.stats.expansions} expansions"
         )
-        return result(True, "planned", msg, path, ga, ver)
+        return result(True, PlanStatus.PLANNED, msg, path, ga, ver)
 
 
 def plan_direct(

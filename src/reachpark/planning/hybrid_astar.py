@@ -35,6 +35,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -44,9 +45,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_in, check_int, check_positive, check_range
 from reachpark.errors import ConfigError
+from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot, df_lower_bound
 from reachpark.path import Path
 from reachpark.planning._grid_heuristic import GridHeuristic
+from reachpark.planning.goal_set import GoalSet
 from reachpark.planning.reeds_shepp import (
     _LEFT,
     _RIGHT,
@@ -54,6 +57,7 @@ from reachpark.planning.reeds_shepp import (
     _WORD_TYPES,
     _rs_candidates,
     _rs_length,
+    reeds_shepp_distances,
 )
 from reachpark.vehicle import VehicleParams, body_circles
 
@@ -142,6 +146,24 @@ class HybridAStarConfig:
     verify_footprint : bool
         Check the returned path with the exact rectangular footprint; a violation turns
         the result into a failure with status ``"verification_failed"``. Default True.
+    set_shot_offsets : tuple of float
+        Goal sets: distances ahead (> 0) and behind (< 0) an expanded node, along its
+        heading, at which an analytic Reeds-Shepp shot to the set's pose of closest
+        heading is tried [m]. Default (1.0, 2.0, 3.0, -1.0, -2.0).
+    set_max_heading_error : float
+        Goal sets: largest heading difference between a node and a shot's target
+        [rad]. Default 30 deg.
+    set_patience : int
+        Goal sets: expansions after the first end pose found before the best one found
+        is taken (the search ends earlier when an end pose reaches the top of the open
+        list). Default 300.
+    max_rejections : int
+        Goal sets: end poses the caller may refuse before the query fails. Default 8.
+    set_representatives : int
+        Goal sets: representative poses (one per 0.5 m of y and 10 deg of heading with
+        the least terminal cost; those closest to the start in Reeds-Shepp distance plus
+        terminal cost are kept) to which the Reeds-Shepp part of the heuristic and the
+        periodic analytic shots aim. Default 12.
     """
 
     xy_resolution: float = 0.25
@@ -165,6 +187,11 @@ class HybridAStarConfig:
     collision_margin: float = 0.0
     distance_field_resolution: float = 0.025
     verify_footprint: bool = True
+    set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
+    set_max_heading_error: float = math.radians(30.0)
+    set_patience: int = 300
+    max_rejections: int = 8
+    set_representatives: int = 12
 
     def __post_init__(self) -> None:
         o = "hybrid_astar"
@@ -211,6 +238,23 @@ class HybridAStarConfig:
             check_int(o, "rs_max_candidates", self.rs_max_candidates, minimum=1),
         )
         put("max_expansions", check_int(o, "max_expansions", self.max_expansions, minimum=1))
+        put("set_patience", check_int(o, "set_patience", self.set_patience, minimum=0))
+        put("max_rejections", check_int(o, "max_rejections", self.max_rejections, minimum=1))
+        put(
+            "set_representatives",
+            check_int(o, "set_representatives", self.set_representatives, minimum=1),
+        )
+        put(
+            "set_max_heading_error",
+            check_range(o, "set_max_heading_error", self.set_max_heading_error, 0.0, math.pi),
+        )
+        offs = tuple(float(v) for v in self.set_shot_offsets)
+        if not offs or not all(math.isfinite(v) and abs(v) <= 10.0 for v in offs):
+            raise ConfigError(
+                f"{o}.set_shot_offsets = {list(self.set_shot_offsets)!r}: expected a "
+                "non-empty list of distances within +-10 m"
+            )
+        put("set_shot_offsets", offs)
         check_in(o, "body_model", self.body_model, BODY_MODELS)
         if not isinstance(self.verify_footprint, bool):
             raise ConfigError(
@@ -246,6 +290,10 @@ class HybridAStarStats:
         (``inf`` if nothing was expanded).
     n_nodes : int
         Nodes created (start included).
+    goal_records : int
+        Goal-set queries: end poses found (each a candidate end of the path).
+    rejected : int
+        Goal-set queries: end poses refused (exact footprint or ``accept``).
     """
 
     expansions: int = 0
@@ -253,6 +301,8 @@ class HybridAStarStats:
     rs_attempts: int = 0
     closest_approach_m: float = math.inf
     n_nodes: int = 0
+    goal_records: int = 0
+    rejected: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
@@ -405,6 +455,64 @@ _RUNNING, _SOLVED, _EXHAUSTED, _GROW, _EXP_LIMIT = 0, 1, 2, 3, 4
 
 
 @njit(cache=True)
+def _expand(
+    ni: int,
+    pose: tuple[float, float, float],
+    pi: int,
+    n_nodes: int,
+    size: int,
+    nodes: Any,
+    heap: Any,
+    cells: Any,
+    problem: Any,
+) -> tuple[int, int]:
+    """Create the collision-free children of node ``ni`` (at ``pose``, reached by
+    primitive ``pi``) that improve their cell; return the new node count and heap size."""
+    poses, g_a, parent_a, prim_a, hrs_a, hg_a, key_a = nodes[:7]
+    hf, hid = heap
+    best_g, closed = cells
+    col, keyinfo, hgrid, hinfo = problem[:4]
+    prims, trans = problem[6], problem[7]
+    weight = problem[9]
+    step = problem[12][0]
+    lazy_rs = problem[14]
+    hx0, hy0, hres = hinfo
+    g_here = g_a[ni]
+    for mi in range(prims.shape[0]):
+        k = prims[mi, 0]
+        length = prims[mi, 1]
+        c = _arc(pose, k, length)
+        ck = _cell_key(c, keyinfo)
+        if ck < 0 or closed[ck]:
+            continue
+        g_new = g_here + trans[pi + 1, mi]
+        if best_g[ck] <= g_new:
+            continue
+        hi = math.floor((c[0] - hx0) / hres)
+        hj = math.floor((c[1] - hy0) / hres)
+        if hi < 0 or hj < 0 or hi >= hgrid.shape[0] or hj >= hgrid.shape[1]:
+            continue
+        hg = hgrid[hi, hj]
+        if not math.isfinite(hg):
+            continue
+        if not _segment_free(pose, k, length, step, col):
+            continue
+        best_g[ck] = g_new
+        poses[n_nodes, 0] = c[0]
+        poses[n_nodes, 1] = c[1]
+        poses[n_nodes, 2] = c[2]
+        g_a[n_nodes] = g_new
+        parent_a[n_nodes] = ni
+        prim_a[n_nodes] = mi
+        hrs_a[n_nodes] = math.nan if lazy_rs else 0.0
+        hg_a[n_nodes] = hg
+        key_a[n_nodes] = ck
+        size = _heap_push(hf, hid, size, g_new + weight * hg, n_nodes)
+        n_nodes += 1
+    return n_nodes, size
+
+
+@njit(cache=True)
 def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int) -> int:
     """Run up to ``max_iter`` expansions of the search, in place; return a status code.
 
@@ -419,12 +527,18 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
     with its grid heuristic and gets its Reeds-Shepp distance when it first reaches the
     top; if that raises its key above the next one it goes back into the heap.
     """
-    poses, g_a, parent_a, prim_a, hrs_a, hg_a, key_a, counters, closest, rs_out = nodes
+    poses, g_a, _, prim_a, hrs_a, hg_a, key_a, counters, closest, rs_out = nodes
     hf, hid = heap
-    best_g, closed = cells
-    (col, keyinfo, hgrid, hinfo, goal, r, prims, trans, dirs, weight,
-     rs_interval, rs_near, rs_static, max_exp) = problem  # fmt: skip
-    hx0, hy0, hres = hinfo
+    closed = cells[1]
+    col, goal, r, prims, dirs, weight = (
+        problem[0],
+        problem[4],
+        problem[5],
+        problem[6],
+        problem[8],
+        problem[9],
+    )
+    rs_interval, rs_near, rs_static, max_exp = problem[10], problem[11], problem[12], problem[13]
     step, max_cands, rev_cost, dir_cost, steer_cost = rs_static
     cap = poses.shape[0]
     m = prims.shape[0]
@@ -476,42 +590,251 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
                 counters[4] = ni
                 status = _SOLVED
                 break
-        g_here = g_a[ni]
-        for mi in range(m):
-            k = prims[mi, 0]
-            length = prims[mi, 1]
-            c = _arc(pose, k, length)
-            ck = _cell_key(c, keyinfo)
-            if ck < 0 or closed[ck]:
-                continue
-            g_new = g_here + trans[pi + 1, mi]
-            if best_g[ck] <= g_new:
-                continue
-            hi = math.floor((c[0] - hx0) / hres)
-            hj = math.floor((c[1] - hy0) / hres)
-            if hi < 0 or hj < 0 or hi >= hgrid.shape[0] or hj >= hgrid.shape[1]:
-                continue
-            hg = hgrid[hi, hj]
-            if not math.isfinite(hg):
-                continue
-            if not _segment_free(pose, k, length, step, col):
-                continue
-            best_g[ck] = g_new
-            poses[n_nodes, 0] = c[0]
-            poses[n_nodes, 1] = c[1]
-            poses[n_nodes, 2] = c[2]
-            g_a[n_nodes] = g_new
-            parent_a[n_nodes] = ni
-            prim_a[n_nodes] = mi
-            hrs_a[n_nodes] = math.nan
-            hg_a[n_nodes] = hg
-            key_a[n_nodes] = ck
-            size = _heap_push(hf, hid, size, g_new + weight * hg, n_nodes)
-            n_nodes += 1
+        n_nodes, size = _expand(ni, pose, pi, n_nodes, size, nodes, heap, cells, problem)
     counters[0] = n_nodes
     counters[1] = size
     counters[2] = expansions
     counters[3] = rs_attempts
+    return status
+
+
+@njit(cache=True)
+def _set_cost(
+    pose: tuple[float, float, float], term: float, last_dir: int, gset: Any, dir_cost: float
+) -> float:
+    """Terminal cost of ending the global stage at ``pose`` of the goal set: the
+    clothoid stage's cost ``term``, a direction change into it when the last move was
+    forward, and the tie-break weight times the paper's cost J of the pose."""
+    sx, sy, spsi, a1, a2, a3, a4, psi_pref, jw = gset[3]
+    x, y, th = pose
+    d1 = (spsi - th + math.pi) % _TWO_PI - math.pi
+    d4 = (psi_pref - th + math.pi) % _TWO_PI - math.pi
+    j = a1 * abs(d1) + a2 * math.hypot(x - sx, y - sy) + a3 * math.hypot(x, y) + a4 * abs(d4)
+    return term + (dir_cost if last_dir > 0 else 0.0) + jw * j
+
+
+@njit(cache=True)
+def _in_set_cell(pose: tuple[float, float, float], gset: Any) -> float:
+    """Terminal cost of ``pose`` if all eight corners of its goal-grid cell are in the
+    set (the largest of theirs), else ``inf``."""
+    mask, term, axes = gset[0], gset[1], gset[2]
+    x0, dx, y0, dy, p0, dp = axes
+    th = (pose[2] + math.pi) % _TWO_PI - math.pi
+    i = math.floor((pose[0] - x0) / dx)
+    j = math.floor((pose[1] - y0) / dy)
+    k = math.floor((th - p0) / dp)
+    if i < 0 or j < 0 or k < 0:
+        return math.inf
+    if i + 1 >= mask.shape[0] or j + 1 >= mask.shape[1] or k + 1 >= mask.shape[2]:
+        return math.inf
+    worst = 0.0
+    for a in range(2):
+        for b in range(2):
+            for c in range(2):
+                if not mask[i + a, j + b, k + c]:
+                    return math.inf
+                worst = max(worst, term[i + a, j + b, k + c])
+    return worst
+
+
+@njit(cache=True)
+def _set_target(pose: tuple[float, float, float], offset: float, gset: Any) -> tuple[int, int, int]:
+    """The goal-set grid pose at the point ``offset`` ahead of ``pose`` (along its
+    heading) whose heading is closest to the pose's, within ``max_dpsi``; ``k = -1``
+    if there is none."""
+    mask, axes, max_dpsi = gset[0], gset[2], gset[6]
+    x0, dx, y0, dy, p0, dp = axes
+    c = math.cos(pose[2])
+    s = math.sin(pose[2])
+    i = round((pose[0] + offset * c - x0) / dx)
+    j = round((pose[1] + offset * s - y0) / dy)
+    if i < 0 or j < 0 or i >= mask.shape[0] or j >= mask.shape[1]:
+        return i, j, -1
+    best = -1
+    best_d = max_dpsi
+    for k in range(mask.shape[2]):
+        if mask[i, j, k]:
+            d = abs((p0 + k * dp - pose[2] + math.pi) % _TWO_PI - math.pi)
+            if d <= best_d:
+                best_d = d
+                best = k
+    return i, j, best
+
+
+@njit(cache=True)
+def _set_records(
+    ni: int, pose: tuple[float, float, float], pdir: int, shoot: bool, size: int,
+    nodes: Any, heap: Any, problem: Any, gset: Any, recs: Any,
+) -> int:  # fmt: skip
+    """Goal tests of an expanded node: its own pose when it lies in a goal-set cell,
+    Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, and
+    (when ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
+    Each success becomes a goal record on the heap with its total cost; return the new
+    heap size."""
+    g_a, counters = nodes[1], nodes[7]
+    hf, hid = heap
+    col, r = problem[0], problem[5]
+    step, max_cands, rev_cost, dir_cost, steer_cost = problem[12]
+    term, axes, offsets = gset[1], gset[2], gset[4]
+    rec_node, rec_kap, rec_len, rec_end, rec_cost = recs
+    x0, dx, y0, dy, p0, dp = axes
+    g = g_a[ni]
+    t_here = _in_set_cell(pose, gset)
+    if math.isfinite(t_here):
+        n = counters[5]
+        rec_node[n] = ni
+        rec_kap[n, :] = 0.0
+        rec_len[n, :] = 0.0
+        rec_end[n, 0] = pose[0]
+        rec_end[n, 1] = pose[1]
+        rec_end[n, 2] = pose[2]
+        rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost)
+        return size  # a pose inside the set needs no shot
+    pi_, pj, pk = -1, -1, -1
+    n_off = offsets.shape[0]
+    for q in range(n_off + 1):
+        if q < n_off:
+            i, j, k = _set_target(pose, offsets[q], gset)
+        elif shoot:
+            best = _reps_heuristic(pose, gset, r)[1]
+            rep = gset[8][best]
+            i = round((rep[0] - x0) / dx)
+            j = round((rep[1] - y0) / dy)
+            k = round((rep[2] - p0) / dp)
+        else:
+            break
+        if k < 0 or (i == pi_ and j == pj and k == pk):
+            continue
+        pi_, pj, pk = i, j, k
+        target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
+        counters[3] += 1
+        ok, kap, lens, cost = _try_rs(
+            pose, target, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost)
+        )
+        if not ok:
+            continue
+        last = 0
+        for q in range(5):
+            if lens[q] != 0.0:
+                last = 1 if lens[q] > 0 else -1
+        n = counters[5]
+        rec_node[n] = ni
+        rec_kap[n, :] = kap
+        rec_len[n, :] = lens
+        rec_end[n, 0] = target[0]
+        rec_end[n, 1] = target[1]
+        rec_end[n, 2] = target[2]
+        rec_cost[n] = g + cost + _set_cost(target, term[i, j, k], last, gset, dir_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost)
+    return size
+
+
+@njit(cache=True)
+def _reps_heuristic(pose: tuple[float, float, float], gset: Any, r: float) -> tuple[float, int]:
+    """Smallest Reeds-Shepp distance plus terminal cost from ``pose`` to the goal
+    set's representative poses, and the index of that representative."""
+    reps, rep_term = gset[8], gset[9]
+    best = math.inf
+    arg = 0
+    for q in range(reps.shape[0]):
+        v = _rs_length(pose, (reps[q, 0], reps[q, 1], reps[q, 2]), r) + rep_term[q]
+        if v < best:
+            best = v
+            arg = q
+    return best, arg
+
+
+@njit(cache=True)
+def _note_record(
+    n: int, size: int, hf: Any, hid: Any, counters: Any, rec_cost: Any
+) -> int:  # fmt: skip
+    """Push goal record ``n`` on the heap (as node ``-1 - n``), keep the best one and
+    when the first was found; return the new heap size."""
+    counters[5] = n + 1
+    best = counters[7]
+    if best < 0:
+        counters[6] = counters[2]
+    if best < 0 or rec_cost[n] < rec_cost[best]:
+        counters[7] = n
+    return _heap_push(hf, hid, size, rec_cost[n], -1 - n)
+
+
+@njit(cache=True)
+def _search_set_chunk(
+    nodes: Any, heap: Any, cells: Any, problem: Any, gset: Any, recs: Any, max_iter: int
+) -> int:
+    """The search towards a goal *set* (:func:`_search_chunk` for a goal pose).
+
+    ``counters = [n_nodes, heap_size, expansions, rs_attempts, found_record, n_records,
+    expansion of the first record, best record]``; ``gset = (mask, terminal cost, axes,
+    J data, offsets, patience, max_dpsi)``; ``recs`` are the goal records (node, RS
+    kappas and lengths, end pose, total cost). The search ends when a goal record
+    reaches the top of the heap (no open node promises less), or ``patience``
+    expansions after the first record with the best one found so far.
+    """
+    poses, g_a, _, prim_a, hrs_a, hg_a, key_a, counters, closest, _ = nodes
+    hf, hid = heap
+    closed = cells[1]
+    prims, dirs, max_exp, min_term = problem[6], problem[8], problem[13], gset[7]
+    r, weight = problem[5], problem[9]
+    patience = gset[5]
+    rec_cost = recs[4]
+    cap = poses.shape[0]
+    cap_rec = rec_cost.shape[0]
+    m = prims.shape[0]
+    need_rec = gset[4].shape[0] + 1
+    n_nodes = counters[0]
+    size = counters[1]
+    status = _RUNNING
+    it = 0
+    while it < max_iter:
+        best = counters[7]
+        if best >= 0 and counters[2] - counters[6] >= patience:
+            counters[4] = best
+            status = _SOLVED
+            break
+        if size == 0 or counters[2] >= max_exp:
+            if best >= 0:
+                counters[4] = best
+                status = _SOLVED
+            else:
+                status = _EXHAUSTED if size == 0 else _EXP_LIMIT
+            break
+        if n_nodes + m > cap or counters[5] + need_rec > cap_rec:
+            status = _GROW
+            break
+        f_top = hf[0]
+        ni, size = _heap_pop(hf, hid, size)
+        if ni < 0:
+            rec = -1 - ni
+            if math.isfinite(rec_cost[rec]):
+                counters[4] = rec
+                status = _SOLVED
+                break
+            continue
+        key = key_a[ni]
+        if closed[key]:
+            continue
+        if math.isnan(hrs_a[ni]):
+            hr = _reps_heuristic((poses[ni, 0], poses[ni, 1], poses[ni, 2]), gset, r)[0]
+            hrs_a[ni] = hr
+            f_new = g_a[ni] + weight * max(hr, hg_a[ni])
+            if f_new > f_top and size > 0 and f_new > hf[0]:
+                size = _heap_push(hf, hid, size, f_new, ni)
+                continue
+        closed[key] = True
+        counters[2] += 1
+        it += 1
+        pose = (poses[ni, 0], poses[ni, 1], poses[ni, 2])
+        closest[0] = min(closest[0], hg_a[ni] - min_term)
+        pi = prim_a[ni]
+        pdir = dirs[pi] if pi >= 0 else 0
+        shoot = (counters[2] - 1) % problem[10] == 0 or hrs_a[ni] - min_term <= problem[11]
+        size = _set_records(ni, pose, pdir, shoot, size, nodes, heap, problem, gset, recs)
+        n_nodes, size = _expand(ni, pose, pi, n_nodes, size, nodes, heap, cells, problem)
+    counters[0] = n_nodes
+    counters[1] = size
     return status
 
 
@@ -753,13 +1076,32 @@ class HybridAStar:
         return HybridAStarResult(False, status, message, None, st, self.config.body_model)
 
     # ----------------------------------------------------------------- query
-    def plan(self, start: ArrayLike, goal: ArrayLike) -> HybridAStarResult:
-        """Plan from ``start`` to ``goal``.
+    def plan(
+        self,
+        start: ArrayLike,
+        goal: ArrayLike | GoalSet,
+        *,
+        accept: Callable[[NDArray[np.float64]], bool] | None = None,
+        tie_break: tuple[float, ...] | None = None,
+    ) -> HybridAStarResult:
+        """Plan from ``start`` to ``goal`` (a pose, or any pose of a goal set).
 
         Parameters
         ----------
-        start, goal : array_like, shape (3,)
-            Rear-axle poses ``(x, y, psi)`` in the parking frame.
+        start : array_like, shape (3,)
+            Rear-axle pose ``(x, y, psi)`` in the parking frame.
+        goal : array_like, shape (3,) or GoalSet
+            A goal pose (reached exactly by an analytic Reeds-Shepp expansion), or a
+            :class:`~reachpark.planning.goal_set.GoalSet`: the search then ends at the
+            pose of the set with the smallest path cost plus terminal cost (see
+            :meth:`_plan_set`).
+        accept : callable, optional
+            Goal sets only: ``accept(end_pose) -> bool`` may refuse the end pose the
+            search found (e.g. when the stage after it fails); the search then goes on
+            without it, at most ``max_rejections`` times.
+        tie_break : tuple, optional
+            Goal sets only: ``(a1, a2, a3, a4, psi_pref, weight)``, the paper's cost J
+            of the end pose times ``weight`` is added to its terminal cost.
 
         Returns
         -------
@@ -767,19 +1109,17 @@ class HybridAStar:
             Failures on valid input (no path, budgets exhausted, start or goal in
             collision) are reported through ``status`` and ``message``, not raised.
         """
+        if isinstance(goal, GoalSet):
+            return self._plan_set(start, goal, accept, tie_break)
         t0 = time.perf_counter()
         cfg = self.config
         s = _as_pose("start", start)
         g = _as_pose("goal", goal)
-        col = self._col
         model = cfg.body_model
-        if not _pose_free(s, col):
-            return self._fail(
-                "start_in_collision",
-                f"the start pose {s} is in collision under the body model {model}",
-                t0,
-            )
-        if not _pose_free(g, col):
+        early = self._check_start(s, t0)
+        if early is not None:
+            return early
+        if not _pose_free(g, self._col):
             exact = bool(self.lot.footprint_free(np.array([g]), self.vehicle)[0])
             extra = (
                 " (its exact footprint is free: the circle cover is conservative there)"
@@ -792,136 +1132,207 @@ class HybridAStar:
                 t0,
             )
         hgrid = self.grid.distances(g[0], g[1])
-        r = self.turning_radius
-        keyinfo = (
-            self._kx0, self._ky0, cfg.xy_resolution, self._nkx, self._nky,
-            self._yres, self._nyaw,
-        )  # fmt: skip
-        start_key = int(_cell_key(s, keyinfo))
-        if start_key < 0:
-            return self._fail("no_path", f"the start pose {s} lies outside the lot", t0)
-        # Node storage (grown on demand), heap and per-cell tables.
-        cap = 4096
-        poses = np.empty((cap, 3))
-        g_a = np.empty(cap)
-        parent_a = np.empty(cap, np.int64)
-        prim_a = np.empty(cap, np.int64)
-        hrs_a = np.empty(cap)
-        hg_a = np.empty(cap)
-        key_a = np.empty(cap, np.int64)
-        hf = np.empty(cap)
-        hid = np.empty(cap, np.int64)
-        best_g, closed = self._cells()
-        counters = np.zeros(5, np.int64)
-        closest = np.array([math.inf])
-        rs_out = np.zeros((3, 5))
-        h_rs0 = float(_rs_length(s, g, r))
+        h_rs0 = float(_rs_length(s, g, self.turning_radius))
         c0 = self.grid.cell(s[0], s[1])
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
-        h0 = max(h_rs0, h_grid0)
-        poses[0] = s
-        g_a[0] = 0.0
-        parent_a[0] = -1
-        prim_a[0] = -1
-        hrs_a[0] = h_rs0
-        hg_a[0] = h_grid0
-        key_a[0] = start_key
-        best_g[start_key] = 0.0
-        counters[0] = 1
-        counters[1] = _heap_push(hf, hid, 0, cfg.heuristic_weight * h0, 0)
-        counters[4] = -1
-        problem = (
-            self._col, keyinfo, hgrid, (self.grid.x0, self.grid.y0, self.grid.resolution),
-            g, r, self._prims, self._trans, self._dirs, float(cfg.heuristic_weight),
-            cfg.rs_interval, float(cfg.rs_near_distance),
+        st = _SearchState(s, max(h_rs0, h_grid0), h_rs0, h_grid0, self, cfg.heuristic_weight)
+        problem = self._problem(hgrid, g, lazy_rs=True)
+        while True:
+            code = _search_chunk(st.nodes, st.heap, st.cells, problem, 64)
+            status = self._status(code, st, t0)
+            if status is not None:
+                break
+        stats = st.stats()
+        if status != "solved":
+            extra = ""
+            if status == "no_path" and not math.isfinite(h_grid0):
+                extra = " (the 2-D grid of free cells has no route from the start to the goal)"
+            return self._fail(status, self._why(status, stats, extra), t0, **stats)
+        node = int(st.counters[4])
+        kap, lens = st.rs_out[0].copy(), st.rs_out[1].copy()
+        path = self._path(s, st, node, kap, lens, g)
+        cost = float(st.g_a[node] + st.rs_out[2, 0])
+        return self._finish(path, cost, stats, t0)
+
+    def _plan_set(
+        self,
+        start: ArrayLike,
+        goal: GoalSet,
+        accept: Callable[[NDArray[np.float64]], bool] | None,
+        tie_break: tuple[float, ...] | None,
+    ) -> HybridAStarResult:
+        """Search towards a goal set.
+
+        Goal test at every expansion: the node's pose lies in a cell of the set's grid
+        whose eight corners are in the set, or an analytic Reeds-Shepp word reaches a
+        set pose at one of ``set_shot_offsets`` ahead of or behind the node (the one
+        with the heading closest to the node's). Each success is a goal record with
+        cost ``g + word cost + terminal cost (+ a direction change into the reverse
+        final stage after a forward move) + tie-break J``. The heuristic is the grid
+        distance to the set's cells plus their smallest terminal cost.
+        """
+        t0 = time.perf_counter()
+        cfg = self.config
+        s = _as_pose("start", start)
+        early = self._check_start(s, t0)
+        if early is not None:
+            return early
+        if goal.n_poses == 0:
+            return self._fail("no_path", f"the goal set {goal.name} is empty", t0)
+        cells, costs = goal.xy_costs(
+            self.grid.x0, self.grid.y0, self.grid.resolution, (self.grid.nx, self.grid.ny)
+        )
+        hgrid = self.grid.distances_to_set(goal.key, cells, costs)
+        c0 = self.grid.cell(s[0], s[1])
+        h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
+        reps, rep_term = self._representatives(s, goal)
+        st = _SearchState(s, h_grid0, math.nan, h_grid0, self, cfg.heuristic_weight)
+        problem = self._problem(hgrid, s, lazy_rs=True)
+        a1, a2, a3, a4, psi_pref, jw = tie_break or (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        mask = goal.mask.copy()
+        gset = (
+            mask, goal.terminal_cost, goal.axes, (*s, a1, a2, a3, a4, psi_pref, jw),
+            np.asarray(cfg.set_shot_offsets, dtype=float), cfg.set_patience,
+            cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
+        )  # fmt: skip
+        rejected = 0
+        while True:
+            code = _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 64)
+            status = self._status(code, st, t0)
+            if status is None:
+                continue
+            if status != "solved":
+                break
+            rec = int(st.counters[4])
+            node = int(st.rec_node[rec])
+            end = st.rec_end[rec].copy()
+            path = self._path(s, st, node, st.rec_kap[rec].copy(), st.rec_len[rec].copy(), end)
+            ok = not cfg.verify_footprint or bool(
+                self.lot.footprint_free(path.poses, self.vehicle).all()
+            )
+            end = np.array([path.end[0], path.end[1], float(wrap_angle(path.end[2]))])
+            if ok and (accept is None or accept(end)):
+                cost = float(st.rec_cost[rec])
+                return self._finish(path, cost, st.stats(rejected=rejected), t0, check=False)
+            rejected += 1
+            if rejected >= cfg.max_rejections:
+                status = "rejected"
+                break
+            st.reject(rec, goal, mask)
+        stats = st.stats(rejected=rejected)
+        extra = f"; {rejected} end pose(s) refused" if rejected else ""
+        if status == "rejected":
+            msg = f"every end pose found in {goal.name} was refused ({rejected})"
+            return self._fail("no_path", msg, t0, **stats)
+        return self._fail(status, self._why(status, stats, extra, target=goal.name), t0, **stats)
+
+    # ---------------------------------------------------------- query parts
+    def _representatives(
+        self, s: tuple[float, float, float], goal: GoalSet
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The ``set_representatives`` representative poses of the goal set closest to
+        ``s`` in Reeds-Shepp distance plus terminal cost (targets of the search's
+        Reeds-Shepp heuristic and shots)."""
+        reps, term = goal.representatives()
+        d = reeds_shepp_distances(reps, s, self.turning_radius) + term
+        keep = np.argsort(d, kind="stable")[: self.config.set_representatives]
+        return np.ascontiguousarray(reps[keep]), np.ascontiguousarray(term[keep])
+
+    def _check_start(self, s: tuple[float, float, float], t0: float) -> HybridAStarResult | None:
+        if not _pose_free(s, self._col):
+            return self._fail(
+                "start_in_collision",
+                f"the start pose {s} is in collision under the body model {self.config.body_model}",
+                t0,
+            )
+        if _cell_key(s, self._keyinfo) < 0:
+            return self._fail("no_path", f"the start pose {s} lies outside the lot", t0)
+        return None
+
+    @property
+    def _keyinfo(self) -> tuple[Any, ...]:
+        return (
+            self._kx0, self._ky0, self.config.xy_resolution, self._nkx, self._nky,
+            self._yres, self._nyaw,
+        )  # fmt: skip
+
+    def _problem(self, hgrid: NDArray[np.float64], goal: Any, *, lazy_rs: bool) -> tuple:
+        cfg = self.config
+        return (
+            self._col, self._keyinfo, hgrid, (self.grid.x0, self.grid.y0, self.grid.resolution),
+            goal, self.turning_radius, self._prims, self._trans, self._dirs,
+            float(cfg.heuristic_weight), cfg.rs_interval, float(cfg.rs_near_distance),
             (float(cfg.collision_step), cfg.rs_max_candidates, float(cfg.reverse_cost),
              float(cfg.direction_change_cost), float(cfg.steer_cost)),
-            cfg.max_expansions,
+            cfg.max_expansions, lazy_rs,
         )  # fmt: skip
-        status = "no_path"
-        chunk = 64
-        while True:
-            nodes = (
-                poses, g_a, parent_a, prim_a, hrs_a, hg_a, key_a, counters, closest, rs_out
-            )  # fmt: skip
-            code = _search_chunk(nodes, (hf, hid), (best_g, closed), problem, chunk)
-            if code == _SOLVED:
-                status = "solved"
-                break
-            if code == _EXHAUSTED:
-                status = "no_path"
-                break
-            if code == _EXP_LIMIT:
-                status = "expansion_limit"
-                break
-            if code == _GROW:
-                cap *= 2
-                poses = _grow(poses, cap)
-                g_a = _grow(g_a, cap)
-                parent_a = _grow(parent_a, cap)
-                prim_a = _grow(prim_a, cap)
-                hrs_a = _grow(hrs_a, cap)
-                hg_a = _grow(hg_a, cap)
-                key_a = _grow(key_a, cap)
-                hf = _grow(hf, cap)
-                hid = _grow(hid, cap)
-                continue
-            if time.perf_counter() - t0 > cfg.time_limit_s:
-                status = "time_limit"
-                break
-        n_nodes = int(counters[0])
-        expansions = int(counters[2])
-        rs_attempts = int(counters[3])
-        closest_m = float(closest[0])
-        stats = {
-            "expansions": expansions,
-            "rs_attempts": rs_attempts,
-            "closest_approach_m": closest_m,
-            "n_nodes": n_nodes,
+
+    def _status(self, code: int, st: _SearchState, t0: float) -> str | None:
+        """The outcome of a search chunk, or None to go on (after growing storage)."""
+        if code == _SOLVED:
+            return "solved"
+        if code == _EXHAUSTED:
+            return "no_path"
+        if code == _EXP_LIMIT:
+            return "expansion_limit"
+        if code == _GROW:
+            st.grow()
+            return None
+        if time.perf_counter() - t0 > self.config.time_limit_s:
+            return "time_limit"
+        return None
+
+    def _why(self, status: str, stats: dict[str, Any], extra: str, target: str = "goal") -> str:
+        cfg = self.config
+        messages = {
+            "time_limit": f"time limit of {cfg.time_limit_s} s reached",
+            "expansion_limit": f"expansion limit of {cfg.max_expansions} reached",
+            "no_path": "the search space reachable from the start is exhausted",
         }
-        if status != "solved":
-            messages = {
-                "time_limit": f"time limit of {cfg.time_limit_s} s reached",
-                "expansion_limit": f"expansion limit of {cfg.max_expansions} reached",
-                "no_path": "the search space reachable from the start is exhausted",
-            }
-            if status == "no_path" and not math.isfinite(h_grid0):
-                messages["no_path"] += (
-                    " (the 2-D grid of free cells has no route from the start to the goal)"
-                )
-            msg = (
-                f"{messages[status]} after {expansions} expansions without a collision-free "
-                f"connection to the goal; closest approach {closest_m:.3f} m "
-                f"(body model {model})"
-            )
-            return self._fail(status, msg, t0, **stats)
+        return (
+            f"{messages[status]}{extra} after {stats['expansions']} expansions without a "
+            f"collision-free connection to the {target}; closest approach "
+            f"{stats['closest_approach_m']:.3f} m (body model {cfg.body_model})"
+        )
+
+    def _path(
+        self,
+        s: tuple[float, float, float],
+        st: _SearchState,
+        node: int,
+        kap: NDArray[np.float64],
+        lens: NDArray[np.float64],
+        end: Any,
+    ) -> Path:
+        """The sampled path to ``node`` and on along the arcs ``kap, lens`` to ``end``."""
         prims = self._prims
-        found_node = int(counters[4])
-        kap = rs_out[0].copy()
-        lens = rs_out[1].copy()
-        rs_cost = float(rs_out[2, 0])
-        ni = found_node
+        ni = node
         chain: list[int] = []
         while ni > 0:
-            chain.append(int(prim_a[ni]))
-            ni = int(parent_a[ni])
+            chain.append(int(st.prim_a[ni]))
+            ni = int(st.parent_a[ni])
         chain.reverse()
         kappas = np.concatenate([prims[chain, 0], kap]) if chain else kap
         lengths = np.concatenate([prims[chain, 1], lens]) if chain else lens
         rows = _sample_arcs(
-            s, np.ascontiguousarray(kappas), np.ascontiguousarray(lengths), cfg.path_step
+            s, np.ascontiguousarray(kappas), np.ascontiguousarray(lengths), self.config.path_step
         )
-        rows[-1, 1] = g[0]
-        rows[-1, 2] = g[1]
-        rows[-1, 3] = g[2] + _TWO_PI * round((rows[-1, 3] - g[2]) / _TWO_PI)
+        rows[-1, 1] = end[0]
+        rows[-1, 2] = end[1]
+        rows[-1, 3] = end[2] + _TWO_PI * round((rows[-1, 3] - end[2]) / _TWO_PI)
         if len(rows) > 1 and rows[-2, 0] == rows[-1, 0]:
             rows[-2, 1:4] = rows[-1, 1:4]
-        path = Path(
+        return Path(
             rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4],
             rows[:, 5].astype(np.int8),
         )  # fmt: skip
-        cost = float(g_a[found_node] + rs_cost)
-        if cfg.verify_footprint:
+
+    def _finish(
+        self, path: Path, cost: float, stats: dict[str, Any], t0: float, check: bool = True
+    ) -> HybridAStarResult:
+        cfg = self.config
+        model = cfg.body_model
+        if check and cfg.verify_footprint:
             free = np.asarray(self.lot.footprint_free(path.poses, self.vehicle), dtype=bool)
             if not free.all():
                 bad = int(np.flatnonzero(~free)[0])
@@ -936,9 +1347,9 @@ class HybridAStar:
                 )
         st = HybridAStarStats(time_s=time.perf_counter() - t0, **stats)
         msg = (
-            f"solved after {expansions} expansions and {rs_attempts} Reeds-Shepp attempts: "
-            f"length {path.length:.2f} m, {path.n_direction_changes} direction changes "
-            f"(body model {model})"
+            f"solved after {st.expansions} expansions and {st.rs_attempts} Reeds-Shepp "
+            f"attempts: length {path.length:.2f} m, {path.n_direction_changes} direction "
+            f"changes (body model {model})"
         )
         logger.debug("hybrid A*: %s in %.1f ms", msg, 1e3 * st.time_s)
         return HybridAStarResult(True, "solved", msg, path, st, model, cost)
@@ -953,6 +1364,114 @@ def _grow(a: NDArray[Any], cap: int) -> NDArray[Any]:
     out = np.empty((cap, *a.shape[1:]), dtype=a.dtype)
     out[: len(a)] = a
     return out
+
+
+class _SearchState:
+    """Node storage, heap, per-cell tables and goal records of one query (grown on
+    demand)."""
+
+    def __init__(
+        self,
+        s: tuple[float, float, float],
+        h0: float,
+        h_rs0: float,
+        h_grid0: float,
+        planner: HybridAStar,
+        weight: float,
+    ) -> None:
+        cap = 4096
+        self.poses = np.empty((cap, 3))
+        self.g_a = np.empty(cap)
+        self.parent_a = np.empty(cap, np.int64)
+        self.prim_a = np.empty(cap, np.int64)
+        self.hrs_a = np.empty(cap)
+        self.hg_a = np.empty(cap)
+        self.key_a = np.empty(cap, np.int64)
+        self.hf = np.empty(cap)
+        self.hid = np.empty(cap, np.int64)
+        self.rec_node = np.empty(cap, np.int64)
+        self.rec_kap = np.empty((cap, 5))
+        self.rec_len = np.empty((cap, 5))
+        self.rec_end = np.empty((cap, 3))
+        self.rec_cost = np.empty(cap)
+        self.best_g, self.closed = planner._cells()
+        self.counters = np.zeros(8, np.int64)
+        self.closest = np.array([math.inf])
+        self.rs_out = np.zeros((3, 5))
+        start_key = int(_cell_key(s, planner._keyinfo))
+        self.poses[0] = s
+        self.g_a[0] = 0.0
+        self.parent_a[0] = -1
+        self.prim_a[0] = -1
+        self.hrs_a[0] = h_rs0
+        self.hg_a[0] = h_grid0
+        self.key_a[0] = start_key
+        self.best_g[start_key] = 0.0
+        self.counters[0] = 1
+        self.counters[1] = _heap_push(self.hf, self.hid, 0, weight * h0, 0)
+        self.counters[4] = -1
+        self.counters[7] = -1
+
+    _NODE_ARRAYS = ("poses", "g_a", "parent_a", "prim_a", "hrs_a", "hg_a", "key_a", "hf", "hid")
+    _REC_ARRAYS = ("rec_node", "rec_kap", "rec_len", "rec_end", "rec_cost")
+
+    @property
+    def nodes(self) -> tuple:
+        return (
+            self.poses, self.g_a, self.parent_a, self.prim_a, self.hrs_a, self.hg_a,
+            self.key_a, self.counters, self.closest, self.rs_out,
+        )  # fmt: skip
+
+    @property
+    def heap(self) -> tuple:
+        return (self.hf, self.hid)
+
+    @property
+    def cells(self) -> tuple:
+        return (self.best_g, self.closed)
+
+    @property
+    def recs(self) -> tuple:
+        return (self.rec_node, self.rec_kap, self.rec_len, self.rec_end, self.rec_cost)
+
+    def grow(self) -> None:
+        """Double the node storage (and the goal records with it)."""
+        for name in (*self._NODE_ARRAYS, *self._REC_ARRAYS):
+            a = getattr(self, name)
+            setattr(self, name, _grow(a, 2 * len(a)))
+
+    def reject(self, rec: int, goal: GoalSet, mask: NDArray[np.bool_]) -> None:
+        """Drop goal record ``rec`` and every record ending within a grid cell of it;
+        take its grid pose(s) out of ``mask``; restart the patience count."""
+        n = int(self.counters[5])
+        end = self.rec_end[rec]
+        dx, dy, dp = goal.resolution
+        near = (
+            (np.abs(self.rec_end[:n, 0] - end[0]) <= dx)
+            & (np.abs(self.rec_end[:n, 1] - end[1]) <= dy)
+            & (np.abs(wrap_angle(self.rec_end[:n, 2] - end[2])) <= dp)
+        )
+        self.rec_cost[:n][near] = np.inf
+        x0, _, y0, _, p0, _ = goal.axes
+        th = float(wrap_angle(end[2]))
+        i = int(np.clip(round((end[0] - x0) / dx), 0, mask.shape[0] - 1))
+        j = int(np.clip(round((end[1] - y0) / dy), 0, mask.shape[1] - 1))
+        k = int(np.clip(round((th - p0) / dp), 0, mask.shape[2] - 1))
+        mask[max(0, i - 1) : i + 2, max(0, j - 1) : j + 2, max(0, k - 1) : k + 2] = False
+        costs = self.rec_cost[:n]
+        best = int(np.argmin(costs)) if n else -1
+        self.counters[7] = best if n and math.isfinite(costs[best]) else -1
+        self.counters[6] = self.counters[2]
+
+    def stats(self, **extra: Any) -> dict[str, Any]:
+        return {
+            "expansions": int(self.counters[2]),
+            "rs_attempts": int(self.counters[3]),
+            "closest_approach_m": float(self.closest[0]),
+            "n_nodes": int(self.counters[0]),
+            **({"goal_records": int(self.counters[5])} if self.counters[5] else {}),
+            **extra,
+        }
 
 
 def plan_hybrid_astar(

@@ -1,16 +1,46 @@
-"""The full start-to-goal plan (paper Sec. III-C, Fig. 7).
+"""The full start-to-goal plan (paper Sec. III-C, Fig. 7), with its fallbacks.
 
-Reachable set (cached) -> ranked intermediate poses -> Hybrid A* from the start to the
-best reachable one -> clothoid rollout to the goal -> one verified :class:`Plan`.
+Reachable set (cached) -> global stage (Hybrid A*) from the start into S_cfr ->
+clothoid rollout to the goal (one reverse maneuver) -> one verified :class:`Plan`.
+
+Where the global stage ends is chosen by ``planner.selection.mode``:
+
+* ``"goal_set"`` (default): Hybrid A* ends at *any* pose of S_cfr
+  (:class:`~reachpark.planning.goal_set.GoalSet`), at the least path cost plus the
+  clothoid stage's estimated cost from there (the paper's J breaks ties);
+* ``"cost_j"``: the paper's rule: the argmin of J over S_cfr is the goal of Hybrid A*,
+  falling back to the next best candidate when it cannot be reached.
+
+When that stage cannot plan (S_cfr empty, nothing of it reachable), the stages named in
+``planner.selection.fallbacks`` are tried in order (default ``("extended", "direct")``):
+
+1. ``"extended"`` -- a two-maneuver final approach: S_cfr on a grid that reaches
+   ``extended_depth`` metres further into the slot mouth than the paper's bounds (poses
+   with the car partly in the slot), as the goal set of Hybrid A*. Narrow aisles, where
+   no pose of the paper's grid has a collision-free single reverse maneuver, still get
+   "reverse partly in, straighten forward, one clothoid maneuver";
+2. ``"direct"`` -- Hybrid A* straight to the goal (:mod:`reachpark.planning.direct`).
+
+The plan records the stage that produced it (``method``), whether it is a fallback and
+why the earlier stages failed (``fallback_reasons``). A start or goal in collision and a
+start already parked are reported as such before any stage runs.
+
+:class:`Planner` caches what depends only on the lot and the vehicle (the lot's
+geometry, the Hybrid A* tables, reachable sets, goal sets) in a bounded LRU shared by
+every planner on the same lot (:func:`lot_context`), so that :func:`plan` called
+repeatedly on one scenario costs about as much as a reused :class:`Planner`.
 """
 
 from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -19,20 +49,34 @@ from numpy.typing import ArrayLike, NDArray
 
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
+from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.planning.clothoid import RolloutResult, rollout
-from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarResult
+from reachpark.planning.goal_set import GoalSet
+from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, HybridAStarResult
 from reachpark.planning.reachable import (
+    ReachableConfig,
     ReachableSet,
     compute_reachable_set_for_lot,
+    grid_axes,
     reachable_params,
 )
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.verify import Verification, verify_path
 from reachpark.scenario import Scenario
 
-__all__ = ["Plan", "Planner", "new_timing", "plan", "with_start"]
+__all__ = [
+    "LotContext",
+    "Plan",
+    "PlanStatus",
+    "Planner",
+    "check_endpoints",
+    "lot_context",
+    "new_timing",
+    "plan",
+    "with_start",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -40,6 +84,22 @@ PLAN_FORMAT = "reachpark.plan/1"
 
 #: Circle covers Hybrid A* falls back to when the configured one collides at an end pose.
 _FALLBACK_BODIES = ("circles3", "circles2", "circles6", "circles8")
+
+#: How many lots' precomputed structures :func:`lot_context` keeps.
+LOT_CACHE_SIZE = 8
+
+
+class PlanStatus(StrEnum):
+    """Outcome of a plan (a ``str``: JSON and comparisons see the value)."""
+
+    PLANNED = "planned"
+    ALREADY_PARKED = "already_parked"
+    START_IN_COLLISION = "start_in_collision"
+    GOAL_IN_COLLISION = "goal_in_collision"
+    EMPTY_REACHABLE_SET = "empty_reachable_set"
+    NO_CANDIDATE_REACHABLE = "no_candidate_reachable"
+    NO_PATH = "no_path"
+    VERIFICATION_FAILED = "verification_failed"
 
 
 def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
@@ -66,8 +126,7 @@ class Plan:
     Attributes
     ----------
     success, status, message
-        Outcome. ``status`` is ``"planned"``, ``"empty_reachable_set"``,
-        ``"start_in_collision"``, ``"no_candidate_reachable"``.
+        Outcome; ``status`` is a :class:`PlanStatus`.
     path : Path or None
         The joined path (global stage, then the local reverse maneuver).
     stage : ndarray of str or None
@@ -83,8 +142,13 @@ class Plan:
         Seconds per stage: ``reachable_set``, ``selection``, ``global``, ``local``,
         ``verification``, ``total``.
     method : str
-        ``"reachable"`` (the paper's pipeline) or ``"direct"`` (Hybrid A* straight to
-        the goal, :mod:`reachpark.planning.direct`).
+        The stage that produced the plan: ``"reachable"`` (the reachable-set
+        pipeline), ``"extended"`` (its two-maneuver fallback) or ``"direct"`` (Hybrid A*
+        straight to the goal, :mod:`reachpark.planning.direct`).
+    fallback : bool
+        The plan comes from a fallback stage, not from the method asked for.
+    fallback_reasons : tuple of dict
+        ``{"method", "status", "message"}`` of every stage that failed before.
     frame : str
         ``"parking"`` (as planned) or ``"world"`` (a copy made by :meth:`in_frame`).
     """
@@ -109,6 +173,8 @@ class Plan:
     stats: dict[str, Any] = field(default_factory=dict)
     method: str = "reachable"
     frame: str = "parking"
+    fallback: bool = False
+    fallback_reasons: tuple[dict[str, str], ...] = ()
 
     @property
     def vehicle(self):
@@ -130,6 +196,15 @@ class Plan:
         if self.method == "direct":
             return self.scenario.planner.hybrid_astar.body_model
         return self.scenario.planner.reachable.body
+
+    @property
+    def selection_mode(self) -> str | None:
+        """How the end of the global stage was chosen (None for a direct plan)."""
+        if self.method == "direct":
+            return None
+        if self.method == "extended":
+            return "goal_set"
+        return self.scenario.planner.selection.mode
 
     def in_frame(self, frame: str) -> Plan:
         """This plan with poses, path and lot in ``frame`` (``"world"`` or
@@ -168,9 +243,12 @@ class Plan:
             "format": PLAN_FORMAT,
             "frame": self.frame,
             "method": self.method,
+            "selection_mode": self.selection_mode,
+            "fallback": bool(self.fallback),
+            "fallback_reasons": [dict(r) for r in self.fallback_reasons],
             "scenario": self.scenario.name,
             "success": bool(self.success),
-            "status": self.status,
+            "status": str(self.status),
             "message": self.message,
             "vehicle": self.scenario.vehicle.to_dict(),
             "body_model": self.body_model,
@@ -197,11 +275,118 @@ class Plan:
         return plots.plot_plan(self, ax=ax, **kwargs)
 
 
+def check_endpoints(
+    scenario: Scenario, lot: Lot, vehicle: Any
+) -> tuple[PlanStatus, str, Path | None] | None:
+    """What every method checks before planning: ``(status, message, path)`` when the
+    start pose collides (or lies outside the lot), the goal footprint collides, or the
+    start is already at the goal within the local planner's tolerances (a one-sample
+    path); None when planning may go on."""
+    start = scenario.start_pose
+    cl = scenario.planner.clothoid
+    if not (lot.contains_pose(start) and lot.footprint_free(start[None], vehicle)[0]):
+        return (
+            PlanStatus.START_IN_COLLISION,
+            "the start pose collides with a restricted area or lies outside the lot",
+            None,
+        )
+    if not lot.footprint_free(np.zeros((1, 3)), vehicle)[0]:
+        return (
+            PlanStatus.GOAL_IN_COLLISION,
+            "the goal footprint (the parked pose) collides with a restricted area",
+            None,
+        )
+    dxy = math.hypot(start[0], start[1])
+    dpsi = abs(float(wrap_angle(start[2])))
+    if dxy <= math.hypot(cl.eps_y, cl.x_stop) and dpsi <= cl.eps_psi:
+        path = Path(
+            np.zeros(1), start[:1], start[1:2], start[2:3], np.zeros(1), np.full(1, -1, np.int8)
+        )
+        msg = (
+            f"already parked: the start is {dxy:.3f} m and {math.degrees(dpsi):.2f} deg "
+            "off the goal"
+        )
+        return PlanStatus.ALREADY_PARKED, msg, path
+    return None
+
+
+class LotContext:
+    """What every plan on one lot and vehicle reuses, computed on first use.
+
+    The lot's geometry, the Hybrid A* planners (per configuration), reachable sets and
+    goal sets (by key). Shared by every :class:`Planner` on the same lot (see
+    :func:`lot_context`).
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.lot = scenario.build_lot()
+        self.vehicle = scenario.vehicle
+        self._hastar: dict[str, HybridAStar] = {}
+        self.reachable_sets: dict[str, ReachableSet] = {}
+        self.goal_sets: dict[str, GoalSet] = {}
+        self.keys: dict[str, str] = {}
+
+    def hybrid_astar(self, config: HybridAStarConfig) -> HybridAStar:
+        """The Hybrid A* planner of this lot with ``config`` (built once)."""
+        k = config_hash(config)
+        if k not in self._hastar:
+            self._hastar[k] = HybridAStar(self.lot, self.vehicle, config)
+        return self._hastar[k]
+
+    def reachable_key(self, clothoid: Any, config: ReachableConfig) -> str:
+        """The key of the reachable set of this lot for these parameters."""
+        k = config_hash([to_mapping(clothoid), to_mapping(config)])
+        if k not in self.keys:
+            self.keys[k] = config_hash(reachable_params(self.lot, self.vehicle, clothoid, config))
+        return self.keys[k]
+
+    def goal_set(self, rs: ReachableSet, reverse_cost: float, name: str) -> GoalSet:
+        """The goal set of ``rs`` (built once per set and cost)."""
+        k = f"{rs.key}:{reverse_cost:g}"
+        if k not in self.goal_sets:
+            self.goal_sets[k] = GoalSet.from_reachable_set(rs, reverse_cost=reverse_cost, name=name)
+        return self.goal_sets[k]
+
+
+_CONTEXTS: OrderedDict[str, LotContext] = OrderedDict()
+_CONTEXTS_LOCK = threading.Lock()
+
+
+def lot_context(scenario: Scenario) -> LotContext:
+    """The :class:`LotContext` of a scenario's lot and vehicle, from a bounded LRU
+    (:data:`LOT_CACHE_SIZE` lots) keyed by the hash of the lot's and the vehicle's
+    parameters."""
+    key = config_hash({"lot": scenario.lot, "vehicle": scenario.vehicle})
+    with _CONTEXTS_LOCK:
+        ctx = _CONTEXTS.get(key)
+        if ctx is not None:
+            _CONTEXTS.move_to_end(key)
+            return ctx
+    ctx = LotContext(scenario)
+    with _CONTEXTS_LOCK:
+        _CONTEXTS[key] = ctx
+        while len(_CONTEXTS) > LOT_CACHE_SIZE:
+            _CONTEXTS.popitem(last=False)
+    return ctx
+
+
+def _extended_config(lot: Lot, vehicle: Any, cfg: ReachableConfig, depth: float):
+    """The reachable-set configuration of the ``extended`` stage: the paper's grid
+    reaching ``depth`` metres further into the slot (None if the grid is empty)."""
+    try:
+        xs, ys, _ = grid_axes(lot, vehicle, cfg)
+    except ConfigError:
+        return None
+    lo = max(vehicle.rear_overhang, float(xs[0]) - depth)
+    return replace(cfg, x_range=(lo, float(xs[-1])), y_range=(float(ys[0]), float(ys[-1])))
+
+
 class Planner:
     """The planning pipeline bound to one scenario's lot and vehicle.
 
     Reuse one instance for many queries on the same lot: the reachable set, the
-    collision tables and the Hybrid A* heuristics are computed once.
+    collision tables and the Hybrid A* heuristics are computed once (and shared with
+    other planners on the same lot, :func:`lot_context`).
 
     Parameters
     ----------
@@ -214,6 +399,10 @@ class Planner:
         there.
     progress : callable, optional
         ``progress(done, total)`` for the reachable-set sweep.
+    method : {"reachable", "extended"}
+        The first stage; the fallbacks of ``planner.selection.fallbacks`` follow.
+    fallbacks : tuple of str, optional
+        Overrides ``planner.selection.fallbacks`` (``()``: none).
     """
 
     def __init__(
@@ -223,62 +412,93 @@ class Planner:
         reachable_set: ReachableSet | None = None,
         cache_dir: str | FsPath | None = None,
         progress: Callable[[int, int], None] | None = None,
+        method: str = "reachable",
+        fallbacks: tuple[str, ...] | None = None,
     ) -> None:
+        if method not in ("reachable", "extended"):
+            raise ConfigError(f"method = {method!r}: expected 'reachable' or 'extended'")
         self.scenario = scenario
-        self.lot = scenario.build_lot()
+        self.method = method
+        self.fallbacks = tuple(
+            scenario.planner.selection.fallbacks if fallbacks is None else fallbacks
+        )
+        self.context = lot_context(scenario)
+        self.lot = self.context.lot
         self.vehicle = scenario.vehicle
         self.cache_dir = FsPath(cache_dir) if cache_dir is not None else None
         self._progress = progress
         cfg = scenario.planner
-        self.key = config_hash(
-            reachable_params(self.lot, self.vehicle, cfg.clothoid, cfg.reachable)
-        )
+        self.key = self.context.reachable_key(cfg.clothoid, cfg.reachable)
         if reachable_set is not None and reachable_set.key != self.key:
             raise CacheMismatchError(
                 "reachable_set: computed for other parameters than this scenario's "
                 f"(key {reachable_set.key}, expected {self.key})"
             )
-        self._rs = reachable_set
+        if reachable_set is not None:
+            self.context.reachable_sets.setdefault(self.key, reachable_set)
         self.rs_seconds = 0.0
         self.rs_source = "given" if reachable_set is not None else ""
-        self._hastar: HybridAStar | None = None
-        self._fallback: dict[str, HybridAStar] = {}
+        self._direct: Any = None
 
+    # ------------------------------------------------------------ lot data
     @property
     def reachable_set(self) -> ReachableSet:
-        """The scenario's reachable set (from the cache when it matches, else computed)."""
-        if self._rs is None:
-            t0 = time.perf_counter()
-            path = self.cache_dir / f"{self.key}.npz" if self.cache_dir else None
-            if path is not None and path.is_file():
-                try:
-                    self._rs = ReachableSet.load(str(path), expected_key=self.key)
-                    self.rs_source = "cache"
-                except (CacheMismatchError, ConfigError) as exc:
-                    logger.warning("ignoring cache file %s: %s", path, exc)
-            if self._rs is None:
-                cfg = self.scenario.planner
-                self._rs = compute_reachable_set_for_lot(
-                    self.lot, self.vehicle, cfg.clothoid, cfg.reachable, progress=self._progress
-                )
-                self.rs_source = "computed"
-                if path is not None:
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    tmp = path.with_suffix(".tmp.npz")
-                    self._rs.save(str(tmp))
-                    tmp.replace(path)
-            self.rs_seconds = time.perf_counter() - t0
-        return self._rs
+        """The scenario's reachable set (from memory, the cache when it matches, or
+        computed)."""
+        cfg = self.scenario.planner
+        return self._reachable(self.key, cfg.reachable)
+
+    def _reachable(self, key: str, config: ReachableConfig) -> ReachableSet:
+        rs = self.context.reachable_sets.get(key)
+        if rs is not None:
+            if not self.rs_source:
+                self.rs_source = "memory"
+            return rs
+        t0 = time.perf_counter()
+        path = self.cache_dir / f"{key}.npz" if self.cache_dir else None
+        if path is not None and path.is_file():
+            try:
+                rs = ReachableSet.load(str(path), expected_key=key)
+                self.rs_source = "cache"
+            except (CacheMismatchError, ConfigError) as exc:
+                logger.warning("ignoring cache file %s: %s", path, exc)
+        if rs is None:
+            cl = self.scenario.planner.clothoid
+            rs = compute_reachable_set_for_lot(
+                self.lot, self.vehicle, cl, config, progress=self._progress
+            )
+            self.rs_source = "computed"
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = path.with_suffix(".tmp.npz")
+                rs.save(str(tmp))
+                tmp.replace(path)
+        self.rs_seconds += time.perf_counter() - t0
+        self.context.reachable_sets[key] = rs
+        return rs
+
+    def extended_reachable_set(self) -> ReachableSet | None:
+        """S_r and S_cfr on the grid of the ``extended`` stage (None if empty)."""
+        cfg = self.scenario.planner
+        ext = _extended_config(self.lot, self.vehicle, cfg.reachable, cfg.selection.extended_depth)
+        if ext is None:
+            return None
+        return self._reachable(self.context.reachable_key(cfg.clothoid, ext), ext)
 
     @property
     def hybrid_astar(self) -> HybridAStar:
         """The Hybrid A* planner of this lot."""
-        if self._hastar is None:
-            self._hastar = HybridAStar(self.lot, self.vehicle, self.scenario.planner.hybrid_astar)
-        return self._hastar
+        return self.context.hybrid_astar(self.scenario.planner.hybrid_astar)
 
-    def _global(self, start: NDArray[np.float64], goal: NDArray[np.float64]) -> HybridAStarResult:
-        """Hybrid A* to ``goal``.
+    def refine_global_path(self, path: Path) -> Path:
+        """Post-processing of the global stage's path before it is joined to the local
+        stage (the place for a path smoother; returns ``path`` unchanged here)."""
+        return path
+
+    # -------------------------------------------------------- global stage
+    def _global(self, start: NDArray[np.float64], goal: Any, **kw: Any) -> HybridAStarResult:
+        """Hybrid A* to ``goal`` (a pose or a goal set; ``kw`` go to
+        :meth:`HybridAStar.plan`).
 
         When the circle cover of the configured body model collides at the start or goal
         although the exact footprint is free (a pose close to a wall or a parked car), the
@@ -286,26 +506,24 @@ class Planner:
         more circles less at the sides). Paths are verified with the exact footprint in
         any case.
         """
-        res = self.hybrid_astar.plan(start, goal)
+        res = self.hybrid_astar.plan(start, goal, **kw)
         if res.status not in ("start_in_collision", "goal_in_collision"):
             return res
+        base = self.scenario.planner.hybrid_astar
         for model in _FALLBACK_BODIES:
-            if model == self.scenario.planner.hybrid_astar.body_model:
+            if model == base.body_model:
                 continue
-            if model not in self._fallback:
-                cfg = replace(self.scenario.planner.hybrid_astar, body_model=model)
-                self._fallback[model] = HybridAStar(self.lot, self.vehicle, cfg)
-            alt = self._fallback[model].plan(start, goal)
+            alt = self.context.hybrid_astar(replace(base, body_model=model)).plan(start, goal, **kw)
             if alt.status not in ("start_in_collision", "goal_in_collision") and (
                 alt.success or alt.status != "no_path"
             ):
                 return alt
         if res.status == "start_in_collision":
-            return self._escape(start, goal, res)
+            return self._escape(start, goal, res, kw)
         return res
 
     def _escape(
-        self, start: NDArray[np.float64], goal: NDArray[np.float64], res: HybridAStarResult
+        self, start: NDArray[np.float64], goal: Any, res: HybridAStarResult, kw: dict[str, Any]
     ) -> HybridAStarResult:
         """Leave a start pose that no circle cover clears (closer to an obstacle than the
         covers' overhang) by a short straight or full-lock move, checked with the exact
@@ -330,7 +548,7 @@ class Planner:
                         continue
                     if not self.lot.footprint_free(poses, self.vehicle).all():
                         continue
-                    alt = ha.plan(end, goal)
+                    alt = ha.plan(end, goal, **kw)
                     if not alt.success or alt.path is None:
                         continue
                     esc = Path(
@@ -348,8 +566,11 @@ class Planner:
                     )
         return res
 
+    # ---------------------------------------------------------------- plan
     def plan(self, start: ArrayLike | None = None, *, psi_pref_deg: float | None = None) -> Plan:
         """Plan from ``start`` (default: the scenario's) to the goal.
+
+        Runs the planner's method, then its fallbacks in order, until one plans.
 
         Parameters
         ----------
@@ -361,71 +582,202 @@ class Planner:
         t_all = time.perf_counter()
         scen = self.scenario
         if psi_pref_deg is not None:
-            scen = replace(
-                scen,
-                planner=replace(
-                    scen.planner,
-                    selection=replace(scen.planner.selection, psi_pref_deg=float(psi_pref_deg)),
-                ),
-            )
+            sel = replace(scen.planner.selection, psi_pref_deg=float(psi_pref_deg))
+            scen = replace(scen, planner=replace(scen.planner, selection=sel))
         scen = with_start(scen, start)
-        start_pose = scen.start_pose
-        goal = np.zeros(3)
-        cfg = scen.planner
+        pre = self._precheck(scen, t_all)
+        if pre is not None:
+            return pre
+        reasons: list[dict[str, str]] = []
+        first: Plan | None = None
+        for name in (self.method, *(f for f in self.fallbacks if f != self.method)):
+            p = self._stage(name, scen)
+            if p.success:
+                timing = dict(p.timing_s)
+                timing["total"] = time.perf_counter() - t_all
+                return replace(
+                    p, timing_s=timing, fallback=bool(reasons), fallback_reasons=tuple(reasons)
+                )
+            reasons.append({"method": name, "status": str(p.status), "message": p.message})
+            first = first or p
+        assert first is not None  # the method itself always runs
+        timing = dict(first.timing_s)
+        timing["total"] = time.perf_counter() - t_all
+        msg = first.message
+        if len(reasons) > 1:
+            msg += "; fallbacks failed: " + "; ".join(
+                f"{r['method']}: {r['message']}" for r in reasons[1:]
+            )
+        return replace(first, message=msg, timing_s=timing, fallback_reasons=tuple(reasons))
+
+    def _precheck(self, scen: Scenario, t_all: float) -> Plan | None:
+        """A failed or trivial plan when the start or goal collides, or the start is
+        already at the goal; else None (see :func:`check_endpoints`)."""
+        pre = check_endpoints(scen, self.lot, self.vehicle)
+        if pre is None:
+            return None
+        status, message, path = pre
+        stage = np.array(["local"]) if path is not None else None
+        return self._result(
+            scen, status, message, path=path, stage=stage, t_all=t_all,
+            success=status == PlanStatus.ALREADY_PARKED,
+        )  # fmt: skip
+
+    def _result(
+        self,
+        scen: Scenario,
+        status: PlanStatus,
+        message: str,
+        *,
+        t_all: float | None = None,
+        timing: dict[str, float] | None = None,
+        success: bool = False,
+        method: str | None = None,
+        **fields: Any,
+    ) -> Plan:
+        """A :class:`Plan` of this planner (failures have no path)."""
+        timing = timing if timing is not None else new_timing()
+        if t_all is not None:
+            timing["total"] = time.perf_counter() - t_all
+        path = fields.pop("path", None)
+        return Plan(
+            success=success,
+            status=status,
+            message=message,
+            scenario=scen,
+            lot=self.lot,
+            path=path,
+            stage=fields.pop("stage", None),
+            start=scen.start_pose,
+            intermediate=fields.pop("intermediate", None),
+            goal=np.zeros(3),
+            gear_shifts=path.n_direction_changes if path is not None else 0,
+            candidates_tried=fields.pop("candidates_tried", 0),
+            timing_s=timing,
+            method=method or self.method,
+            **fields,
+        )
+
+    def _stage(self, name: str, scen: Scenario) -> Plan:
+        """Run one stage of the chain."""
+        if name == "direct":
+            from reachpark.planning.direct import DirectPlanner
+
+            if self._direct is None:
+                self._direct = DirectPlanner(self.scenario)
+            return self._direct.plan(scen.start_pose)
+        if name == "extended":
+            return self._plan_reachable(scen, extended=True)
+        if name == "reachable":
+            return self._plan_reachable(scen, extended=False)
+        raise ConfigError(
+            f"planner.selection.fallbacks: {name!r}: expected 'reachable', 'extended' or 'direct'"
+        )
+
+    # --------------------------------------------------- the reachable stage
+    def _plan_reachable(self, scen: Scenario, *, extended: bool) -> Plan:
+        """The reachable-set stage (``extended``: on the grid reaching into the slot)."""
+        t_all = time.perf_counter()
         timing = new_timing()
-        rs = self.reachable_set
+        name = "extended" if extended else "reachable"
+        rs = self.extended_reachable_set() if extended else self.reachable_set
         timing["reachable_set"] = self.rs_seconds
         self.rs_seconds = 0.0
+        if rs is None:
+            return self._result(
+                scen, PlanStatus.EMPTY_REACHABLE_SET,
+                "the extended grid is empty: the corridor is narrower than the vehicle",
+                timing=timing, t_all=t_all, method=name,
+            )  # fmt: skip
         stats: dict[str, Any] = {
             "reachable_set_source": self.rs_source,
             "n_reachable": rs.n_reachable,
             "n_collision_free": rs.n_collision_free,
             "hybrid_astar": [],
         }
-
-        def fail(status: str, message: str, tried: int, inter=None, ga=None) -> Plan:
-            timing["total"] = time.perf_counter() - t_all
-            return Plan(
-                False,
-                status,
-                message,
-                scen,
-                self.lot,
-                None,
-                None,
-                start_pose,
-                inter,
-                goal,
-                0,
-                tried,
-                timing,
-                rs,
-                ga,
-                None,
-                None,
-                stats,
-            )
-
-        if not (
-            self.lot.contains_pose(start_pose)
-            and self.lot.footprint_free(start_pose[None], self.vehicle)[0]
-        ):
-            return fail(
-                "start_in_collision",
-                "the start pose collides with a restricted area or lies outside the lot",
-                0,
-            )
         if rs.n_collision_free == 0:
             why = (
-                "the corridor is too narrow for a single reverse maneuver with this vehicle"
+                "no grid pose has a collision-free single reverse maneuver to the goal "
+                "(the corridor is too narrow for it with this vehicle)"
                 if rs.n_reachable > 0
                 else "no grid pose reaches the goal with a single reverse maneuver"
             )
-            return fail(
-                "empty_reachable_set", f"S_cfr is empty (|S_r| = {rs.n_reachable}): {why}", 0
-            )
+            where = " on the extended grid" if extended else ""
+            return self._result(
+                scen, PlanStatus.EMPTY_REACHABLE_SET,
+                f"S_cfr{where} is empty (|S_r| = {rs.n_reachable}): {why}",
+                timing=timing, t_all=t_all, method=name, reachable_set=rs, stats=stats,
+            )  # fmt: skip
+        ctx = _StageContext(scen, rs, timing, stats, t_all, name)
+        if not extended and scen.planner.selection.mode == "cost_j":
+            return self._plan_cost_j(ctx)
+        return self._plan_goal_set(ctx)
+
+    def _local(self, scen: Scenario, pose: NDArray[np.float64], timing: dict[str, float]):
+        """The clothoid stage from ``pose``, verified alone: ``(rollout, failure or None)``."""
         t0 = time.perf_counter()
-        cands = rank_candidates(rs.poses(), start_pose, cfg.selection, goal)
+        cfg = scen.planner
+        loc = rollout(pose, self.vehicle, cfg.clothoid)
+        why = None if loc.success else loc.message
+        if loc.success:
+            v = verify_path(loc.path, self.lot, self.vehicle, step=cfg.verify_step)
+            why = None if v.ok else v.failures[0]
+        timing["local"] += time.perf_counter() - t0
+        return loc, why
+
+    def _plan_goal_set(self, ctx: _StageContext) -> Plan:
+        """Hybrid A* into the whole S_cfr, then the clothoid stage from where it ends."""
+        scen, rs = ctx.scenario, ctx.rs
+        cfg = scen.planner
+        sel = cfg.selection
+        label = "S_cfr" if ctx.method == "reachable" else "S_cfr (extended grid)"
+        gs = self.context.goal_set(rs, cfg.hybrid_astar.reverse_cost, label)
+        accepted: dict[str, Any] = {}
+        reasons: list[str] = []
+
+        def accept(end: NDArray[np.float64]) -> bool:
+            loc, why = self._local(scen, end, ctx.timing)
+            if why is not None:
+                reasons.append(f"local path from ({end[0]:.2f}, {end[1]:.2f}): {why}")
+                return False
+            accepted["end"], accepted["loc"] = end, loc
+            return True
+
+        tie = (sel.a1, sel.a2, sel.a3, sel.a4, sel.psi_pref, sel.tie_break)
+        t0 = time.perf_counter()
+        t_local0 = ctx.timing["local"]
+        ga = self._global(scen.start_pose, gs, accept=accept, tie_break=tie)
+        ctx.timing["global"] += time.perf_counter() - t0 - (ctx.timing["local"] - t_local0)
+        ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
+        tried = 1 + ga.stats.rejected
+        if not ga.success or ga.path is None or "end" not in accepted:
+            detail = f"Hybrid A*: {ga.status}: {ga.message}"
+            if reasons:
+                detail += "; " + "; ".join(reasons[:2])
+            return self._result(
+                scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+                f"no pose of {label} (|S_cfr| = {rs.n_collision_free}) could be reached: "
+                f"{detail}",
+                timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
+                global_result=ga, stats=ctx.stats, candidates_tried=tried,
+            )  # fmt: skip
+        out = self._assemble(ctx, ga, accepted["loc"], accepted["end"], tried)
+        if isinstance(out, Plan):
+            return out
+        return self._result(
+            scen, PlanStatus.VERIFICATION_FAILED, f"the plan failed its verification: {out}",
+            timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
+            global_result=ga, stats=ctx.stats, candidates_tried=tried,
+        )  # fmt: skip
+
+    def _plan_cost_j(self, ctx: _StageContext) -> Plan:
+        """The paper's rule: Hybrid A* to the argmin of J, then to the next best
+        candidates while the previous ones cannot be reached."""
+        scen, rs, timing = ctx.scenario, ctx.rs, ctx.timing
+        start_pose = scen.start_pose
+        cfg = scen.planner
+        t0 = time.perf_counter()
+        cands = rank_candidates(rs.poses(), start_pose, cfg.selection, np.zeros(3))
         timing["selection"] = time.perf_counter() - t0
         tried = 0
         failed: list[NDArray[np.float64]] = []
@@ -441,26 +793,16 @@ class Planner:
             ):
                 continue
             tried += 1
-            t0 = time.perf_counter()
-            loc = rollout(inter, self.vehicle, cfg.clothoid)
-            v_loc = (
-                verify_path(loc.path, self.lot, self.vehicle, step=cfg.verify_step)
-                if loc.success
-                else None
-            )
-            timing["local"] += time.perf_counter() - t0
-            if not loc.success or (v_loc is not None and not v_loc.ok):
-                why = loc.message if not loc.success else v_loc.failures[0]  # type: ignore[union-attr]
+            loc, why = self._local(scen, inter, timing)
+            if why is not None:
                 reasons.append(f"candidate {tried}: local path: {why}")
                 failed.append(inter)
                 continue
             t0 = time.perf_counter()
-            if np.allclose(start_pose, inter, atol=1e-9):
-                ga = None
-                gpath = None
-            else:
+            ga = None
+            if not np.allclose(start_pose, inter, atol=1e-9):
                 ga = self._global(start_pose, inter)
-                stats["hybrid_astar"].append(to_mapping(ga.stats))
+                ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
                 last_ga = ga
             timing["global"] += time.perf_counter() - t0
             if ga is not None and not ga.success:
@@ -475,64 +817,86 @@ class Planner:
                     )
                     break  # the same for every candidate
                 continue
-            gpath = ga.path if ga is not None else None
-            parts = [gpath, loc.path] if gpath is not None else [loc.path]
-            path = Path.concatenate(parts)
-            n_global = len(path) - len(loc.path)
-            stage = np.array(["global"] * n_global + ["local"] * len(loc.path))
-            t0 = time.perf_counter()
-            ver = verify_path(
-                path,
-                self.lot,
-                self.vehicle,
-                step=cfg.verify_step,
-                goal=(0.0, 0.0, 0.0),
-                eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
-                eps_psi=cfg.clothoid.eps_psi,
-                local_start=n_global,
-            )
-            timing["verification"] += time.perf_counter() - t0
-            if not ver.ok:
-                logger.error("plan failed its own verification: %s", "; ".join(ver.failures))
-                reasons.append(f"candidate {tried}: verification: {ver.failures[0]}")
-                failed.append(inter)
-                continue
-            timing["total"] = time.perf_counter() - t_all
-            shifts = path.n_direction_changes
-            msg = (
-                f"planned: {shifts} gear shift(s), {path.length:.2f} m, intermediate pose "
-                f"({inter[0]:.2f}, {inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg), "
-                f"candidate {tried}"
-            )
-            return Plan(
-                True,
-                "planned",
-                msg,
-                scen,
-                self.lot,
-                path,
-                stage,
-                start_pose,
-                inter,
-                goal,
-                shifts,
-                tried,
-                timing,
-                rs,
-                ga,
-                loc,
-                ver,
-                stats,
-            )
-        detail = "; ".join(reasons[:3])
-        return fail(
-            "no_candidate_reachable",
+            out = self._assemble(ctx, ga, loc, inter, tried)
+            if isinstance(out, Plan):
+                return out
+            reasons.append(f"candidate {tried}: verification: {out}")
+            failed.append(inter)
+        return self._result(
+            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
             f"none of the {tried} best intermediate poses of S_cfr "
-            f"(|S_cfr| = {rs.n_collision_free}) could be reached: {detail}",
-            tried,
-            None,
-            last_ga,
+            f"(|S_cfr| = {rs.n_collision_free}) could be reached: {'; '.join(reasons[:3])}",
+            timing=timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
+            global_result=last_ga, stats=ctx.stats, candidates_tried=tried,
+        )  # fmt: skip
+
+    def _assemble(
+        self,
+        ctx: _StageContext,
+        ga: HybridAStarResult | None,
+        loc: RolloutResult,
+        inter: NDArray[np.float64],
+        tried: int,
+    ) -> Plan | str:
+        """Join the global and local stages, verify the whole path; the plan, or the
+        first verification failure."""
+        scen = ctx.scenario
+        cfg = scen.planner
+        gpath = ga.path if ga is not None else None
+        if gpath is not None and len(gpath) > 1:
+            gpath = self.refine_global_path(gpath)
+        else:
+            gpath = None
+        lpath = loc.path
+        if gpath is not None:
+            # keep the heading continuous where the stages join (the global path's end
+            # heading may be the intermediate pose's plus a multiple of 2 pi)
+            turns = round((gpath.end[2] - lpath.psi[0]) / (2 * math.pi))
+            if turns:
+                lpath = replace(lpath, psi=lpath.psi + 2 * math.pi * turns)
+        path = Path.concatenate([gpath, lpath] if gpath is not None else [lpath])
+        n_global = len(path) - len(lpath)
+        stage = np.array(["global"] * n_global + ["local"] * len(lpath))
+        t0 = time.perf_counter()
+        ver = verify_path(
+            path,
+            self.lot,
+            self.vehicle,
+            step=cfg.verify_step,
+            goal=(0.0, 0.0, 0.0),
+            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
+            eps_psi=cfg.clothoid.eps_psi,
+            local_start=n_global,
         )
+        ctx.timing["verification"] += time.perf_counter() - t0
+        if not ver.ok:
+            logger.error("plan failed its own verification: %s", "; ".join(ver.failures))
+            return ver.failures[0]
+        shifts = path.n_direction_changes
+        where = "candidate" if scen.planner.selection.mode == "cost_j" else "end pose"
+        msg = (
+            f"planned{'' if ctx.method == 'reachable' else f' ({ctx.method})'}: {shifts} gear "
+            f"shift(s), {path.length:.2f} m, intermediate pose ({inter[0]:.2f}, "
+            f"{inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg), {where} {tried}"
+        )
+        return self._result(
+            scen, PlanStatus.PLANNED, msg, success=True, path=path, stage=stage,
+            intermediate=np.asarray(inter, dtype=float), candidates_tried=tried,
+            timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=ctx.rs,
+            global_result=ga, local_result=loc, verification=ver, stats=ctx.stats,
+        )  # fmt: skip
+
+
+@dataclass
+class _StageContext:
+    """What one run of the reachable stage carries along."""
+
+    scenario: Scenario
+    rs: ReachableSet
+    timing: dict[str, float]
+    stats: dict[str, Any]
+    t_all: float
+    method: str
 
 
 def plan(
@@ -542,10 +906,13 @@ def plan(
     reachable_set: ReachableSet | None = None,
     psi_pref_deg: float | None = None,
     cache_dir: str | FsPath | None = None,
+    method: str = "reachable",
 ) -> Plan:
     """Plan a scenario from its (or a given) start pose to the goal.
 
-    A convenience function over :class:`Planner`.
+    A convenience function over the planning methods
+    (:data:`reachpark.planning.registry.METHODS`); the lot's precomputed structures are
+    reused across calls (:func:`lot_context`).
 
     Examples
     --------
@@ -554,6 +921,13 @@ def plan(
     >>> p.success, p.gear_shifts  # doctest: +SKIP
     (True, 1)
     """
-    return Planner(scenario, reachable_set=reachable_set, cache_dir=cache_dir).plan(
-        start, psi_pref_deg=psi_pref_deg
+    from reachpark.planning.registry import plan as plan_with
+
+    return plan_with(
+        scenario,
+        method=method,
+        start=start,
+        reachable_set=reachable_set,
+        psi_pref_deg=psi_pref_deg,
+        cache_dir=cache_dir,
     )

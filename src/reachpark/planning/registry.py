@@ -1,0 +1,162 @@
+"""Planning methods by name, in the style of SciPy's ``solve_ivp(method=...)``.
+
+:data:`METHODS` maps a name to a :class:`Method`: a factory
+``factory(scenario, **options)`` of a planner bound to the scenario's lot, whose
+``plan(start=None)`` returns a :class:`~reachpark.planning.pipeline.Plan`. The
+built-in methods:
+
+* ``"reachable"`` -- the reachable-set pipeline (:class:`~reachpark.planning.pipeline.Planner`),
+  then its fallbacks (``planner.selection.fallbacks``);
+* ``"extended"`` -- its two-maneuver fallback on its own (S_cfr on a grid reaching into
+  the slot mouth), then the remaining fallbacks;
+* ``"direct"`` -- Hybrid A* straight to the goal
+  (:class:`~reachpark.planning.direct.DirectPlanner`).
+
+:func:`plan` is the one entry point; :func:`make_planner` returns the planner for many
+queries; :func:`register_method` adds a method.
+
+Examples
+--------
+>>> sorted(METHODS)
+['direct', 'extended', 'reachable']
+>>> METHODS["direct"].perpendicular_only
+False
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+from typing import Any
+
+from numpy.typing import ArrayLike
+
+from reachpark.errors import ConfigError
+
+__all__ = ["METHODS", "Method", "make_planner", "plan", "register_method"]
+
+
+@dataclass(frozen=True)
+class Method:
+    """A planning method.
+
+    Attributes
+    ----------
+    name : str
+        Its name (the key of :data:`METHODS`, the CLI's ``--method``).
+    factory : callable
+        ``factory(scenario, **options)`` -> a planner with ``plan(start=None)``,
+        ``lot`` and ``scenario``.
+    description : str
+        One line for help texts.
+    perpendicular_only : bool
+        The method plans reverse perpendicular slots only (the reachable-set methods).
+    options : tuple of str
+        Keyword options the factory takes (others are dropped by :func:`make_planner`).
+    """
+
+    name: str
+    factory: Callable[..., Any]
+    description: str
+    perpendicular_only: bool = False
+    options: tuple[str, ...] = ()
+
+
+METHODS: dict[str, Method] = {}
+
+
+def register_method(
+    name: str,
+    factory: Callable[..., Any],
+    *,
+    description: str,
+    perpendicular_only: bool = False,
+    options: tuple[str, ...] = (),
+) -> Method:
+    """Register (or replace) a planning method under ``name``."""
+    m = Method(name, factory, description, perpendicular_only, tuple(options))
+    METHODS[name] = m
+    return m
+
+
+def _method(method: str | Method) -> Method:
+    if isinstance(method, Method):
+        return method
+    if method not in METHODS:
+        raise ConfigError(
+            f"method = {method!r}: expected one of {', '.join(repr(k) for k in sorted(METHODS))}"
+        )
+    return METHODS[method]
+
+
+def make_planner(scenario: Any, method: str | Method = "reachable", **options: Any) -> Any:
+    """The planner of ``method`` bound to ``scenario``.
+
+    Options the method does not take (e.g. ``time_limit_s`` for ``"reachable"``,
+    ``cache_dir`` for ``"direct"``) are ignored, so that one set of options serves
+    every method; options that are None are dropped.
+    """
+    m = _method(method)
+    kw = {k: v for k, v in options.items() if v is not None and k in m.options}
+    return m.factory(scenario, **kw)
+
+
+def plan(
+    scenario: Any,
+    *,
+    method: str | Method = "reachable",
+    start: ArrayLike | None = None,
+    psi_pref_deg: float | None = None,
+    **options: Any,
+) -> Any:
+    """Plan ``scenario`` with ``method`` from its (or a given) start pose.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Lot, vehicle and planner parameters.
+    method : str or Method
+        A key of :data:`METHODS`.
+    start : array_like (x, y, psi [rad]), optional
+        Start pose (parking frame); default the scenario's.
+    psi_pref_deg : float, optional
+        Overrides ``planner.selection.psi_pref_deg``.
+    **options
+        Passed to the method's factory (``reachable_set``, ``cache_dir``, ``progress``,
+        ``time_limit_s``, ...).
+    """
+    if psi_pref_deg is not None:
+        scenario = scenario.with_overrides({"planner.selection.psi_pref_deg": float(psi_pref_deg)})
+    return make_planner(scenario, method, **options).plan(start)
+
+
+def _register_builtins() -> None:
+    from reachpark.planning.direct import DirectPlanner
+    from reachpark.planning.pipeline import Planner
+
+    opts = ("reachable_set", "cache_dir", "progress", "fallbacks")
+    register_method(
+        "reachable",
+        Planner,
+        description="reachable-set pipeline (S_cfr, Hybrid A*, one reverse clothoid), "
+        "then its fallbacks",
+        perpendicular_only=True,
+        options=opts,
+    )
+    register_method(
+        "extended",
+        partial(Planner, method="extended"),
+        description="two-maneuver final approach: S_cfr on a grid reaching into the slot",
+        perpendicular_only=True,
+        options=opts,
+    )
+    register_method(
+        "direct",
+        DirectPlanner,
+        description="Hybrid A* straight to the goal",
+        options=("time_limit_s", "config"),
+    )
+
+
+_register_builtins()
