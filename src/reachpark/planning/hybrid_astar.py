@@ -156,7 +156,12 @@ class HybridAStarConfig:
     set_patience : int
         Goal sets: expansions after the first end pose found before the best one found
         is taken (the search ends earlier when an end pose reaches the top of the open
-        list). Default 300.
+        list). Default 1000.
+    set_direction_change_cost : float
+        Goal sets: cost of each change of driving direction [m], the change into the
+        reverse final stage after a forward move included. Default 4.0 (more than
+        ``direction_change_cost``: on seeded random aisle starts it gave fewer gear
+        shifts at about the same path length; ``benchmarks/bench_planning.py``).
     max_rejections : int
         Goal sets: end poses the caller may refuse before the query fails. Default 8.
     set_representatives : int
@@ -189,7 +194,8 @@ class HybridAStarConfig:
     verify_footprint: bool = True
     set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
     set_max_heading_error: float = math.radians(30.0)
-    set_patience: int = 300
+    set_patience: int = 1000
+    set_direction_change_cost: float = 4.0
     max_rejections: int = 8
     set_representatives: int = 12
 
@@ -211,6 +217,7 @@ class HybridAStarConfig:
             "steer_change_cost",
             "rs_near_distance",
             "collision_margin",
+            "set_direction_change_cost",
         ):
             put(name, check_positive(o, name, getattr(self, name), allow_zero=True))
         put(
@@ -475,7 +482,6 @@ def _expand(
     prims, trans = problem[6], problem[7]
     weight = problem[9]
     step = problem[12][0]
-    lazy_rs = problem[14]
     hx0, hy0, hres = hinfo
     g_here = g_a[ni]
     for mi in range(prims.shape[0]):
@@ -504,7 +510,7 @@ def _expand(
         g_a[n_nodes] = g_new
         parent_a[n_nodes] = ni
         prim_a[n_nodes] = mi
-        hrs_a[n_nodes] = math.nan if lazy_rs else 0.0
+        hrs_a[n_nodes] = math.nan
         hg_a[n_nodes] = hg
         key_a[n_nodes] = ck
         size = _heap_push(hf, hid, size, g_new + weight * hg, n_nodes)
@@ -1044,16 +1050,21 @@ class HybridAStar:
         base = cfg.motion_length * (
             np.where(dirs < 0, cfg.reverse_cost, 1.0) + cfg.steer_cost * np.abs(steer2)
         )
-        m = len(dirs)
-        trans = np.empty((m + 1, m))
-        trans[0] = base
-        for p in range(m):
-            trans[p + 1] = (
-                base
-                + cfg.direction_change_cost * (dirs != dirs[p])
-                + cfg.steer_change_cost * np.abs(steer2 - steer2[p])
-            )
-        self._trans = trans
+
+        def transitions(dir_cost: float) -> NDArray[np.float64]:
+            m = len(dirs)
+            trans = np.empty((m + 1, m))
+            trans[0] = base
+            for p in range(m):
+                trans[p + 1] = (
+                    base
+                    + dir_cost * (dirs != dirs[p])
+                    + cfg.steer_change_cost * np.abs(steer2 - steer2[p])
+                )
+            return trans
+
+        self._trans = transitions(cfg.direction_change_cost)
+        self._trans_set = transitions(cfg.set_direction_change_cost)
         self._dirs = dirs.astype(int)
         xmin, ymin, xmax, ymax = lot.bounds
         self._kx0, self._ky0 = float(xmin), float(ymin)
@@ -1081,7 +1092,7 @@ class HybridAStar:
         start: ArrayLike,
         goal: ArrayLike | GoalSet,
         *,
-        accept: Callable[[NDArray[np.float64]], bool] | None = None,
+        accept: Callable[[Path], bool] | None = None,
         tie_break: tuple[float, ...] | None = None,
     ) -> HybridAStarResult:
         """Plan from ``start`` to ``goal`` (a pose, or any pose of a goal set).
@@ -1096,9 +1107,12 @@ class HybridAStar:
             pose of the set with the smallest path cost plus terminal cost (see
             :meth:`_plan_set`).
         accept : callable, optional
-            Goal sets only: ``accept(end_pose) -> bool`` may refuse the end pose the
-            search found (e.g. when the stage after it fails); the search then goes on
-            without it, at most ``max_rejections`` times.
+            Goal sets only: ``accept(path) -> bool`` decides on the path the search
+            found (it ends at ``path.end``; its heading may differ from the set pose's by
+            a multiple of 2 pi); a refused end
+            pose is dropped and the search goes on, at most ``max_rejections`` times.
+            Given ``accept``, the caller checks the path (the exact-footprint check of
+            ``verify_footprint`` is left to it).
         tie_break : tuple, optional
             Goal sets only: ``(a1, a2, a3, a4, psi_pref, weight)``, the paper's cost J
             of the end pose times ``weight`` is added to its terminal cost.
@@ -1136,7 +1150,7 @@ class HybridAStar:
         c0 = self.grid.cell(s[0], s[1])
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
         st = _SearchState(s, max(h_rs0, h_grid0), h_rs0, h_grid0, self, cfg.heuristic_weight)
-        problem = self._problem(hgrid, g, lazy_rs=True)
+        problem = self._problem(hgrid, g, to_set=False)
         while True:
             code = _search_chunk(st.nodes, st.heap, st.cells, problem, 64)
             status = self._status(code, st, t0)
@@ -1158,7 +1172,7 @@ class HybridAStar:
         self,
         start: ArrayLike,
         goal: GoalSet,
-        accept: Callable[[NDArray[np.float64]], bool] | None,
+        accept: Callable[[Path], bool] | None,
         tie_break: tuple[float, ...] | None,
     ) -> HybridAStarResult:
         """Search towards a goal set.
@@ -1187,7 +1201,7 @@ class HybridAStar:
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
         reps, rep_term = self._representatives(s, goal)
         st = _SearchState(s, h_grid0, math.nan, h_grid0, self, cfg.heuristic_weight)
-        problem = self._problem(hgrid, s, lazy_rs=True)
+        problem = self._problem(hgrid, s, to_set=True)
         a1, a2, a3, a4, psi_pref, jw = tie_break or (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         mask = goal.mask.copy()
         gset = (
@@ -1207,11 +1221,13 @@ class HybridAStar:
             node = int(st.rec_node[rec])
             end = st.rec_end[rec].copy()
             path = self._path(s, st, node, st.rec_kap[rec].copy(), st.rec_len[rec].copy(), end)
-            ok = not cfg.verify_footprint or bool(
-                self.lot.footprint_free(path.poses, self.vehicle).all()
-            )
-            end = np.array([path.end[0], path.end[1], float(wrap_angle(path.end[2]))])
-            if ok and (accept is None or accept(end)):
+            if accept is not None:
+                ok = bool(accept(path))
+            else:
+                ok = not cfg.verify_footprint or bool(
+                    self.lot.footprint_free(path.poses, self.vehicle).all()
+                )
+            if ok:
                 cost = float(st.rec_cost[rec])
                 return self._finish(path, cost, st.stats(rejected=rejected), t0, check=False)
             rejected += 1
@@ -1256,15 +1272,17 @@ class HybridAStar:
             self._yres, self._nyaw,
         )  # fmt: skip
 
-    def _problem(self, hgrid: NDArray[np.float64], goal: Any, *, lazy_rs: bool) -> tuple:
+    def _problem(self, hgrid: NDArray[np.float64], goal: Any, *, to_set: bool) -> tuple:
         cfg = self.config
+        dir_cost = cfg.set_direction_change_cost if to_set else cfg.direction_change_cost
         return (
             self._col, self._keyinfo, hgrid, (self.grid.x0, self.grid.y0, self.grid.resolution),
-            goal, self.turning_radius, self._prims, self._trans, self._dirs,
-            float(cfg.heuristic_weight), cfg.rs_interval, float(cfg.rs_near_distance),
+            goal, self.turning_radius, self._prims, self._trans_set if to_set else self._trans,
+            self._dirs, float(cfg.heuristic_weight), cfg.rs_interval,
+            float(cfg.rs_near_distance),
             (float(cfg.collision_step), cfg.rs_max_candidates, float(cfg.reverse_cost),
-             float(cfg.direction_change_cost), float(cfg.steer_cost)),
-            cfg.max_expansions, lazy_rs,
+             float(dir_cost), float(cfg.steer_cost)),
+            cfg.max_expansions,
         )  # fmt: skip
 
     def _status(self, code: int, st: _SearchState, t0: float) -> str | None:

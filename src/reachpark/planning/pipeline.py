@@ -321,21 +321,21 @@ class LotContext:
     def __init__(self, scenario: Scenario) -> None:
         self.lot = scenario.build_lot()
         self.vehicle = scenario.vehicle
-        self._hastar: dict[str, HybridAStar] = {}
+        self._hastar: dict[HybridAStarConfig, HybridAStar] = {}
         self.reachable_sets: dict[str, ReachableSet] = {}
         self.goal_sets: dict[str, GoalSet] = {}
-        self.keys: dict[str, str] = {}
+        self.keys: dict[tuple[Any, ReachableConfig], str] = {}
 
     def hybrid_astar(self, config: HybridAStarConfig) -> HybridAStar:
         """The Hybrid A* planner of this lot with ``config`` (built once)."""
-        k = config_hash(config)
-        if k not in self._hastar:
-            self._hastar[k] = HybridAStar(self.lot, self.vehicle, config)
-        return self._hastar[k]
+        ha = self._hastar.get(config)
+        if ha is None:
+            ha = self._hastar[config] = HybridAStar(self.lot, self.vehicle, config)
+        return ha
 
     def reachable_key(self, clothoid: Any, config: ReachableConfig) -> str:
         """The key of the reachable set of this lot for these parameters."""
-        k = config_hash([to_mapping(clothoid), to_mapping(config)])
+        k = (clothoid, config)
         if k not in self.keys:
             self.keys[k] = config_hash(reachable_params(self.lot, self.vehicle, clothoid, config))
         return self.keys[k]
@@ -713,59 +713,72 @@ class Planner:
             return self._plan_cost_j(ctx)
         return self._plan_goal_set(ctx)
 
-    def _local(self, scen: Scenario, pose: NDArray[np.float64], timing: dict[str, float]):
-        """The clothoid stage from ``pose``, verified alone: ``(rollout, failure or None)``."""
+    def _local(
+        self, scen: Scenario, pose: NDArray[np.float64], timing: dict[str, float], verify=True
+    ) -> tuple[RolloutResult, str | None]:
+        """The clothoid stage from ``pose`` (``verify``: checked alone with the exact
+        footprint): ``(rollout, failure or None)``."""
         t0 = time.perf_counter()
         cfg = scen.planner
         loc = rollout(pose, self.vehicle, cfg.clothoid)
         why = None if loc.success else loc.message
-        if loc.success:
+        if loc.success and verify:
             v = verify_path(loc.path, self.lot, self.vehicle, step=cfg.verify_step)
             why = None if v.ok else v.failures[0]
         timing["local"] += time.perf_counter() - t0
         return loc, why
 
     def _plan_goal_set(self, ctx: _StageContext) -> Plan:
-        """Hybrid A* into the whole S_cfr, then the clothoid stage from where it ends."""
+        """Hybrid A* into the whole S_cfr, then the clothoid stage from where it ends.
+
+        The search hands every path it finds to ``accept``, which rolls the clothoid
+        stage out from its end and verifies the joined plan; a refused end pose is
+        dropped and the search goes on.
+        """
         scen, rs = ctx.scenario, ctx.rs
         cfg = scen.planner
         sel = cfg.selection
         label = "S_cfr" if ctx.method == "reachable" else "S_cfr (extended grid)"
         gs = self.context.goal_set(rs, cfg.hybrid_astar.reverse_cost, label)
-        accepted: dict[str, Any] = {}
+        found: dict[int, Plan] = {}
         reasons: list[str] = []
 
-        def accept(end: NDArray[np.float64]) -> bool:
-            loc, why = self._local(scen, end, ctx.timing)
-            if why is not None:
-                reasons.append(f"local path from ({end[0]:.2f}, {end[1]:.2f}): {why}")
-                return False
-            accepted["end"], accepted["loc"] = end, loc
-            return True
+        def accept(gpath: Path) -> bool:
+            end = np.array([gpath.end[0], gpath.end[1], float(wrap_angle(gpath.end[2]))])
+            loc, why = self._local(scen, end, ctx.timing, verify=False)
+            out = why if why is not None else self._assemble(ctx, gpath, loc, end, 0)
+            if isinstance(out, Plan):
+                found[id(gpath)] = out
+                return True
+            reasons.append(
+                f"end pose ({end[0]:.2f}, {end[1]:.2f}, {math.degrees(end[2]):.0f} deg): {out}"
+            )
+            return False
 
         tie = (sel.a1, sel.a2, sel.a3, sel.a4, sel.psi_pref, sel.tie_break)
         t0 = time.perf_counter()
-        t_local0 = ctx.timing["local"]
+        t_inner0 = ctx.timing["local"] + ctx.timing["verification"]
         ga = self._global(scen.start_pose, gs, accept=accept, tie_break=tie)
-        ctx.timing["global"] += time.perf_counter() - t0 - (ctx.timing["local"] - t_local0)
+        inner = ctx.timing["local"] + ctx.timing["verification"] - t_inner0
+        ctx.timing["global"] += time.perf_counter() - t0 - inner
         ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
         tried = 1 + ga.stats.rejected
-        if not ga.success or ga.path is None or "end" not in accepted:
-            detail = f"Hybrid A*: {ga.status}: {ga.message}"
-            if reasons:
-                detail += "; " + "; ".join(reasons[:2])
-            return self._result(
-                scen, PlanStatus.NO_CANDIDATE_REACHABLE,
-                f"no pose of {label} (|S_cfr| = {rs.n_collision_free}) could be reached: "
-                f"{detail}",
-                timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
-                global_result=ga, stats=ctx.stats, candidates_tried=tried,
-            )  # fmt: skip
-        out = self._assemble(ctx, ga, accepted["loc"], accepted["end"], tried)
-        if isinstance(out, Plan):
-            return out
+        if ga.success and ga.path is not None:
+            p = found.get(id(ga.path))
+            if p is None:  # the path grew an escape move in front: verify it again
+                last = list(found.values())[-1] if found else None
+                end = last.intermediate if last is not None else ga.path.end
+                loc, why = self._local(scen, end, ctx.timing, verify=False)
+                p = why if why is not None else self._assemble(ctx, ga.path, loc, end, tried)
+            if isinstance(p, Plan):
+                return replace(p, global_result=ga, candidates_tried=tried)
+            reasons.append(str(p))
+        detail = f"Hybrid A*: {ga.status}: {ga.message}"
+        if reasons:
+            detail += "; " + "; ".join(reasons[:2])
         return self._result(
-            scen, PlanStatus.VERIFICATION_FAILED, f"the plan failed its verification: {out}",
+            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+            f"no pose of {label} (|S_cfr| = {rs.n_collision_free}) could be reached: {detail}",
             timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
             global_result=ga, stats=ctx.stats, candidates_tried=tried,
         )  # fmt: skip
@@ -817,9 +830,9 @@ class Planner:
                     )
                     break  # the same for every candidate
                 continue
-            out = self._assemble(ctx, ga, loc, inter, tried)
+            out = self._assemble(ctx, ga.path if ga is not None else None, loc, inter, tried)
             if isinstance(out, Plan):
-                return out
+                return replace(out, global_result=ga)
             reasons.append(f"candidate {tried}: verification: {out}")
             failed.append(inter)
         return self._result(
@@ -833,16 +846,15 @@ class Planner:
     def _assemble(
         self,
         ctx: _StageContext,
-        ga: HybridAStarResult | None,
+        gpath: Path | None,
         loc: RolloutResult,
         inter: NDArray[np.float64],
         tried: int,
     ) -> Plan | str:
-        """Join the global and local stages, verify the whole path; the plan, or the
-        first verification failure."""
+        """Join the global stage's path and the local stage, verify the whole path;
+        the plan (without ``global_result``), or the first verification failure."""
         scen = ctx.scenario
         cfg = scen.planner
-        gpath = ga.path if ga is not None else None
         if gpath is not None and len(gpath) > 1:
             gpath = self.refine_global_path(gpath)
         else:
@@ -883,7 +895,7 @@ class Planner:
             scen, PlanStatus.PLANNED, msg, success=True, path=path, stage=stage,
             intermediate=np.asarray(inter, dtype=float), candidates_tried=tried,
             timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=ctx.rs,
-            global_result=ga, local_result=loc, verification=ver, stats=ctx.stats,
+            local_result=loc, verification=ver, stats=ctx.stats,
         )  # fmt: skip
 
 
