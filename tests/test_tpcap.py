@@ -66,6 +66,7 @@ def test_default_vehicle_and_model():
     v = s.vehicle
     assert (v.wheelbase, v.rear_overhang, v.width) == (2.8, 0.929, 1.942)
     assert v.length == pytest.approx(4.689) and v.front_overhang == pytest.approx(0.96)
+    assert v.max_steer == 0.75  # the benchmark's steering limit [rad], not 35 deg
     assert s.planner.reachable.body == "circles4" and s.frame == "world"
     other = load_tpcap("perp-basic", vehicle=TPCAP_VEHICLE.__class__())
     assert other.vehicle.wheelbase == 2.63
@@ -210,3 +211,15 @@ def test_cli_tpcap_errors_are_one_line(capsys, tmp_path, argv, match):
     assert code == 2
     assert match in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_cli_tpcap_vehicle_is_overridable(capsys, tmp_path):
+    cfg = tmp_path / "steer.toml"
+    cfg.write_text("[vehicle]\nmax_steer = 0.6\n")
+    f = tmp_path / "plan.json"
+    code = main(["plan", "--tpcap", "perp-basic", "--config", str(cfg), "--out", str(f)])
+    out, _ = capsys.readouterr()
+    assert code in (0, 1), out
+    doc = json.loads(f.read_text())
+    assert doc["vehicle"]["max_steer"] == 0.6
+    assert doc["parameters"]["vehicle"]["wheelbase"] == 2.8

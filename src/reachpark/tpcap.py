@@ -14,8 +14,9 @@ the number of obstacles ``m``, their vertex counts, then each obstacle's vertice
   (``lot.origin`` keeps the offset; world-frame outputs add it back);
 * the workspace is the bounding box of the obstacles and of the start and goal
   footprints, grown by :data:`BOUNDARY_MARGIN` (the format has no boundary);
-* the vehicle is the benchmark's (:data:`TPCAP_VEHICLE`) unless one is given; the
-  format fixes no steering limit, so the project's default (35 deg) applies;
+* the vehicle is the benchmark's (:data:`TPCAP_VEHICLE`: its geometry and its
+  0.75 rad steering limit) unless one is given; ``--config`` overrides any of it
+  (``vehicle.max_steer``, ...);
 * the reachable-set body model is ``circles4`` (the cover of the exact rectangle; the
   paper's two circles overhang the sides by half a metre, too much for the benchmark's
   narrow slots) and ``psi_pref`` leans towards the start's driving direction.
@@ -63,8 +64,10 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: The benchmark's vehicle: wheelbase 2.8 m, front overhang 0.96 m, rear overhang
-#: 0.929 m, width 1.942 m (length 4.689 m).
-TPCAP_VEHICLE = VehicleParams(length=4.689, width=1.942, wheelbase=2.8, rear_overhang=0.929)
+#: 0.929 m, width 1.942 m (length 4.689 m), steering limit 0.75 rad.
+TPCAP_VEHICLE = VehicleParams(
+    length=4.689, width=1.942, wheelbase=2.8, rear_overhang=0.929, max_steer=0.75
+)
 
 #: Cases with any coordinate beyond this [m] are re-centred at the goal.
 HUGE_COORDINATE = 1000.0

@@ -79,24 +79,27 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
 
 
 def _method(args: argparse.Namespace, scen: Any) -> str:
-    """The planning method; a TPCAP case whose goal is no reverse perpendicular slot
-    needs the direct method."""
+    """The planning method (a key of the registry); a TPCAP case whose goal is no reverse
+    perpendicular slot needs a method that plans any goal."""
+    from reachpark.planning.registry import METHODS
+
     method = getattr(args, "method", None)
     if getattr(args, "direct", False):
-        if method == "reachable":
-            raise CliError("--direct and --method reachable: expected one method")
+        if method not in (None, "direct"):
+            raise CliError(f"--direct and --method {method}: expected one method")
         method = "direct"
-    if getattr(args, "tpcap", None) and method != "direct":
+    method = method or "reachable"
+    if getattr(args, "tpcap", None) and METHODS[method].perpendicular_only:
         from reachpark.tpcap import classify_scenario
 
         cls = classify_scenario(scen)
         if not cls.perpendicular_reverse:
             raise CliError(
-                f"{scen.source}: the goal looks like {cls.message}; the reachable-set method "
+                f"{scen.source}: the goal looks like {cls.message}; the {method} method "
                 "plans reverse perpendicular slots only: plan it with --direct (Hybrid A* "
                 "straight to the goal)"
             )
-    return method or "reachable"
+    return method
 
 
 def _frame(args: argparse.Namespace, scen: Any) -> str:
@@ -211,11 +214,16 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     return 0 if r.success else 1
 
 
-def _planner(scen: Any, args: argparse.Namespace):
-    from reachpark.planning.pipeline import Planner
+def _planner(scen: Any, args: argparse.Namespace, method: str = "reachable"):
+    from reachpark.planning.registry import make_planner
 
-    cache = None if args.no_cache else default_cache_dir()
-    return Planner(scen, cache_dir=cache, progress=progress_bar(f"reachable set {scen.name}"))
+    return make_planner(
+        scen,
+        method,
+        cache_dir=None if args.no_cache else default_cache_dir(),
+        progress=progress_bar(f"reachable set {scen.name}"),
+        time_limit_s=getattr(args, "time_limit", None),
+    )
 
 
 def _start(args: argparse.Namespace, scen: Any = None, frame: str = "parking"):
@@ -233,16 +241,12 @@ def _start(args: argparse.Namespace, scen: Any = None, frame: str = "parking"):
 def _cmd_plan(args: argparse.Namespace) -> int:
     from reachpark.io import write_plan_json
 
-    scen = _scenario(args)
+    ov = {"planner.selection.psi_pref_deg": args.psi_pref} if args.psi_pref is not None else None
+    scen = _scenario(args, ov)
     method = _method(args, scen)
     frame = _frame(args, scen)
     start = _start(args, scen, frame)
-    if method == "direct":
-        from reachpark.planning.direct import DirectPlanner
-
-        pl: Any = DirectPlanner(scen, time_limit_s=args.time_limit)
-    else:
-        pl = _planner(scen, args)
+    pl = _planner(scen, args, method)
     if start is not None:
         import numpy as np
 
@@ -252,10 +256,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 f"--start {args.start}: the vehicle collides with a restricted "
                 "area or lies outside the lot at this pose"
             )
-    if method == "direct":
-        plan = pl.plan(start)
-    else:
-        plan = pl.plan(start, psi_pref_deg=args.psi_pref)
+    plan = pl.plan(start)
     out = plan.in_frame(frame)
     if args.out:
         write_plan_json(out, args.out)
@@ -263,20 +264,28 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    t = plan.timing_s
     print(f"{scen.name}: {plan.message}")
-    if method == "direct":
-        print(
-            f"timing: global (Hybrid A*) {t['global'] * 1e3:.1f} ms, "
-            f"verification {t['verification'] * 1e3:.1f} ms, total {t['total']:.3f} s"
-        )
-    else:
-        print(
-            f"timing: reachable set {t['reachable_set']:.3f} s "
-            f"({plan.stats.get('reachable_set_source')}), "
-            f"selection {t['selection'] * 1e3:.1f} ms, global {t['global'] * 1e3:.1f} ms, "
-            f"local {t['local'] * 1e3:.1f} ms, total {t['total']:.3f} s"
-        )
+    if plan.fallback:
+        failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
+        print(f"fallback: planned by {plan.method} after {failed}")
+    t = plan.timing_s
+    parts = [
+        f"reachable set {t['reachable_set']:.3f} s ({plan.stats.get('reachable_set_source')})"
+        if t.get("reachable_set")
+        else "",
+        *(
+            f"{label} {t[key] * 1e3:.1f} ms"
+            for key, label in (
+                ("selection", "selection"),
+                ("global", "global (Hybrid A*)"),
+                ("local", "local"),
+                ("verification", "verification"),
+            )
+            if t.get(key)
+        ),
+        f"total {t['total']:.3f} s",
+    ]
+    print("timing: " + ", ".join(p for p in parts if p))
     for what in (args.out, args.plot):
         if what:
             print(f"wrote {what}")
@@ -324,20 +333,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     scen = _scenario(args, ov)
     method = _method(args, scen)
     frame = _frame(args, scen)
-    plan = None
-    pl = None
-    if method == "direct":
-        from reachpark.planning.direct import DirectPlanner
-
-        plan = DirectPlanner(scen, time_limit_s=args.time_limit).plan()
-    else:
-        pl = _planner(scen, args)
+    pl = _planner(scen, args, method)
     res = simulate(
         scen,
         seed=args.seed,
         standstill_steering=False if args.no_standstill_steering else None,
         planner=pl,
-        plan=plan,
     )
     if args.out:
         from reachpark.world import simulation_in_frame
@@ -382,10 +383,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         )
         if tpcap == "only":
             return
+        from reachpark.planning.registry import METHODS
+
         q.add_argument(
             "--method",
-            choices=("reachable", "direct"),
-            help="the paper's reachable-set pipeline (default) or Hybrid A* straight to the goal",
+            choices=sorted(METHODS),
+            help="planning method: "
+            + "; ".join(f"{k}: {m.description}" for k, m in sorted(METHODS.items()))
+            + " (default reachable)",
         )
         q.add_argument("--direct", action="store_true", help="same as --method direct")
         q.add_argument(

@@ -25,9 +25,9 @@ False
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import Any
 
 from numpy.typing import ArrayLike
@@ -45,9 +45,10 @@ class Method:
     ----------
     name : str
         Its name (the key of :data:`METHODS`, the CLI's ``--method``).
-    factory : callable
+    factory : callable or str
         ``factory(scenario, **options)`` -> a planner with ``plan(start=None)``,
-        ``lot`` and ``scenario``.
+        ``lot`` and ``scenario``; or ``"module:attribute"`` naming it (imported on first
+        use, so that listing the methods stays cheap).
     description : str
         One line for help texts.
     perpendicular_only : bool
@@ -57,10 +58,18 @@ class Method:
     """
 
     name: str
-    factory: Callable[..., Any]
+    factory: Callable[..., Any] | str
     description: str
     perpendicular_only: bool = False
     options: tuple[str, ...] = ()
+    defaults: tuple[tuple[str, Any], ...] = ()
+
+    def resolve(self) -> Callable[..., Any]:
+        """The factory (imported if it is given by name)."""
+        if callable(self.factory):
+            return self.factory
+        module, _, attr = self.factory.partition(":")
+        return getattr(importlib.import_module(module), attr)
 
 
 METHODS: dict[str, Method] = {}
@@ -68,14 +77,26 @@ METHODS: dict[str, Method] = {}
 
 def register_method(
     name: str,
-    factory: Callable[..., Any],
+    factory: Callable[..., Any] | str,
     *,
     description: str,
     perpendicular_only: bool = False,
     options: tuple[str, ...] = (),
+    defaults: dict[str, Any] | None = None,
 ) -> Method:
-    """Register (or replace) a planning method under ``name``."""
-    m = Method(name, factory, description, perpendicular_only, tuple(options))
+    """Register (or replace) a planning method under ``name``.
+
+    ``defaults`` are keyword arguments always passed to the factory (e.g. the stage a
+    shared planner class starts with).
+    """
+    m = Method(
+        name,
+        factory,
+        description,
+        perpendicular_only,
+        tuple(options),
+        tuple((defaults or {}).items()),
+    )
     METHODS[name] = m
     return m
 
@@ -99,7 +120,7 @@ def make_planner(scenario: Any, method: str | Method = "reachable", **options: A
     """
     m = _method(method)
     kw = {k: v for k, v in options.items() if v is not None and k in m.options}
-    return m.factory(scenario, **kw)
+    return m.resolve()(scenario, **dict(m.defaults), **kw)
 
 
 def plan(
@@ -132,13 +153,10 @@ def plan(
 
 
 def _register_builtins() -> None:
-    from reachpark.planning.direct import DirectPlanner
-    from reachpark.planning.pipeline import Planner
-
     opts = ("reachable_set", "cache_dir", "progress", "fallbacks")
     register_method(
         "reachable",
-        Planner,
+        "reachpark.planning.pipeline:Planner",
         description="reachable-set pipeline (S_cfr, Hybrid A*, one reverse clothoid), "
         "then its fallbacks",
         perpendicular_only=True,
@@ -146,14 +164,15 @@ def _register_builtins() -> None:
     )
     register_method(
         "extended",
-        partial(Planner, method="extended"),
+        "reachpark.planning.pipeline:Planner",
         description="two-maneuver final approach: S_cfr on a grid reaching into the slot",
         perpendicular_only=True,
         options=opts,
+        defaults={"method": "extended"},
     )
     register_method(
         "direct",
-        DirectPlanner,
+        "reachpark.planning.direct:DirectPlanner",
         description="Hybrid A* straight to the goal",
         options=("time_limit_s", "config"),
     )
