@@ -362,6 +362,8 @@ def perpendicular_case(
     pillar: bool | None = None,
     vehicle: VehicleParams | None = None,
     transform: bool = True,
+    start_side: int | None = None,
+    both_neighbours: bool = False,
 ) -> dict[str, Any]:
     """A random reverse perpendicular parking case in TPCAP form.
 
@@ -386,6 +388,12 @@ def perpendicular_case(
         Default :data:`TPCAP_VEHICLE` (sets the goal's rear-axle position).
     transform : bool
         Apply a random rigid transform.
+    start_side : {1, -1}, optional
+        The start lies on the ``-x`` side of the slot heading ``+x`` (1) or on the
+        ``+x`` side heading ``-x`` (-1); default drawn.
+    both_neighbours : bool
+        Both slots beside the target hold a vehicle (else each may be empty with
+        probability 0.1).
 
     Returns
     -------
@@ -402,7 +410,7 @@ def perpendicular_case(
     obstacles: list[NDArray[np.float64]] = []
     half_row = 13.0
     for k in (-3, -2, -1, 1, 2, 3):
-        if abs(k) == 1 and rng.random() < 0.1:
+        if abs(k) == 1 and rng.random() < 0.1 and not both_neighbours:
             continue  # an empty slot beside the target
         pl, pw = rng.uniform(4.5, 4.9), rng.uniform(1.8, 1.95)
         spare = sw - pw
@@ -434,6 +442,10 @@ def perpendicular_case(
         obstacles.append(_rect(px, far - 0.3, 0.6, 0.6, 0.0))
     goal = np.array([0.0, veh.rear_overhang + 0.3, math.pi / 2])
     side = 1.0 if rng.random() < 0.5 else -1.0
+    if start_side is not None:
+        if start_side not in (1, -1):
+            raise ConfigError(f"start_side = {start_side!r}: expected 1 or -1")
+        side = float(start_side)
     sx = -side * rng.uniform(4.0, 9.0)
     sy = sl + aw / 2 + rng.uniform(-0.3, 0.3)
     start = np.array([sx, sy, 0.0 if side > 0 else math.pi])
@@ -442,6 +454,7 @@ def perpendicular_case(
         "slot_width": sw,
         "pillar": has_pillar,
         "start_along_aisle": float(abs(sx)),
+        "start_side": int(side),
     }
     if transform:
         th = rng.uniform(-math.pi, math.pi)

@@ -1,3 +1,4 @@
+import json
 import math
 
 import numpy as np
@@ -6,7 +7,14 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from reachpark.errors import CacheMismatchError
-from reachpark.planning.pipeline import Planner
+from reachpark.geometry import wrap_angle
+from reachpark.planning.pipeline import (
+    LOT_CACHE_SIZE,
+    Planner,
+    PlanStatus,
+    lot_context,
+    with_start,
+)
 from reachpark.planning.verify import verify_path
 from reachpark.scenario import load_scenario
 
@@ -129,3 +137,133 @@ def test_start_closer_to_a_wall_than_the_circle_covers(planners):
     assert p.success, p.message
     assert p.verification.ok
     assert np.allclose(p.path.start, start)
+
+
+# ------------------------------------------------------------ selection modes
+#: Today's plans of the paper's rule (cost_j): gear shifts and path length [m].
+COST_J_REGRESSION = {
+    "7m-free": (1, 15.03),
+    "7m-top": (1, 15.08),
+    "7m-bottom": (1, 16.06),
+    "6m-free": (1, 14.53),
+    "6m-top": (5, 26.64),
+    "6m-bottom": (3, 15.48),
+}
+
+
+def _mode(pl, mode):
+    scen = pl.scenario.with_overrides({"planner.selection.mode": mode})
+    return Planner(scen, reachable_set=pl.reachable_set)
+
+
+@pytest.mark.parametrize("name", list(PAPER_SHIFTS))
+def test_cost_j_reproduces_the_paper_rule(planners, name):
+    p = _mode(planners[name], "cost_j").plan()
+    assert p.success and p.method == "reachable" and not p.fallback, p.message
+    shifts, length = COST_J_REGRESSION[name]
+    assert p.gear_shifts == shifts
+    assert p.path.length == pytest.approx(length, abs=0.01)
+    assert p.to_dict()["selection_mode"] == "cost_j"
+
+
+@pytest.mark.parametrize("name", list(PAPER_SHIFTS))
+def test_goal_set_ends_in_s_cfr_with_one_reverse_maneuver(planners, name):
+    pl = planners[name]
+    assert pl.scenario.planner.selection.mode == "goal_set"  # the default
+    p = pl.plan()
+    assert p.success and p.method == "reachable" and not p.fallback, p.message
+    assert p.gear_shifts <= PAPER_SHIFTS[name]
+    assert p.gear_shifts <= COST_J_REGRESSION[name][0]
+    rs = pl.reachable_set
+    i, j, k = (
+        int(np.argmin(np.abs(ax - v)))
+        for ax, v in zip((rs.x, rs.y, rs.psi), p.intermediate, strict=True)
+    )
+    # the end of the global stage lies in S_cfr (a grid pose or inside a cell of them)
+    assert rs.collision_free[i, j, k]
+    joint = p.path.poses[p.local_start]
+    assert np.allclose(joint[:2], p.intermediate[:2], atol=1e-9)
+    assert abs(wrap_angle(joint[2] - p.intermediate[2])) < 1e-9  # headings stay continuous
+    assert np.max(np.abs(np.diff(p.path.psi))) < 0.1
+    assert np.all(p.path.direction[p.local_start :] == -1)
+    assert p.verification.ok
+
+
+def test_goal_set_beats_the_fixed_intermediate_pose(planners):
+    """The issue's example: the argmin of J took 4 gear shifts and 25.6 m."""
+    start = np.array([10.14, -1.57, math.radians(81)])
+    pl = planners["7m-free"]
+    old = _mode(pl, "cost_j").plan(start)
+    new = pl.plan(start)
+    assert old.success and new.success
+    assert (old.gear_shifts, round(old.path.length, 1)) == (4, 25.6)
+    # a start 0.3 m from the far wall, nose to it: still 4 shifts, but 6 m shorter
+    assert new.gear_shifts <= old.gear_shifts and new.path.length < 20.0
+
+
+def test_already_parked_is_not_a_maneuver(planners):
+    pl = planners["7m-free"]
+    p = pl.plan(np.array([0.005, 0.002, 0.001]))
+    assert p.success and p.status == "already_parked" and p.gear_shifts == 0
+    assert len(p.path) == 1 and "already parked" in p.message
+    doc = json.loads(json.dumps(p.to_dict()))
+    assert doc["status"] == "already_parked"
+
+
+def test_goal_and_start_collisions_are_named(planners):
+    import dataclasses
+
+    from shapely.geometry import box
+
+    pl = Planner(planners["7m-free"].scenario, reachable_set=planners["7m-free"].reachable_set)
+    p = pl.plan(np.array([2.0, 2.9, 0.0]))
+    assert p.status == "start_in_collision" and "S_cfr" not in p.message
+    pl.lot = dataclasses.replace(
+        pl.lot, restricted_areas=(*pl.lot.restricted_areas, box(1.0, -0.2, 1.5, 0.2))
+    )
+    p = pl.plan()
+    assert not p.success and p.status == "goal_in_collision" and "goal" in p.message
+
+
+def test_status_is_a_str_enum(planners):
+    p = planners["7m-free"].plan()
+    assert isinstance(p.status, PlanStatus) and p.status == PlanStatus.PLANNED == "planned"
+    doc = p.to_dict()
+    assert json.loads(json.dumps(doc))["status"] == "planned"
+    assert doc["method"] == "reachable" and doc["fallback"] is False
+    assert doc["fallback_reasons"] == []
+
+
+def test_narrow_aisle_falls_back_and_says_why():
+    scen = load_scenario("6m-bottom", {"lot.corridor_width": 4.5})
+    p = Planner(scen).plan()
+    assert p.success, p.message
+    assert p.fallback and p.method in ("extended", "direct")
+    assert p.fallback_reasons[0]["method"] == "reachable"
+    assert p.fallback_reasons[0]["status"] == "empty_reachable_set"
+    doc = p.to_dict()
+    assert doc["method"] == p.method and doc["fallback"] is True
+    assert doc["fallback_reasons"][0]["status"] == "empty_reachable_set"
+    assert p.verification.ok
+    if p.method == "extended":  # still one reverse clothoid maneuver from S_cfr
+        assert np.all(p.path.direction[p.local_start :] == -1)
+
+
+def test_lot_structures_are_shared_and_bounded(planners):
+    scen = planners["7m-free"].scenario
+    a, b = lot_context(scen), lot_context(with_start(scen, (8.0, -3.0, 1.57)))
+    assert a is b  # the start pose does not change the lot
+    assert Planner(scen).lot is a.lot
+    for w in np.linspace(6.5, 8.5, LOT_CACHE_SIZE + 2):
+        lot_context(load_scenario("7m-free", {"lot.corridor_width": float(w)}))
+    assert lot_context(scen) is not a  # evicted: the cache is bounded
+
+
+def test_plan_function_reuses_the_lot(planners):
+    import reachpark
+
+    pl = planners["7m-bottom"]
+    p1 = reachpark.plan(pl.scenario, reachable_set=pl.reachable_set)
+    p2 = reachpark.plan(pl.scenario, reachable_set=pl.reachable_set, method="direct")
+    assert p1.success and p2.success and p2.method == "direct"
+    assert p1.lot is p2.lot is lot_context(pl.scenario).lot

@@ -708,6 +708,8 @@ def _set_records(
             i = round((rep[0] - x0) / dx)
             j = round((rep[1] - y0) / dy)
             k = round((rep[2] - p0) / dp)
+            if not gset[0][i, j, k]:  # refused before
+                continue
         else:
             break
         if k < 0 or (i == pi_ and j == pj and k == pk):
