@@ -223,3 +223,29 @@ def test_cli_tpcap_vehicle_is_overridable(capsys, tmp_path):
     doc = json.loads(f.read_text())
     assert doc["vehicle"]["max_steer"] == 0.6
     assert doc["parameters"]["vehicle"]["wheelbase"] == 2.8
+
+
+TIGHT = [c for c in builtin_cases() if c.startswith("perp-bay")]
+
+
+def test_tight_bay_cases_cover_widths_sides_and_aisles():
+    assert len(TIGHT) == 6
+    bays, sides = set(), set()
+    for name in TIGHT:
+        s = load_tpcap(name)
+        assert classify_scenario(s).perpendicular_reverse, name
+        lot = s.build_lot()
+        assert not lot.footprint_free(np.array([[0.0, 1.3, 0.0]]), s.vehicle)[0]  # a neighbour
+        assert not lot.footprint_free(np.array([[0.0, -1.3, 0.0]]), s.vehicle)[0]  # and one more
+        bays.add(name.split("-")[1])
+        sides.add(name.rsplit("-", 1)[1])
+        assert abs(s.lot.goal.psi_deg) > 1.0  # a skewed world frame
+    assert bays == {"bay240", "bay250", "bay260"} and sides == {"left", "right"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", TIGHT)
+def test_tight_bay_cases_plan(name):
+    p = Planner(load_tpcap(name)).plan()
+    assert p.success, p.message
+    assert p.verification.ok

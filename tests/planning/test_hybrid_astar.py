@@ -410,3 +410,19 @@ def test_many_random_queries(width: float) -> None:
             assert res.status in STATUSES - {"solved"}
             assert res.message
     assert n_solved >= 150
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("set_shot_offsets", ()),
+        ("set_shot_offsets", (1.0, 20.0)),
+        ("set_patience", -1),
+        ("max_rejections", 0),
+        ("set_representatives", 0),
+        ("set_direction_change_cost", -1.0),
+    ],
+)
+def test_goal_set_config_validation(field: str, value: object) -> None:
+    with pytest.raises(ConfigError, match=field):
+        HybridAStarConfig(**{field: value})

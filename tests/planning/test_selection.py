@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from reachpark.errors import ConfigError
 from reachpark.planning.selection import SelectionConfig, rank_candidates
 
 
@@ -33,3 +34,23 @@ def test_ranking_is_sorted_and_psi_pref_dominates():
     assert np.all(np.diff(c.cost) >= 0)
     assert len(c) == 200
     assert abs(c.best[2] - math.radians(45)) < 0.5
+
+
+@pytest.mark.parametrize(
+    ("overrides", "match"),
+    [
+        ({"mode": "argmin"}, "planner.selection.mode = 'argmin': expected one of"),
+        ({"fallbacks": ("direct", "rrt")}, "'rrt' is not a fallback"),
+        ({"tie_break": -1.0}, "planner.selection.tie_break"),
+        ({"extended_depth": 0.0}, "planner.selection.extended_depth"),
+    ],
+)
+def test_mode_and_fallback_validation(overrides, match):
+    with pytest.raises(ConfigError, match=match):
+        SelectionConfig(**overrides)
+
+
+def test_defaults_are_the_goal_set_with_both_fallbacks():
+    c = SelectionConfig()
+    assert c.mode == "goal_set" and c.fallbacks == ("extended", "direct")
+    assert SelectionConfig(fallbacks=[]).fallbacks == ()

@@ -1,0 +1,58 @@
+"""Tests of reachpark.planning.registry."""
+
+from __future__ import annotations
+
+import pytest
+
+from reachpark.errors import ConfigError
+from reachpark.planning.direct import DirectPlanner
+from reachpark.planning.pipeline import Planner
+from reachpark.planning.registry import METHODS, make_planner, plan, register_method
+
+
+def test_builtin_methods():
+    assert set(METHODS) == {"reachable", "extended", "direct"}
+    assert METHODS["reachable"].perpendicular_only and not METHODS["direct"].perpendicular_only
+
+
+def test_make_planner_types_and_options(planners):
+    scen = planners["7m-free"].scenario
+    pl = make_planner(scen, "reachable", time_limit_s=1.0, cache_dir=None)
+    assert isinstance(pl, Planner) and pl.method == "reachable"
+    ext = make_planner(scen, "extended")
+    assert isinstance(ext, Planner) and ext.method == "extended"
+    d = make_planner(scen, "direct", time_limit_s=0.5, cache_dir="ignored")
+    assert isinstance(d, DirectPlanner) and d.config.time_limit_s == 0.5
+
+
+def test_unknown_method_names_the_choices(planners):
+    with pytest.raises(ConfigError, match=r"method = 'rrt'.*'direct'"):
+        plan(planners["7m-free"].scenario, method="rrt")
+
+
+def test_registered_method_plans_through_the_entry_point(planners):
+    calls = []
+
+    class Echo:
+        def __init__(self, scenario, **kw):
+            self.scenario, self.kw = scenario, kw
+
+        def plan(self, start=None):
+            calls.append((start, self.kw))
+            return "a plan"
+
+    register_method("echo", Echo, description="test", options=("flag",))
+    try:
+        out = plan(planners["7m-free"].scenario, method="echo", start=(1, 2, 3), flag=1, other=2)
+        assert out == "a plan" and calls == [((1, 2, 3), {"flag": 1})]
+    finally:
+        METHODS.pop("echo")
+
+
+def test_plan_by_method(planners):
+    pl = planners["7m-free"]
+    p = plan(pl.scenario, reachable_set=pl.reachable_set)
+    d = plan(pl.scenario, method="direct")
+    assert p.success and p.method == "reachable" and d.success and d.method == "direct"
+    q = plan(pl.scenario, reachable_set=pl.reachable_set, psi_pref_deg=30.0)
+    assert q.scenario.planner.selection.psi_pref_deg == 30.0
