@@ -1,15 +1,17 @@
-"""Benchmark: the paper's method against direct Hybrid A* on generated perpendicular lots.
+"""Benchmark: the reachable-set method (both selection modes) against direct Hybrid A*
+on generated perpendicular lots, by bay and aisle width.
 
 A seeded family of TPCAP-format reverse perpendicular cases
-(:func:`reachpark.tpcap.perpendicular_case`: aisle 5.0-8.0 m and slot 2.4-3.0 m, both
+(:func:`reachpark.tpcap.perpendicular_case`: aisle 5.0-8.0 m and bay 2.3-3.0 m, both
 stratified over the cases,
 neighbours shifted, set back and turned, a pillar or not, a start 4-9 m along the aisle,
 the whole case turned and moved at random; the benchmark's vehicle). For each case,
 both methods plan from the case's start:
 
-* ``reachable`` -- the paper's pipeline (:class:`reachpark.planning.pipeline.Planner`);
-  "cold" includes the reachable-set computation of the new lot, "warm" is a second
-  query with the set in memory;
+* ``goal_set`` / ``cost_j`` -- the reachable-set pipeline
+  (:class:`reachpark.planning.pipeline.Planner`) ending anywhere in S_cfr, or at the
+  paper's argmin of J; "cold" includes the reachable-set computation of the new lot,
+  "warm" is a second query with the set in memory;
 * ``direct`` -- Hybrid A* straight to the goal
   (:class:`reachpark.planning.direct.DirectPlanner`); "cold" includes its
   precomputation (distance field, heuristic grid), "warm" is a second query.
@@ -62,10 +64,11 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--verbose", action="store_true", help="one line per case")
     args = ap.parse_args()
-    methods = {
-        "reachable": Planner,
-        "direct": DirectPlanner,
-    }
+
+    def mode(m: str) -> Any:
+        return lambda scen: Planner(scen.with_overrides({"planner.selection.mode": m}))
+
+    methods = {"goal_set": mode("goal_set"), "cost_j": mode("cost_j"), "direct": DirectPlanner}
     # JIT warm-up on one case (not counted).
     warm = scenario_from_case(perpendicular_case(0)["text"], name="warm-up")
     for make in methods.values():
@@ -79,7 +82,7 @@ def main() -> None:
     for i, child in enumerate(ss.spawn(args.cases)):
         rng = np.random.default_rng(child)
         aisle = 5.0 + 3.0 * (i + rng.random()) / args.cases
-        slot = 2.4 + 0.6 * (strata[i] + rng.random()) / args.cases
+        slot = 2.3 + 0.7 * (strata[i] + rng.random()) / args.cases
         case = perpendicular_case(rng, aisle_width=aisle, slot_width=slot)
         scen = scenario_from_case(case["text"], name=f"case-{i}")
         if not classify_scenario(scen).perpendicular_reverse:
@@ -97,7 +100,7 @@ def main() -> None:
                     f"shifts {r['gear_shifts']} cold {r['cold_s']:.2f} s warm "
                     f"{1e3 * r['warm_s']:.0f} ms"
                 )
-    n = len(rows["reachable"])
+    n = len(rows["goal_set"])
     print(
         f"{n} generated reverse perpendicular lots (seed {args.seed}"
         + (f"; {not_perp} not classified perpendicular, skipped" if not_perp else "")
@@ -143,29 +146,43 @@ def main() -> None:
     # Both succeeded: paired comparison.
     both = [
         (a, b)
-        for a, b in zip(rows["reachable"], rows["direct"], strict=True)
+        for a, b in zip(rows["goal_set"], rows["direct"], strict=True)
         if a["success"] and b["success"]
     ]
     if both:
         fewer = sum(a["gear_shifts"] < b["gear_shifts"] for a, b in both)
         more = sum(a["gear_shifts"] > b["gear_shifts"] for a, b in both)
         print(
-            f"both solved {len(both)}: reachable fewer gear shifts in {fewer}, more in {more}, "
+            f"both solved {len(both)}: goal_set fewer gear shifts in {fewer}, more in {more}, "
             f"equal in {len(both) - fewer - more}"
         )
     for name in methods:
         fails = collections.Counter(r["status"] for r in rows[name] if not r["success"])
         if fails:
             print(f"{name} failures: " + ", ".join(f"{k} {v}" for k, v in fails.most_common()))
-    # Success by aisle width.
-    bins = [(5.0, 6.0), (6.0, 7.0), (7.0, 8.01)]
-    print("success by aisle width [m]:  " + "  ".join(f"{a:.0f}-{b:.0f}" for a, b in bins))
-    for name in methods:
-        cells = []
-        for a, b in bins:
-            rs = [r for r in rows[name] if a <= r["aisle_width"] < b]
-            cells.append(f"{len(ok(rs))}/{len(rs)}")
-        print(f"  {name:26s}" + "  ".join(f"{c:>4s}" for c in cells))
+    # By aisle and by bay width: success, gear shifts, length, warm time.
+    for key, bins in (
+        ("aisle_width", [(5.0, 6.0), (6.0, 7.0), (7.0, 8.01)]),
+        ("slot_width", [(2.3, 2.45), (2.45, 2.6), (2.6, 2.8), (2.8, 3.01)]),
+    ):
+        print(
+            f"by {key.replace('_', ' ')} [m]: success, gear shifts mean / p95, "
+            "length mean, warm median"
+        )
+        for name in methods:
+            cells = []
+            for a, b in bins:
+                rs = [r for r in rows[name] if a <= r[key] < b]
+                sh = [r["gear_shifts"] for r in ok(rs)]
+                ln = [r["path_length_m"] for r in ok(rs)]
+                cells.append(
+                    f"{a:.2f}-{b:.2f}: {len(ok(rs))}/{len(rs)} "
+                    f"{np.mean(sh) if sh else math.nan:.2f}/"
+                    f"{np.percentile(sh, 95) if sh else math.nan:.1f} "
+                    f"{np.mean(ln) if ln else math.nan:.1f} m "
+                    f"{1e3 * _med([r['warm_s'] for r in rs]):.0f} ms"
+                )
+            print(f"  {name:9s} " + " | ".join(cells))
 
 
 if __name__ == "__main__":
