@@ -66,6 +66,7 @@ def test_default_vehicle_and_model():
     v = s.vehicle
     assert (v.wheelbase, v.rear_overhang, v.width) == (2.8, 0.929, 1.942)
     assert v.length == pytest.approx(4.689) and v.front_overhang == pytest.approx(0.96)
+    assert v.max_steer == 0.75  # the benchmark's steering limit [rad], not 35 deg
     assert s.planner.reachable.body == "circles4" and s.frame == "world"
     other = load_tpcap("perp-basic", vehicle=TPCAP_VEHICLE.__class__())
     assert other.vehicle.wheelbase == 2.63
@@ -210,3 +211,41 @@ def test_cli_tpcap_errors_are_one_line(capsys, tmp_path, argv, match):
     assert code == 2
     assert match in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_cli_tpcap_vehicle_is_overridable(capsys, tmp_path):
+    cfg = tmp_path / "steer.toml"
+    cfg.write_text("[vehicle]\nmax_steer = 0.6\n")
+    f = tmp_path / "plan.json"
+    code = main(["plan", "--tpcap", "perp-basic", "--config", str(cfg), "--out", str(f)])
+    out, _ = capsys.readouterr()
+    assert code in (0, 1), out
+    doc = json.loads(f.read_text())
+    assert doc["vehicle"]["max_steer"] == 0.6
+    assert doc["parameters"]["vehicle"]["wheelbase"] == 2.8
+
+
+TIGHT = [c for c in builtin_cases() if c.startswith("perp-bay")]
+
+
+def test_tight_bay_cases_cover_widths_sides_and_aisles():
+    assert len(TIGHT) == 6
+    bays, sides = set(), set()
+    for name in TIGHT:
+        s = load_tpcap(name)
+        assert classify_scenario(s).perpendicular_reverse, name
+        lot = s.build_lot()
+        assert not lot.footprint_free(np.array([[0.0, 1.3, 0.0]]), s.vehicle)[0]  # a neighbour
+        assert not lot.footprint_free(np.array([[0.0, -1.3, 0.0]]), s.vehicle)[0]  # and one more
+        bays.add(name.split("-")[1])
+        sides.add(name.rsplit("-", 1)[1])
+        assert abs(s.lot.goal.psi_deg) > 1.0  # a skewed world frame
+    assert bays == {"bay240", "bay250", "bay260"} and sides == {"left", "right"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", TIGHT)
+def test_tight_bay_cases_plan(name):
+    p = Planner(load_tpcap(name)).plan()
+    assert p.success, p.message
+    assert p.verification.ok

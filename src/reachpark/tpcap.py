@@ -14,8 +14,9 @@ the number of obstacles ``m``, their vertex counts, then each obstacle's vertice
   (``lot.origin`` keeps the offset; world-frame outputs add it back);
 * the workspace is the bounding box of the obstacles and of the start and goal
   footprints, grown by :data:`BOUNDARY_MARGIN` (the format has no boundary);
-* the vehicle is the benchmark's (:data:`TPCAP_VEHICLE`) unless one is given; the
-  format fixes no steering limit, so the project's default (35 deg) applies;
+* the vehicle is the benchmark's (:data:`TPCAP_VEHICLE`: its geometry and its
+  0.75 rad steering limit) unless one is given; ``--config`` overrides any of it
+  (``vehicle.max_steer``, ...);
 * the reachable-set body model is ``circles4`` (the cover of the exact rectangle; the
   paper's two circles overhang the sides by half a metre, too much for the benchmark's
   narrow slots) and ``psi_pref`` leans towards the start's driving direction.
@@ -63,8 +64,10 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: The benchmark's vehicle: wheelbase 2.8 m, front overhang 0.96 m, rear overhang
-#: 0.929 m, width 1.942 m (length 4.689 m).
-TPCAP_VEHICLE = VehicleParams(length=4.689, width=1.942, wheelbase=2.8, rear_overhang=0.929)
+#: 0.929 m, width 1.942 m (length 4.689 m), steering limit 0.75 rad.
+TPCAP_VEHICLE = VehicleParams(
+    length=4.689, width=1.942, wheelbase=2.8, rear_overhang=0.929, max_steer=0.75
+)
 
 #: Cases with any coordinate beyond this [m] are re-centred at the goal.
 HUGE_COORDINATE = 1000.0
@@ -359,6 +362,8 @@ def perpendicular_case(
     pillar: bool | None = None,
     vehicle: VehicleParams | None = None,
     transform: bool = True,
+    start_side: int | None = None,
+    both_neighbours: bool = False,
 ) -> dict[str, Any]:
     """A random reverse perpendicular parking case in TPCAP form.
 
@@ -383,6 +388,12 @@ def perpendicular_case(
         Default :data:`TPCAP_VEHICLE` (sets the goal's rear-axle position).
     transform : bool
         Apply a random rigid transform.
+    start_side : {1, -1}, optional
+        The start lies on the ``-x`` side of the slot heading ``+x`` (1) or on the
+        ``+x`` side heading ``-x`` (-1); default drawn.
+    both_neighbours : bool
+        Both slots beside the target hold a vehicle (else each may be empty with
+        probability 0.1).
 
     Returns
     -------
@@ -399,7 +410,7 @@ def perpendicular_case(
     obstacles: list[NDArray[np.float64]] = []
     half_row = 13.0
     for k in (-3, -2, -1, 1, 2, 3):
-        if abs(k) == 1 and rng.random() < 0.1:
+        if abs(k) == 1 and rng.random() < 0.1 and not both_neighbours:
             continue  # an empty slot beside the target
         pl, pw = rng.uniform(4.5, 4.9), rng.uniform(1.8, 1.95)
         spare = sw - pw
@@ -431,6 +442,10 @@ def perpendicular_case(
         obstacles.append(_rect(px, far - 0.3, 0.6, 0.6, 0.0))
     goal = np.array([0.0, veh.rear_overhang + 0.3, math.pi / 2])
     side = 1.0 if rng.random() < 0.5 else -1.0
+    if start_side is not None:
+        if start_side not in (1, -1):
+            raise ConfigError(f"start_side = {start_side!r}: expected 1 or -1")
+        side = float(start_side)
     sx = -side * rng.uniform(4.0, 9.0)
     sy = sl + aw / 2 + rng.uniform(-0.3, 0.3)
     start = np.array([sx, sy, 0.0 if side > 0 else math.pi])
@@ -439,6 +454,7 @@ def perpendicular_case(
         "slot_width": sw,
         "pillar": has_pillar,
         "start_along_aisle": float(abs(sx)),
+        "start_side": int(side),
     }
     if transform:
         th = rng.uniform(-math.pi, math.pi)

@@ -221,7 +221,10 @@ def test_expansion_limit_honoured(lot: Lot) -> None:
     assert res.stats.rs_attempts >= 1
     assert "expansion limit of 10" in res.message
     d = res.stats.to_dict()
-    assert set(d) == {"expansions", "time_s", "rs_attempts", "closest_approach_m", "n_nodes"}
+    assert set(d) == {
+        "expansions", "time_s", "rs_attempts", "closest_approach_m", "n_nodes",
+        "goal_records", "rejected",
+    }  # fmt: skip
 
 
 def test_start_in_collision(planner: HybridAStar) -> None:
@@ -426,3 +429,19 @@ def test_many_random_queries(width: float) -> None:
             assert res.status in STATUSES - {"solved"}
             assert res.message
     assert n_solved >= 150
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("set_shot_offsets", ()),
+        ("set_shot_offsets", (1.0, 20.0)),
+        ("set_patience", -1),
+        ("max_rejections", 0),
+        ("set_representatives", 0),
+        ("set_direction_change_cost", -1.0),
+    ],
+)
+def test_goal_set_config_validation(field: str, value: object) -> None:
+    with pytest.raises(ConfigError, match=field):
+        HybridAStarConfig(**{field: value})
