@@ -7,7 +7,13 @@ solver did not converge) are *data* on result objects, not exceptions.
 
 from __future__ import annotations
 
-__all__ = ["CacheMismatchError", "ConfigError", "ReachparkError", "ScenarioError"]
+__all__ = [
+    "CacheMismatchError",
+    "ConfigError",
+    "OutputError",
+    "ReachparkError",
+    "ScenarioError",
+]
 
 
 class ReachparkError(Exception):
@@ -27,3 +33,11 @@ class ScenarioError(ConfigError):
 
 class CacheMismatchError(ReachparkError, ValueError):
     """A cached result was computed for other parameters than the ones requested."""
+
+
+class OutputError(ReachparkError, OSError):
+    """An output cannot be written without losing data.
+
+    The file is not one this command writes (another program's file, another study's
+    results), or another process is writing it right now. Nothing was changed.
+    """

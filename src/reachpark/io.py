@@ -1,39 +1,202 @@
-"""File formats of reachpark runs (thin layer at the edge; numerics never import it).
+"""File formats of reachpark runs and safe writes (thin layer at the edge; numerics
+never import it).
 
 * ``plan.json`` -- ``reachpark.plan/1`` (see :meth:`reachpark.Plan.to_dict`);
 * ``trajectory.csv`` -- one row per plant step, header
   ``t,x,y,psi,v,steer,steer_cmd,direction,x_ref,y_ref,psi_ref,e_lat,e_psi``;
-* ``metrics.json`` -- the metrics of the run plus every parameter.
+* ``metrics.json`` -- the metrics of the run plus every parameter, and ``files``: the
+  SHA-256 of every file the run wrote, so that a reader can tell files of one run from
+  leftovers of another.
+
+Every write goes through :func:`atomic_path`: a unique temporary file in the target's
+directory, renamed into place when complete and removed on failure, so a reader sees
+the old file or the new one, never a part. :func:`output_lock` keeps a second process
+from writing an output that one is writing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import json
 import math
 import os
+import shutil
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
 
-from reachpark import __version__
 from reachpark.config import to_mapping
-from reachpark.errors import ConfigError
-from reachpark.simulation.tracking import LOG_COLUMNS
+from reachpark.errors import ConfigError, OutputError
 
 __all__ = [
+    "RUN_FILES",
     "TRAJECTORY_COLUMNS",
     "RunRecord",
+    "atomic_path",
+    "file_digest",
+    "output_lock",
     "read_run_dir",
+    "read_trajectory_csv",
     "save_simulation",
     "write_json",
     "write_plan_json",
+    "write_text",
 ]
 
-#: Columns of ``trajectory.csv``, in order (the closed-loop log of the tracking module).
-TRAJECTORY_COLUMNS = LOG_COLUMNS
+#: Files of a run directory that :func:`save_simulation` owns (figures come on top).
+RUN_FILES = ("plan.json", "trajectory.csv", "metrics.json")
+_RUN_FIGURES = ("plan.png", "tracking.png", "steering.png", "errors.png")
+
+
+#: Columns of ``trajectory.csv``, in order: the closed-loop log of the tracking module
+#: (``reachpark.simulation.tracking.LOG_COLUMNS``, spelt out here so that this module
+#: stays light for the command line and the caches).
+TRAJECTORY_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "psi",
+    "v",
+    "steer",
+    "steer_cmd",
+    "direction",
+    "x_ref",
+    "y_ref",
+    "psi_ref",
+    "e_lat",
+    "e_psi",
+)
+
+
+def _umask() -> int:
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return umask
+
+
+def _file_mode() -> int:
+    return 0o666 & ~_umask()
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str], *, fsync: bool = False) -> Iterator[FsPath]:
+    """A temporary path to write ``path`` through, renamed onto it on success.
+
+    The temporary file is unique (concurrent writers never share one), lies in the
+    target's directory (so the rename is atomic) and keeps the target's suffix (for
+    writers that choose the format by it, such as ``numpy.savez`` or matplotlib). On an
+    exception it is removed and the target is left as it was.
+
+    Parameters
+    ----------
+    path : path
+        The file to (re)place; its parent directories are created.
+    fsync : bool
+        Flush the data to disk before the rename (outputs that must survive a crash).
+
+    Raises
+    ------
+    OutputError
+        ``path`` is a directory.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_path(d / "a.txt") as tmp:
+    ...     _ = tmp.write_text("hello")
+    >>> (d / "a.txt").read_text(), sorted(p.name for p in d.iterdir())
+    ('hello', ['a.txt'])
+    """
+    p = FsPath(path)
+    if p.is_dir():
+        raise OutputError(f"{p}: is a directory; expected a file name")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem}.", suffix=f".tmp{p.suffix}")
+    os.close(fd)
+    tmp = FsPath(name)
+    try:
+        yield tmp
+        if not tmp.is_file():
+            raise OSError(f"{tmp}: the writer did not create the file")
+        if fsync:
+            with tmp.open("rb+") as fh:
+                os.fsync(fh.fileno())
+        os.chmod(tmp, _file_mode())
+        os.replace(tmp, p)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: str | os.PathLike[str], text: str, *, fsync: bool = False) -> None:
+    """Write a UTF-8 text file atomically (see :func:`atomic_path`)."""
+    with atomic_path(path, fsync=fsync) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def file_digest(path: str | os.PathLike[str]) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@contextlib.contextmanager
+def output_lock(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Hold an exclusive lock on an output while writing it, or refuse at once.
+
+    The lock is ``.<name>.lock`` next to ``path`` (an advisory ``flock``, released by
+    the operating system when the holder dies, so a killed process never leaves a
+    stale lock); it is removed on release.
+
+    Raises
+    ------
+    OutputError
+        Another process holds the lock.
+    """
+    p = FsPath(path)
+    lock = p.with_name(f".{p.name}.lock")
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no locking
+        yield
+        return
+    p.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise OutputError(
+                f"{p}: another process (pid {holder}) is writing it; wait for it to finish "
+                "or choose another output"
+            ) from None
+        try:
+            same = os.stat(lock).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:  # not a lock file its previous holder removed meanwhile
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, str(os.getpid()).encode())
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(fd)
 
 
 def _clean(obj: Any) -> Any:
@@ -53,47 +216,49 @@ def _clean(obj: Any) -> Any:
 
 def write_json(data: Any, path: str | os.PathLike[str]) -> None:
     """Write JSON atomically (a temporary file, then rename); NaN/inf become null."""
-    p = FsPath(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".tmp")
-    tmp.write_text(json.dumps(_clean(data), indent=1), encoding="utf-8")
-    tmp.replace(p)
+    write_text(path, json.dumps(_clean(data), indent=1))
 
 
 def write_plan_json(plan: Any, path: str | os.PathLike[str]) -> None:
-    """Write a plan in the ``reachpark.plan/1`` format."""
-    write_json(plan.to_dict(), path)
+    """Write a plan in the ``reachpark.plan/1`` format.
+
+    The heading of the path is unwrapped (continuous from sample to sample, no 2 pi
+    jumps), so that consumers can difference and interpolate it.
+    """
+    doc = plan.to_dict()
+    path_doc = doc.get("path")
+    if isinstance(path_doc, dict) and path_doc.get("psi"):
+        path_doc["psi"] = np.unwrap(np.asarray(path_doc["psi"], dtype=float)).tolist()
+    write_json(doc, path)
 
 
 def write_trajectory_csv(tracking: Any, path: str | os.PathLike[str]) -> None:
-    """Write the closed-loop log, one row per plant step."""
-    p = FsPath(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
+    """Write the closed-loop log, one row per plant step (heading unwrapped)."""
+    columns = TRAJECTORY_COLUMNS
     table = tracking.log_table()
-    cols = [np.asarray(table[c]) for c in TRAJECTORY_COLUMNS]
-    tmp = p.with_name(p.name + ".tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as f:
+    cols = [np.asarray(table[c]) for c in columns]
+    for i, c in enumerate(columns):
+        if c in ("psi", "psi_ref") and cols[i].size:
+            cols[i] = np.unwrap(cols[i].astype(float))
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
-        w.writerow(TRAJECTORY_COLUMNS)
+        w.writerow(columns)
         for row in zip(*cols, strict=True):
             w.writerow([f"{v:.6g}" if isinstance(v, float | np.floating) else int(v) for v in row])
-    tmp.replace(p)
 
 
-def save_simulation(
-    result: Any, out_dir: str | os.PathLike[str], *, figures: bool = True
-) -> list[FsPath]:
-    """Write ``plan.json``, ``trajectory.csv``, ``metrics.json`` (and figures) of a run.
+def _write_run_files(result: Any, out: FsPath, figures: bool) -> list[str]:
+    from reachpark import __version__
 
-    Returns the paths written.
-    """
-    out = FsPath(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = [out / "plan.json"]
-    write_plan_json(result.plan, written[0])
+    names = ["plan.json"]
+    write_plan_json(result.plan, out / "plan.json")
     if result.tracking is not None:
         write_trajectory_csv(result.tracking, out / "trajectory.csv")
-        written.append(out / "trajectory.csv")
+        names.append("trajectory.csv")
+    if figures:
+        from reachpark.reports import plots
+
+        names.extend(p.name for p in plots.save_run_figures(result, out))
     metrics = {
         "format": "reachpark.metrics/1",
         "scenario": result.scenario.name,
@@ -103,14 +268,81 @@ def save_simulation(
         "reachpark_version": __version__,
         **result.metrics,
         "parameters": result.scenario.to_dict(),
+        "files": {n: file_digest(out / n) for n in names},
     }
     write_json(metrics, out / "metrics.json")
-    written.append(out / "metrics.json")
-    if figures:
-        from reachpark.reports import plots
+    return [*names, "metrics.json"]
 
-        written.extend(plots.save_run_figures(result, out))
-    return written
+
+def _read_metrics(path: FsPath) -> dict[str, Any] | None:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+    return doc if isinstance(doc, dict) else None
+
+
+def _run_dir_target(out: FsPath) -> set[str]:
+    """Files of an earlier run in ``out`` this run replaces (refuses a foreign directory)."""
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a directory")
+    if not out.is_dir() or not any(out.iterdir()):
+        return set()
+    old = _read_metrics(out / "metrics.json")
+    if old is None or old.get("format") != "reachpark.metrics/1":
+        raise OutputError(
+            f"{out}: a directory that is not a reachpark run directory (no metrics.json "
+            "of a run); refusing to write into it: choose a new or empty directory"
+        )
+    listed = old.get("files")
+    owned = set(RUN_FILES) | set(_RUN_FIGURES)
+    if isinstance(listed, dict):
+        owned |= {n for n in listed if isinstance(n, str) and "/" not in n and n != ".."}
+    return {n for n in owned if (out / n).is_file()}
+
+
+def save_simulation(
+    result: Any, out_dir: str | os.PathLike[str], *, figures: bool = True
+) -> list[FsPath]:
+    """Write ``plan.json``, ``trajectory.csv``, ``metrics.json`` (and figures) of a run.
+
+    The files are written into a temporary directory next to ``out_dir`` first; a new
+    ``out_dir`` is that directory renamed into place. In an existing run directory the
+    new files replace the old ones, and the files of the earlier run that this one
+    does not write (its trajectory when this run failed to plan, its figures under
+    ``figures=False``) are removed, so the directory always holds one run. A directory
+    that is not empty and holds no run is refused. ``metrics.json`` records the SHA-256
+    of every other file (checked by :func:`read_run_dir`).
+
+    Returns the paths written.
+
+    Raises
+    ------
+    OutputError
+        ``out_dir`` is a file, or a non-empty directory that is not a run directory.
+    """
+    out = FsPath(out_dir)
+    stale = _run_dir_target(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+    try:
+        names = _write_run_files(result, tmp, figures)
+        os.chmod(tmp, 0o777 & ~_umask())
+        try:
+            os.rename(tmp, out)  # a new (or empty) directory: one atomic step
+        except OSError:
+            # metrics.json goes first and comes back last: a crash in between leaves
+            # a directory that read_run_dir refuses, never a mixed run.
+            (out / "metrics.json").unlink(missing_ok=True)
+            for n in stale - set(names):
+                (out / n).unlink(missing_ok=True)
+            for n in names:
+                os.replace(tmp / n, out / n)
+            tmp.rmdir()
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [out / n for n in names]
 
 
 @dataclass(frozen=True)
@@ -123,29 +355,87 @@ class RunRecord:
     metrics: dict[str, Any]
 
 
-def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
-    """Read a run directory written by :func:`save_simulation`.
+def _read_json(p: FsPath, name: str) -> dict[str, Any]:
+    try:
+        doc = json.loads((p / name).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: not a reachpark run directory (missing {name})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p / name}: not a UTF-8 text file") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{p / name}: invalid JSON ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(f"{p / name}: cannot read ({exc.strerror})") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(f"{p / name}: expected a JSON object, got {type(doc).__name__}")
+    return doc
+
+
+def read_trajectory_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """Columns of a ``trajectory.csv`` (float arrays by header name).
 
     Raises
     ------
     ConfigError
-        If the directory is missing or lacks ``plan.json`` / ``metrics.json``.
+        The file is not UTF-8, lacks the ``t, x, y, psi`` columns, has a row of another
+        length than the header (a cut file) or a cell that is not a number.
+    """
+    p = FsPath(path)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p}: not a trajectory file (not UTF-8 text)") from None
+    except csv.Error as exc:
+        raise ConfigError(f"{p}: not a trajectory file ({exc})") from None
+    header = rows[0] if rows else []
+    missing = [c for c in ("t", "x", "y", "psi") if c not in header]
+    if missing:
+        raise ConfigError(f"{p}: not a trajectory file (no column {', '.join(missing)})")
+    data = np.empty((len(rows) - 1, len(header)))
+    for i, row in enumerate(rows[1:]):
+        if len(row) != len(header):
+            raise ConfigError(
+                f"{p}: line {i + 2} has {len(row)} fields, the header {len(header)} "
+                "(a cut or damaged file)"
+            )
+        try:
+            data[i] = [float(v) for v in row]
+        except ValueError:
+            raise ConfigError(f"{p}: line {i + 2}: expected numbers, got {row!r}") from None
+    return {name: data[:, j] for j, name in enumerate(header)}
+
+
+def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
+    """Read a run directory written by :func:`save_simulation`.
+
+    Files listed in ``metrics.json`` must have the digests recorded there (they belong
+    to that run); a ``trajectory.csv`` the run did not write is ignored.
+
+    Raises
+    ------
+    ConfigError
+        If the directory is missing, lacks ``plan.json`` / ``metrics.json``, a file is
+        unreadable, or its files do not belong to one run.
     """
     p = FsPath(path)
     if not p.is_dir():
         raise ConfigError(f"{p}: not a directory")
-    try:
-        plan = json.loads((p / "plan.json").read_text(encoding="utf-8"))
-        metrics = json.loads((p / "metrics.json").read_text(encoding="utf-8"))
-    except FileNotFoundError as exc:
-        raise ConfigError(
-            f"{p}: not a reachpark run directory (missing {FsPath(exc.filename).name})"
-        ) from None
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"{p}: invalid JSON ({exc})") from None
-    traj: dict[str, np.ndarray] = {}
+    plan = _read_json(p, "plan.json")
+    metrics = _read_json(p, "metrics.json")
+    listed = metrics.get("files")
+    if isinstance(listed, dict):
+        for name, digest in listed.items():
+            f = p / str(name)
+            if not f.is_file():
+                raise ConfigError(f"{p}: {name} of this run is missing; run it again")
+            if file_digest(f) != digest:
+                raise ConfigError(
+                    f"{p}: {name} was changed or comes from another run (its digest differs "
+                    "from the one in metrics.json); run it again"
+                )
     tpath = p / "trajectory.csv"
-    if tpath.is_file():
-        data = np.genfromtxt(tpath, delimiter=",", names=True)
-        traj = {name: np.atleast_1d(data[name]) for name in data.dtype.names or ()}
+    traj: dict[str, np.ndarray] = {}
+    if tpath.is_file() and (not isinstance(listed, dict) or "trajectory.csv" in listed):
+        traj = read_trajectory_csv(tpath)
     return RunRecord(p, plan, traj, metrics)

@@ -123,10 +123,15 @@ def _executor(args: argparse.Namespace) -> Iterator[tuple[Executor | None, str]]
     if workers == 0:
         yield None, "this process"
         return
-    from reachpark.studies.sweep import process_pool
+    from reachpark.studies.sweep import process_pool, stop_pool
 
-    with process_pool(workers) as ex:
+    ex = process_pool(workers)
+    try:
         yield ex, f"{workers} local process{'es' if workers > 1 else ''}"
+    except BaseException:
+        stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
 
 
 def _progress(args: argparse.Namespace) -> bool:
@@ -166,7 +171,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with _executor(args) as (ex, where):
         print(
             f"sweep {study.name}: {study.n_runs} runs ({len(study.scenarios)} scenarios x "
-            f"{len(study.points())} points x {len(study.seeds)} seeds) on {where}",
+            f"{study.n_points} points x {len(study.seeds)} seeds) on {where}",
             file=sys.stderr,
         )
         res = run_sweep(

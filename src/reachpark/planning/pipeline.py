@@ -249,24 +249,20 @@ class Planner:
         """The scenario's reachable set (from the cache when it matches, else computed)."""
         if self._rs is None:
             t0 = time.perf_counter()
-            path = self.cache_dir / f"{self.key}.npz" if self.cache_dir else None
-            if path is not None and path.is_file():
-                try:
-                    self._rs = ReachableSet.load(str(path), expected_key=self.key)
-                    self.rs_source = "cache"
-                except (CacheMismatchError, ConfigError) as exc:
-                    logger.warning("ignoring cache file %s: %s", path, exc)
+            # the cache (reachpark.cache): unreadable files are recomputed, writes atomic
+            from reachpark.cache import load_cached, store_cached
+
+            if self.cache_dir is not None:
+                self._rs = load_cached(self.cache_dir, self.key)
+                self.rs_source = "cache" if self._rs is not None else ""
             if self._rs is None:
                 cfg = self.scenario.planner
                 self._rs = compute_reachable_set_for_lot(
                     self.lot, self.vehicle, cfg.clothoid, cfg.reachable, progress=self._progress
                 )
                 self.rs_source = "computed"
-                if path is not None:
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    tmp = path.with_suffix(".tmp.npz")
-                    self._rs.save(str(tmp))
-                    tmp.replace(path)
+                if self.cache_dir is not None:
+                    store_cached(self.cache_dir, self._rs)
             self.rs_seconds = time.perf_counter() - t0
         return self._rs
 

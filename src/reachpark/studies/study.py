@@ -126,6 +126,8 @@ _TUNE_KEYS = ("parameters", "objective", "sampler", "seed", "n_startup_trials", 
 _TUNE_PARAM_KEYS = ("low", "high", "log", "step", "type", "choices")
 _OBJECTIVE_KEYS = ("weights", "failure_penalty", "collision_penalty")
 _SAMPLERS = ("tpe", "random")
+#: Values of one varied parameter at most.
+_MAX_VALUES = 100_000
 
 
 def _closest(name: str, choices: list[str] | tuple[str, ...], n: int = 3) -> str:
@@ -372,9 +374,18 @@ class Study:
         return [dict(zip(names, c, strict=True)) for c in combos]
 
     @property
+    def n_points(self) -> int:
+        """Number of parameter points (counted, not built)."""
+        if not self.parameters:
+            return 1
+        if self.mode == "zip":
+            return len(self.parameters[0].values)
+        return math.prod(len(p.values) for p in self.parameters)
+
+    @property
     def n_runs(self) -> int:
         """Number of simulations (scenarios x points x seeds)."""
-        return len(self.scenarios) * len(self.points()) * len(self.seeds)
+        return len(self.scenarios) * self.n_points * len(self.seeds)
 
     def runs(self, points: list[dict[str, Any]] | None = None) -> Iterator[RunSpec]:
         """Every run, scenario by scenario, point by point, seed by seed.
@@ -476,8 +487,10 @@ def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[
                 raise ConfigError(f"{label}: {where}.seed: only with 'samples'")
             if how[0] == "num":
                 n = int(_num(label, f"{where}.num", spec["num"], integer=True))
-                if n < 1:
-                    raise ConfigError(f"{label}: {where}.num = {n!r}: expected at least 1")
+                if not 1 <= n <= _MAX_VALUES:
+                    raise ConfigError(
+                        f"{label}: {where}.num = {spec['num']!r}: expected 1 to {_MAX_VALUES}"
+                    )
                 arr = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
                 kind = "range"
             elif how[0] == "step":
@@ -487,14 +500,17 @@ def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[
                 if st <= 0:
                     raise ConfigError(f"{label}: {where}.step = {spec['step']!r}: expected > 0")
                 n = int(math.floor((hi - lo) / st + 1e-9)) + 1
-                if n > 100_000:
+                if n > _MAX_VALUES:
                     raise ConfigError(f"{label}: {where}.step = {st!r}: {n} values, too many")
                 arr = lo + st * np.arange(n)
                 kind = "range"
             else:
                 n = int(_num(label, f"{where}.samples", spec["samples"], integer=True))
-                if n < 1:
-                    raise ConfigError(f"{label}: {where}.samples = {n!r}: expected at least 1")
+                if not 1 <= n <= _MAX_VALUES:
+                    raise ConfigError(
+                        f"{label}: {where}.samples = {spec['samples']!r}: expected 1 to "
+                        f"{_MAX_VALUES}"
+                    )
                 seed = int(_num(label, f"{where}.seed", spec.get("seed", 0), integer=True))
                 rng = np.random.default_rng(seed)
                 if log:
@@ -747,8 +763,8 @@ def study_from_mapping(
             raise ConfigError(f"{label}: seeds = {seeds_raw!r}: duplicate seeds")
     else:
         n = _num(label, "seeds", seeds_raw, integer=True)
-        if n < 1:
-            raise ConfigError(f"{label}: seeds = {seeds_raw!r}: expected at least 1")
+        if not 1 <= n <= _MAX_VALUES:
+            raise ConfigError(f"{label}: seeds = {seeds_raw!r}: expected 1 to {_MAX_VALUES}")
         seeds = tuple(range(start, start + int(n)))
 
     metrics = data.get("metrics")

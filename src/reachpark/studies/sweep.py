@@ -34,7 +34,8 @@ from typing import Any
 import numpy as np
 
 from reachpark.config import config_hash
-from reachpark.errors import ConfigError
+from reachpark.errors import ConfigError, OutputError
+from reachpark.limits import MAX_RUNS, check_runs
 from reachpark.planning.pipeline import Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.scenario import Scenario
@@ -50,6 +51,8 @@ __all__ = [
     "process_pool",
     "read_results",
     "run_sweep",
+    "stop_pool",
+    "worker_init",
     "write_results",
 ]
 
@@ -375,35 +378,58 @@ def _arrow_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]):
 
 def write_results(rows: Sequence[Mapping[str, Any]], path: str | FsPath) -> None:
     """Write rows to ``path`` (``.csv`` or ``.parquet``), atomically."""
+    from reachpark.io import atomic_path
+
     p = FsPath(path)
     cols = _column_order(rows)
-    tmp = p.with_name(f".{p.name}.tmp")
-    if p.suffix.lower() in (".parquet", ".pq"):
-        import pyarrow.parquet as pq
+    with atomic_path(p, fsync=True) as tmp:
+        if p.suffix.lower() in (".parquet", ".pq"):
+            import pyarrow.parquet as pq
 
-        pq.write_table(_arrow_table(rows, cols), tmp)
-    else:
-        with tmp.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.DictWriter(fh, fieldnames=cols)
-            w.writeheader()
-            w.writerows(rows)
-    tmp.replace(p)
+            pq.write_table(_arrow_table(rows, cols), tmp)
+        else:
+            with tmp.open("w", newline="", encoding="utf-8") as fh:
+                w = csv.DictWriter(fh, fieldnames=cols)
+                w.writeheader()
+                w.writerows(rows)
 
 
 def read_results(path: str | FsPath) -> list[dict[str, Any]]:
     """Rows of a results file (CSV or Parquet, plus a Parquet file's journal)."""
     p = FsPath(path)
-    return _Journal(p).rows
+    return _Journal(p, readonly=True).rows
+
+
+def _not_results(path: FsPath, why: str) -> OutputError:
+    return OutputError(
+        f"{path}: not a results file of 'reachpark sweep' ({why}); refusing to overwrite "
+        "it: choose another output"
+    )
+
+
+def _check_header(path: FsPath, columns: Sequence[str]) -> None:
+    missing = [c for c in (*HEAD_COLUMNS, *STATUS_COLUMNS) if c not in columns]
+    if missing:
+        raise _not_results(path, f"no column {', '.join(missing)}")
 
 
 class _Journal:
-    """Results file with per-row flushing (CSV) or a CSV journal (Parquet)."""
+    """Results file with per-row flushing (CSV) or a CSV journal (Parquet).
 
-    def __init__(self, out: FsPath) -> None:
+    Opening checks that an existing file is a sweep's results file (else
+    :class:`OutputError`: the file is never touched) and keeps one row per run key (the
+    last one written; a duplicate is dropped and the file rewritten). With
+    ``readonly``, nothing is ever written.
+    """
+
+    def __init__(self, out: FsPath, *, readonly: bool = False, study: Study | None = None) -> None:
         suffix = out.suffix.lower()
         if suffix not in (".csv", ".parquet", ".pq"):
             raise ConfigError(f"out = {str(out)!r}: expected a .csv or .parquet file")
+        if out.is_dir():
+            raise OutputError(f"{out}: is a directory; expected a .csv or .parquet file")
         self.out = out
+        self.readonly = readonly
         self.parquet = suffix != ".csv"
         self.csv_path = out.with_name(out.name + ".journal.csv") if self.parquet else out
         self._prows: list[dict[str, Any]] = []
@@ -411,21 +437,58 @@ class _Journal:
             import pyarrow.parquet as pq
 
             try:
-                self._prows = pq.read_table(out).to_pylist()
+                table = pq.read_table(out)
             except Exception as exc:
-                raise ConfigError(f"{out}: not a readable Parquet file ({exc})") from None
+                raise _not_results(out, f"not a readable Parquet file: {exc}") from None
+            _check_header(out, table.column_names)
+            self._prows = table.to_pylist()
         self._jrows: list[dict[str, Any]] = []
         self._header: list[str] | None = None
         self._fh: Any = None
         self._writer: Any = None
+        cut = False
         if self.csv_path.is_file() and self.csv_path.stat().st_size > 0:
             try:
+                with self.csv_path.open(newline="", encoding="utf-8") as fh:
+                    header = next(csv.reader(fh), [])
+                _check_header(self.csv_path, header)
                 self._jrows, cut = _read_csv(self.csv_path)
             except (csv.Error, UnicodeDecodeError) as exc:
-                raise ConfigError(f"{self.csv_path}: not a readable CSV file ({exc})") from None
-            if cut:
-                logger.warning("%s: dropped an incomplete last row", self.csv_path)
-                self._rewrite()
+                raise _not_results(self.csv_path, f"not a readable CSV file: {exc}") from None
+        n_p, n_j = len(self._prows), len(self._jrows)
+        self._prows = list({r["run_key"]: r for r in self._prows}.values())
+        self._jrows = list({r["run_key"]: r for r in self._jrows}.values())
+        jkeys = {r["run_key"] for r in self._jrows}
+        self._prows = [r for r in self._prows if r["run_key"] not in jkeys]
+        if study is not None:
+            self._check_study(study)
+        if readonly:
+            return
+        if cut:
+            logger.warning("%s: dropped an incomplete last row", self.csv_path)
+        if len(self._prows) != n_p:
+            logger.warning("%s: removed %d duplicate rows", self.out, n_p - len(self._prows))
+            write_results(self._prows, self.out)
+        if cut or len(self._jrows) != n_j:
+            if len(self._jrows) != n_j:
+                logger.warning(
+                    "%s: removed %d duplicate rows", self.csv_path, n_j - len(self._jrows)
+                )
+            self._rewrite()
+
+    def _check_study(self, study: Study) -> None:
+        """Refuse a results file with rows that are no runs of ``study``."""
+        rows = self.rows
+        if not rows:
+            return
+        keys = {s.run_key for s in study.runs()}
+        foreign = [r for r in rows if r["run_key"] not in keys]
+        if foreign:
+            raise OutputError(
+                f"{self.out}: {len(foreign)} of its {len(rows)} rows are no runs of study "
+                f"{study.name!r} (another study's results, or the study was edited); "
+                "refusing to mix them: choose another output"
+            )
 
     @property
     def rows(self) -> list[dict[str, Any]]:
@@ -463,15 +526,15 @@ class _Journal:
             # New columns (or a new file): rewrite the file with the union header.
             self.close()
             self._header = _column_order(self._jrows, parameters)
-            self.csv_path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = self.csv_path.with_name(f".{self.csv_path.name}.tmp")
-            with tmp.open("w", newline="", encoding="utf-8") as fh:
+            from reachpark.io import atomic_path
+
+            with (
+                atomic_path(self.csv_path, fsync=True) as tmp,
+                tmp.open("w", newline="", encoding="utf-8") as fh,
+            ):
                 w = csv.DictWriter(fh, fieldnames=self._header)
                 w.writeheader()
                 w.writerows(self._jrows)
-                fh.flush()
-                os.fsync(fh.fileno())
-            tmp.replace(self.csv_path)
         else:
             if self._fh is None:
                 self._fh = self.csv_path.open("a", newline="", encoding="utf-8")
@@ -645,8 +708,53 @@ def process_pool(workers: int, *, threads_per_worker: int = 1) -> cf.ProcessPool
     for var in THREAD_VARIABLES:
         os.environ.setdefault(var, str(threads_per_worker))
     return cf.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+        max_workers=workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=worker_init,
+        initargs=(os.getpid(),),
     )
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
+
+
+def worker_init(parent: int) -> None:
+    """Initialiser of sweep worker processes: they die with their parent.
+
+    A worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent
+    decides what to do with the runs in flight) and exits when ``parent`` dies, even by
+    SIGKILL: ``PR_SET_PDEATHSIG`` on Linux, a thread watching the parent elsewhere. The
+    multiprocessing resource tracker exits in turn when its last client is gone.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        if libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl")
+    except (OSError, AttributeError):
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
+    if os.getppid() != parent:  # the parent died before the death signal was set
+        os._exit(1)
+
+
+def stop_pool(executor: cf.Executor) -> None:
+    """Stop a process pool now: queued runs cancelled, running workers terminated
+    (after Ctrl-C, instead of waiting for the runs in flight)."""
+    executor.shutdown(wait=False, cancel_futures=True)
+    procs = getattr(executor, "_processes", None) or {}
+    for proc in list(procs.values()):
+        if proc.is_alive():
+            proc.terminate()
+    for proc in list(procs.values()):
+        proc.join(timeout=5)
 
 
 def _share_mode(executor: cf.Executor | None, share: str) -> str:
@@ -754,6 +862,7 @@ def run_sweep(
     share: str = "auto",
     retry_errors: bool = False,
     max_in_flight: int | None = None,
+    max_runs: int | None = MAX_RUNS,
 ) -> SweepResult:
     """Run every point x seed of a study.
 
@@ -781,12 +890,22 @@ def run_sweep(
         Re-run recorded runs whose status is ``"error"`` instead of skipping them.
     max_in_flight : int, optional
         Runs submitted but not finished at most (default 4 per worker).
+    max_runs : int or None
+        Refuse a study of more runs (default :data:`MAX_RUNS`; None: no limit).
 
     Returns
     -------
     SweepResult
         One row per run. A run that raises is a row with status ``"error"`` and the
         exception in ``message``; the sweep goes on.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is not a results file of this study (never touched), or another
+        process is writing it.
+    ConfigError
+        The study has more than ``max_runs`` runs (the message gives the estimate).
 
     Examples
     --------
@@ -797,8 +916,33 @@ def run_sweep(
     ...     res = run_sweep(study, executor=ex, out="results.csv")
     """
     t0 = time.perf_counter()
+    check_runs(study.n_runs, f"study {study.name!r}", max_runs=max_runs)
+    if out is None:
+        return _run_sweep(
+            study, None, t0, executor, progress, cache_dir, share, retry_errors, max_in_flight
+        )
+    from reachpark.io import output_lock
+
+    with output_lock(out):
+        journal = _Journal(FsPath(out), study=study)
+        return _run_sweep(
+            study, journal, t0, executor, progress, cache_dir, share, retry_errors, max_in_flight
+        )
+
+
+def _run_sweep(
+    study: Study,
+    journal: _Journal | None,
+    t0: float,
+    executor: cf.Executor | None,
+    progress: bool,
+    cache_dir: str | FsPath | None,
+    share: str,
+    retry_errors: bool,
+    max_in_flight: int | None,
+) -> SweepResult:
+    out = journal.out if journal is not None else None
     specs = list(study.runs())
-    journal = _Journal(FsPath(out)) if out is not None else None
     previous: dict[str, dict[str, Any]] = {}
     if journal is not None:
         if retry_errors:
