@@ -3,11 +3,21 @@
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 from reachpark.errors import ConfigError
 
-__all__ = ["check_finite", "check_in", "check_int", "check_positive", "check_range"]
+__all__ = [
+    "check_bool",
+    "check_finite",
+    "check_in",
+    "check_int",
+    "check_positive",
+    "check_range",
+    "check_scenario",
+    "check_type",
+]
 
 
 def _fmt(owner: str, name: str) -> str:
@@ -72,3 +82,39 @@ def check_in(owner: str, name: str, value: Any, choices: tuple[str, ...]) -> str
             f"{_fmt(owner, name)} = {value!r}: expected one of {', '.join(map(repr, choices))}"
         )
     return value
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_type(name: str, value: Any, types: type | tuple[type, ...], expected: str) -> Any:
+    """Return ``value`` if it is an instance of ``types`` (bool never passes for a
+    number), else raise :class:`ConfigError` naming ``expected``."""
+    number = isinstance(types, type) and types in (int, float)
+    if not isinstance(value, types) or (number and isinstance(value, bool)):
+        raise ConfigError(f"{name} = {_short(value)}: expected {expected}")
+    return value
+
+
+def check_bool(owner: str, name: str, value: Any) -> bool:
+    """Return ``value`` if it is a bool (``"no"``, ``0``, ``None`` are refused)."""
+    if not isinstance(value, bool):
+        raise ConfigError(f"{_fmt(owner, name)} = {_short(value)}: expected True or False")
+    return value
+
+
+def check_scenario(value: Any, name: str = "scenario") -> Any:
+    """Return ``value`` if it is a :class:`reachpark.Scenario`, else raise (a name or a
+    path gets a hint to load it first)."""
+    from reachpark.scenario import Scenario
+
+    if isinstance(value, Scenario):
+        return value
+    hint = (
+        f" (load it first: reachpark.load_scenario({str(value)!r}))"
+        if isinstance(value, str | os.PathLike)
+        else ""
+    )
+    raise ConfigError(f"{name} = {_short(value)}: expected a reachpark.Scenario{hint}")

@@ -175,6 +175,24 @@ def dotted_fields(obj_or_cls: Any, prefix: str = "") -> list[str]:
     return out
 
 
+def _anchor(head: str, current: Any, msg: str) -> str:
+    """Re-anchor the dotted name that starts ``msg`` (raised inside the field ``head``,
+    whose value is ``current``) at ``head``, once: the dataclasses name their own fields
+    by their usual owner (``vehicle.wheelbase``, ``planner.reachable.resolution_x``) or
+    class (``MPCConfig.horizon``), and nested overrides by the bare field name."""
+    token = msg.split(" ", 1)[0]
+    name = token.rstrip(":")
+    tail = msg[len(name) :]
+    parts = name.split(".")
+    for k in range(len(parts) - 1, 0, -1):
+        if parts[k - 1] in (head, type(current).__name__):
+            return f"{head}.{'.'.join(parts[k:])}{tail}"
+    fields = {f.name for f in _public_fields(type(current))}
+    if parts[0].split("[", 1)[0] in fields or parts[0].isidentifier():
+        return f"{head}.{msg}"
+    return f"{head}: {msg}"
+
+
 def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
     """Return a copy of the dataclass tree ``obj`` with dotted-name overrides applied.
 
@@ -212,7 +230,7 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
             try:
                 changes[head] = apply_overrides(current, value)
             except ConfigError as exc:
-                raise ConfigError(f"{head}.{exc}") from None
+                raise ConfigError(_anchor(head, current, str(exc))) from None
         else:
             changes[head] = _convert(hints[head], value, head)
     try:

@@ -39,6 +39,7 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "RunRecord",
     "atomic_path",
+    "check_run_dir_target",
     "file_digest",
     "output_lock",
     "read_run_dir",
@@ -282,8 +283,14 @@ def _read_metrics(path: FsPath) -> dict[str, Any] | None:
     return doc if isinstance(doc, dict) else None
 
 
-def _run_dir_target(out: FsPath) -> set[str]:
-    """Files of an earlier run in ``out`` this run replaces (refuses a foreign directory)."""
+def check_run_dir_target(out: FsPath) -> set[str]:
+    """Files of an earlier run in ``out`` that a new run replaces.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, or a non-empty directory that holds no run.
+    """
     if out.exists() and not out.is_dir():
         raise OutputError(f"{out}: exists and is not a directory")
     if not out.is_dir() or not any(out.iterdir()):
@@ -322,7 +329,7 @@ def save_simulation(
         ``out_dir`` is a file, or a non-empty directory that is not a run directory.
     """
     out = FsPath(out_dir)
-    stale = _run_dir_target(out)
+    stale = check_run_dir_target(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
     try:

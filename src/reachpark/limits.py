@@ -26,6 +26,7 @@ __all__ = [
     "check_lot_extent",
     "check_memory",
     "check_mpc_horizon",
+    "check_reachable",
     "check_reachable_grid",
     "check_runs",
     "format_bytes",
@@ -74,7 +75,8 @@ def check_memory(what: str, nbytes: float, *, force: bool = False) -> None:
         return
     raise ConfigError(
         f"{what}: needs about {format_bytes(nbytes)} of memory, more than the limit of "
-        f"{format_bytes(limit)} ($REACHPARK_MEMORY_LIMIT_GIB; --force to run it anyway)"
+        f"{format_bytes(limit)} (set $REACHPARK_MEMORY_LIMIT_GIB, or --force on the command "
+        "line, to run it anyway)"
     )
 
 
@@ -86,6 +88,35 @@ def check_reachable_grid(shape: tuple[int, int, int], what: str, *, force: bool 
         _BYTES_PER_POSE * n,
         force=force,
     )
+
+
+def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False) -> None:
+    """Refuse a reachable-set job on ``lot`` with ``config`` (a ReachableConfig) whose
+    grid does not fit in memory; the axes are only built once their lengths are known
+    to be sane."""
+    from reachpark.planning.reachable import grid_axes
+
+    xmin, ymin, xmax, ymax = (float(b) for b in lot.bounds)
+    steps = (config.resolution_x, config.resolution_y, config.resolution_psi_deg)
+    rough = (
+        (xmax - xmin) / steps[0] + 1,
+        (ymax - ymin) / steps[1] + 1,
+        360.0 / steps[2] + 1,
+    )
+    what = f"planner.reachable.resolution = {steps}"
+    if max(rough) > 1e7:
+        check_reachable_grid(tuple(int(r) for r in rough), what, force=force)
+    df_cells = ((xmax - xmin) / config.df_resolution + 1) * (
+        (ymax - ymin) / config.df_resolution + 1
+    )
+    check_memory(
+        f"planner.reachable.df_resolution = {config.df_resolution!r}: a distance field of "
+        f"{df_cells:.3g} cells",
+        8.0 * df_cells,
+        force=force,
+    )
+    xs, ys, ps = grid_axes(lot, vehicle, config)
+    check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
 def check_mpc_horizon(horizon: int, *, force: bool = False) -> None:
@@ -114,5 +145,5 @@ def check_lot_extent(bounds: Any, what: str) -> None:
     extent = max(xmax - xmin, ymax - ymin)
     if not math.isfinite(extent) or extent > MAX_LOT_EXTENT_M:
         raise ConfigError(
-            f"{what}: the lot spans {extent:.4g} m; expected at most {MAX_LOT_EXTENT_M:g} m"
+            f"{what}: spans {extent:.4g} m; expected a lot of at most {MAX_LOT_EXTENT_M:g} m"
         )

@@ -257,7 +257,10 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
 
 
 def _check_geometry(scen: Scenario) -> None:
+    from reachpark.limits import check_lot_extent
+
     lot = scen.build_lot()
+    check_lot_extent(lot.bounds, "lot")  # size preflight: a lot, not a country
     pose = scen.start_pose
     if not lot.contains_pose(pose):
         raise ConfigError(
@@ -309,6 +312,8 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise ScenarioError(f"{label}: cannot read scenario file ({exc.strerror})") from None
+        except UnicodeDecodeError as exc:
+            raise ScenarioError(f"{label}: not a UTF-8 text file (byte {exc.start})") from None
     else:
         res = resources.files("reachpark").joinpath("scenarios", f"{name}.toml")
         if not res.is_file():

@@ -10,7 +10,32 @@ from pathlib import Path as FsPath
 
 from reachpark.errors import ConfigError
 
-__all__ = ["CliError", "default_cache_dir", "parse_floats", "parse_pose_deg", "progress_bar"]
+__all__ = [
+    "FIGURE_SUFFIXES",
+    "CliError",
+    "default_cache_dir",
+    "figure_path",
+    "out_file",
+    "parse_floats",
+    "parse_pose_deg",
+    "progress_bar",
+]
+
+#: Figure formats matplotlib writes (the suffix of ``--plot FILE`` picks one).
+FIGURE_SUFFIXES = (
+    ".png",
+    ".pdf",
+    ".svg",
+    ".svgz",
+    ".jpg",
+    ".jpeg",
+    ".eps",
+    ".ps",
+    ".tif",
+    ".tiff",
+    ".webp",
+    ".pgf",
+)
 
 
 class CliError(ConfigError):
@@ -61,3 +86,24 @@ def progress_bar(desc: str, enabled: bool = True) -> Callable[[int, int], None] 
             bar["b"].close()
 
     return update
+
+
+def out_file(text: str | None, what: str, suffixes: tuple[str, ...]) -> str | None:
+    """Check an output file argument before any work: not a directory, and a known
+    suffix (the first of ``suffixes`` is appended to a name without one)."""
+    if not text:
+        return text
+    p = FsPath(text)
+    if p.is_dir():
+        raise CliError(f"{what} {text}: is a directory; expected a file name")
+    if not p.suffix:
+        return f"{text}{suffixes[0]}"
+    if p.suffix.lower() not in suffixes:
+        raise CliError(f"{what} {text}: unknown file type; expected {', '.join(suffixes)}")
+    return text
+
+
+def figure_path(text: str | None, what: str = "--plot") -> str | None:
+    """``--plot FILE``: a figure format matplotlib knows (``.png`` appended when no
+    suffix is given), checked before any work."""
+    return out_file(text, what, FIGURE_SUFFIXES)

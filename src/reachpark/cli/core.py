@@ -19,10 +19,13 @@ from typing import Any
 from reachpark.cli._common import (
     CliError,
     default_cache_dir,
+    figure_path,
+    out_file,
     parse_floats,
     parse_pose_deg,
     progress_bar,
 )
+from reachpark.errors import ConfigError
 
 __all__ = ["flatten", "register"]
 
@@ -39,23 +42,42 @@ def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _read_config(cfg: str) -> dict[str, Any]:
+    """The dotted overrides of a ``--config`` file."""
+    try:
+        data = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise CliError(f"--config {cfg}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise CliError(f"--config {cfg}: not a UTF-8 text file (byte {exc.start})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
+    return flatten(data)
+
+
+def _with_config(scen: Any, ov: dict[str, Any], label: str) -> Any:
+    """``scen`` with overrides; an error names ``label`` (the file they come from)."""
+    from reachpark.errors import ScenarioError
+    from reachpark.scenario import _check_geometry
+
+    if not ov:
+        return scen
+    try:
+        scen = scen.with_overrides(ov)
+        _check_geometry(scen)
+    except ConfigError as exc:
+        raise ScenarioError(f"{label}: {exc}") from None
+    return scen
+
+
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
     from reachpark.scenario import load_scenario
 
     ov = dict(overrides or {})
     tpcap = getattr(args, "tpcap", None)
     cfg = getattr(args, "config", None)
-    if cfg:
-        try:
-            data = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise CliError(f"--config {cfg}: cannot read ({exc.strerror})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
-        ov = {**flatten(data), **ov}
+    cfg_ov = _read_config(cfg) if cfg else {}
     if tpcap:
-        from reachpark.errors import ConfigError, ScenarioError
-        from reachpark.scenario import _check_geometry
         from reachpark.tpcap import load_tpcap
 
         if args.scenario:
@@ -63,19 +85,31 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
                 f"SCENARIO {args.scenario!r} and --tpcap {tpcap}: expected one of them, not both"
             )
         scen = load_tpcap(tpcap)
-        if ov:
-            try:
-                scen = scen.with_overrides(ov)
-                _check_geometry(scen)
-            except ConfigError as exc:
-                raise ScenarioError(f"{scen.source}: {exc}") from None
-        return scen
+        scen = _with_config(
+            scen, {k: v for k, v in cfg_ov.items() if k not in ov}, f"--config {cfg}"
+        )
+        return _with_config(scen, ov, scen.source)
     if not args.scenario:
         raise CliError(
             "SCENARIO: required (a built-in scenario name or a scenario TOML file) "
             "unless --tpcap CASE.csv is given"
         )
-    return load_scenario(args.scenario, ov or None)
+    scen = load_scenario(args.scenario, ov or None)
+    return _with_config(scen, {k: v for k, v in cfg_ov.items() if k not in ov}, f"--config {cfg}")
+
+
+def _check_goal(scen: Any) -> None:
+    """A goal the parked vehicle cannot occupy is bad input (exit 2), not a failed plan."""
+    import numpy as np
+
+    lot = scen.build_lot()
+    if not bool(lot.footprint_free(np.zeros((1, 3)), scen.vehicle)[0]):
+        g = scen.world_transform.poses_to_world(np.zeros(3)) if scen.frame == "world" else (0, 0, 0)
+        raise CliError(
+            f"{scen.source or scen.name}: the goal pose ({g[0]:.3f}, {g[1]:.3f}, "
+            f"{math.degrees(g[2]):.1f} deg, {scen.frame} frame): the parked vehicle's footprint "
+            "collides with an obstacle or restricted area; nothing can park there"
+        )
 
 
 def _method(args: argparse.Namespace, scen: Any) -> str:
@@ -131,10 +165,29 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reachable_preflight(scen: Any, res: tuple[float, float, float] | None, args: Any) -> None:
+    """Refuse a grid that does not fit in memory before computing it (``--force``)."""
+    import dataclasses
+
+    from reachpark.limits import check_reachable
+
+    cfg = scen.planner.reachable
+    if res is not None:
+        try:
+            cfg = dataclasses.replace(
+                cfg, resolution_x=res[0], resolution_y=res[1], resolution_psi_deg=res[2]
+            )
+        except ConfigError as exc:
+            raise CliError(f"--resolution {args.resolution}: {exc}") from None
+    check_reachable(scen.build_lot(), scen.vehicle, cfg, force=args.force)
+
+
 def _cmd_reachable(args: argparse.Namespace) -> int:
     import reachpark
     from reachpark.errors import ConfigError
 
+    args.out = out_file(args.out, "--out", (".npz",))
+    args.plot = figure_path(args.plot)
     scen = _scenario(args)
     res = None
     if args.resolution:
@@ -142,6 +195,7 @@ def _cmd_reachable(args: argparse.Namespace) -> int:
         if min(dx, dy, dpsi) <= 0:
             raise CliError(f"--resolution = {args.resolution!r}: expected positive steps")
         res = (dx, dy, dpsi)
+    _reachable_preflight(scen, res, args)
     t0 = time.perf_counter()
     try:
         rs = reachpark.compute_reachable_set(
@@ -154,7 +208,10 @@ def _cmd_reachable(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     wall = time.perf_counter() - t0
     if args.out:
-        rs.save(args.out)
+        from reachpark.io import atomic_path
+
+        with atomic_path(args.out) as tmp:
+            rs.save(str(tmp))
     if args.plot:
         from reachpark.reports import plots
 
@@ -189,6 +246,7 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     from reachpark.io import write_json
     from reachpark.planning.clothoid import rollout
 
+    args.out = out_file(args.out, "--out", (".json",))
     scen = _scenario(args)
     pose = parse_pose_deg(args.pose, "POSE")
     r = rollout(
@@ -233,7 +291,10 @@ def _start(args: argparse.Namespace, scen: Any = None, frame: str = "parking"):
 def _cmd_plan(args: argparse.Namespace) -> int:
     from reachpark.io import write_plan_json
 
+    args.out = out_file(args.out, "--out", (".json",))
+    args.plot = figure_path(args.plot)
     scen = _scenario(args)
+    _check_goal(scen)
     method = _method(args, scen)
     frame = _frame(args, scen)
     start = _start(args, scen, frame)
@@ -315,13 +376,16 @@ def print_metrics(metrics: dict[str, Any], file: Any = None) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from reachpark.io import save_simulation
+    from reachpark.io import check_run_dir_target, save_simulation
     from reachpark.simulation.run import simulate
 
+    if args.out:
+        check_run_dir_target(FsPath(args.out))
     ov: dict[str, Any] = {}
     if args.disturbance:
         ov["disturbance.profile"] = args.disturbance
     scen = _scenario(args, ov)
+    _check_goal(scen)
     method = _method(args, scen)
     frame = _frame(args, scen)
     plan = None
@@ -408,6 +472,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE.npz")
     p.add_argument("--plot", metavar="FILE.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--force", action="store_true", help="run a grid larger than the memory limit")
     p.set_defaults(func=_cmd_reachable)
 
     p = sub.add_parser("rollout", help="run the clothoid local planner from one pose")

@@ -4,6 +4,7 @@ of any set of ``reachpark simulate --out`` run directories)."""
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 from pathlib import Path as FsPath
 
@@ -50,7 +51,16 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "of 'reachpark simulate --out DIR')"
             )
         records.append(read_run_dir(p))
-    built = build_report(records, args.out, title=args.title, cache_dir=default_cache_dir())
+    out = FsPath(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {args.out}: is a file; expected a report directory")
+    created = not out.exists()
+    try:
+        built = build_report(records, out, title=args.title, cache_dir=default_cache_dir())
+    except BaseException:
+        if created:  # leave nothing behind of a report that was not written
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     print(built.table_text())
     n = len(records)
     print(f"report: {built.html} ({n} run{'' if n == 1 else 's'})")

@@ -65,6 +65,12 @@ def register(subparsers: Any) -> None:
         "'reachpark simulate --config' (default: print it)",
     )
     t.add_argument("--timeout", type=float, metavar="S", help="stop starting trials after S s")
+    t.add_argument(
+        "--force-new",
+        action="store_true",
+        help="replace a stored study of that name that was created from another study "
+        "definition (default: refuse it)",
+    )
     _executor_args(t)
     t.add_argument("--plot", metavar="DIR", help="write the tuning figures to DIR")
     t.set_defaults(func=_cmd_tune)
@@ -236,14 +242,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             progress=_progress(args),
             cache_dir=_cache(args),
             timeout=args.timeout,
+            force_new=args.force_new,
         )
+        if res.status == "interrupted" and ex is not None and args.scheduler is None:
+            from reachpark.studies.sweep import stop_pool
+
+            stop_pool(ex)
     print(
         f"study {res.study_name!r} in {res.storage or 'memory'}: {res.n_trials} trials "
         f"({res.n_new} new)"
     )
     if not res.success:
         print(res.message)
-        return 1
+        return 130 if res.status == "interrupted" else 1
     best = next(t for t in res.trials if t["number"] == res.best_trial)
     print(f"best trial {res.best_trial}: objective {res.best_value:.6g}")
     if math.isfinite(res.baseline_value):
@@ -266,4 +277,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
         paths = save_tuning_plots(res, args.plot)
         print(f"figures: {len(paths)} PNG files in {args.plot}")
+    if res.status == "interrupted":
+        print(f"reachpark tune: interrupted; {res.message}", file=sys.stderr)
+        return 130
     return 0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -17,6 +18,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from reachpark import limits
+from reachpark._validate import check_finite, check_scenario, check_type
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.lot import Lot
@@ -46,8 +49,11 @@ def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
     """The scenario with another start pose ``(x, y, psi)`` (parking frame), validated."""
     if start is None:
         return scenario
-    p = np.asarray(start, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    try:
+        p = np.asarray(start, dtype=float)
+    except (TypeError, ValueError):
+        p = np.empty(0)
+    if isinstance(start, str | bytes) or p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ConfigError(f"start = {start!r}: expected three finite numbers (x, y, psi)")
     return scenario.with_start_pose(p)
 
@@ -224,6 +230,15 @@ class Planner:
         cache_dir: str | FsPath | None = None,
         progress: Callable[[int, int], None] | None = None,
     ) -> None:
+        # ---- argument checks (misuse is a ConfigError naming the argument)
+        check_scenario(scenario)
+        if reachable_set is not None:
+            check_type("reachable_set", reachable_set, ReachableSet, "a ReachableSet or None")
+        if cache_dir is not None:
+            check_type("cache_dir", cache_dir, (str, os.PathLike), "a directory path or None")
+        if progress is not None and not callable(progress):
+            raise ConfigError(f"progress = {progress!r}: expected a callable or None")
+        # ----
         self.scenario = scenario
         self.lot = scenario.build_lot()
         self.vehicle = scenario.vehicle
@@ -257,6 +272,7 @@ class Planner:
                 self.rs_source = "cache" if self._rs is not None else ""
             if self._rs is None:
                 cfg = self.scenario.planner
+                limits.check_reachable(self.lot, self.vehicle, cfg.reachable)  # size preflight
                 self._rs = compute_reachable_set_for_lot(
                     self.lot, self.vehicle, cfg.clothoid, cfg.reachable, progress=self._progress
                 )
@@ -357,6 +373,7 @@ class Planner:
         t_all = time.perf_counter()
         scen = self.scenario
         if psi_pref_deg is not None:
+            check_finite("", "psi_pref_deg", psi_pref_deg)
             scen = replace(
                 scen,
                 planner=replace(
@@ -550,6 +567,7 @@ def plan(
     >>> p.success, p.gear_shifts  # doctest: +SKIP
     (True, 1)
     """
+    check_scenario(scenario)
     return Planner(scenario, reachable_set=reachable_set, cache_dir=cache_dir).plan(
         start, psi_pref_deg=psi_pref_deg
     )

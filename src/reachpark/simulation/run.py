@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark import limits
+from reachpark._validate import check_bool, check_int, check_scenario, check_type
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.scenario import Scenario
@@ -71,6 +73,31 @@ class SimulationResult:
         return plots.plot_simulation(self, kind=kind, **kwargs)
 
 
+def _check_arguments(
+    scenario: Any, seed: Any, disturbance: Any, plan: Any, standstill: Any, planner: Any
+) -> None:
+    """Misuse of :func:`simulate` is a ConfigError naming the argument (no coercion:
+    ``seed="5"``, ``seed=5.9``, ``seed=True``, ``standstill_steering="no"`` are refused)."""
+    check_scenario(scenario)
+    if seed is not None:
+        check_int("", "seed", seed)
+    if disturbance is not None:
+        check_type(
+            "disturbance",
+            disturbance,
+            (str, DisturbanceConfig),
+            f"a profile name ({', '.join(map(repr, DisturbanceConfig.PROFILES))}) or a "
+            "DisturbanceConfig",
+        )
+    if plan is not None:
+        check_type("plan", plan, Plan, "a Plan of this scenario or None")
+    if standstill is not None:
+        check_bool("", "standstill_steering", standstill)
+    if planner is not None:
+        check_type("planner", planner, Planner, "a Planner or None")
+    limits.check_mpc_horizon(scenario.controller.mpc.horizon)
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -107,9 +134,10 @@ def simulate(
     True
     """
     t0 = time.perf_counter()
+    _check_arguments(scenario, seed, disturbance, plan, standstill_steering, planner)
     scen = scenario
     if seed is not None:
-        scen = dataclasses.replace(scen, seed=int(seed))
+        scen = dataclasses.replace(scen, seed=seed)
     if disturbance is not None:
         dist = (
             DisturbanceConfig.profile(disturbance) if isinstance(disturbance, str) else disturbance
@@ -119,7 +147,7 @@ def simulate(
         scen = dataclasses.replace(
             scen,
             controller=dataclasses.replace(
-                scen.controller, standstill_steering=bool(standstill_steering)
+                scen.controller, standstill_steering=standstill_steering
             ),
         )
     if plan is None:

@@ -23,8 +23,11 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import dataclasses
 import logging
 import math
+import os
+import socket
 import time
 import warnings
 from collections.abc import Mapping
@@ -43,6 +46,7 @@ __all__ = [
     "overrides_to_toml",
     "run_cost",
     "run_tuning",
+    "study_definition",
 ]
 
 logger = logging.getLogger(__name__)
@@ -114,7 +118,8 @@ class TuningResult:
     Attributes
     ----------
     success, status, message
-        ``status`` is ``"completed"`` or ``"no_complete_trial"``.
+        ``status`` is ``"completed"``, ``"interrupted"`` (Ctrl-C; the best so far) or
+        ``"no_complete_trial"``.
     study_name, storage : str
         Where the Optuna study lives (``storage`` None: in memory).
     best_value : float
@@ -173,8 +178,10 @@ class TuningResult:
         return overrides_to_toml(self.best_params, comment="\n".join(head))
 
     def write_toml(self, path: str | FsPath) -> None:
-        """Write :meth:`to_toml` to ``path``."""
-        FsPath(path).write_text(self.to_toml(), encoding="utf-8")
+        """Write :meth:`to_toml` to ``path`` (atomically)."""
+        from reachpark.io import write_text
+
+        write_text(path, self.to_toml())
 
 
 def _toml_value(v: Any) -> str:
@@ -229,6 +236,154 @@ def _trial_dict(t: Any) -> dict[str, Any]:
     }
 
 
+def study_definition(study: Study) -> dict[str, Any]:
+    """What a tuning study's trials depend on: the scenarios (with the fixed
+    overrides), the seeds, the search space and the objective, and its hash.
+
+    Stored in the Optuna study's user attributes; continuing a study from a file that
+    defines another one is refused (its trials would mean something else).
+    """
+    from reachpark.config import config_hash
+
+    tune = study.tune
+    assert tune is not None
+    space = {
+        p.name: {
+            "kind": p.kind,
+            "low": p.low,
+            "high": p.high,
+            "log": p.log,
+            "step": p.step,
+            "choices": list(p.choices),
+        }
+        for p in tune.parameters
+    }
+    body = {
+        "scenarios": [
+            config_hash(dataclasses.replace(s, source="").to_dict()) for s in study.scenarios
+        ],
+        "seeds": list(study.seeds),
+        "space": space,
+        "weights": [list(w) for w in tune.weights],
+        "penalties": [tune.failure_penalty, tune.collision_penalty],
+    }
+    return {"hash": config_hash(body), "parameters": sorted(space)}
+
+
+def _storage_error(url: str, exc: BaseException) -> ConfigError:
+    first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+    if len(first) > 160:
+        first = first[:157] + "..."
+    return ConfigError(f"storage = {url!r}: cannot open the Optuna storage ({first})")
+
+
+def _check_sqlite(url: str) -> None:
+    """Refuse an SQLite URL whose file cannot hold a database, before SQLAlchemy does
+    (with a long traceback)."""
+    path = FsPath(url.split(":///", 1)[1].split("?", 1)[0]) if ":///" in url else None
+    if path is None or str(path) in ("", ":memory:"):
+        return
+    if path.is_dir():
+        raise ConfigError(f"storage = {url!r}: {path} is a directory")
+    if not path.parent.is_dir():
+        raise ConfigError(f"storage = {url!r}: no directory {path.parent}")
+    if path.is_file() and path.stat().st_size > 0:
+        with path.open("rb") as fh:
+            if fh.read(16) != b"SQLite format 3\x00":
+                raise ConfigError(f"storage = {url!r}: {path} is not an SQLite database")
+    elif not os.access(path.parent, os.W_OK):
+        raise ConfigError(f"storage = {url!r}: directory {path.parent} is not writable")
+
+
+def _open_storage(optuna: Any, url: str | None) -> Any:
+    """The storage object of a URL (None: in memory); every failure is one line."""
+    if url is None:
+        return None
+    if not isinstance(url, str) or "://" not in url:
+        raise ConfigError(f"storage = {url!r}: expected an SQLAlchemy URL such as sqlite:///x.db")
+    if url.startswith("sqlite:"):
+        _check_sqlite(url)
+    try:
+        return optuna.storages.RDBStorage(url)
+    except (ImportError, ValueError, TypeError, OSError) as exc:
+        raise _storage_error(url, exc) from None
+    except Exception as exc:  # sqlalchemy.exc.SQLAlchemyError and driver errors
+        if type(exc).__module__.split(".")[0] in ("sqlalchemy", "psycopg2", "pymysql", "optuna"):
+            raise _storage_error(url, exc) from None
+        raise
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
+    """Mark FAIL the RUNNING trials of this machine whose process is gone (a killed
+    run), or those of ``pid``; returns how many."""
+    if storage is None:
+        return 0
+    host = socket.gethostname()
+    n = 0
+    for t in ostudy.get_trials(deepcopy=False):
+        if t.state.name != "RUNNING" or t.user_attrs.get("host") != host:
+            continue
+        tpid = t.user_attrs.get("pid")
+        if not isinstance(tpid, int):
+            continue
+        if (pid is not None and tpid == pid) or (pid is None and not _pid_alive(tpid)):
+            tid = storage.get_trial_id_from_study_id_trial_number(
+                storage.get_study_id_from_name(ostudy.study_name), t.number
+            )
+            storage.set_trial_state_values(tid, state=t.state.__class__.FAIL)
+            n += 1
+    if n:
+        logger.warning("study %r: %d trial(s) of a killed run marked failed", ostudy.study_name, n)
+    return n
+
+
+def _load_or_create(
+    optuna: Any, study: Study, storage: Any, name: str, force_new: bool, url: str | None
+) -> Any:
+    """The Optuna study, checked against the study definition."""
+    definition = study_definition(study)
+    try:
+        probe = optuna.create_study(
+            storage=storage, study_name=name, direction="minimize", load_if_exists=True
+        )
+    except Exception as exc:
+        if type(exc).__module__.split(".")[0] in ("sqlalchemy", "optuna"):
+            raise _storage_error(str(url), exc) from None
+        raise
+    trials = probe.get_trials(deepcopy=False)
+    stored = probe.user_attrs.get("reachpark_definition")
+    if not trials and stored is None:
+        return probe
+    if stored is None:  # a study of an older version: compare the parameter names
+        seen = sorted({k for t in trials for k in t.params})
+        stored = {"hash": None, "parameters": seen}
+        same = set(seen) <= set(definition["parameters"])
+    else:
+        same = stored.get("hash") == definition["hash"]
+    if same:
+        return probe
+    if force_new:
+        logger.warning("study %r: replaced (--force-new)", name)
+        optuna.delete_study(study_name=name, storage=storage)
+        return optuna.create_study(storage=storage, study_name=name, direction="minimize")
+    raise ConfigError(
+        f"study {name!r} in {url or 'memory'}: created from another study definition "
+        f"(tunes {', '.join(stored.get('parameters') or []) or 'nothing'}; "
+        f"{study.path or study.name} tunes {', '.join(definition['parameters'])}, or its "
+        "scenarios, seeds or objective differ); use another --study-name or --force-new"
+    )
+
+
 def run_tuning(
     study: Study,
     n_trials: int,
@@ -239,6 +394,7 @@ def run_tuning(
     progress: bool = True,
     cache_dir: str | FsPath | None = None,
     timeout: float | None = None,
+    force_new: bool = False,
 ) -> TuningResult:
     """Tune the parameters of a study's ``[tune]`` section with Optuna.
 
@@ -262,15 +418,21 @@ def run_tuning(
         Reachable-set cache directory.
     timeout : float, optional
         Stop starting trials after this many seconds.
+    force_new : bool
+        Replace a stored study of that name created from another study definition
+        (default: refuse it, see :func:`study_definition`).
 
     Returns
     -------
     TuningResult
+        ``status`` ``"interrupted"`` after Ctrl-C (the best of the trials completed so
+        far; the interrupted trial is recorded as pruned).
 
     Raises
     ------
     ConfigError
-        The study has no ``[tune]`` section or ``n_trials < 1``.
+        The study has no ``[tune]`` section, ``n_trials < 1``, the storage cannot be
+        opened, or the stored study was created from another study definition.
     MissingDependencyError
         Optuna is not installed.
     """
@@ -281,11 +443,11 @@ def run_tuning(
         raise ConfigError(f"n_trials = {n_trials!r}: expected an integer >= 1")
     optuna = _import_optuna()
     t0 = time.perf_counter()
-    storage = storage if storage is not None else default_storage(study)
+    url = storage if storage is not None else default_storage(study)
+    storage_obj = _open_storage(optuna, url)
     name = study_name or study.name
-    probe = optuna.create_study(
-        storage=storage, study_name=name, direction="minimize", load_if_exists=True
-    )
+    probe = _load_or_create(optuna, study, storage_obj, name, force_new, url)
+    _fail_orphans(probe, storage_obj)
     trials0 = probe.get_trials(deepcopy=False)
     n_before = len(trials0)
     # Seeded, offset by the trials already stored, so that a continued study does not
@@ -305,11 +467,14 @@ def run_tuning(
                 seed=seed, n_startup_trials=tune.n_startup_trials, constant_liar=True
             )
     ostudy = (
-        optuna.load_study(study_name=name, storage=storage, sampler=sampler) if storage else probe
+        optuna.load_study(study_name=name, storage=storage_obj, sampler=sampler)
+        if storage_obj is not None
+        else probe
     )
-    if storage is None:
+    if storage_obj is None:
         ostudy.sampler = sampler
     if n_before == 0:
+        ostudy.set_user_attr("reachpark_definition", study_definition(study))
         ostudy.set_user_attr("reachpark_study", study.name)
         ostudy.set_user_attr("scenarios", list(study.scenario_labels))
         ostudy.set_user_attr("seeds", list(study.seeds))
@@ -331,7 +496,20 @@ def run_tuning(
     store = _SetStore(cache_dir)
     metric_names = tuple(dict.fromkeys((*(m for m, _ in tune.weights), "collision_free")))
 
+    interrupted: list[int] = []
+
     def objective(trial: Any) -> float:
+        trial.set_user_attr("host", socket.gethostname())
+        trial.set_user_attr("pid", os.getpid())
+        try:
+            return trial_value(trial)
+        except KeyboardInterrupt:
+            # Ctrl-C: this trial is incomplete (pruned, not a value); stop the study.
+            interrupted.append(trial.number)
+            trial.study.stop()
+            raise optuna.TrialPruned("interrupted") from None
+
+    def trial_value(trial: Any) -> float:
         params = {p.name: _suggest(trial, p) for p in tune.parameters}
         specs = list(study.runs(points=[params]))
         costs: list[float] = []
@@ -386,6 +564,9 @@ def run_tuning(
             catch=(),
             gc_after_trial=False,
         )
+    except KeyboardInterrupt:  # outside a trial's runs (in Optuna's bookkeeping)
+        interrupted.append(-1)
+        _fail_orphans(ostudy, storage_obj, pid=os.getpid())
     finally:
         if bar is not None:
             bar.close()
@@ -404,10 +585,10 @@ def run_tuning(
     if not complete:
         return TuningResult(
             False,
-            "no_complete_trial",
-            "no trial completed",
+            "interrupted" if interrupted else "no_complete_trial",
+            "interrupted before a trial completed" if interrupted else "no trial completed",
             name,
-            storage,
+            url,
             math.nan,
             {},
             -1,
@@ -425,12 +606,14 @@ def run_tuning(
         if baseline and base_v > 0
         else ""
     )
+    if interrupted:
+        msg = f"interrupted; {msg}"
     return TuningResult(
         True,
-        "completed",
+        "interrupted" if interrupted else "completed",
         msg,
         name,
-        storage,
+        url,
         float(best.value),
         dict(best.params),
         best.number,
