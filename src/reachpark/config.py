@@ -139,6 +139,8 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
             head = where.rsplit(".", 1)[-1]
             if msg.startswith(head + "."):
                 msg = where + msg[len(head) :]
+            elif msg.startswith(cls.__name__ + "."):
+                msg = where + msg[len(cls.__name__) :]
             else:
                 msg = f"{where}: {msg}"
         raise ConfigError(msg) from None

@@ -1,0 +1,53 @@
+"""Helpers of the reliability tests: small study files and subprocess runs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+#: Reachable sets on a coarse grid (a fraction of a second).
+COARSE = textwrap.dedent(
+    """
+    [overrides]
+    "planner.reachable.resolution_x" = 0.3
+    "planner.reachable.resolution_y" = 0.3
+    "planner.reachable.resolution_psi_deg" = 3
+    """
+)
+
+SRC = str(Path(__file__).resolve().parents[2] / "src")
+
+
+def env(**extra: str) -> dict[str, str]:
+    """The environment of a ``reachpark`` subprocess (this source tree first)."""
+    e = dict(os.environ)
+    e["PYTHONPATH"] = SRC + os.pathsep + e.get("PYTHONPATH", "")
+    e.update(extra)
+    return e
+
+
+def reachpark(*argv: str, cwd: Path, **kw) -> subprocess.Popen:
+    """Start ``python -m reachpark.cli.main ARGV`` (stdout/stderr piped)."""
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys; from reachpark.cli.main import main; sys.exit(main())",
+            *argv,
+        ],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=kw.pop("env", None) or env(),
+        **kw,
+    )
+
+
+def study_file(path: Path, body: str) -> Path:
+    """Write a study file with the coarse grid."""
+    path.write_text(textwrap.dedent(body) + COARSE, encoding="utf-8")
+    return path
