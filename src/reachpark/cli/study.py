@@ -36,6 +36,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="FILE", help="results file (.csv or .parquet); resumable")
     _executor_args(p)
     p.add_argument("--plot", metavar="DIR", help="write the sweep's PNG figures to DIR")
+    p.add_argument("--force", action="store_true", help="run a study of more runs than the limit")
     p.add_argument(
         "--retry-errors",
         action="store_true",
@@ -164,9 +165,15 @@ def _table(rows: list[list[str]]) -> str:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from reachpark.limits import MAX_RUNS, check_runs
     from reachpark.studies import load_study, run_sweep
+    from reachpark.studies.sweep import check_results_file
 
     study = load_study(args.study)
+    if not args.force:
+        check_runs(study.n_runs, f"study {study.name!r}")
+    if args.out:
+        check_results_file(args.out, study)  # before any work: refuse a foreign file
     if args.out and FsPath(args.out).suffix.lower() in (".parquet", ".pq"):
         try:
             import pyarrow  # noqa: F401
@@ -187,6 +194,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             progress=_progress(args),
             cache_dir=_cache(args),
             retry_errors=args.retry_errors,
+            max_runs=None if args.force else MAX_RUNS,
         )
     metrics = [
         m for m in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad") if m in res.columns

@@ -47,6 +47,7 @@ __all__ = [
     "HEAD_COLUMNS",
     "STATUS_COLUMNS",
     "SweepResult",
+    "check_results_file",
     "execute_run",
     "process_pool",
     "read_results",
@@ -398,6 +399,12 @@ def read_results(path: str | FsPath) -> list[dict[str, Any]]:
     """Rows of a results file (CSV or Parquet, plus a Parquet file's journal)."""
     p = FsPath(path)
     return _Journal(p, readonly=True).rows
+
+
+def check_results_file(path: str | FsPath, study: Study) -> None:
+    """Raise :class:`OutputError` unless ``path`` is missing, empty or a results file
+    of ``study`` (read only: nothing is written)."""
+    _Journal(FsPath(path), readonly=True, study=study)
 
 
 def _not_results(path: FsPath, why: str) -> OutputError:

@@ -1,0 +1,180 @@
+"""Kill tests: a sweep and a tune killed (SIGINT, SIGKILL) at random moments, then
+resumed; and processes planning at once on one cold cache."""
+
+from __future__ import annotations
+
+import random
+import signal
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+from helpers import env, reachpark, study_file
+
+from reachpark.studies import read_results
+
+pytestmark = pytest.mark.slow
+
+SWEEP = """
+scenarios = ["7m-free"]
+seeds = 6
+"""
+TUNE = """
+name = "kill"
+scenarios = ["7m-free"]
+seeds = 2
+[tune]
+sampler = "random"
+[tune.parameters]
+"controller.mpc.q_lat" = {low = 5.0, high = 50.0}
+"""
+
+
+def _processes(marker: str) -> list[int]:
+    """Processes whose environment carries ``marker`` (the run and its children)."""
+    pids = []
+    for p in Path("/proc").iterdir():
+        if not p.name.isdigit():
+            continue
+        try:
+            if marker.encode() in (p / "environ").read_bytes():
+                pids.append(int(p.name))
+        except OSError:
+            continue
+    return pids
+
+
+def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, marker: str):
+    proc = reachpark(*argv, cwd=cwd, env=env(RELIABILITY_RUN=marker))
+    time.sleep(rng.uniform(3.0, 9.0))
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    deadline = time.monotonic() + 5.0
+    while _processes(marker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _processes(marker), "a process of the killed run outlived it by > 5 s"
+    if sig == signal.SIGINT:
+        assert "Traceback" not in err, err
+    return proc.returncode, err
+
+
+def _finish(argv: list[str], cwd: Path) -> str:
+    proc = reachpark(*argv, cwd=cwd)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and "Traceback" not in err, err
+    return out
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_sweep_killed_and_resumed(tmp_path, sig, seed):
+    rng = random.Random(seed)
+    study = study_file(tmp_path / "s.toml", SWEEP)
+    argv = [
+        "sweep",
+        str(study),
+        "--out",
+        "r.csv",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--cache-dir",
+        str(tmp_path / "cache"),
+    ]
+    marker = uuid.uuid4().hex
+    _kill_at_random(argv, tmp_path, sig, rng, marker)
+    out = tmp_path / "r.csv"
+    before = {r["run_key"]: r for r in read_results(out)} if out.exists() else {}
+    assert len(before) <= 6
+    _finish(argv, tmp_path)
+    rows = read_results(out)
+    keys = [r["run_key"] for r in rows]
+    assert len(keys) == len(set(keys)) == 6
+    after = {r["run_key"]: r for r in rows}
+    for k, r in before.items():  # finished runs are kept as they were
+        assert after[k]["rmse_lat_m"] == r["rmse_lat_m"]
+    assert all(r["status"] == "completed" for r in rows)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp or lock
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
+def test_tune_killed_and_resumed(tmp_path, sig, seed):
+    import optuna
+
+    rng = random.Random(100 + seed)
+    study = study_file(tmp_path / "t.toml", TUNE)
+    argv = [
+        "tune",
+        str(study),
+        "--trials",
+        "6",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--cache-dir",
+        str(tmp_path / "cache"),
+    ]
+    marker = uuid.uuid4().hex
+    code, _ = _kill_at_random(argv, tmp_path, sig, rng, marker)
+    url = f"sqlite:///{tmp_path / 't.optuna.db'}"
+
+    def trials():
+        try:
+            return optuna.load_study(study_name="kill", storage=url).trials
+        except KeyError:  # killed before the study was created
+            return []
+
+    done = {t.number: t.value for t in trials() if t.state.name == "COMPLETE"}
+    if sig == signal.SIGINT and code == 130:
+        assert not [t for t in trials() if t.state.name == "RUNNING"]
+    _finish(
+        [
+            "tune",
+            str(study),
+            "--trials",
+            "2",
+            "--workers",
+            "2",
+            "--no-progress",
+            "--cache-dir",
+            str(tmp_path / "cache"),
+        ],
+        tmp_path,
+    )
+    final = trials()
+    complete = {t.number: t.value for t in final if t.state.name == "COMPLETE"}
+    assert {n: complete[n] for n in done} == done  # neither lost nor changed
+    assert len(complete) == len(done) + 2
+    assert not [t for t in final if t.state.name == "RUNNING"]
+    numbers = [t.number for t in final]
+    assert numbers == sorted(set(numbers))
+
+
+def test_concurrent_planners_on_a_cold_cache(tmp_path):
+    """4 processes plan at once on one fresh cache directory, 10 rounds: every one
+    succeeds, one cache file per key, no temporary file left."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        "[planner.reachable]\nresolution_x = 0.2\nresolution_y = 0.2\nresolution_psi_deg = 2\n",
+        encoding="utf-8",
+    )
+    for r in range(10):
+        cache = tmp_path / f"cache{r}"
+        procs = [
+            reachpark(
+                "plan",
+                "7m-top",
+                "--config",
+                str(cfg),
+                cwd=tmp_path,
+                env=env(REACHPARK_CACHE_DIR=str(cache)),
+            )
+            for _ in range(4)
+        ]
+        for p in procs:
+            _, err = p.communicate(timeout=300)
+            assert p.returncode == 0 and "Traceback" not in err, err
+        files = sorted(p.name for p in cache.iterdir())
+        assert len(files) == 1 and files[0].endswith(".npz") and not files[0].startswith(".")
