@@ -47,9 +47,13 @@ def _processes(marker: str) -> list[int]:
 
 def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, marker: str):
     proc = reachpark(*argv, cwd=cwd, env=env(RELIABILITY_RUN=marker))
-    time.sleep(rng.uniform(3.0, 9.0))
+    # the command's first line (once the interpreter has started and imported the
+    # command: a Ctrl-C during start-up is Python's own), then a random moment
+    first = proc.stderr.readline()
+    time.sleep(rng.uniform(0.0, 6.0))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
+    err = first + err
     deadline = time.monotonic() + 5.0
     while _processes(marker) and time.monotonic() < deadline:
         time.sleep(0.1)
