@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
-from pathlib import Path
-
 import pytest
 
 from reachpark.cli.main import main
@@ -13,15 +10,6 @@ from reachpark.cli.main import main
 @pytest.fixture(autouse=True)
 def _cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("REACHPARK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "rel-cache"))
-
-
-def snapshot(root: Path) -> dict[str, str]:
-    """Relative path -> SHA-256 of every file under ``root`` (directories as "dir")."""
-    out = {}
-    for p in sorted(root.rglob("*")):
-        rel = str(p.relative_to(root))
-        out[rel] = "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
-    return out
 
 
 def run_cli(capsys, argv: list[str]) -> tuple[int, str, str]:

@@ -12,9 +12,9 @@ import re
 from dataclasses import dataclass, field
 
 import pytest
+from reliability_helpers import snapshot
 
 import reachpark
-from conftest import snapshot
 from reachpark.errors import ConfigError, OutputError, ReachparkError, ScenarioError
 
 
@@ -574,7 +574,7 @@ def test_output_error_is_oserror_and_reachpark_error():
 
 def test_a_few_rows_as_real_processes(tmp_path):
     """The same behaviour through the console entry point in a fresh interpreter."""
-    from helpers import reachpark as proc
+    from reliability_helpers import reachpark as proc
 
     picks = [
         r

@@ -10,7 +10,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from helpers import env, reachpark, study_file
+from reliability_helpers import env, reachpark, study_file
 
 from reachpark.studies import read_results
 

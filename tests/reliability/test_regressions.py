@@ -12,10 +12,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-from helpers import study_file
+from reliability_helpers import snapshot, study_file
 
 import reachpark
-from conftest import snapshot
 from reachpark.cache import cache_path, load_cached, store_cached
 from reachpark.errors import ConfigError, OutputError
 from reachpark.io import atomic_path, output_lock, read_run_dir, write_plan_json

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -51,3 +52,12 @@ def study_file(path: Path, body: str) -> Path:
     """Write a study file with the coarse grid."""
     path.write_text(textwrap.dedent(body) + COARSE, encoding="utf-8")
     return path
+
+
+def snapshot(root: Path) -> dict[str, str]:
+    """Relative path -> SHA-256 of every file under ``root`` (directories as "dir")."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        rel = str(p.relative_to(root))
+        out[rel] = "dir" if p.is_dir() else hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
