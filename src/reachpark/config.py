@@ -139,6 +139,8 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
             head = where.rsplit(".", 1)[-1]
             if msg.startswith(head + "."):
                 msg = where + msg[len(head) :]
+            elif msg.startswith(cls.__name__ + "."):
+                msg = where + msg[len(cls.__name__) :]
             else:
                 msg = f"{where}: {msg}"
         raise ConfigError(msg) from None
@@ -173,6 +175,24 @@ def dotted_fields(obj_or_cls: Any, prefix: str = "") -> list[str]:
         else:
             out.append(name)
     return out
+
+
+def _anchor(head: str, current: Any, msg: str) -> str:
+    """Re-anchor the dotted name that starts ``msg`` (raised inside the field ``head``,
+    whose value is ``current``) at ``head``, once: the dataclasses name their own fields
+    by their usual owner (``vehicle.wheelbase``, ``planner.reachable.resolution_x``) or
+    class (``MPCConfig.horizon``), and nested overrides by the bare field name."""
+    token = msg.split(" ", 1)[0]
+    name = token.rstrip(":")
+    tail = msg[len(name) :]
+    parts = name.split(".")
+    for k in range(len(parts) - 1, 0, -1):
+        if parts[k - 1] in (head, type(current).__name__):
+            return f"{head}.{'.'.join(parts[k:])}{tail}"
+    fields = {f.name for f in _public_fields(type(current))}
+    if parts[0].split("[", 1)[0] in fields or parts[0].isidentifier():
+        return f"{head}.{msg}"
+    return f"{head}: {msg}"
 
 
 def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
@@ -212,7 +232,7 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
             try:
                 changes[head] = apply_overrides(current, value)
             except ConfigError as exc:
-                raise ConfigError(f"{head}.{exc}") from None
+                raise ConfigError(_anchor(head, current, str(exc))) from None
         else:
             changes[head] = _convert(hints[head], value, head)
     try:

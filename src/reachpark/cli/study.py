@@ -36,6 +36,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="FILE", help="results file (.csv or .parquet); resumable")
     _executor_args(p)
     p.add_argument("--plot", metavar="DIR", help="write the sweep's PNG figures to DIR")
+    p.add_argument("--force", action="store_true", help="run a study of more runs than the limit")
     p.add_argument(
         "--retry-errors",
         action="store_true",
@@ -65,6 +66,12 @@ def register(subparsers: Any) -> None:
         "'reachpark simulate --config' (default: print it)",
     )
     t.add_argument("--timeout", type=float, metavar="S", help="stop starting trials after S s")
+    t.add_argument(
+        "--force-new",
+        action="store_true",
+        help="replace a stored study of that name that was created from another study "
+        "definition (default: refuse it)",
+    )
     _executor_args(t)
     t.add_argument("--plot", metavar="DIR", help="write the tuning figures to DIR")
     t.set_defaults(func=_cmd_tune)
@@ -123,10 +130,15 @@ def _executor(args: argparse.Namespace) -> Iterator[tuple[Executor | None, str]]
     if workers == 0:
         yield None, "this process"
         return
-    from reachpark.studies.sweep import process_pool
+    from reachpark.studies.sweep import process_pool, stop_pool
 
-    with process_pool(workers) as ex:
+    ex = process_pool(workers)
+    try:
         yield ex, f"{workers} local process{'es' if workers > 1 else ''}"
+    except BaseException:
+        stop_pool(ex)
+        raise
+    ex.shutdown(wait=True)
 
 
 def _progress(args: argparse.Namespace) -> bool:
@@ -153,9 +165,15 @@ def _table(rows: list[list[str]]) -> str:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from reachpark.limits import MAX_RUNS, check_runs
     from reachpark.studies import load_study, run_sweep
+    from reachpark.studies.sweep import check_results_file
 
     study = load_study(args.study)
+    if not args.force:
+        check_runs(study.n_runs, f"study {study.name!r}")
+    if args.out:
+        check_results_file(args.out, study)  # before any work: refuse a foreign file
     if args.out and FsPath(args.out).suffix.lower() in (".parquet", ".pq"):
         try:
             import pyarrow  # noqa: F401
@@ -166,7 +184,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     with _executor(args) as (ex, where):
         print(
             f"sweep {study.name}: {study.n_runs} runs ({len(study.scenarios)} scenarios x "
-            f"{len(study.points())} points x {len(study.seeds)} seeds) on {where}",
+            f"{study.n_points} points x {len(study.seeds)} seeds) on {where}",
             file=sys.stderr,
         )
         res = run_sweep(
@@ -176,6 +194,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             progress=_progress(args),
             cache_dir=_cache(args),
             retry_errors=args.retry_errors,
+            max_runs=None if args.force else MAX_RUNS,
         )
     metrics = [
         m for m in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad") if m in res.columns
@@ -231,14 +250,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             progress=_progress(args),
             cache_dir=_cache(args),
             timeout=args.timeout,
+            force_new=args.force_new,
         )
+        if res.status == "interrupted" and ex is not None and args.scheduler is None:
+            from reachpark.studies.sweep import stop_pool
+
+            stop_pool(ex)
     print(
         f"study {res.study_name!r} in {res.storage or 'memory'}: {res.n_trials} trials "
         f"({res.n_new} new)"
     )
     if not res.success:
         print(res.message)
-        return 1
+        return 130 if res.status == "interrupted" else 1
     best = next(t for t in res.trials if t["number"] == res.best_trial)
     print(f"best trial {res.best_trial}: objective {res.best_value:.6g}")
     if math.isfinite(res.baseline_value):
@@ -261,4 +285,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
         paths = save_tuning_plots(res, args.plot)
         print(f"figures: {len(paths)} PNG files in {args.plot}")
+    if res.status == "interrupted":
+        print(f"reachpark tune: interrupted; {res.message}", file=sys.stderr)
+        return 130
     return 0

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import threading
 import time
 from collections import OrderedDict
@@ -47,6 +48,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from reachpark import limits
+from reachpark._validate import check_finite, check_scenario, check_type
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
@@ -107,8 +110,11 @@ def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
     """The scenario with another start pose ``(x, y, psi)`` (parking frame), validated."""
     if start is None:
         return scenario
-    p = np.asarray(start, dtype=float)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
+    try:
+        p = np.asarray(start, dtype=float)
+    except (TypeError, ValueError):
+        p = np.empty(0)
+    if isinstance(start, str | bytes) or p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ConfigError(f"start = {start!r}: expected three finite numbers (x, y, psi)")
     return scenario.with_start_pose(p)
 
@@ -419,6 +425,15 @@ class Planner:
     ) -> None:
         if method not in ("reachable", "extended"):
             raise ConfigError(f"method = {method!r}: expected 'reachable' or 'extended'")
+        # ---- argument checks (misuse is a ConfigError naming the argument)
+        check_scenario(scenario)
+        if reachable_set is not None:
+            check_type("reachable_set", reachable_set, ReachableSet, "a ReachableSet or None")
+        if cache_dir is not None:
+            check_type("cache_dir", cache_dir, (str, os.PathLike), "a directory path or None")
+        if progress is not None and not callable(progress):
+            raise ConfigError(f"progress = {progress!r}: expected a callable or None")
+        # ----
         self.scenario = scenario
         self.method = method
         self.fallbacks = tuple(
@@ -457,24 +472,22 @@ class Planner:
                 self.rs_source = "memory"
             return rs
         t0 = time.perf_counter()
-        path = self.cache_dir / f"{key}.npz" if self.cache_dir else None
-        if path is not None and path.is_file():
-            try:
-                rs = ReachableSet.load(str(path), expected_key=key)
+        # the cache (reachpark.cache): unreadable files are recomputed, writes atomic
+        from reachpark.cache import load_cached, store_cached
+
+        if self.cache_dir is not None:
+            rs = load_cached(self.cache_dir, key)
+            if rs is not None:
                 self.rs_source = "cache"
-            except (CacheMismatchError, ConfigError) as exc:
-                logger.warning("ignoring cache file %s: %s", path, exc)
         if rs is None:
             cl = self.scenario.planner.clothoid
+            limits.check_reachable(self.lot, self.vehicle, config)  # size preflight
             rs = compute_reachable_set_for_lot(
                 self.lot, self.vehicle, cl, config, progress=self._progress
             )
             self.rs_source = "computed"
-            if path is not None:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                tmp = path.with_suffix(".tmp.npz")
-                rs.save(str(tmp))
-                tmp.replace(path)
+            if self.cache_dir is not None:
+                store_cached(self.cache_dir, rs)
         self.rs_seconds += time.perf_counter() - t0
         self.context.reachable_sets[key] = rs
         return rs
@@ -579,6 +592,7 @@ class Planner:
         t_all = time.perf_counter()
         scen = self.scenario
         if psi_pref_deg is not None:
+            check_finite("", "psi_pref_deg", psi_pref_deg)
             sel = replace(scen.planner.selection, psi_pref_deg=float(psi_pref_deg))
             scen = replace(scen, planner=replace(scen.planner, selection=sel))
         scen = with_start(scen, start)
@@ -971,6 +985,7 @@ def plan(
     >>> p.success, p.gear_shifts  # doctest: +SKIP
     (True, 1)
     """
+    check_scenario(scenario)
     from reachpark.planning.registry import plan as plan_with
 
     return plan_with(
