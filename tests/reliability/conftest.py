@@ -10,6 +10,10 @@ from reachpark.cli.main import main
 @pytest.fixture(autouse=True)
 def _cache(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("REACHPARK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "rel-cache"))
+    # every test starts as a new process would: no reachable set held in memory
+    from reachpark.planning.pipeline import clear_lot_cache
+
+    clear_lot_cache()
 
 
 def run_cli(capsys, argv: list[str]) -> tuple[int, str, str]:

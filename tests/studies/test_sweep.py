@@ -154,6 +154,7 @@ def test_reachable_set_computed_once_per_lot(tmp_path, monkeypatch):
         return real(*a, **k)
 
     monkeypatch.setattr(pipeline, "compute_reachable_set_for_lot", counting)
+    pipeline.clear_lot_cache()
     st = load_study(write_study(tmp_path, REAL.replace("seeds = 2", "seeds = 1")))
     res = run_sweep(st, progress=False)
     assert res.success, res.message

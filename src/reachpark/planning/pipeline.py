@@ -76,6 +76,7 @@ __all__ = [
     "PlanStatus",
     "Planner",
     "check_endpoints",
+    "clear_lot_cache",
     "lot_context",
     "new_timing",
     "plan",
@@ -376,6 +377,13 @@ def lot_context(scenario: Scenario) -> LotContext:
         while len(_CONTEXTS) > LOT_CACHE_SIZE:
             _CONTEXTS.popitem(last=False)
     return ctx
+
+
+def clear_lot_cache() -> None:
+    """Forget every cached :class:`LotContext` (and so the reachable sets held in
+    memory); later plans read the on-disk cache or compute again."""
+    with _CONTEXTS_LOCK:
+        _CONTEXTS.clear()
 
 
 def _extended_config(lot: Lot, vehicle: Any, cfg: ReachableConfig, depth: float):

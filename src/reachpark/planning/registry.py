@@ -148,7 +148,7 @@ def plan(
         ``time_limit_s``, ...).
     """
     if psi_pref_deg is not None:
-        scenario = scenario.with_overrides({"planner.selection.psi_pref_deg": float(psi_pref_deg)})
+        scenario = scenario.with_overrides({"planner.selection.psi_pref_deg": psi_pref_deg})
     return make_planner(scenario, method, **options).plan(start)
 
 

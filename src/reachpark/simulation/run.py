@@ -10,6 +10,7 @@ from typing import Any
 
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_scenario, check_type
+from reachpark.errors import ConfigError
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.scenario import Scenario
@@ -93,8 +94,11 @@ def _check_arguments(
         check_type("plan", plan, Plan, "a Plan of this scenario or None")
     if standstill is not None:
         check_bool("", "standstill_steering", standstill)
-    if planner is not None:
-        check_type("planner", planner, Planner, "a Planner or None")
+    if planner is not None and not callable(getattr(planner, "plan", None)):
+        raise ConfigError(
+            f"planner = {planner!r}: expected a planner of reachpark.planning.registry "
+            "(an object with .plan()) or None"
+        )
     limits.check_mpc_horizon(scenario.controller.mpc.horizon)
 
 
