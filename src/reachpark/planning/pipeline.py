@@ -496,22 +496,18 @@ class Planner:
                 continue
             gpath = ga.path if ga is not None else None
             # ---- smoothing of the global stage (reachpark.planning.smoother) ----
+            lpath = loc.path
             if gpath is not None:
                 sm = smooth_global_stage(
-                    gpath,
-                    self.lot,
-                    self.vehicle,
-                    cfg.smoother,
-                    end_curvature=float(loc.path.kappa[0]),
-                    end_direction=int(loc.path.direction[0]),
+                    gpath, self.lot, self.vehicle, cfg.smoother, local=lpath,
                     verify_step=cfg.verify_step,
-                )
-                gpath = sm.path
+                )  # fmt: skip
+                gpath, lpath = sm.path, sm.local  # the junction may move onto the clothoid
                 timing["smoothing"] += sm.seconds
                 stats["smoother"] = sm.summary()
             # ---- end of smoothing ----
             t0 = time.perf_counter()
-            path, n_global, ver = self._join_verify(gpath, loc.path)
+            path, n_global, ver = self._join_verify(gpath, lpath)
             if not ver.ok and ga is not None and gpath is not ga.path:
                 # ---- the smoothed stage failed the joined verification: raw path ----
                 stats["smoother"]["status"] = "raw"

@@ -100,6 +100,15 @@ class SmootherConfig:
     junction : bool
         Constrain the final curvature of the global stage to the local planner's
         initial curvature (default True).
+    junction_extension : float
+        Where the last segment cannot meet the local stage's curvature at (at least
+        ``junction_min_speed_scale`` of) the planned speed, it is smoothed again
+        together with this many metres of the local stage [m] (default 2.0; 0: never):
+        the junction moves onto the clothoid, whose remainder is kept (see the module
+        docstring).
+    junction_min_speed_scale : float
+        Slowest speed scale a junction may need before the extension is tried
+        (default 0.5).
     w_rate, w_kappa, w_dev, w_length, w_time, w_excess : float
         Cost weights: curvature rate, curvature, deviation from the raw path, length,
         time lost by slowing below the planned speed, curvature beyond the soft bound.
@@ -126,6 +135,8 @@ class SmootherConfig:
     accel_fraction: float = 0.45
     clearance_margin: float = 0.02
     junction: bool = True
+    junction_extension: float = 2.0
+    junction_min_speed_scale: float = 0.5
     w_rate: float = 1.0
     w_kappa: float = 0.1
     w_dev: float = 0.1
@@ -145,6 +156,7 @@ class SmootherConfig:
             object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
         for name in (
             "clearance_margin",
+            "junction_extension",
             "w_rate",
             "w_kappa",
             "w_dev",
@@ -162,6 +174,7 @@ class SmootherConfig:
             "speed_fraction",
             "accel_fraction",
             "min_speed_scale",
+            "junction_min_speed_scale",
         ):
             check_range(o, name, getattr(self, name), 0.0, 1.0, lo_open=True)
         for name, lo in (("size_quantum", 1), ("max_intervals", 2), ("max_iter", 1)):
@@ -195,7 +208,13 @@ class SmoothingResult:
         Wall time (problem builds, solves, verification) [s].
     stats : dict
         Per segment: ``intervals``, ``ipopt_status``, ``solve_s``, ``used``
-        (``"smoothed"``, ``"raw"``) and ``reason``.
+        (``"smoothed"``, ``"raw"``) and ``reason``; for the segment into the junction
+        ``junction`` (met or not), ``junction_mode`` (``"end"``, ``"extended"``,
+        ``"none"``) and ``junction_extension_m``.
+    local : Path or None
+        The local stage still to drive after ``path``: the ``local`` argument, or its
+        remainder when the junction was moved onto it (``junction_mode =
+        "extended"``); ``Path.concatenate([path, local])`` is the whole plan.
     """
 
     success: bool
@@ -205,6 +224,7 @@ class SmoothingResult:
     raw: Any
     seconds: float
     stats: dict[str, Any] = field(default_factory=dict)
+    local: Any = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready figures for the plan's ``stats``."""
@@ -467,6 +487,61 @@ def _smooth_segment(
     return out, info
 
 
+def _junction_segment(
+    seg: Any,
+    local: Any | None,
+    k_end: float,
+    lot: Any,
+    vehicle: Any,
+    cfg: SmootherConfig,
+    **kw: Any,
+) -> tuple[Any | None, dict[str, Any], Any | None]:
+    """The last segment smoothed into the local stage: ``(path, info, rest)``.
+
+    First with its end curvature fixed to ``k_end``; where that fails or must slow
+    below ``junction_min_speed_scale`` of the planned speed, together with the first
+    ``junction_extension`` metres of ``local`` (``rest`` is then the remainder of
+    ``local``, else ``local`` itself); where both fail, without the constraint."""
+    out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=k_end, **kw)
+    solve_s = info["solve_s"]
+    slow = out is not None and info["min_speed_scale"] < cfg.junction_min_speed_scale
+    if out is not None and not slow:
+        info.update(junction=True, junction_mode="end")
+        return out, info, local
+    tries: list[str] = [info.get("reason", f"speed scale {info.get('min_speed_scale', 0):.2f}")]
+    if local is not None and cfg.junction_extension > 0 and len(local) > 4:
+        ls = local.s - local.s[0]
+        # keep at least half of the local stage as the clothoid's own
+        i = int(np.searchsorted(ls, min(cfg.junction_extension, 0.5 * ls[-1])))
+        i = min(max(i, 1), len(local) - 3)
+        from reachpark.path import Path
+
+        joined = Path.concatenate([seg, local[slice(0, i + 1)]])
+        k_i = float(local.kappa[i])
+        ext, e_info = _smooth_segment(joined, lot, vehicle, cfg, end_curvature=k_i, **kw)
+        solve_s += e_info["solve_s"]
+        if ext is not None:
+            e_info.update(
+                junction=True,
+                junction_mode="extended",
+                junction_extension_m=float(ls[i]),
+                solve_s=solve_s,
+            )
+            return ext, e_info, local[slice(i, len(local))]
+        tries.append(e_info["reason"])
+    if slow:  # met, slowly: still better than a steering jump
+        info.update(junction=True, junction_mode="end", solve_s=solve_s)
+        return out, info, local
+    out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **kw)
+    info.update(
+        junction=False,
+        junction_mode="none",
+        junction_reason="; ".join(tries),
+        solve_s=solve_s + info["solve_s"],
+    )
+    return out, info, local
+
+
 def smooth_global_stage(
     path: Any,
     lot: Any,
@@ -475,6 +550,7 @@ def smooth_global_stage(
     *,
     end_curvature: float | None = None,
     end_direction: int | None = None,
+    local: Any | None = None,
     step: float = 0.05,
     verify_step: float = 0.05,
 ) -> SmoothingResult:
@@ -496,6 +572,10 @@ def smooth_global_stage(
     end_direction : int, optional
         Driving direction of what follows the path: when it equals the last segment's,
         the car does not stop at the path's end (the planned speed does not brake).
+    local : Path, optional
+        The local stage that follows (``end_curvature`` and ``end_direction`` default
+        to its start's). Where the last segment is too short to meet its curvature,
+        the junction is moved onto it (``SmoothingResult.local`` is what remains).
     step : float
         Sample spacing of the returned path [m].
     verify_step : float
@@ -529,8 +609,12 @@ def smooth_global_stage(
     t0 = time.perf_counter()
     if not cfg.enabled:
         return SmoothingResult(
-            False, SmoothingStatus.DISABLED, "smoothing disabled", path, path, 0.0, {}
+            False, SmoothingStatus.DISABLED, "smoothing disabled", path, path, 0.0, {}, local
         )
+    if local is not None and len(local):
+        end_curvature = float(local.kappa[0]) if end_curvature is None else end_curvature
+        end_direction = int(local.direction[0]) if end_direction is None else end_direction
+    rest = local
     segs = path.segments()
     parts: list[Any] = []
     infos: list[dict[str, Any]] = []
@@ -546,15 +630,10 @@ def smooth_global_stage(
         # the wheels are re-aligned at standstill anyway
         k_end = end_curvature if (last and cfg.junction and end_direction == d) else None
         kw = dict(stop_at_end=not (last and end_direction == d), step=step, verify_step=verify_step)
-        out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=k_end, **kw)
-        if k_end is not None:
-            info["junction"] = out is not None
-            if out is None:  # too little room to meet the local stage's curvature
-                first = info
-                out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **kw)
-                info["junction"] = False
-                info["junction_reason"] = first["reason"]
-                info["solve_s"] += first["solve_s"]
+        if k_end is None:
+            out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **kw)
+        else:
+            out, info, rest = _junction_segment(seg, local, k_end, lot, vehicle, cfg, **kw)
         if out is None:
             n_failed += 1
             parts.append(seg)
@@ -565,7 +644,12 @@ def smooth_global_stage(
             parts.append(out)
             info["used"] = "smoothed"
         infos.append(info)
-    result_path = Path.concatenate(parts) if n_smoothed else path
+    if not n_smoothed:
+        result_path, rest = path, local
+    else:
+        result_path = Path.concatenate(parts)
+        if parts[-1] is segs[-1]:  # the last segment kept its raw shape
+            rest = local
     seconds = time.perf_counter() - t0
     stats = {"segments": infos}
     if n_smoothed and not n_failed:
@@ -578,4 +662,4 @@ def smooth_global_stage(
         reasons = [f["reason"] for f in infos if f.get("reason")]
         msg = "raw path used: " + ("; ".join(reasons[:2]) if reasons else "nothing to smooth")
     ok = status in (SmoothingStatus.SMOOTHED, SmoothingStatus.PARTIAL)
-    return SmoothingResult(ok, status, msg, result_path, path, seconds, stats)
+    return SmoothingResult(ok, status, msg, result_path, path, seconds, stats, rest)

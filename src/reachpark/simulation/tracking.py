@@ -420,10 +420,10 @@ def track(
             # brake firmly; the brakes hold the car at standstill
             a_cmd = -math.copysign(vehicle.max_accel, v_meas) if v_meas != 0.0 else 0.0
             if v_meas == 0.0:
-                if final:
+                if final and not cfg.standstill_steering:
                     status, message = "parked", f"final maneuver completed at t = {t:.2f} s"
                     phase = _DONE
-                elif cfg.standstill_steering:
+                elif cfg.standstill_steering:  # at the goal: straighten the wheels
                     phase = _ALIGN
                     align_t0 = t
                 else:
@@ -434,11 +434,19 @@ def track(
                     spd.reset()
                     est.restart_window(mp)
         if phase == _ALIGN:
-            nxt = segs[j + 1]
-            target = float(nxt.ref.delta[0]) - est.offset
+            target = (0.0 if final else float(segs[j + 1].ref.delta[0])) - est.offset
             target = min(max(target, -mpc.dmax), mpc.dmax)
             steer_cmd = d_meas + min(max(target - d_meas, -du_max), du_max)
-            if abs(d_meas - target) <= cfg.align_tolerance or t - align_t0 > cfg.align_timeout:
+            aligned = (
+                abs(d_meas - target) <= cfg.align_tolerance or t - align_t0 > cfg.align_timeout
+            )
+            if aligned and final:
+                status, message = (
+                    "parked",
+                    f"final maneuver completed, wheels straight at t = {t:.2f} s",
+                )
+                phase = _DONE
+            elif aligned:
                 j, seg = _next(j, segs)
                 gear = seg.d
                 phase = _DRIVE
