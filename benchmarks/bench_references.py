@@ -2,10 +2,12 @@
 clothoid law, stops only at cusps) on the paper's six scenarios.
 
 "before": the raw Hybrid A* stage (``planner.smoother.enabled = false``), the paper's
-curvature law (``planner.clothoid.law = "paper"``) and the tracker's stop-and-steer
-at steering jumps (``controller.feedforward.standstill_jump = 0.349``); "after": the
-defaults. Each with and without standstill steering at the cusps; seed 0, "paper"
-disturbance profile.
+curvature law (``planner.clothoid.law = "paper"``), the tracker's stop-and-steer at
+steering jumps (``controller.feedforward.standstill_jump = 0.349``) and the
+feedforward's former rate margin (0.7); "after": the defaults. Each with and without
+standstill steering at the cusps; seed 0, "paper" disturbance profile. The last line
+gives the smoother's median time per plan (all "after" plans, and warm: each
+scenario's second).
 
 Usage::
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 
 import reachpark
 
@@ -24,6 +27,7 @@ BEFORE = {
     "planner.smoother.enabled": False,
     "planner.clothoid.law": "paper",
     "controller.feedforward.standstill_jump": math.radians(20.0),
+    "controller.feedforward.rate_margin": 0.7,
 }
 COLS = (
     ("gear_shifts", "gear shifts", "{:d}"),
@@ -66,14 +70,25 @@ def main() -> None:
     args = ap.parse_args()
     head = "| scenario | standstill steering | version | " + " | ".join(c[1] for c in COLS)
     lines = [head + " |", "|" + "---|" * (3 + len(COLS))]
+    smooth_s: list[float] = []
+    warm_s: list[float] = []
     for name in args.scenarios.split(","):
         for standstill in (True, False):
             for label, ov in (("before", BEFORE), ("after", {})):
                 m = run(name, ov, standstill, args.seed)
+                if label == "after":
+                    smooth_s.append(m["plan_time_smoothing_s"])
+                    if not standstill:
+                        warm_s.append(m["plan_time_smoothing_s"])
                 cells = [fmt(k, f, m) for k, _, f in COLS]
                 row = f"| {name} | {'on' if standstill else 'off'} | {label} | "
                 lines.append(row + " | ".join(cells) + " |")
                 print(lines[-1], flush=True)
+    lines.append(
+        f"\nsmoother: median {1e3 * statistics.median(smooth_s):.0f} ms per plan "
+        f"(warm: {1e3 * statistics.median(warm_s):.0f} ms)"
+    )
+    print(lines[-1])
     if args.out:
         with open(args.out, "w", encoding="utf-8") as fh:
             fh.write("\n".join(lines) + "\n")

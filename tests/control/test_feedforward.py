@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from synthetic_paths import arc_path, parking_path, straight_path
 
 from reachpark.control import ControllerConfig, FeedforwardConfig, compute_feedforward
@@ -94,3 +95,31 @@ def test_final_maneuver_ends_with_the_plans_final_steering():
     seg = ff.segments[-1]
     plan_end = float(np.arctan(seg.kappa[-1] * VEH.wheelbase))
     assert abs(seg.delta[-1] - plan_end) <= np.radians(0.5) + 1e-6
+
+
+PAPER_SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
+def test_plan_steering_rate_within_the_limit_at_the_feedforward_speed(planners, name):
+    """The plan's own steering ``atan(kappa l)``, driven at the feedforward's speed
+    profile, asks for no more than the vehicle's steering rate anywhere but at the
+    cusps (the first and last interval of each driving segment, driven from and to
+    standstill, where the car may steer at standstill)."""
+    planner = planners[name]
+    plan = planner.plan()
+    assert plan.success, plan.message
+    veh = planner.vehicle
+    ff = compute_feedforward(
+        plan.path, veh, planner.scenario.controller, local_start=plan.local_start
+    )
+    assert ff.status == "optimal"
+    for seg in ff.segments:
+        steer = np.arctan(seg.kappa[:-1] * veh.wheelbase)  # per interval
+        dt = 0.5 * (np.diff(seg.t)[1:] + np.diff(seg.t)[:-1])  # between interval centres
+        rate = np.abs(np.diff(steer)) / dt
+        assert rate[1:-1].max(initial=0.0) <= veh.max_steer_rate, (seg.index, rate.max())
+        # and the feedforward itself keeps its margin
+        margin = planner.scenario.controller.feedforward.rate_margin
+        assert np.abs(seg.steer_rate).max() <= margin * veh.max_steer_rate + 1e-6

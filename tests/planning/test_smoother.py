@@ -119,12 +119,29 @@ def test_disabled_and_config_errors():
         SmootherConfig(enabled=1)
 
 
-JUNCTION_XFAIL = pytest.mark.xfail(
-    strict=True,
-    reason="7m-bottom: the 1.5 m reverse segment into the intermediate pose cannot meet "
-    "the clothoid's curvature within the clearance bounds; smoothed without the junction "
-    "constraint, it bends sharply where the problem slowed it down",
-)
+def test_short_segment_moves_the_junction_onto_the_local_stage():
+    """1.2 m of reverse bending one way, then a local stage bending the other way: the
+    segment alone cannot meet the local curvature (infeasible, or only by creeping),
+    so it is smoothed together with the local stage's first metres."""
+    raw = arcs((8.0, 2.0, 1.0), [(-0.2, 1.2)], -1)
+    local = arcs(tuple(raw.end), [(0.23, 1.5), (0.1, 2.0), (0.0, 1.5)], -1)
+    res = smooth_global_stage(raw, OPEN, V, local=local)
+    info = res.stats["segments"][-1]
+    assert info["junction"] is True and info["junction_mode"] == "extended"
+    assert info["junction_extension_m"] == pytest.approx(2.0, abs=0.06)
+    # the smoothed path ends on a pose of the local stage; what remains of it follows
+    i = len(local) - len(res.local)
+    assert i > 0 and np.allclose(res.path.end, local.poses[i], atol=1e-9)
+    assert np.array_equal(res.local.x, local.x[i:])
+    full = Path.concatenate([res.path, res.local])
+    assert np.allclose(full.start, raw.start) and np.allclose(full.end, local.end)
+    assert full.n_direction_changes == 0
+    assert res.path.kappa[-1] == pytest.approx(res.local.kappa[0], abs=1e-6)
+    assert np.abs(np.diff(res.path.steering(V.wheelbase))).max() < 0.06
+    # without the extension the junction is given up
+    off = smooth_global_stage(raw, OPEN, V, SmootherConfig(junction_extension=0.0), local=local)
+    assert off.stats["segments"][-1]["junction"] is False
+    assert off.local is local
 
 
 @pytest.mark.slow
@@ -133,7 +150,7 @@ JUNCTION_XFAIL = pytest.mark.xfail(
     [
         "7m-free",
         "7m-top",
-        pytest.param("7m-bottom", marks=JUNCTION_XFAIL),
+        "7m-bottom",
         "6m-free",
         "6m-top",
         "6m-bottom",
@@ -156,3 +173,11 @@ def test_paper_plans_are_smoothed_and_continuous(name, tmp_path):
     for seg, u in zip(g.segments(), used, strict=True):
         if u == "smoothed":
             assert np.abs(np.diff(seg.steering(V.wheelbase))).max() < 0.06
+    # ... and through the junction with the local stage where the car drives through it
+    ls = plan.local_start
+    if plan.path.direction[ls - 1] == plan.path.direction[ls]:
+        assert plan.stats["smoother"]["segments"][-1]["junction"] is True
+        st = plan.path.steering(V.wheelbase)
+        assert abs(st[ls] - st[ls - 1]) < 0.06
+    # the final maneuver still reaches the goal within the tolerances (verified)
+    assert plan.verification.ok

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 reachpark = pytest.importorskip("reachpark")
@@ -11,10 +13,7 @@ from reachpark.simulation import track  # noqa: E402
 # (scenario, lateral RMSE target, orientation RMSE target): the paper's numbers to beat
 TARGETS = {"7m-bottom": (0.01, 0.003), "6m-bottom": (0.03, 0.005)}
 
-#: 7m-bottom regressed with the smoothed references (heading RMSE 0.0027 -> 0.0048 rad,
-#: 5 MPC fallbacks): the junction with the clothoid keeps a steering jump there.
-KNOWN = pytest.mark.xfail(strict=True, reason="7m-bottom junction jump (see smoother)")
-NAMES = [pytest.param(n, marks=KNOWN) if n == "7m-bottom" else n for n in TARGETS]
+NAMES = list(TARGETS)
 
 
 @pytest.fixture(scope="module")
@@ -54,6 +53,8 @@ def test_paper_targets_except_orientation(plans, name):
     assert abs(m["final_psi_rad"]) <= 0.01
     assert m["max_steer_rate_rad_s"] <= plans[name][0].vehicle.max_steer_rate + 1e-9
     assert m["mpc_failures"] == 0
+    # parked with the wheels straight (straightened at standstill)
+    assert abs(m["final_steer_rad"]) <= math.radians(2.0)
 
 
 @pytest.mark.slow

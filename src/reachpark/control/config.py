@@ -190,7 +190,10 @@ class FeedforwardConfig:
         keeps 10 % of authority), except where the plan itself asks for more (up to the
         limit): following such a plan needs it.
     rate_margin : float
-        Fraction of ``max_steer_rate`` the feedforward may use (default 0.7).
+        Fraction of ``max_steer_rate`` the feedforward may use (default 0.5: with
+        smoothed plans the car steers while driving, and the feedback needs the rest;
+        0.7 measured 183 MPC fallbacks on the paper's scenarios over seeds 1-10; see
+        ``benchmarks/bench_references.py``).
     speed_margin, accel_margin : float
         Fractions of ``max_speed`` and ``max_accel`` of the speed profile (default
         1.0 and 0.45; the powertrain lag and the speed feedback need acceleration
@@ -238,7 +241,7 @@ class FeedforwardConfig:
 
     method: str = "ocp"
     steer_margin: float = 0.9
-    rate_margin: float = 0.7
+    rate_margin: float = 0.5
     speed_margin: float = 1.0
     accel_margin: float = 0.45
     ds: float = 0.05

@@ -87,10 +87,12 @@ class SmootherConfig:
         0.9): Hybrid A*'s shortest connections run at its own bound (0.9), and a
         curvature-continuous path through the same end poses generally needs a little
         more somewhere; curvature beyond the soft bound costs ``w_excess``, so the
-        plan leaves the tracking feedback its margin wherever it can.
+        plan leaves the tracking feedback its margin wherever it can. A lower soft
+        bound makes the problem slow stretches down rather than exceed it.
     rate_fraction : float
         Fraction of ``max_steer_rate`` the curvature rate may ask for at the planned
-        speed (default 0.7, the feedforward's ``rate_margin``).
+        speed (default 0.7; the feedforward, with its ``rate_margin``, slows down
+        where the path bends faster than it may steer).
     speed_fraction, accel_fraction : float
         Fractions of ``max_speed`` / ``max_accel`` of the planned speed profile
         (default 1.0 / 0.45, the feedforward's margins).

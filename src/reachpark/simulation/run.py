@@ -33,6 +33,11 @@ METRIC_KEYS = (
     "mpc_solve_ms_p99",
     "mpc_failures",
     "wall_s",
+    "stops_not_at_cusps",
+    "max_ref_steer_jump_rad",
+    "steer_rate_rms_rad_s",
+    "final_steer_rad",
+    "time_to_park_s",
 )
 
 
