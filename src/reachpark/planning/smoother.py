@@ -28,15 +28,23 @@ length ``h = L / N`` (``L`` free):
   w_length L``.
 
 **Junction at the intermediate pose.** The curvature at the end of the global stage is
-*constrained* to the local planner's initial curvature (``end_curvature``), so the
-reference steering is continuous where the Hybrid A* stage meets the clothoid. It is a
-constraint of the smoother and not a term of the selection cost: the selection ranks
-thousands of intermediate poses before any global path exists, when the global path's
-final curvature is unknown; the smoother, however, can meet any end curvature within
-the bound, because the end pose is fixed and only the last metres bend. When the
-constraint makes the problem infeasible (a short segment, little clearance), the
-segment is smoothed again without it and the result says so (``junction: false`` in
-its segment's statistics).
+*constrained* to the local planner's initial curvature, so the reference steering is
+continuous where the Hybrid A* stage meets the clothoid. Where the last segment is too
+short for that (the problem is infeasible, or meets it only by creeping: speed scale
+below ``junction_min_speed_scale``), it is smoothed again together with the first
+``junction_extension`` metres of the local stage, ending on a pose of the clothoid
+with the clothoid's curvature there; the rest of the clothoid is kept as it is
+(:attr:`SmoothingResult.local`). The final maneuver is still one reverse maneuver: the
+clothoid's law depends on the pose only, so the kept rest is the rollout from that
+pose, and it reaches the goal within the tolerances (the joined plan is verified
+again). On 7m-bottom a 1.25 m reverse segment from the cusp must turn from -31.5 to
++31.5 deg: alone it needs a 5 % speed scale, with 2 m of the clothoid it drives at the
+planned speed (steering jump 39 deg -> 3 deg, ``benchmarks/bench_references.py``).
+This is cheaper and more local than the alternatives: re-ranking intermediate poses
+by the curvature the global stage could meet needs the global path, which does not
+exist at selection time, and iterating the clearance bounds (Apollo's iterative
+anchoring) widens the corridor but cannot lengthen a segment. Where both attempts
+fail, the segment is smoothed without the constraint (``junction: false``).
 
 The output is verified like every plan (exact footprint at ``verify_step``, curvature
 limit); a segment that fails to solve or to verify keeps the raw path, and
