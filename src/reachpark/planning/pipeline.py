@@ -933,25 +933,20 @@ class Planner:
     def _smoothed(
         self, ctx: _StageContext, gpath: Path, lpath: Path
     ) -> tuple[Path, int, Verification] | None:
-        """The plan with its global stage smoothed (:mod:`reachpark.planning.smoother`),
-        or None where smoothing is off, failed, or the joined plan does not verify (the
-        raw plan stands; ``stats["smoother"]`` says why)."""
+        """The plan with its global stage smoothed (:mod:`reachpark.planning.smoother`;
+        the junction may move onto the first metres of the clothoid stage), or None
+        where smoothing is off, failed, or the joined plan does not verify (the raw
+        plan stands; ``stats["smoother"]`` says why)."""
         cfg = ctx.scenario.planner
         sm = smooth_global_stage(
-            gpath,
-            self.lot,
-            self.vehicle,
-            cfg.smoother,
-            end_curvature=float(lpath.kappa[0]),
-            end_direction=int(lpath.direction[0]),
-            verify_step=cfg.verify_step,
-            margin=cfg.safety_margin,
-        )
+            gpath, self.lot, self.vehicle, cfg.smoother, local=lpath,
+            verify_step=cfg.verify_step, margin=cfg.safety_margin,
+        )  # fmt: skip
         ctx.timing["smoothing"] += sm.seconds
         ctx.stats["smoother"] = sm.summary()
         if sm.path is gpath:
             return None
-        out = self._join_verify(ctx, sm.path, lpath)
+        out = self._join_verify(ctx, sm.path, sm.local if sm.local is not None else lpath)
         if not out[2].ok:
             ctx.stats["smoother"]["status"] = "raw"
             ctx.stats["smoother"]["message"] = f"raw path used: {out[2].failures[0]}"

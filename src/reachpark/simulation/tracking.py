@@ -584,31 +584,42 @@ class TrackingLoop:
             self.failures += 1
 
     def _stop(self, t: float, mp: float, v_meas: float) -> None:
-        """STOP: brake firmly; at standstill end the run, align, or start the next part."""
+        """STOP: brake firmly; at standstill end the run, align, or start the next part.
+        With standstill steering, the car straightens its wheels after the final stop
+        (the run ends when they are straight)."""
         self.v_des = 0.0
         # the brakes hold the car at standstill
         amax = self.vehicle.max_accel
         self.a_cmd = -math.copysign(amax, v_meas) if v_meas != 0.0 else 0.0
         if v_meas == 0.0:
-            if self.j == self._final_j:
-                self.phase = _DONE
-                self._finish(TrackingStatus.PARKED, f"final maneuver completed at t = {t:.2f} s")
-            elif self.cfg.standstill_steering:
+            if self.cfg.standstill_steering:
                 self.phase = _ALIGN
                 self._align_t0 = t
+            elif self.j == self._final_j:
+                self.phase = _DONE
+                self._finish(TrackingStatus.PARKED, f"final maneuver completed at t = {t:.2f} s")
             else:
                 self.next_part(mp)
 
     def _align(self, t: float, mp: float, d_meas: float) -> None:
-        """ALIGN: steer at standstill to the next part's initial feedforward steering."""
-        nxt = self.segs[self.j + 1]
-        target = float(nxt.ref.delta[0]) - self.offsets.offset
+        """ALIGN: steer at standstill to the next part's initial feedforward steering
+        (after the final stop: to straight wheels)."""
+        final = self.j == self._final_j
+        ref = 0.0 if final else float(self.segs[self.j + 1].ref.delta[0])
+        target = ref - self.offsets.offset
         target = min(max(target, -self._dmax), self._dmax)
         du = self._du_max
         self.steer_cmd = d_meas + min(max(target - d_meas, -du), du)
         cfg = self.cfg
         if abs(d_meas - target) <= cfg.align_tolerance or t - self._align_t0 > cfg.align_timeout:
-            self.next_part(mp)
+            if final:
+                self.phase = _DONE
+                self._finish(
+                    TrackingStatus.PARKED,
+                    f"final maneuver completed, wheels straight at t = {t:.2f} s",
+                )
+            else:
+                self.next_part(mp)
 
     def next_part(self, psi: float) -> None:
         """Start the next driving part (gear, resets of the controllers)."""
