@@ -24,6 +24,7 @@ import math
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -70,36 +71,57 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
     }
 
 
-def run_case(name, plan, sc, profile, estimator, seeds, out: FsPath, scale: float = 1.0):
+def controller_for(sc, dist, estimator: str, dead_time: bool):
+    """The scenario's controller with the estimator; with ``dead_time`` the MPC and
+    LQR know the profile's nominal steering dead time."""
     cfg = dataclasses.replace(sc.controller, estimator=estimator)
-    dist = DisturbanceConfig.profile(profile, scale=scale)
+    if dead_time and dist.steer_dead_time > 0:
+        d = dist.steer_dead_time
+        cfg = dataclasses.replace(
+            cfg,
+            mpc=dataclasses.replace(cfg.mpc, steer_dead_time=d),
+            lqr=dataclasses.replace(cfg.lqr, steer_dead_time=d),
+        )
+    return cfg
+
+
+def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath):
+    """One closed loop; its errors recomputed from its trajectory.csv."""
     lot, veh = plan.lot, sc.vehicle
-    rows = []
-    for seed in seeds:
-        t0 = time.perf_counter()
-        r = track(
-            plan.path,
-            vehicle=veh,
-            controller=cfg,
-            plant=sc.plant,
-            disturbance=dist,
-            seed=seed,
-            local_start=plan.local_start,
-            collision_check=lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh),
-        )
-        wall = time.perf_counter() - t0
-        csv = out / f"{name}_{profile}_{estimator}_{seed}.csv"
-        write_trajectory_csv(r, csv)
-        e = errors_from_csv(csv, plan.path)
-        m = r.metrics
-        e["status"] = str(r.status)
-        e["dev"] = max(
-            abs(e["rmse_lat_m"] - m["rmse_lat_m"]), abs(e["rmse_psi_rad"] - m["rmse_psi_rad"])
-        )
-        e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
-        e["wall_s"] = wall
-        rows.append(e)
-    return rows
+    t0 = time.perf_counter()
+    r = track(
+        plan.path,
+        vehicle=veh,
+        controller=cfg,
+        plant=sc.plant,
+        disturbance=dist,
+        seed=seed,
+        local_start=plan.local_start,
+        collision_check=lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh),
+    )
+    wall = time.perf_counter() - t0
+    csv = out / f"{name}_{dist.name}_{cfg.estimator}_{seed}.csv"
+    write_trajectory_csv(r, csv)
+    e = errors_from_csv(csv, plan.path)
+    m = r.metrics
+    e["status"] = str(r.status)
+    e["dev"] = max(
+        abs(e["rmse_lat_m"] - m["rmse_lat_m"]), abs(e["rmse_psi_rad"] - m["rmse_psi_rad"])
+    )
+    e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
+    e["wall_s"] = wall
+    return e
+
+
+def run_case(
+    name, plan, sc, profile, estimator, seeds, out: FsPath, scale=1.0, dead_time=True, pool=None
+):
+    dist = DisturbanceConfig.profile(profile, scale=scale)
+    cfg = controller_for(sc, dist, estimator, dead_time)
+    args = [(name, plan, sc, cfg, dist, seed, out) for seed in seeds]
+    if pool is None:
+        return [run_seed(*a) for a in args]
+    return list(pool.map(run_seed, *zip(*args, strict=True)))
 
 
 def summarise(rows) -> dict[str, float]:
@@ -132,6 +154,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--estimators", default="ekf")
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--out", default=None, help="keep the CSV files and summary.json here")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes over the seeds")
+    ap.add_argument(
+        "--no-dead-time",
+        action="store_true",
+        help="do not tell the controller the profile's steering dead time",
+    )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     tmp = None
@@ -151,12 +179,15 @@ def main(argv: list[str] | None = None) -> int:
     print(hdr)
     print("-" * len(hdr))
     summary = {}
+    pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
     for name in args.cases.split(","):
         sc = reachpark.load_scenario(name)
         plan = reachpark.plan(sc)
         for prof in args.profiles.split(","):
             for est in args.estimators.split(","):
-                rows = run_case(name, plan, sc, prof, est, seeds, out, args.scale)
+                rows = run_case(
+                    name, plan, sc, prof, est, seeds, out, args.scale, not args.no_dead_time, pool
+                )
                 s = summarise(rows)
                 summary[f"{name}/{prof}/{est}"] = s
                 lat, psi = TARGETS.get(name, (math.nan, math.nan))
@@ -171,6 +202,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{s['median_wall_s']:6.2f} {s['max_csv_vs_loop']:8.1e} {target}",
                     flush=True,
                 )
+    if pool is not None:
+        pool.shutdown()
     if args.out:
         (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if tmp is not None:

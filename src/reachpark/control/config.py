@@ -118,6 +118,10 @@ class MPCConfig:
     offset_meas_std : float
         Assumed standard deviation [rad] of the unexplained heading increment per
         estimator window (process disturbance and measurement noise).
+    steer_dead_time : float
+        Nominal transport delay [s] of the steering command (default 0: none). When
+        positive, the error state is predicted over it with the commands in flight and
+        the problem solved from there (:mod:`reachpark.control.delay`).
     """
 
     dt: float = 0.05
@@ -143,6 +147,7 @@ class MPCConfig:
     offset_max: float = math.radians(3.0)
     scale_max: float = 0.1
     offset_meas_std: float = 0.002
+    steer_dead_time: float = 0.0
 
     def __post_init__(self) -> None:
         o = "MPCConfig"
@@ -163,7 +168,15 @@ class MPCConfig:
         _pos(
             self,
             o,
-            ("q_lat", "q_psi", "q_steer", "r_steer", "terminal_weight", "lat_speed_ref"),
+            (
+                "q_lat",
+                "q_psi",
+                "q_steer",
+                "r_steer",
+                "terminal_weight",
+                "lat_speed_ref",
+                "steer_dead_time",
+            ),
             allow_zero=True,
         )
         _pos(self, o, ("r_rate",))
@@ -220,6 +233,8 @@ class LQRConfig:
     steer_margin, rate_margin : float
         Fractions of ``max_steer`` / ``max_steer_rate`` the command may use (default 1,
         as the MPC's hard constraints).
+    steer_dead_time : float
+        Nominal steering dead time [s], predicted over as in the MPC (default 0).
     """
 
     dt: float = 0.05
@@ -233,11 +248,17 @@ class LQRConfig:
     n_speeds: int = 20
     steer_margin: float = 1.0
     rate_margin: float = 1.0
+    steer_dead_time: float = 0.0
 
     def __post_init__(self) -> None:
         o = "LQRConfig"
         _pos(self, o, ("dt", "min_speed", "r_rate"))
-        _pos(self, o, ("q_lat", "q_psi", "q_steer", "r_steer", "lat_speed_ref"), allow_zero=True)
+        _pos(
+            self,
+            o,
+            ("q_lat", "q_psi", "q_steer", "r_steer", "lat_speed_ref", "steer_dead_time"),
+            allow_zero=True,
+        )
         _frac(self, o, ("steer_margin", "rate_margin"))
         object.__setattr__(self, "n_speeds", check_int(o, "n_speeds", self.n_speeds, minimum=2))
 

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig, LQRConfig
+from reachpark.control.delay import DeadTimePredictor
 from reachpark.control.lateral import LateralCommand, LateralRequest
 from reachpark.control.limits import SteeringLimits, lag_lead
 from reachpark.vehicle import VehicleParams
@@ -123,7 +124,15 @@ class LQRController:
         self.dt = cfg.dt
         lag = vehicle.steer_time_constant
         self.lead = lag_lead(cfg.dt, lag)
-        self.horizon = math.ceil(self.lead / cfg.dt - 1e-9)
+        # the preview must reach the lag's lead past the dead time
+        self.horizon = math.ceil((self.lead + cfg.steer_dead_time) / cfg.dt - 1e-9)
+        self.delay = DeadTimePredictor(
+            cfg.steer_dead_time,
+            cfg.dt,
+            vehicle.wheelbase,
+            lag,
+            cfg.rate_margin * vehicle.max_steer_rate,
+        )
         self.limits = SteeringLimits.from_vehicle(
             vehicle, cfg.dt, cfg.steer_margin, cfg.rate_margin
         )
@@ -149,18 +158,27 @@ class LQRController:
         return np.array([np.interp(v, self.speeds, table[:, j]) for j in range(3)])
 
     def reset(self) -> None:
-        """Nothing to forget (a static state feedback)."""
+        """Forget the commands in flight (the feedback itself is static)."""
+        self.delay.reset()
 
     def command(self, request: LateralRequest) -> LateralCommand:
-        """``u = delta_ff(t + lead) - offset - K x``, clipped to the limits."""
+        """``u = delta_ff(t + lead) - offset - K x``, clipped to the limits; with a dead
+        time, ``x`` and the preview are those predicted at ``t + D``."""
         t0 = time.perf_counter()
-        p = request.preview
+        (e_lat, e_psi, steer), p = self.delay.predict(
+            request.t,
+            (request.e_lat, request.e_psi, request.steer),
+            request.preview,
+            request.offset,
+            request.scale,
+        )
         k1, k2, k3 = self.gain(request.v * (1.0 + request.scale), request.direction)
         d_ff = float(p.delta_ff[0]) - request.offset
-        x1 = request.e_lat - float(p.e_lat_ff[0])
-        x2 = request.e_psi - float(p.e_psi_ff[0])
-        x3 = request.steer - d_ff
+        x1 = e_lat - float(p.e_lat_ff[0])
+        x2 = e_psi - float(p.e_psi_ff[0])
+        x3 = steer - d_ff
         u_ff = p.delta_ff_ahead(self.lead / self.dt)
         u = u_ff - request.offset - (k1 * x1 + k2 * x2 + k3 * x3)
-        u = self.limits.clip(u, request.steer)
+        u = self.limits.clip(u, steer)
+        self.delay.record(request.t, u)
         return LateralCommand(steer=u, source="lqr", solve_ms=(time.perf_counter() - t0) * 1e3)

@@ -43,7 +43,8 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig, MPCConfig
-from reachpark.control.lateral import LateralCommand, LateralRequest
+from reachpark.control.delay import DeadTimePredictor
+from reachpark.control.lateral import LateralCommand, LateralRequest, Preview
 from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
 from reachpark.vehicle import VehicleParams
@@ -439,23 +440,52 @@ class MPCController:
     ----------
     vehicle : VehicleParams
     config : ControllerConfig
-        Uses ``config.mpc``.
+        Uses ``config.mpc``; with ``mpc.steer_dead_time > 0`` the MPC starts from the
+        state predicted over the dead time (:class:`~reachpark.control.delay.
+        DeadTimePredictor`) and the preview shifted by it.
     """
 
     def __init__(self, vehicle: VehicleParams, config: ControllerConfig) -> None:
-        self.mpc = LateralMPC(vehicle, config.mpc)
-        self.dt = config.mpc.dt
-        self.horizon = config.mpc.horizon
+        cfg = config.mpc
+        self.mpc = LateralMPC(vehicle, cfg)
+        self.dt = cfg.dt
+        # the preview must reach D past the horizon's end
+        self.horizon = cfg.horizon + math.ceil(cfg.steer_dead_time / cfg.dt - 1e-9)
+        self.delay = DeadTimePredictor(
+            cfg.steer_dead_time,
+            cfg.dt,
+            vehicle.wheelbase,
+            vehicle.steer_time_constant,
+            cfg.rate_margin * vehicle.max_steer_rate,
+        )
 
     def reset(self) -> None:
-        """Drop the warm start and the last solved sequence."""
+        """Drop the warm start, the last solved sequence and the commands in flight."""
         self.mpc.reset()
+        self.delay.reset()
 
     def command(self, request: LateralRequest) -> LateralCommand:
-        """One MPC step on the request's errors and preview."""
-        p = request.preview
-        res = self.mpc.step(
+        """One MPC step on the request's errors and preview (predicted over the dead
+        time, if any)."""
+        x0, p = self.delay.predict(
+            request.t,
             (request.e_lat, request.e_psi, request.steer),
+            request.preview,
+            request.offset,
+            request.scale,
+        )
+        n = self.mpc.N
+        if len(p.v) > n:
+            p = Preview(
+                p.s[: n + 1],
+                p.v[:n],
+                p.kappa[: n + 1],
+                p.delta_ff[: n + 1],
+                p.e_lat_ff[: n + 1],
+                p.e_psi_ff[: n + 1],
+            )
+        res = self.mpc.step(
+            x0,
             p.v,
             p.kappa,
             p.delta_ff,
@@ -464,6 +494,7 @@ class MPCController:
             offset=request.offset,
             scale=request.scale,
         )
+        self.delay.record(request.t, res.u)
         return LateralCommand(
             steer=res.u,
             source=res.source,
