@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reachpark.control import LateralMPC, MPCConfig, OffsetEstimator
+from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
+from reachpark.errors import ConfigError
 from reachpark.vehicle import VehicleParams
 
 VEH = VehicleParams()
@@ -91,3 +92,59 @@ def test_offset_estimator_recovers_offset_and_scale():
         psi += ts * (1 + scale) * v * np.tan(delta + off) / l + ts * rng.uniform(-0.005, 0.005)
     assert abs(est.offset - off) < 1e-3
     assert abs(est.scale - scale) < 0.01
+
+
+# ------------------------------------------------------------- steering dead time
+def test_dead_time_prediction_closed_forms():
+    import math
+
+    from reachpark.control.delay import DeadTimePredictor, shift_preview
+    from reachpark.control.lateral import Preview
+
+    n = 4
+    z = np.zeros(n + 1)
+    # straight at -0.8 m/s, wheels straight, no offset: e_psi stays, e_lat moves by
+    # v D sin(e_psi); the actuator holds its angle (commands in flight = the angle)
+    p = DeadTimePredictor(0.06, dt=0.05, wheelbase=2.5, lag=0.1, max_rate=0.5)
+    pv = Preview(z, np.full(n, -0.8), z, z, z, z)
+    (el, ep, d), shifted = p.predict(1.0, (0.1, 0.02, 0.0), pv)
+    assert ep == pytest.approx(0.02, abs=1e-15) and d == 0.0
+    assert el == pytest.approx(0.1 - 0.8 * 0.06 * math.sin(0.02), rel=1e-12)
+    assert shifted.s.shape == pv.s.shape
+    # standing: only the lag acts, with the command recorded 0.05 s ago from 0.04 s on
+    p = DeadTimePredictor(0.06, dt=0.05, wheelbase=2.5, lag=0.1, max_rate=10.0)
+    pv0 = Preview(z, np.zeros(n), z, z, z, z)
+    p.predict(0.95, (0.0, 0.0, 0.0), pv0)  # first call: the history before is 0
+    p.record(0.95, 0.2)
+    (_, _, d), _ = p.predict(1.0, (0.0, 0.0, 0.0), pv0)
+    assert d == pytest.approx(0.2 * (1.0 - math.exp(-0.05 / 0.1)), rel=1e-12)
+    # the rate limit binds: at most max_rate * D
+    p = DeadTimePredictor(0.06, dt=0.05, wheelbase=2.5, lag=0.1, max_rate=0.5)
+    p.predict(0.95, (0.0, 0.0, 0.0), pv0)
+    p.record(0.9, 0.5)
+    (_, _, d), _ = p.predict(1.0, (0.0, 0.0, 0.0), pv0)
+    assert d == pytest.approx(0.5 * 0.06, rel=1e-9)
+    # reset forgets the commands in flight; zero dead time returns the inputs unchanged
+    p.reset()
+    (_, _, d), _ = p.predict(2.0, (0.0, 0.0, 0.1), pv0)
+    assert d == pytest.approx(0.1, rel=1e-12)
+    q = DeadTimePredictor(0.0, dt=0.05, wheelbase=2.5, lag=0.1, max_rate=0.5)
+    st, same = q.predict(0.0, (0.1, 0.2, 0.3), pv)
+    assert st == (0.1, 0.2, 0.3) and same is pv
+    # shifting by whole steps drops the first samples and holds the last
+    ramp = np.arange(n + 1.0)
+    sh = shift_preview(Preview(ramp, ramp[:n], ramp, ramp, ramp, ramp), 2.0)
+    assert sh.delta_ff.tolist() == [2.0, 3.0, 4.0, 4.0, 4.0] and sh.v.tolist() == [2, 3, 3, 3]
+
+
+def test_dead_time_is_validated_and_lengthens_the_preview():
+    from reachpark.control.config import LQRConfig
+    from reachpark.control.mpc import MPCController
+
+    with pytest.raises(ConfigError, match="steer_dead_time"):
+        MPCConfig(steer_dead_time=-0.1)
+    with pytest.raises(ConfigError, match="steer_dead_time"):
+        LQRConfig(steer_dead_time=-0.1)
+    cfg = ControllerConfig(mpc=MPCConfig(steer_dead_time=0.06))
+    ctl = MPCController(VehicleParams(), cfg)
+    assert ctl.horizon == cfg.mpc.horizon + 2
