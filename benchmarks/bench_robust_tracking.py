@@ -13,6 +13,14 @@ the last row. The table gives, per case, the 95th percentile over the seeds of t
 lateral / heading RMSE, the largest lateral error and the final errors, the number of
 collisions (exact footprint) and the largest disagreement between the recomputed and
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
+
+Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
+and speed scale (no sensor, no estimator: what an ideal estimator would give), and
+``--floor`` prints the Pareto front of (lateral, heading) RMS for the profile's
+lateral-rate disturbance alone, with a controller that sets the heading error at will
+and knows the disturbance (full-information LQR of ``e_lat' = v e_psi + w``, ``w`` an
+AR(1) of the profile's std and hold time): no controller of the kinematic car does
+better at that speed.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ import shapely
 
 import reachpark
 from reachpark.io import write_trajectory_csv
-from reachpark.simulation import DisturbanceConfig, track
+from reachpark.simulation import DisturbanceConfig, TrackingLoop
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
     "7m-bottom": (0.02, 0.006),
@@ -71,6 +79,39 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
     }
 
 
+class TrueState:
+    """An "estimator" returning the car's true pose, offset and speed scale."""
+
+    def __init__(self) -> None:
+        self.car = None
+        self.offset = self.scale = 0.0
+
+    def update(self, k, odometry, fix):
+        return (self.car.x, self.car.y, self.car.psi)
+
+
+RHOS = tuple(np.logspace(-4, 2, 13))  # heading-error weights of the Pareto front
+
+
+def pareto_floor(dist: DisturbanceConfig, speed: float, rhos=RHOS):
+    """(lateral RMS, heading RMS) pairs of the full-information optimum at ``speed``."""
+    import scipy.linalg as sl
+
+    dt, sig = 0.01, dist.lateral_rate * dist.scale / math.sqrt(3.0)
+    phi = 1.0 - dt / dist.hold_time
+    A = np.array([[1.0, dt], [0.0, phi]])
+    B = np.array([[dt * speed], [0.0]])
+    W = np.diag([0.0, (1.0 - phi**2) * sig**2])
+    out = []
+    for rho in rhos:
+        R = np.array([[rho]])
+        P = sl.solve_discrete_are(A, B, np.diag([1.0, 1e-12]), R)
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+        S = sl.solve_discrete_lyapunov(A - B @ K, W)
+        out.append((math.sqrt(S[0, 0]), math.sqrt((K @ S @ K.T)[0, 0])))
+    return out
+
+
 def controller_for(sc, dist, estimator: str, dead_time: bool):
     """The scenario's controller with the estimator; with ``dead_time`` the MPC and
     LQR know the profile's nominal steering dead time."""
@@ -89,16 +130,22 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath):
     """One closed loop; its errors recomputed from its trajectory.csv."""
     lot, veh = plan.lot, sc.vehicle
     t0 = time.perf_counter()
-    r = track(
+    truth = cfg.estimator == "truth"
+    loop = TrackingLoop(
         plan.path,
         vehicle=veh,
-        controller=cfg,
+        controller=dataclasses.replace(cfg, estimator="none") if truth else cfg,
         plant=sc.plant,
         disturbance=dist,
         seed=seed,
         local_start=plan.local_start,
-        collision_check=lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh),
+        estimator=TrueState() if truth else None,
     )
+    if truth:
+        loop.estimator.car = loop.car
+        loop.estimator.offset = loop.dist.steer_offset
+        loop.estimator.scale = loop.dist.speed_scale
+    r = loop.run().result(lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh))
     wall = time.perf_counter() - t0
     csv = out / f"{name}_{dist.name}_{cfg.estimator}_{seed}.csv"
     write_trajectory_csv(r, csv)
@@ -154,6 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--estimators", default="ekf")
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--out", default=None, help="keep the CSV files and summary.json here")
+    ap.add_argument("--floor", action="store_true", help="print the Pareto floor and exit")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes over the seeds")
     ap.add_argument(
         "--no-dead-time",
@@ -162,6 +210,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
+    if args.floor:
+        for prof in args.profiles.split(","):
+            dist = DisturbanceConfig.profile(prof, scale=args.scale)
+            for v in (1.0, 0.7, 0.5, 0.3):
+                front = " ".join(f"({a:.4f}, {b:.4f})" for a, b in pareto_floor(dist, v))
+                print(f"{prof} v = {v} m/s: (lat RMS m, psi RMS rad) {front}")
+        return 0
     tmp = None
     if args.out:
         out = FsPath(args.out)
