@@ -12,7 +12,8 @@ the parameters updated per step, on the states logged by one run.
 
 ``--realistic`` instead times the loop on 7m-bottom (planned once, feedforward
 included) with the original setting ("paper", no estimator) against the realistic one
-("mismatch": true car not the model, 20 Hz delayed fixes, EKF on): the median wall time
+("mismatch": true car not the model, 20 Hz delayed fixes, EKF on, the MPC told the
+nominal 60 ms steering dead time): the median wall time
 of one in-process run and the throughput of ``--workers`` processes over seeds, both in
 the same invocation so that the ratio is meaningful on a loaded machine.
 """
@@ -133,13 +134,19 @@ def _one_run(job: tuple[str, str, int]) -> float:
         _PLAN.update(sc=sc, plan=reachpark.plan(sc))
     sc, pl = _PLAN["sc"], _PLAN["plan"]
     prof, est, seed = job
+    dist = DisturbanceConfig.profile(prof)
+    cfg = dataclasses.replace(sc.controller, estimator=est)
+    # the controller knows the profile's nominal steering dead time
+    cfg = dataclasses.replace(
+        cfg, mpc=dataclasses.replace(cfg.mpc, steer_dead_time=dist.steer_dead_time)
+    )
     t0 = time.perf_counter()
     track(
         pl.path,
         vehicle=sc.vehicle,
-        controller=dataclasses.replace(sc.controller, estimator=est),
+        controller=cfg,
         plant=sc.plant,
-        disturbance=DisturbanceConfig.profile(prof),
+        disturbance=dist,
         seed=seed,
         local_start=pl.local_start,
     )
