@@ -115,7 +115,9 @@ def pareto_floor(dist: DisturbanceConfig, speed: float, rhos=RHOS):
 def controller_for(sc, dist, estimator: str, dead_time: bool):
     """The scenario's controller with the estimator; with ``dead_time`` the MPC and
     LQR know the profile's nominal steering dead time."""
-    cfg = dataclasses.replace(sc.controller, estimator=estimator)
+    cfg = dataclasses.replace(
+        sc.controller, estimator="none" if estimator == "truth" else estimator
+    )
     if dead_time and dist.steer_dead_time > 0:
         d = dist.steer_dead_time
         cfg = dataclasses.replace(
@@ -126,15 +128,14 @@ def controller_for(sc, dist, estimator: str, dead_time: bool):
     return cfg
 
 
-def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath):
+def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
     """One closed loop; its errors recomputed from its trajectory.csv."""
     lot, veh = plan.lot, sc.vehicle
     t0 = time.perf_counter()
-    truth = cfg.estimator == "truth"
     loop = TrackingLoop(
         plan.path,
         vehicle=veh,
-        controller=dataclasses.replace(cfg, estimator="none") if truth else cfg,
+        controller=cfg,
         plant=sc.plant,
         disturbance=dist,
         seed=seed,
@@ -147,7 +148,7 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath):
         loop.estimator.scale = loop.dist.speed_scale
     r = loop.run().result(lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh))
     wall = time.perf_counter() - t0
-    csv = out / f"{name}_{dist.name}_{cfg.estimator}_{seed}.csv"
+    csv = out / f"{name}_{dist.name}_{'truth' if truth else cfg.estimator}_{seed}.csv"
     write_trajectory_csv(r, csv)
     e = errors_from_csv(csv, plan.path)
     m = r.metrics
@@ -165,7 +166,7 @@ def run_case(
 ):
     dist = DisturbanceConfig.profile(profile, scale=scale)
     cfg = controller_for(sc, dist, estimator, dead_time)
-    args = [(name, plan, sc, cfg, dist, seed, out) for seed in seeds]
+    args = [(name, plan, sc, cfg, dist, seed, out, estimator == "truth") for seed in seeds]
     if pool is None:
         return [run_seed(*a) for a in args]
     return list(pool.map(run_seed, *zip(*args, strict=True)))
