@@ -13,6 +13,14 @@ the last row. The table gives, per case, the 95th percentile over the seeds of t
 lateral / heading RMSE, the largest lateral error and the final errors, the number of
 collisions (exact footprint) and the largest disagreement between the recomputed and
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
+
+Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
+and speed scale (no sensor, no estimator: what an ideal estimator would give), and
+``--floor`` prints the Pareto front of (lateral, heading) RMS for the profile's
+lateral-rate disturbance alone, with a controller that sets the heading error at will
+and knows the disturbance (full-information LQR of ``e_lat' = v e_psi + w``, ``w`` an
+AR(1) of the profile's std and hold time): no controller of the kinematic car does
+better at that speed.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import math
 import os
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -31,7 +40,7 @@ import shapely
 
 import reachpark
 from reachpark.io import write_trajectory_csv
-from reachpark.simulation import DisturbanceConfig, track
+from reachpark.simulation import DisturbanceConfig, TrackingLoop
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
     "7m-bottom": (0.02, 0.006),
@@ -70,36 +79,97 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
     }
 
 
-def run_case(name, plan, sc, profile, estimator, seeds, out: FsPath, scale: float = 1.0):
-    cfg = dataclasses.replace(sc.controller, estimator=estimator)
-    dist = DisturbanceConfig.profile(profile, scale=scale)
+class TrueState:
+    """An "estimator" returning the car's true pose, offset and speed scale."""
+
+    def __init__(self) -> None:
+        self.car = None
+        self.offset = self.scale = 0.0
+
+    def update(self, k, odometry, fix):
+        return (self.car.x, self.car.y, self.car.psi)
+
+
+RHOS = tuple(np.logspace(-4, 2, 13))  # heading-error weights of the Pareto front
+
+
+def pareto_floor(dist: DisturbanceConfig, speed: float, rhos=RHOS):
+    """(lateral RMS, heading RMS) pairs of the full-information optimum at ``speed``."""
+    import scipy.linalg as sl
+
+    dt, sig = 0.01, dist.lateral_rate * dist.scale / math.sqrt(3.0)
+    phi = 1.0 - dt / dist.hold_time
+    A = np.array([[1.0, dt], [0.0, phi]])
+    B = np.array([[dt * speed], [0.0]])
+    W = np.diag([0.0, (1.0 - phi**2) * sig**2])
+    out = []
+    for rho in rhos:
+        R = np.array([[rho]])
+        P = sl.solve_discrete_are(A, B, np.diag([1.0, 1e-12]), R)
+        K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+        S = sl.solve_discrete_lyapunov(A - B @ K, W)
+        out.append((math.sqrt(S[0, 0]), math.sqrt((K @ S @ K.T)[0, 0])))
+    return out
+
+
+def controller_for(sc, dist, estimator: str, dead_time: bool):
+    """The scenario's controller with the estimator; with ``dead_time`` the MPC and
+    LQR know the profile's nominal steering dead time."""
+    cfg = dataclasses.replace(
+        sc.controller, estimator="none" if estimator == "truth" else estimator
+    )
+    if dead_time and dist.steer_dead_time > 0:
+        d = dist.steer_dead_time
+        cfg = dataclasses.replace(
+            cfg,
+            mpc=dataclasses.replace(cfg.mpc, steer_dead_time=d),
+            lqr=dataclasses.replace(cfg.lqr, steer_dead_time=d),
+        )
+    return cfg
+
+
+def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
+    """One closed loop; its errors recomputed from its trajectory.csv."""
     lot, veh = plan.lot, sc.vehicle
-    rows = []
-    for seed in seeds:
-        t0 = time.perf_counter()
-        r = track(
-            plan.path,
-            vehicle=veh,
-            controller=cfg,
-            plant=sc.plant,
-            disturbance=dist,
-            seed=seed,
-            local_start=plan.local_start,
-            collision_check=lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh),
-        )
-        wall = time.perf_counter() - t0
-        csv = out / f"{name}_{profile}_{estimator}_{seed}.csv"
-        write_trajectory_csv(r, csv)
-        e = errors_from_csv(csv, plan.path)
-        m = r.metrics
-        e["status"] = str(r.status)
-        e["dev"] = max(
-            abs(e["rmse_lat_m"] - m["rmse_lat_m"]), abs(e["rmse_psi_rad"] - m["rmse_psi_rad"])
-        )
-        e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
-        e["wall_s"] = wall
-        rows.append(e)
-    return rows
+    t0 = time.perf_counter()
+    loop = TrackingLoop(
+        plan.path,
+        vehicle=veh,
+        controller=cfg,
+        plant=sc.plant,
+        disturbance=dist,
+        seed=seed,
+        local_start=plan.local_start,
+        estimator=TrueState() if truth else None,
+    )
+    if truth:
+        loop.estimator.car = loop.car
+        loop.estimator.offset = loop.dist.steer_offset
+        loop.estimator.scale = loop.dist.speed_scale
+    r = loop.run().result(lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh))
+    wall = time.perf_counter() - t0
+    csv = out / f"{name}_{dist.name}_{'truth' if truth else cfg.estimator}_{seed}.csv"
+    write_trajectory_csv(r, csv)
+    e = errors_from_csv(csv, plan.path)
+    m = r.metrics
+    e["status"] = str(r.status)
+    e["dev"] = max(
+        abs(e["rmse_lat_m"] - m["rmse_lat_m"]), abs(e["rmse_psi_rad"] - m["rmse_psi_rad"])
+    )
+    e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
+    e["wall_s"] = wall
+    return e
+
+
+def run_case(
+    name, plan, sc, profile, estimator, seeds, out: FsPath, scale=1.0, dead_time=True, pool=None
+):
+    dist = DisturbanceConfig.profile(profile, scale=scale)
+    cfg = controller_for(sc, dist, estimator, dead_time)
+    args = [(name, plan, sc, cfg, dist, seed, out, estimator == "truth") for seed in seeds]
+    if pool is None:
+        return [run_seed(*a) for a in args]
+    return list(pool.map(run_seed, *zip(*args, strict=True)))
 
 
 def summarise(rows) -> dict[str, float]:
@@ -132,8 +202,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--estimators", default="ekf")
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--out", default=None, help="keep the CSV files and summary.json here")
+    ap.add_argument("--floor", action="store_true", help="print the Pareto floor and exit")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes over the seeds")
+    ap.add_argument(
+        "--no-dead-time",
+        action="store_true",
+        help="do not tell the controller the profile's steering dead time",
+    )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
+    if args.floor:
+        for prof in args.profiles.split(","):
+            dist = DisturbanceConfig.profile(prof, scale=args.scale)
+            for v in (1.0, 0.7, 0.5, 0.3):
+                front = " ".join(f"({a:.4f}, {b:.4f})" for a, b in pareto_floor(dist, v))
+                print(f"{prof} v = {v} m/s: (lat RMS m, psi RMS rad) {front}")
+        return 0
     tmp = None
     if args.out:
         out = FsPath(args.out)
@@ -151,12 +235,15 @@ def main(argv: list[str] | None = None) -> int:
     print(hdr)
     print("-" * len(hdr))
     summary = {}
+    pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
     for name in args.cases.split(","):
         sc = reachpark.load_scenario(name)
         plan = reachpark.plan(sc)
         for prof in args.profiles.split(","):
             for est in args.estimators.split(","):
-                rows = run_case(name, plan, sc, prof, est, seeds, out, args.scale)
+                rows = run_case(
+                    name, plan, sc, prof, est, seeds, out, args.scale, not args.no_dead_time, pool
+                )
                 s = summarise(rows)
                 summary[f"{name}/{prof}/{est}"] = s
                 lat, psi = TARGETS.get(name, (math.nan, math.nan))
@@ -171,6 +258,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{s['median_wall_s']:6.2f} {s['max_csv_vs_loop']:8.1e} {target}",
                     flush=True,
                 )
+    if pool is not None:
+        pool.shutdown()
     if args.out:
         (out / "summary.json").write_text(json.dumps(summary, indent=1))
     if tmp is not None:
