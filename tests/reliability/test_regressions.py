@@ -357,7 +357,6 @@ def test_written_plans_never_jump_by_two_pi(tmp_path, cli):
             assert np.max(np.abs(np.diff(psi))) < 1.0
 
 
-@pytest.mark.xfail(reason="planner side of 'already parked' (branch search)", strict=False)
 def test_start_at_the_goal_is_already_parked():
     plan = reachpark.plan(_coarse(), start=(0.0, 0.0, 0.0))
     assert plan.success and (plan.path is None or plan.path.length < 0.1)
