@@ -31,21 +31,32 @@ def _run(ctl: str, nominal: float, true: float) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("ctl", ["mpc", "lqr"])
 def test_knowing_the_dead_time_reduces_the_tracking_error(ctl):
-    # a 80 ms dead time (1.6 control steps; no other disturbance): the controller that
-    # predicts over it tracks markedly better than the one that does not (measured with
-    # the MPC: 0.9 mm / 4.1 mrad against 4.4 mm / 7.0 mrad)
-    blind = _run(ctl, 0.0, 0.08)
-    aware = _run(ctl, 0.08, 0.08)
-    assert aware["rmse_psi_rad"] < 0.7 * blind["rmse_psi_rad"]
-    assert aware["rmse_lat_m"] < blind["rmse_lat_m"]
-    # and about as well as without any dead time (the prediction is exact here
-    # but for the lag discretisation): within 50 % of the undelayed errors + 1 mm
+    # a 120 ms dead time (2.4 control steps; no other disturbance): the controller that
+    # predicts over it tracks as if there were none, the one that does not keeps twice
+    # the lateral error (measured with the MPC: 0.9 / 1.9 mm RMS, 1.9 / 4.8 mm max);
+    # at 80 ms the smoothed references leave little for the feedback, and both track
+    blind = _run(ctl, 0.0, 0.12)
+    aware = _run(ctl, 0.12, 0.12)
     none = _run(ctl, 0.0, 0.0)
-    assert aware["rmse_lat_m"] < 1.5 * none["rmse_lat_m"] + 1e-3
-    # 150 ms: the MPC that ignores it diverges (lateral error 1 m); the one that knows
-    # it still tracks as if there were none (0.9 mm / 4.1 mrad)
+    assert aware["rmse_lat_m"] < 0.6 * blind["rmse_lat_m"]
+    assert aware["max_lat_m"] < 0.5 * blind["max_lat_m"]
+    assert aware["rmse_lat_m"] < 1.1 * none["rmse_lat_m"]
+    assert aware["rmse_psi_rad"] < 1.1 * none["rmse_psi_rad"]
+    # 150 ms: the controller that ignores it diverges (lateral error 1 m); the one that
+    # knows it still tracks as if there were none
+    path, ls = parking_path(1, VEH)
+    cfg = ControllerConfig(type=ctl)
+    r = track(
+        path,
+        vehicle=VEH,
+        controller=cfg,
+        disturbance=DisturbanceConfig(steer_dead_time=0.15, name="late"),
+        local_start=ls,
+    )
+    assert r.status == "diverged"
     late = _run(ctl, 0.15, 0.15)
-    assert late["rmse_psi_rad"] < 1.5 * none["rmse_psi_rad"]
+    assert late["rmse_lat_m"] < 1.1 * none["rmse_lat_m"]
+    assert late["rmse_psi_rad"] < 1.1 * none["rmse_psi_rad"]
 
 
 def test_zero_dead_time_leaves_the_run_unchanged():
