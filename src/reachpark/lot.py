@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
-import numba
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
@@ -39,7 +38,6 @@ __all__ = [
     "DistanceField",
     "Lot",
     "ObstacleZone",
-    "df_lower_bound",
 ]
 
 
@@ -161,27 +159,11 @@ class DistanceField:
         """Lower bound of the clearance at points (vectorised)."""
         x = np.asarray(xs, dtype=float)
         y = np.asarray(ys, dtype=float)
-        return _df_query(
+        from reachpark.planning.df_kernels import df_query
+
+        return df_query(
             self.values, self.x0, self.y0, self.resolution, x.ravel(), y.ravel()
         ).reshape(x.shape)
-
-
-@numba.njit(cache=True, inline="always")
-def df_lower_bound(values, x0, y0, res, x, y):  # pragma: no cover - numba
-    """Clearance lower bound at one point (numba-callable; 0 outside the grid)."""
-    i = int(math.floor((x - x0) / res + 0.5))
-    j = int(math.floor((y - y0) / res + 0.5))
-    if i < 0 or j < 0 or i >= values.shape[0] or j >= values.shape[1]:
-        return 0.0
-    return values[i, j]
-
-
-@numba.njit(cache=True)
-def _df_query(values, x0, y0, res, xs, ys):  # pragma: no cover - numba
-    out = np.empty(xs.shape[0])
-    for k in range(xs.shape[0]):
-        out[k] = df_lower_bound(values, x0, y0, res, xs[k], ys[k])
-    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -24,11 +24,13 @@ from reachpark.config import apply_overrides, from_mapping, to_mapping
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
-from reachpark.planning.clothoid import ClothoidConfig
-from reachpark.planning.hybrid_astar import HybridAStarConfig
-from reachpark.planning.reachable import ReachableConfig
-from reachpark.planning.selection import SelectionConfig
-from reachpark.planning.smoother import SmootherConfig
+from reachpark.planning.config import (
+    ClothoidConfig,
+    HybridAStarConfig,
+    ReachableConfig,
+    SelectionConfig,
+    SmootherConfig,
+)
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams

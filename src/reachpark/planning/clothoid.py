@@ -26,9 +26,10 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
-from reachpark._validate import check_int, check_positive, check_range
+from reachpark._validate import check_int, check_positive
 from reachpark.errors import ConfigError
 from reachpark.path import Path
+from reachpark.planning.config import CURVATURE_LAWS, ClothoidConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
@@ -41,104 +42,6 @@ __all__ = [
     "rollout",
     "step_length",
 ]
-
-#: Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2`` by name.
-#: ``"paper"``: the cubic ``y = c2 X^2 + c3 X^3`` (paper eq. (5)); ``"quartic"``: the
-#: polynomial ``y = c3 X^3 + c4 X^4`` with zero curvature at the (virtual) goal.
-CURVATURE_LAWS: dict[str, tuple[float, float]] = {"paper": (4.0, 6.0), "quartic": (6.0, 12.0)}
-
-
-@dataclass(frozen=True)
-class ClothoidConfig:
-    """Parameters of the local planner and of its rollouts.
-
-    Parameters
-    ----------
-    towing_distance : float
-        Virtual towing distance ``d`` [m]. Default 0.02 m: the heading residual at the
-        goal (about ``2 c2 d``) stays well inside ``eps_psi``, so S_r is bounded by the
-        planner's real limits (saturation) rather than by the residual, and the set
-        computed with the coarse step agrees with the paper's time-stepped rollouts on
-        more than 99 % of the grid (0.05 m: 98.6 %; see tests/planning/test_reachable.py).
-    eps_y : float
-        Lateral tolerance at the goal ``epsilon_y`` [m]. Default 0.02 m.
-    eps_psi : float
-        Heading tolerance at the goal ``epsilon_psi`` [rad]. Default 0.5 deg, chosen with
-        ``d`` (roughly ``eps_psi >= 2 |c2| d``) and below the 0.01 rad final-error target.
-    x_stop : float
-        The rollout stops at ``x <= x_stop`` [m] (the paper's ``while x > 0`` never ends
-        with ``v = -nu x``). Default 0.005 m.
-    step : float
-        Arc-length step of the geometric rollout [m], for reachable sets and plans
-        alike (default 0.1 m): a plan's local path is exactly the rollout the set
-        tested, so every pose of S_cfr gives a local path that passes verification.
-    plan_step : float
-        Sample spacing of a plan's local path along those arcs [m] (default 0.02 m).
-    max_length : float
-        Step budget as a travelled length [m]; a rollout that has not reached
-        ``x <= x_stop`` by then fails.
-    ts, nu : float
-        Sampling time [s] and gain ``nu`` [1/s] of the paper's time-stepped rollout
-        ``v = -nu x``; ``0 < nu Ts < 2`` is required (``|1 - nu Ts| < 1``).
-    law : {"quartic", "paper"}
-        Curvature law (:data:`CURVATURE_LAWS`). ``"paper"`` fits the cubic of the
-        paper: its curvature at the goal is ``2 c2 != 0``, so the car parks with its
-        wheels turned (up to 20 deg on the paper's scenarios). ``"quartic"`` (default)
-        fits ``y = c3 X^3 + c4 X^4`` through the goal with zero slope *and* zero
-        curvature, ``kappa = (6 X psi - 12 y) / X^2``: the closed loop along ``X``
-        is the Euler equation ``X^2 y'' - a X y' + b y = 0`` with solutions ``X^m``,
-        ``m^2 - (a + 1) m + b = 0``, i.e. ``m = 2, 3`` for the paper's law and
-        ``m = 3, 4`` for the quartic, whose curvature falls linearly to zero at the
-        goal. See ``benchmarks/bench_clothoid_laws.py`` for the comparison with a
-        longer towing distance and a final straight stretch.
-    steer_fraction : float
-        The planner saturates the steering at this fraction of ``vehicle.max_steer``
-        (default 0.9, as Hybrid A*): a reference that asks for the full steering limit
-        leaves the tracking feedback nothing to work with.
-    """
-
-    towing_distance: float = 0.02
-    eps_y: float = 0.02
-    eps_psi: float = math.radians(0.5)
-    x_stop: float = 0.005
-    step: float = 0.1
-    plan_step: float = 0.02
-    max_length: float = 30.0
-    ts: float = 0.01
-    nu: float = 0.5
-    steer_fraction: float = 0.9
-    law: str = "quartic"
-
-    @property
-    def law_gains(self) -> tuple[float, float]:
-        """Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2``."""
-        return CURVATURE_LAWS[self.law]
-
-    def max_curvature(self, vehicle: VehicleParams) -> float:
-        """Saturation of the planner's curvature, ``tan(steer_fraction max_steer) / l``."""
-        return math.tan(self.steer_fraction * vehicle.max_steer) / vehicle.wheelbase
-
-    def __post_init__(self) -> None:
-        o = "planner.clothoid"
-        for name in ("towing_distance", "x_stop"):
-            object.__setattr__(
-                self, name, check_positive(o, name, getattr(self, name), allow_zero=True)
-            )
-        for name in ("eps_y", "eps_psi", "step", "plan_step", "max_length", "ts", "nu"):
-            object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
-        if self.towing_distance == 0 and self.x_stop == 0:
-            raise ConfigError(
-                f"{o}.x_stop = 0 with {o}.towing_distance = 0: the curvature law is singular "
-                "at x = 0; expected x_stop > 0 or towing_distance > 0"
-            )
-        if not 0 < self.nu * self.ts < 2:
-            raise ConfigError(f"{o}.nu = {self.nu!r}: expected 0 < nu * ts < 2 (ts = {self.ts!r})")
-        check_range(o, "step", self.step, 0.0, 1.0, lo_open=True)
-        check_range(o, "steer_fraction", self.steer_fraction, 0.0, 1.0, lo_open=True)
-        if self.law not in CURVATURE_LAWS:
-            raise ConfigError(
-                f"{o}.law = {self.law!r}: expected one of {', '.join(map(repr, CURVATURE_LAWS))}"
-            )
 
 
 @numba.njit(cache=True, inline="always")

@@ -45,15 +45,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark._validate import check_in, check_positive
-from reachpark.lot import df_lower_bound
+from reachpark._validate import check_positive
+from reachpark.planning.config import BodyModel, parse_body
+from reachpark.planning.df_kernels import df_lower_bound
 from reachpark.vehicle import VehicleParams, body_circles
 
 if TYPE_CHECKING:
@@ -72,28 +72,6 @@ __all__ = [
     "step_hits",
     "sweep_growth",
 ]
-
-
-class BodyModel(StrEnum):
-    """Body model of a collision test."""
-
-    EXACT = "exact"
-    CIRCLES2 = "circles2"
-    CIRCLES3 = "circles3"
-    CIRCLES4 = "circles4"
-    CIRCLES6 = "circles6"
-    CIRCLES8 = "circles8"
-
-    @property
-    def n_circles(self) -> int:
-        """Number of circles of a circle cover (0 for the exact footprint)."""
-        return 0 if self is BodyModel.EXACT else int(self.value.removeprefix("circles"))
-
-
-def parse_body(owner: str, value: Any) -> BodyModel:
-    """``value`` as a :class:`BodyModel`, or a :class:`ConfigError` naming ``owner.body``."""
-    check_in(owner, "body", value, tuple(m.value for m in BodyModel))
-    return BodyModel(value)
 
 
 #: Circles of the free-tier cover of the exact test (more circles: a tighter cover,

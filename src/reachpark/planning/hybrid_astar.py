@@ -44,7 +44,6 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark._validate import check_int, check_positive, check_range
 from reachpark.errors import ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot
@@ -54,9 +53,9 @@ from reachpark.planning.collision import (
     BodyModel,
     arc_hits,
     collision_model,
-    parse_body,
     pose_hits,
 )
+from reachpark.planning.config import HybridAStarConfig
 from reachpark.planning.goal_set import GoalSet
 from reachpark.planning.reeds_shepp import (
     _LEFT,
@@ -81,207 +80,6 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _TWO_PI = 2.0 * math.pi
-
-
-# --------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class HybridAStarConfig:
-    """Parameters of :class:`HybridAStar` (SI units, radians).
-
-    Parameters
-    ----------
-    xy_resolution : float
-        Cell size of the search grid in x and y [m]; also the cell size of the 2-D
-        grid heuristic. Default 0.25 m.
-    yaw_resolution : float
-        Heading cell size [rad], in (0, pi/2]; rounded so that a whole number of cells
-        spans 2 pi. Default 5 deg.
-    motion_length : float
-        Arc length of one motion primitive [m]. At least the cell diagonal
-        ``xy_resolution * sqrt(2)``, so that every primitive leaves its cell.
-        Default 0.5 m (1.4 diagonals; at the planner's largest curvature the heading
-        changes by 6.7 deg, more than ``yaw_resolution``).
-    n_steer : int
-        Steering angles per driving direction, odd (0 included), evenly spread over
-        ``[-steer_fraction, steer_fraction] * vehicle.max_steer``. Default 5.
-    steer_fraction : float
-        Share of the steering limit the planner may use, in (0, 1]. Default 0.9: the
-        tracking controller needs margin. Reeds-Shepp pieces use the same curvature.
-    reverse_cost : float
-        Multiplier (>= 1) of the length driven in reverse. Default 1.5.
-    direction_change_cost : float
-        Cost of each change of driving direction [m]. Default 3.0.
-    steer_cost : float
-        Cost per metre driven at full (planner) steering, proportional to
-        ``|delta| / delta_max`` [m/m]. Default 0.2.
-    steer_change_cost : float
-        Cost of a change of the steering angle between consecutive primitives, per
-        ``delta_max`` of change (``delta_max = steer_fraction * vehicle.max_steer``)
-        [m]. Default 0.5.
-    heuristic_weight : float
-        Weight (>= 1) of the heuristic; above 1 trades optimality for speed.
-        Default 1.5.
-    rs_interval : int
-        An analytic Reeds-Shepp expansion is tried every ``rs_interval`` expansions.
-        Default 5.
-    rs_near_distance : float
-        ...and at every expansion whose node is within this Reeds-Shepp distance of the
-        goal [m]. Default 5.0.
-    rs_max_candidates : int
-        Reeds-Shepp words tried (cheapest first) per analytic expansion. Default 10.
-    time_limit_s : float
-        Wall-clock budget of one query [s]. Default 1.0.
-    max_expansions : int
-        Budget of node expansions per query. Default 20000.
-    collision_step : float
-        Spacing of the collision samples along primitives and Reeds-Shepp pieces [m],
-        in (0, 0.1]. Default 0.05.
-    path_step : float
-        Spacing of the samples of the returned path [m], in (0, 0.05]. Default 0.05
-        (equal to ``collision_step``, so that every output sample is a checked pose).
-    body : BodyModel or str
-        Body model of the search's collision test: ``"exact"`` (default, the
-        rectangular footprint) or a circle cover ``"circles2"`` ... ``"circles8"``.
-    safety_margin : float
-        The body is grown by this much on every side [m] (e.g. for tracking errors);
-        the returned path is verified with the same margin. Default 0.0.
-    distance_field_resolution : float
-        Resolution of the lot's distance field used by the collision test [m].
-        Default 0.025.
-    verify_footprint : bool
-        Check the returned path with the exact rectangular footprint; a violation turns
-        the result into a failure with status ``"verification_failed"``. Default True.
-    set_shot_offsets : tuple of float
-        Goal sets: distances ahead (> 0) and behind (< 0) an expanded node, along its
-        heading, at which an analytic Reeds-Shepp shot to the set's pose of closest
-        heading is tried [m]. Default (1.0, 2.0, 3.0, -1.0, -2.0).
-    set_max_heading_error : float
-        Goal sets: largest heading difference between a node and a shot's target
-        [rad]. Default 30 deg.
-    set_patience : int
-        Goal sets: expansions after the first end pose found before the best one found
-        is taken (the search ends earlier when an end pose reaches the top of the open
-        list). Default 1000.
-    set_direction_change_cost : float
-        Goal sets: cost of each change of driving direction [m], the change into the
-        reverse final stage after a forward move included. Default 4.0 (more than
-        ``direction_change_cost``: on seeded random aisle starts it gave fewer gear
-        shifts at about the same path length; ``benchmarks/bench_planning.py``).
-    max_rejections : int
-        Goal sets: end poses the caller may refuse before the query fails. Default 8.
-    set_representatives : int
-        Goal sets: representative poses (one per 0.5 m of y and 10 deg of heading with
-        the least terminal cost; those closest to the start in Reeds-Shepp distance plus
-        terminal cost are kept) to which the Reeds-Shepp part of the heuristic and the
-        periodic analytic shots aim. Default 12.
-    """
-
-    xy_resolution: float = 0.25
-    yaw_resolution: float = math.radians(5.0)
-    motion_length: float = 0.5
-    n_steer: int = 5
-    steer_fraction: float = 0.9
-    reverse_cost: float = 1.5
-    direction_change_cost: float = 3.0
-    steer_cost: float = 0.2
-    steer_change_cost: float = 0.5
-    heuristic_weight: float = 1.5
-    rs_interval: int = 5
-    rs_near_distance: float = 5.0
-    rs_max_candidates: int = 10
-    time_limit_s: float = 1.0
-    max_expansions: int = 20000
-    collision_step: float = 0.05
-    path_step: float = 0.05
-    body: BodyModel = BodyModel.EXACT
-    safety_margin: float = 0.0
-    distance_field_resolution: float = 0.025
-    verify_footprint: bool = True
-    set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
-    set_max_heading_error: float = math.radians(30.0)
-    set_patience: int = 1000
-    set_direction_change_cost: float = 4.0
-    max_rejections: int = 8
-    set_representatives: int = 12
-
-    def __post_init__(self) -> None:
-        o = "hybrid_astar"
-
-        def put(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
-
-        for name in ("xy_resolution", "motion_length", "time_limit_s", "distance_field_resolution"):
-            put(name, check_positive(o, name, getattr(self, name)))
-        put(
-            "yaw_resolution",
-            check_range(o, "yaw_resolution", self.yaw_resolution, 0.0, math.pi / 2, lo_open=True),
-        )
-        for name in (
-            "direction_change_cost",
-            "steer_cost",
-            "steer_change_cost",
-            "rs_near_distance",
-            "safety_margin",
-            "set_direction_change_cost",
-        ):
-            put(name, check_positive(o, name, getattr(self, name), allow_zero=True))
-        put(
-            "steer_fraction",
-            check_range(o, "steer_fraction", self.steer_fraction, 0.0, 1.0, lo_open=True),
-        )
-        put("reverse_cost", check_range(o, "reverse_cost", self.reverse_cost, 1.0, math.inf))
-        put(
-            "heuristic_weight",
-            check_range(o, "heuristic_weight", self.heuristic_weight, 1.0, math.inf),
-        )
-        put(
-            "collision_step",
-            check_range(o, "collision_step", self.collision_step, 0.0, 0.1, lo_open=True),
-        )
-        put("path_step", check_range(o, "path_step", self.path_step, 0.0, 0.05, lo_open=True))
-        put("n_steer", check_int(o, "n_steer", self.n_steer, minimum=3))
-        if self.n_steer % 2 == 0:
-            raise ConfigError(
-                f"{o}.n_steer = {self.n_steer!r}: expected an odd integer (0 steering included)"
-            )
-        put("rs_interval", check_int(o, "rs_interval", self.rs_interval, minimum=1))
-        put(
-            "rs_max_candidates",
-            check_int(o, "rs_max_candidates", self.rs_max_candidates, minimum=1),
-        )
-        put("max_expansions", check_int(o, "max_expansions", self.max_expansions, minimum=1))
-        put("set_patience", check_int(o, "set_patience", self.set_patience, minimum=0))
-        put("max_rejections", check_int(o, "max_rejections", self.max_rejections, minimum=1))
-        put(
-            "set_representatives",
-            check_int(o, "set_representatives", self.set_representatives, minimum=1),
-        )
-        put(
-            "set_max_heading_error",
-            check_range(o, "set_max_heading_error", self.set_max_heading_error, 0.0, math.pi),
-        )
-        offs = tuple(float(v) for v in self.set_shot_offsets)
-        if not offs or not all(math.isfinite(v) and abs(v) <= 10.0 for v in offs):
-            raise ConfigError(
-                f"{o}.set_shot_offsets = {list(self.set_shot_offsets)!r}: expected a "
-                "non-empty list of distances within +-10 m"
-            )
-        put("set_shot_offsets", offs)
-        put("body", parse_body(o, self.body))
-        if not isinstance(self.verify_footprint, bool):
-            raise ConfigError(
-                f"{o}.verify_footprint = {self.verify_footprint!r}: expected true or false"
-            )
-        diag = self.xy_resolution * math.sqrt(2.0)
-        if self.motion_length < diag:
-            raise ConfigError(
-                f"{o}.motion_length = {self.motion_length!r}: expected at least the cell "
-                f"diagonal xy_resolution * sqrt(2) = {diag:.4f} m"
-            )
-
-    def to_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict."""
-        return asdict(self)
 
 
 # --------------------------------------------------------------------------- results
@@ -1139,9 +937,13 @@ class HybridAStar:
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
         st = _SearchState(s, max(h_rs0, h_grid0), h_rs0, h_grid0, self, cfg.heuristic_weight)
         problem = self._problem(hgrid, g, to_set=False)
+        # a zero-length chunk compiles (or loads) the kernel before the clock of the
+        # time limit starts: a limit on search time, not on JIT compilation
+        _search_chunk(st.nodes, st.heap, st.cells, problem, 0)
+        t_search = time.perf_counter()
         while True:
             code = _search_chunk(st.nodes, st.heap, st.cells, problem, 64)
-            status = self._status(code, st, t0)
+            status = self._status(code, st, t_search)
             if status is not None:
                 break
         stats = st.stats()
@@ -1198,9 +1000,11 @@ class HybridAStar:
             cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
         )  # fmt: skip
         rejected = 0
+        _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 0)  # compile
+        t_search = time.perf_counter()
         while True:
             code = _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 64)
-            status = self._status(code, st, t0)
+            status = self._status(code, st, t_search)
             if status is None:
                 continue
             if status != "solved":

@@ -21,13 +21,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from reachpark._validate import check_in, check_positive
+from reachpark._validate import check_in
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.lot import DistanceField, Lot
 from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
 from reachpark.planning.clothoid import ClothoidConfig, max_steps
-from reachpark.planning.collision import BodyModel, CollisionModel, collision_model, parse_body
+from reachpark.planning.collision import BodyModel, CollisionModel, collision_model
+from reachpark.planning.config import ReachableConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
@@ -41,71 +42,6 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 ProgressFn = Callable[[int, int], None]
-
-
-@dataclass(frozen=True)
-class ReachableConfig:
-    """Grid and body model of a reachable-set computation.
-
-    Parameters
-    ----------
-    resolution_x, resolution_y : float
-        Grid spacing [m]. Default 0.1 m (paper-like).
-    resolution_psi_deg : float
-        Heading spacing [deg]. Default 1 deg.
-    body : BodyModel or str
-        Body model of the collision test: ``"exact"`` (default, the rectangular
-        footprint), or a circle cover ``"circles2"`` (the paper's), ``"circles3"``,
-        ``"circles4"``, ``"circles6"``, ``"circles8"``.
-    safety_margin : float
-        The body is grown by this much on every side [m] (default 0.0; use the same
-        value as ``planner.hybrid_astar.safety_margin``; plans are verified with it).
-    rollout_allowance : float
-        Exact body only: extra growth [m] of the body in the set's collision test.
-        Default 0.0: a plan's local path is the very rollout the set tested (same exact
-        arcs of ``planner.clothoid.step``, only sampled more densely), so no allowance
-        is needed (``tests/planning/test_reachable.py``). Every step is also
-        checked with the body grown by what it sweeps (:mod:`reachpark.planning.collision`),
-        so S_cfr is sound for the continuous motion of the plan's local path. Circle
-        covers are checked at the rollout samples, as in the paper's Algorithm 1.
-    x_range, y_range : (float, float) or None
-        Grid bounds [m]; None = the paper's bounds for a corridor lot
-        (x from the slot front + l_vl/2 to the far wall - l_vl/2, y over the corridor).
-    psi_range_deg : (float, float)
-        Heading bounds [deg]. Default (-90, 90).
-    df_resolution : float
-        Cell size of the distance field used by the circle test [m].
-    """
-
-    resolution_x: float = 0.1
-    resolution_y: float = 0.1
-    resolution_psi_deg: float = 1.0
-    body: BodyModel = BodyModel.EXACT
-    safety_margin: float = 0.0
-    rollout_allowance: float = 0.0
-    x_range: tuple[float, float] | None = None
-    y_range: tuple[float, float] | None = None
-    psi_range_deg: tuple[float, float] = (-90.0, 90.0)
-    df_resolution: float = 0.025
-
-    def __post_init__(self) -> None:
-        o = "planner.reachable"
-        for name in ("resolution_x", "resolution_y", "resolution_psi_deg", "df_resolution"):
-            object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
-        object.__setattr__(self, "body", parse_body(o, self.body))
-        for name in ("safety_margin", "rollout_allowance"):
-            object.__setattr__(
-                self, name, check_positive(o, name, getattr(self, name), allow_zero=True)
-            )
-        for name in ("x_range", "y_range", "psi_range_deg"):
-            r = getattr(self, name)
-            if r is not None:
-                r = (float(r[0]), float(r[1]))
-                if not (math.isfinite(r[0]) and math.isfinite(r[1]) and r[0] <= r[1]):
-                    raise ConfigError(
-                        f"{o}.{name} = {list(r)!r}: expected [low, high] with low <= high"
-                    )
-                object.__setattr__(self, name, r)
 
 
 def _default_region(lot: Lot, vehicle: VehicleParams) -> tuple[float, float, float, float] | None:
