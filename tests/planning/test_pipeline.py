@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 
 from reachpark.errors import CacheMismatchError
 from reachpark.geometry import wrap_angle
+from reachpark.planning.clothoid import rollout
 from reachpark.planning.pipeline import (
     LOT_CACHE_SIZE,
     Planner,
@@ -17,6 +18,16 @@ from reachpark.planning.pipeline import (
 )
 from reachpark.planning.verify import verify_path
 from reachpark.scenario import load_scenario
+
+#: Gear shifts of the default (goal_set) plans today.
+GOAL_SET_SHIFTS = {
+    "7m-free": 1,
+    "7m-top": 1,
+    "7m-bottom": 1,
+    "6m-free": 1,
+    "6m-top": 3,
+    "6m-bottom": 1,
+}
 
 PAPER_SHIFTS = {
     "7m-free": 1,
@@ -67,9 +78,10 @@ def test_fallback_to_next_candidate(planners, monkeypatch):
     real = pl._global
     calls = []
 
-    def flaky(start, goal):
+    def flaky(start, goal, **kw):
         calls.append(goal)
-        res = real(start, goal)
+        assert kw == {"final_direction": -1}  # the clothoid stage reverses into the slot
+        res = real(start, goal, **kw)
         if len(calls) < 3:  # the two best candidates "time out"
             import dataclasses
 
@@ -93,8 +105,8 @@ def test_all_candidates_fail(planners, monkeypatch):
     monkeypatch.setattr(
         pl.hybrid_astar,
         "plan",
-        lambda s, g: dataclasses.replace(
-            real(s, g), success=False, status="expansion_limit", path=None, message="limit"
+        lambda s, g, **kw: dataclasses.replace(
+            real(s, g, **kw), success=False, status="expansion_limit", path=None, message="limit"
         ),
     )
     p = pl.plan()
@@ -160,14 +172,19 @@ def test_start_closer_to_a_wall_than_the_circle_covers(planners):
 
 
 # ------------------------------------------------------------ selection modes
-#: Today's plans of the paper's rule (cost_j): gear shifts and path length [m].
+#: Today's plans of the paper's rule (cost_j): gear shifts and path length [m], with the
+#: exact footprint, the quartic law, smoothing and set-consistent rollouts (lengths
+#: measured; 0.05 m of tolerance for smoother and platform differences). Hybrid A*'s
+#: heuristic weight is 1.2: with 1.5 the search to 6m-top's J-optimal pose took 7
+#: gear shifts. 7m-top: the J-optimal pose of the exact S_cfr, (6.82, 1.5, 57 deg),
+#: cannot be reached driving backwards; 3 shifts, as in the paper.
 COST_J_REGRESSION = {
-    "7m-free": (1, 15.03),
-    "7m-top": (1, 15.08),
-    "7m-bottom": (1, 16.06),
-    "6m-free": (1, 14.53),
-    "6m-top": (5, 26.64),
-    "6m-bottom": (3, 15.48),
+    "7m-free": (1, 14.90),
+    "7m-top": (3, 21.41),
+    "7m-bottom": (1, 16.07),
+    "6m-free": (1, 14.37),
+    "6m-top": (3, 25.29),
+    "6m-bottom": (1, 15.96),
 }
 
 
@@ -182,7 +199,7 @@ def test_cost_j_reproduces_the_paper_rule(planners, name):
     assert p.success and p.method == "reachable" and not p.fallback, p.message
     shifts, length = COST_J_REGRESSION[name]
     assert p.gear_shifts == shifts
-    assert p.path.length == pytest.approx(length, abs=0.01)
+    assert p.path.length == pytest.approx(length, abs=0.05)
     assert p.to_dict()["selection_mode"] == "cost_j"
 
 
@@ -194,6 +211,7 @@ def test_goal_set_ends_in_s_cfr_with_one_reverse_maneuver(planners, name):
     assert p.success and p.method == "reachable" and not p.fallback, p.message
     assert p.gear_shifts <= PAPER_SHIFTS[name]
     assert p.gear_shifts <= COST_J_REGRESSION[name][0]
+    assert p.gear_shifts <= GOAL_SET_SHIFTS[name]
     rs = pl.reachable_set
     i, j, k = (
         int(np.argmin(np.abs(ax - v)))
@@ -202,22 +220,33 @@ def test_goal_set_ends_in_s_cfr_with_one_reverse_maneuver(planners, name):
     # the end of the global stage lies in S_cfr (a grid pose or inside a cell of them)
     assert rs.collision_free[i, j, k]
     joint = p.path.poses[p.local_start]
-    assert np.allclose(joint[:2], p.intermediate[:2], atol=1e-9)
-    assert abs(wrap_angle(joint[2] - p.intermediate[2])) < 1e-9  # headings stay continuous
+    segments = p.stats["smoother"].get("segments", [])
+    if any(seg.get("junction_mode") == "extended" for seg in segments):
+        # the junction moved onto the clothoid stage from the intermediate pose: the
+        # joint is one of that stage's poses
+        loc = rollout(p.intermediate, pl.vehicle, pl.scenario.planner.clothoid)
+        d = np.hypot(*(loc.path.poses[:, :2] - joint[:2]).T)
+        k = int(np.argmin(d))
+        assert d[k] < 1e-6 and abs(wrap_angle(loc.path.psi[k] - joint[2])) < 1e-6
+    else:
+        assert np.allclose(joint[:2], p.intermediate[:2], atol=1e-9)
+        assert abs(wrap_angle(joint[2] - p.intermediate[2])) < 1e-9  # continuous headings
     assert np.max(np.abs(np.diff(p.path.psi))) < 0.1
     assert np.all(p.path.direction[p.local_start :] == -1)
     assert p.verification.ok
 
 
 def test_goal_set_beats_the_fixed_intermediate_pose(planners):
-    """The issue's example: the argmin of J took 4 gear shifts and 25.6 m."""
+    """The issue's example: the argmin of J took 4 gear shifts and 25.6 m (circle
+    covers, the paper's law); with the exact footprint, the quartic law and the
+    set-consistent rollouts it takes 2 and 17.5 m."""
     start = np.array([10.14, -1.57, math.radians(81)])
     pl = planners["7m-free"]
     old = _mode(pl, "cost_j").plan(start)
     new = pl.plan(start)
     assert old.success and new.success
-    assert (old.gear_shifts, round(old.path.length, 1)) == (4, 25.6)
-    # a start 0.3 m from the far wall, nose to it: still 4 shifts, but 6 m shorter
+    assert old.gear_shifts == 2 and old.path.length == pytest.approx(17.5, abs=0.1)
+    # a start 0.3 m from the far wall, nose to it: the goal set does no worse
     assert new.gear_shifts <= old.gear_shifts and new.path.length < 20.0
 
 

@@ -350,7 +350,9 @@ class HybridAStarConfig:
         [m]. Default 0.5.
     heuristic_weight : float
         Weight (>= 1) of the heuristic; above 1 trades optimality for speed.
-        Default 1.5.
+        Default 1.2: with the exact footprint, 1.5 made the search greedy in tight
+        corridors (7 gear shifts on 6m-top in ``cost_j`` mode, 3 with 1.2, in fewer
+        expansions; ``benchmarks/bench_planning.py``).
     rs_interval : int
         An analytic Reeds-Shepp expansion is tried every ``rs_interval`` expansions.
         Default 5.
@@ -405,6 +407,12 @@ class HybridAStarConfig:
         the least terminal cost; those closest to the start in Reeds-Shepp distance plus
         terminal cost are kept) to which the Reeds-Shepp part of the heuristic and the
         periodic analytic shots aim. Default 12.
+    goal_patience : int
+        Goal poses: expansions after the first analytic connection to the goal during
+        which the search goes on for a cheaper one (it ends earlier when no open node
+        promises less). Default 0: the first connection is taken (the classical
+        Hybrid A*; on the paper's six scenarios a patience of 500 or 2000 found no
+        cheaper one in ``cost_j`` mode).
     """
 
     xy_resolution: float = 0.25
@@ -416,7 +424,7 @@ class HybridAStarConfig:
     direction_change_cost: float = 3.0
     steer_cost: float = 0.2
     steer_change_cost: float = 0.5
-    heuristic_weight: float = 1.5
+    heuristic_weight: float = 1.2
     rs_interval: int = 5
     rs_near_distance: float = 5.0
     rs_max_candidates: int = 10
@@ -434,6 +442,7 @@ class HybridAStarConfig:
     set_direction_change_cost: float = 4.0
     max_rejections: int = 8
     set_representatives: int = 12
+    goal_patience: int = 0
 
     def __post_init__(self) -> None:
         o = "hybrid_astar"
@@ -482,6 +491,7 @@ class HybridAStarConfig:
         )
         put("max_expansions", check_int(o, "max_expansions", self.max_expansions, minimum=1))
         put("set_patience", check_int(o, "set_patience", self.set_patience, minimum=0))
+        put("goal_patience", check_int(o, "goal_patience", self.goal_patience, minimum=0))
         put("max_rejections", check_int(o, "max_rejections", self.max_rejections, minimum=1))
         put(
             "set_representatives",

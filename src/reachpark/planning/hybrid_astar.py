@@ -336,6 +336,7 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
         problem[9],
     )
     rs_interval, rs_near, rs_static, max_exp = problem[10], problem[11], problem[12], problem[13]
+    patience, final_dir = problem[14], problem[15]
     step, max_cands, rev_cost, dir_cost, steer_cost = rs_static
     cap = poses.shape[0]
     m = prims.shape[0]
@@ -346,6 +347,14 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
     status = _RUNNING
     it = 0
     while it < max_iter:
+        if counters[4] >= 0 and (
+            expansions - counters[6] >= patience
+            or size == 0
+            or expansions >= max_exp
+            or hf[0] >= rs_out[2, 1]
+        ):
+            status = _SOLVED  # the best connection found (no open node promises less)
+            break
         if size == 0:
             status = _EXHAUSTED
             break
@@ -378,15 +387,23 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
         if (expansions - 1) % rs_interval == 0 or hrs_a[ni] <= rs_near:
             rs_attempts += 1
             ok, kap, lens, cost = _try_rs(
-                pose, goal, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost)
+                pose,
+                goal,
+                r,
+                col,
+                (step, max_cands, pdir, rev_cost, dir_cost, steer_cost, final_dir),
             )
-            if ok:
+            if ok and (counters[4] < 0 or g_a[ni] + cost < rs_out[2, 1]):
                 rs_out[0, :] = kap
                 rs_out[1, :] = lens
                 rs_out[2, 0] = cost
+                rs_out[2, 1] = g_a[ni] + cost
+                if counters[4] < 0:
+                    counters[6] = expansions
                 counters[4] = ni
-                status = _SOLVED
-                break
+                if patience == 0:
+                    status = _SOLVED
+                    break
         n_nodes, size = _expand(ni, pose, pi, n_nodes, size, nodes, heap, cells, problem)
     counters[0] = n_nodes
     counters[1] = size
@@ -486,7 +503,7 @@ def _set_records(
         rec_end[n, 1] = pose[1]
         rec_end[n, 2] = pose[2]
         rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
-        size = _note_record(n, size, hf, hid, counters, rec_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
     pi_, pj, pk = -1, -1, -1
     n_off = offsets.shape[0]
@@ -509,7 +526,7 @@ def _set_records(
         target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
         counters[3] += 1
         ok, kap, lens, cost = _try_rs(
-            pose, target, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost)
+            pose, target, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost, 0)
         )
         if not ok:
             continue
@@ -525,7 +542,7 @@ def _set_records(
         rec_end[n, 1] = target[1]
         rec_end[n, 2] = target[2]
         rec_cost[n] = g + cost + _set_cost(target, term[i, j, k], last, gset, dir_cost)
-        size = _note_record(n, size, hf, hid, counters, rec_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
     return size
 
 
@@ -546,17 +563,22 @@ def _reps_heuristic(pose: tuple[float, float, float], gset: Any, r: float) -> tu
 
 @njit(cache=True)
 def _note_record(
-    n: int, size: int, hf: Any, hid: Any, counters: Any, rec_cost: Any
+    n: int, size: int, hf: Any, hid: Any, counters: Any, rec_cost: Any, weight: float
 ) -> int:  # fmt: skip
     """Push goal record ``n`` on the heap (as node ``-1 - n``), keep the best one and
-    when the first was found; return the new heap size."""
+    when the first was found; return the new heap size.
+
+    The record's key is its cost times the heuristic weight, like the keys ``g + w h``
+    of the open nodes: a record ends the search once no open node's ``g / w + h`` is
+    below its cost, so a weighted search does not stop at the first costly record
+    (three gear shifts on 7m-top where one was feasible)."""
     counters[5] = n + 1
     best = counters[7]
     if best < 0:
         counters[6] = counters[2]
     if best < 0 or rec_cost[n] < rec_cost[best]:
         counters[7] = n
-    return _heap_push(hf, hid, size, rec_cost[n], -1 - n)
+    return _heap_push(hf, hid, size, weight * rec_cost[n], -1 - n)
 
 
 @njit(cache=True)
@@ -648,9 +670,11 @@ def _try_rs(
     """Analytic expansion: the cheapest collision-free Reeds-Shepp word to the goal.
 
     ``rsaux = (step, max_candidates, parent_dir, reverse_cost, direction_change_cost,
-    steer_cost)``. Returns ``(found, kappas (5,), lengths (5,), cost)``.
+    steer_cost, final_dir)``; a word that ends driving against ``final_dir`` (when not
+    0) costs one more direction change. Returns ``(found, kappas (5,), lengths (5,),
+    cost)``.
     """
-    step, max_cands, parent_dir, rev_cost, dir_cost, steer_cost = rsaux
+    step, max_cands, parent_dir, rev_cost, dir_cost, steer_cost, final_dir = rsaux
     words, segs = _rs_candidates(pose, goal, r)
     n = words.shape[0]
     kap = np.zeros((n, 5))
@@ -678,6 +702,8 @@ def _try_rs(
                 cost += dir_cost
             prev = d
             lens[q, j] = length
+        if final_dir != 0 and prev != 0 and prev != final_dir:  # noqa: PLR1714 - numba
+            cost += dir_cost
         costs[q] = cost
     order = np.argsort(costs, kind="mergesort")
     for t in range(min(n, max_cands)):
@@ -880,6 +906,7 @@ class HybridAStar:
         *,
         accept: Callable[[Path], bool] | None = None,
         tie_break: tuple[float, ...] | None = None,
+        final_direction: int = 0,
     ) -> HybridAStarResult:
         """Plan from ``start`` to ``goal`` (a pose, or any pose of a goal set).
 
@@ -902,6 +929,11 @@ class HybridAStar:
         tie_break : tuple, optional
             Goal sets only: ``(a1, a2, a3, a4, psi_pref, weight)``, the paper's cost J
             of the end pose times ``weight`` is added to its terminal cost.
+        final_direction : {0, -1, 1}
+            Goal poses only: the driving direction the path is to end in (0: either).
+            A connection that ends in the other direction costs one more
+            ``direction_change_cost`` (the paper's pipeline: -1, its final stage
+            reverses into the slot).
 
         Returns
         -------
@@ -911,6 +943,12 @@ class HybridAStar:
         """
         if isinstance(goal, GoalSet):
             return self._plan_set(start, goal, accept, tie_break)
+        return self._plan_pose(start, goal, final_direction)
+
+    def _plan_pose(
+        self, start: ArrayLike, goal: ArrayLike, final_direction: int
+    ) -> HybridAStarResult:
+        """Search towards a goal pose (see :meth:`plan`)."""
         t0 = time.perf_counter()
         cfg = self.config
         s = _as_pose("start", start)
@@ -936,7 +974,9 @@ class HybridAStar:
         c0 = self.grid.cell(s[0], s[1])
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
         st = _SearchState(s, max(h_rs0, h_grid0), h_rs0, h_grid0, self, cfg.heuristic_weight)
-        problem = self._problem(hgrid, g, to_set=False)
+        if final_direction not in (-1, 0, 1):
+            raise ConfigError(f"final_direction = {final_direction!r}: expected -1, 0 or 1")
+        problem = self._problem(hgrid, g, to_set=False, final_direction=final_direction)
         # a zero-length chunk compiles (or loads) the kernel before the clock of the
         # time limit starts: a limit on search time, not on JIT compilation
         _search_chunk(st.nodes, st.heap, st.cells, problem, 0)
@@ -1064,7 +1104,9 @@ class HybridAStar:
             self._yres, self._nyaw,
         )  # fmt: skip
 
-    def _problem(self, hgrid: NDArray[np.float64], goal: Any, *, to_set: bool) -> tuple:
+    def _problem(
+        self, hgrid: NDArray[np.float64], goal: Any, *, to_set: bool, final_direction: int = 0
+    ) -> tuple:
         cfg = self.config
         dir_cost = cfg.set_direction_change_cost if to_set else cfg.direction_change_cost
         return (
@@ -1074,7 +1116,7 @@ class HybridAStar:
             float(cfg.rs_near_distance),
             (float(cfg.collision_step), cfg.rs_max_candidates, float(cfg.reverse_cost),
              float(dir_cost), float(cfg.steer_cost)),
-            cfg.max_expansions,
+            cfg.max_expansions, cfg.goal_patience, final_direction,
         )  # fmt: skip
 
     def _status(self, code: int, st: _SearchState, t0: float) -> str | None:

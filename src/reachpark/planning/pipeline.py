@@ -835,7 +835,7 @@ class Planner:
             t0 = time.perf_counter()
             ga = None
             if not np.allclose(start_pose, inter, atol=1e-9):
-                ga = self._global(start_pose, inter)
+                ga = self._global(start_pose, inter, final_direction=-1)
                 ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
                 last_ga = ga
             timing["global"] += time.perf_counter() - t0

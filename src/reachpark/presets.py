@@ -1,0 +1,69 @@
+"""Named override tables: configurations that reproduce a published method.
+
+:data:`PAPER_METHOD` is the method of the paper ("Reachable Set-based Path Planning
+for Automated Vertical Parking System") as far as this toolkit can express it:
+
+* the intermediate pose is the argmin of the cost J over S_cfr
+  (``planner.selection.mode = "cost_j"``), the next best when it cannot be reached;
+* S_cfr is computed with the paper's two-circle body (``planner.reachable.body =
+  "circles2"``) and the paper's cubic curvature law (``planner.clothoid.law =
+  "paper"``: the car parks with its wheels turned);
+* the global stage is Hybrid A*'s raw path (``planner.smoother.enabled = false``).
+
+Hybrid A* itself keeps the exact footprint: the paper does not say how its search
+checks collisions, and the two-circle cover (1.4 m radius) boxes the 6m-top start in
+(every primitive from it collides). It searches ``goal_patience = 2000`` expansions past
+its first analytic connection to the J-optimal pose for a cheaper one: the first
+connection to that fixed pose often carries small back-and-forth corrections (5 gear
+shifts on 7m-top and 6m-bottom; 3 with the patience, as in the paper).
+
+Examples
+--------
+>>> from reachpark.presets import PAPER_METHOD, paper_method
+>>> from reachpark.scenario import load_scenario
+>>> paper_method(load_scenario("7m-free")).planner.selection.mode
+'cost_j'
+>>> load_scenario("7m-free", dict(PAPER_METHOD)).planner.clothoid.law
+'paper'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from reachpark.scenario import Scenario
+
+__all__ = ["PAPER_METHOD", "PRESETS", "paper_method"]
+
+#: Overrides (dotted keys) that turn a scenario's planner into the paper's method.
+PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
+    {
+        "planner.selection.mode": "cost_j",
+        "planner.reachable.body": "circles2",
+        "planner.clothoid.law": "paper",
+        "planner.smoother.enabled": False,
+        "planner.hybrid_astar.goal_patience": 2000,
+    }
+)
+
+#: The presets by name.
+PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType({"paper": PAPER_METHOD})
+
+
+def paper_method(scenario: Scenario) -> Scenario:
+    """``scenario`` with the paper's planning method (:data:`PAPER_METHOD`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Any scenario; its lot, vehicle, start and cost weights are kept.
+
+    Returns
+    -------
+    Scenario
+        A new scenario; ``scenario`` is not changed.
+    """
+    return scenario.with_overrides(dict(PAPER_METHOD))
