@@ -21,11 +21,17 @@ Sections:
 3. the 6m-bottom lot with its aisle narrowed or widened to 4.5-8 m, ``--per-width``
    random starts each: the same figures;
 4. ``reachpark.plan(scen, reachable_set=rs)`` against a reused ``Planner.plan``
-   (median ratio of repeated calls).
+   (median ratio of repeated calls);
+5. plan time on the six scenarios with the set precomputed, per selection mode and for
+   the paper's method (:data:`reachpark.presets.PAPER_METHOD`): median over ``--runs``
+   warm calls of the whole plan with smoothing, of the smoother alone (its share), and
+   of the whole plan with ``planner.smoother.enabled = false`` (targets: at most 30 ms
+   without smoothing, at most 50 ms for the smoother, medians).
 
 Means of gear shifts and lengths are over each method's successes; ``paired`` compares
 goal_set and direct on the starts both solved. Run:
-``python benchmarks/bench_planning.py [--random 30] [--per-width 10] [--seed 2026]``.
+``python benchmarks/bench_planning.py [--random 30] [--per-width 10] [--seed 2026]``;
+``--timing-only`` runs section 5 alone.
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ import numpy as np
 import reachpark
 from reachpark.planning.direct import DirectPlanner
 from reachpark.planning.pipeline import Planner
+from reachpark.presets import PAPER_METHOD
 
 PAPER = {"7m-free": 1, "7m-top": 3, "7m-bottom": 1, "6m-free": 1, "6m-top": 5, "6m-bottom": 3}
 WIDTHS = (4.5, 4.8, 5.0, 5.5, 6.0, 7.0, 8.0)
@@ -229,6 +236,54 @@ def speed_section(runs: int, cache: str | None) -> None:
     )
 
 
+def _timed(pl: Planner, runs: int) -> tuple[float, float, Any]:
+    """Median wall time of ``pl.plan()`` and of its smoothing [s], and the last plan."""
+    pl.plan()
+    total, smooth = [], []
+    for _ in range(runs):
+        t = time.perf_counter()
+        p = pl.plan()
+        total.append(time.perf_counter() - t)
+        smooth.append(p.timing_s.get("smoothing", 0.0))
+    return statistics.median(total), statistics.median(smooth), p
+
+
+def timing_section(runs: int, cache: str | None) -> None:
+    """Section 5: plan time with and without smoothing, the smoother's share."""
+    print(
+        f"{'scenario':10s} {'method':9s} {'plan ms':>8s} {'smooth ms':>9s} {'share':>6s} "
+        f"{'raw ms':>7s} {'shifts':>6s} {'raw shifts':>10s}"
+    )
+    configs = {
+        "goal_set": {},
+        "cost_j": {"planner.selection.mode": "cost_j"},
+        "paper": dict(PAPER_METHOD),
+    }
+    raws, smooths = [], []
+    for name in PAPER:
+        scen0 = reachpark.load_scenario(name)
+        for label, ov in configs.items():
+            scen = scen0.with_overrides(ov)
+            pl = Planner(scen, cache_dir=cache)
+            tot, sm, p = _timed(pl, runs)
+            off = scen.with_overrides({"planner.smoother.enabled": False})
+            raw, _, q = _timed(Planner(off, reachable_set=pl.reachable_set), runs)
+            if label != "paper":
+                raws.append(raw)
+                smooths.append(sm)
+            print(
+                f"{name:10s} {label:9s} {1e3 * tot:8.1f} {1e3 * sm:9.1f} "
+                f"{sm / tot if tot else 0.0:6.2f} {1e3 * raw:7.1f} {p.gear_shifts:6d} "
+                f"{q.gear_shifts:10d}"
+            )
+    print(
+        f"goal_set + cost_j over the six: median plan time without smoothing "
+        f"{1e3 * statistics.median(raws):.1f} ms (max {1e3 * max(raws):.1f}), median "
+        f"smoother time {1e3 * statistics.median(smooths):.1f} ms "
+        f"(max {1e3 * max(smooths):.1f})"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
@@ -237,7 +292,11 @@ def main() -> None:
     ap.add_argument("--ompl-seeds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--cache", default=None, help="reachable-set cache directory")
+    ap.add_argument("--timing-only", action="store_true", help="section 5 alone")
     args = ap.parse_args()
+    timing_section(args.runs, args.cache)
+    if args.timing_only:
+        return
     paper_section(args.runs, args.ompl_seeds, args.cache)
     rng = np.random.default_rng(args.seed)
     for name in ("7m-free", "6m-free"):

@@ -394,7 +394,8 @@ class HybridAStarConfig:
     set_patience : int
         Goal sets: expansions after the first end pose found before the best one found
         is taken (the search ends earlier when an end pose reaches the top of the open
-        list). Default 1000.
+        list). Default 300 (1000 gave the same gear shifts on the six scenarios,
+        lengths within 0.05 m, in three times the expansions).
     set_direction_change_cost : float
         Goal sets: cost of each change of driving direction [m], the change into the
         reverse final stage after a forward move included. Default 4.0 (more than
@@ -438,7 +439,7 @@ class HybridAStarConfig:
     verify_footprint: bool = True
     set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
     set_max_heading_error: float = math.radians(30.0)
-    set_patience: int = 1000
+    set_patience: int = 300
     set_direction_change_cost: float = 4.0
     max_rejections: int = 8
     set_representatives: int = 12
