@@ -44,7 +44,6 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark._validate import check_int, check_positive, check_range
 from reachpark.errors import ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot
@@ -54,9 +53,9 @@ from reachpark.planning.collision import (
     BodyModel,
     arc_hits,
     collision_model,
-    parse_body,
     pose_hits,
 )
+from reachpark.planning.config import HybridAStarConfig
 from reachpark.planning.goal_set import GoalSet
 from reachpark.planning.reeds_shepp import (
     _LEFT,
@@ -81,207 +80,6 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 _TWO_PI = 2.0 * math.pi
-
-
-# --------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class HybridAStarConfig:
-    """Parameters of :class:`HybridAStar` (SI units, radians).
-
-    Parameters
-    ----------
-    xy_resolution : float
-        Cell size of the search grid in x and y [m]; also the cell size of the 2-D
-        grid heuristic. Default 0.25 m.
-    yaw_resolution : float
-        Heading cell size [rad], in (0, pi/2]; rounded so that a whole number of cells
-        spans 2 pi. Default 5 deg.
-    motion_length : float
-        Arc length of one motion primitive [m]. At least the cell diagonal
-        ``xy_resolution * sqrt(2)``, so that every primitive leaves its cell.
-        Default 0.5 m (1.4 diagonals; at the planner's largest curvature the heading
-        changes by 6.7 deg, more than ``yaw_resolution``).
-    n_steer : int
-        Steering angles per driving direction, odd (0 included), evenly spread over
-        ``[-steer_fraction, steer_fraction] * vehicle.max_steer``. Default 5.
-    steer_fraction : float
-        Share of the steering limit the planner may use, in (0, 1]. Default 0.9: the
-        tracking controller needs margin. Reeds-Shepp pieces use the same curvature.
-    reverse_cost : float
-        Multiplier (>= 1) of the length driven in reverse. Default 1.5.
-    direction_change_cost : float
-        Cost of each change of driving direction [m]. Default 3.0.
-    steer_cost : float
-        Cost per metre driven at full (planner) steering, proportional to
-        ``|delta| / delta_max`` [m/m]. Default 0.2.
-    steer_change_cost : float
-        Cost of a change of the steering angle between consecutive primitives, per
-        ``delta_max`` of change (``delta_max = steer_fraction * vehicle.max_steer``)
-        [m]. Default 0.5.
-    heuristic_weight : float
-        Weight (>= 1) of the heuristic; above 1 trades optimality for speed.
-        Default 1.5.
-    rs_interval : int
-        An analytic Reeds-Shepp expansion is tried every ``rs_interval`` expansions.
-        Default 5.
-    rs_near_distance : float
-        ...and at every expansion whose node is within this Reeds-Shepp distance of the
-        goal [m]. Default 5.0.
-    rs_max_candidates : int
-        Reeds-Shepp words tried (cheapest first) per analytic expansion. Default 10.
-    time_limit_s : float
-        Wall-clock budget of one query [s]. Default 1.0.
-    max_expansions : int
-        Budget of node expansions per query. Default 20000.
-    collision_step : float
-        Spacing of the collision samples along primitives and Reeds-Shepp pieces [m],
-        in (0, 0.1]. Default 0.05.
-    path_step : float
-        Spacing of the samples of the returned path [m], in (0, 0.05]. Default 0.05
-        (equal to ``collision_step``, so that every output sample is a checked pose).
-    body : BodyModel or str
-        Body model of the search's collision test: ``"exact"`` (default, the
-        rectangular footprint) or a circle cover ``"circles2"`` ... ``"circles8"``.
-    safety_margin : float
-        The body is grown by this much on every side [m] (e.g. for tracking errors);
-        the returned path is verified with the same margin. Default 0.0.
-    distance_field_resolution : float
-        Resolution of the lot's distance field used by the collision test [m].
-        Default 0.025.
-    verify_footprint : bool
-        Check the returned path with the exact rectangular footprint; a violation turns
-        the result into a failure with status ``"verification_failed"``. Default True.
-    set_shot_offsets : tuple of float
-        Goal sets: distances ahead (> 0) and behind (< 0) an expanded node, along its
-        heading, at which an analytic Reeds-Shepp shot to the set's pose of closest
-        heading is tried [m]. Default (1.0, 2.0, 3.0, -1.0, -2.0).
-    set_max_heading_error : float
-        Goal sets: largest heading difference between a node and a shot's target
-        [rad]. Default 30 deg.
-    set_patience : int
-        Goal sets: expansions after the first end pose found before the best one found
-        is taken (the search ends earlier when an end pose reaches the top of the open
-        list). Default 1000.
-    set_direction_change_cost : float
-        Goal sets: cost of each change of driving direction [m], the change into the
-        reverse final stage after a forward move included. Default 4.0 (more than
-        ``direction_change_cost``: on seeded random aisle starts it gave fewer gear
-        shifts at about the same path length; ``benchmarks/bench_planning.py``).
-    max_rejections : int
-        Goal sets: end poses the caller may refuse before the query fails. Default 8.
-    set_representatives : int
-        Goal sets: representative poses (one per 0.5 m of y and 10 deg of heading with
-        the least terminal cost; those closest to the start in Reeds-Shepp distance plus
-        terminal cost are kept) to which the Reeds-Shepp part of the heuristic and the
-        periodic analytic shots aim. Default 12.
-    """
-
-    xy_resolution: float = 0.25
-    yaw_resolution: float = math.radians(5.0)
-    motion_length: float = 0.5
-    n_steer: int = 5
-    steer_fraction: float = 0.9
-    reverse_cost: float = 1.5
-    direction_change_cost: float = 3.0
-    steer_cost: float = 0.2
-    steer_change_cost: float = 0.5
-    heuristic_weight: float = 1.5
-    rs_interval: int = 5
-    rs_near_distance: float = 5.0
-    rs_max_candidates: int = 10
-    time_limit_s: float = 1.0
-    max_expansions: int = 20000
-    collision_step: float = 0.05
-    path_step: float = 0.05
-    body: BodyModel = BodyModel.EXACT
-    safety_margin: float = 0.0
-    distance_field_resolution: float = 0.025
-    verify_footprint: bool = True
-    set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
-    set_max_heading_error: float = math.radians(30.0)
-    set_patience: int = 1000
-    set_direction_change_cost: float = 4.0
-    max_rejections: int = 8
-    set_representatives: int = 12
-
-    def __post_init__(self) -> None:
-        o = "hybrid_astar"
-
-        def put(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
-
-        for name in ("xy_resolution", "motion_length", "time_limit_s", "distance_field_resolution"):
-            put(name, check_positive(o, name, getattr(self, name)))
-        put(
-            "yaw_resolution",
-            check_range(o, "yaw_resolution", self.yaw_resolution, 0.0, math.pi / 2, lo_open=True),
-        )
-        for name in (
-            "direction_change_cost",
-            "steer_cost",
-            "steer_change_cost",
-            "rs_near_distance",
-            "safety_margin",
-            "set_direction_change_cost",
-        ):
-            put(name, check_positive(o, name, getattr(self, name), allow_zero=True))
-        put(
-            "steer_fraction",
-            check_range(o, "steer_fraction", self.steer_fraction, 0.0, 1.0, lo_open=True),
-        )
-        put("reverse_cost", check_range(o, "reverse_cost", self.reverse_cost, 1.0, math.inf))
-        put(
-            "heuristic_weight",
-            check_range(o, "heuristic_weight", self.heuristic_weight, 1.0, math.inf),
-        )
-        put(
-            "collision_step",
-            check_range(o, "collision_step", self.collision_step, 0.0, 0.1, lo_open=True),
-        )
-        put("path_step", check_range(o, "path_step", self.path_step, 0.0, 0.05, lo_open=True))
-        put("n_steer", check_int(o, "n_steer", self.n_steer, minimum=3))
-        if self.n_steer % 2 == 0:
-            raise ConfigError(
-                f"{o}.n_steer = {self.n_steer!r}: expected an odd integer (0 steering included)"
-            )
-        put("rs_interval", check_int(o, "rs_interval", self.rs_interval, minimum=1))
-        put(
-            "rs_max_candidates",
-            check_int(o, "rs_max_candidates", self.rs_max_candidates, minimum=1),
-        )
-        put("max_expansions", check_int(o, "max_expansions", self.max_expansions, minimum=1))
-        put("set_patience", check_int(o, "set_patience", self.set_patience, minimum=0))
-        put("max_rejections", check_int(o, "max_rejections", self.max_rejections, minimum=1))
-        put(
-            "set_representatives",
-            check_int(o, "set_representatives", self.set_representatives, minimum=1),
-        )
-        put(
-            "set_max_heading_error",
-            check_range(o, "set_max_heading_error", self.set_max_heading_error, 0.0, math.pi),
-        )
-        offs = tuple(float(v) for v in self.set_shot_offsets)
-        if not offs or not all(math.isfinite(v) and abs(v) <= 10.0 for v in offs):
-            raise ConfigError(
-                f"{o}.set_shot_offsets = {list(self.set_shot_offsets)!r}: expected a "
-                "non-empty list of distances within +-10 m"
-            )
-        put("set_shot_offsets", offs)
-        put("body", parse_body(o, self.body))
-        if not isinstance(self.verify_footprint, bool):
-            raise ConfigError(
-                f"{o}.verify_footprint = {self.verify_footprint!r}: expected true or false"
-            )
-        diag = self.xy_resolution * math.sqrt(2.0)
-        if self.motion_length < diag:
-            raise ConfigError(
-                f"{o}.motion_length = {self.motion_length!r}: expected at least the cell "
-                f"diagonal xy_resolution * sqrt(2) = {diag:.4f} m"
-            )
-
-    def to_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict."""
-        return asdict(self)
 
 
 # --------------------------------------------------------------------------- results
@@ -538,6 +336,7 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
         problem[9],
     )
     rs_interval, rs_near, rs_static, max_exp = problem[10], problem[11], problem[12], problem[13]
+    patience, final_dir = problem[14], problem[15]
     step, max_cands, rev_cost, dir_cost, steer_cost = rs_static
     cap = poses.shape[0]
     m = prims.shape[0]
@@ -548,6 +347,14 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
     status = _RUNNING
     it = 0
     while it < max_iter:
+        if counters[4] >= 0 and (
+            expansions - counters[6] >= patience
+            or size == 0
+            or expansions >= max_exp
+            or hf[0] >= rs_out[2, 1]
+        ):
+            status = _SOLVED  # the best connection found (no open node promises less)
+            break
         if size == 0:
             status = _EXHAUSTED
             break
@@ -580,15 +387,23 @@ def _search_chunk(nodes: Any, heap: Any, cells: Any, problem: Any, max_iter: int
         if (expansions - 1) % rs_interval == 0 or hrs_a[ni] <= rs_near:
             rs_attempts += 1
             ok, kap, lens, cost = _try_rs(
-                pose, goal, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost)
+                pose,
+                goal,
+                r,
+                col,
+                (step, max_cands, pdir, rev_cost, dir_cost, steer_cost, final_dir),
             )
-            if ok:
+            if ok and (counters[4] < 0 or g_a[ni] + cost < rs_out[2, 1]):
                 rs_out[0, :] = kap
                 rs_out[1, :] = lens
                 rs_out[2, 0] = cost
+                rs_out[2, 1] = g_a[ni] + cost
+                if counters[4] < 0:
+                    counters[6] = expansions
                 counters[4] = ni
-                status = _SOLVED
-                break
+                if patience == 0:
+                    status = _SOLVED
+                    break
         n_nodes, size = _expand(ni, pose, pi, n_nodes, size, nodes, heap, cells, problem)
     counters[0] = n_nodes
     counters[1] = size
@@ -688,7 +503,7 @@ def _set_records(
         rec_end[n, 1] = pose[1]
         rec_end[n, 2] = pose[2]
         rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
-        size = _note_record(n, size, hf, hid, counters, rec_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
     pi_, pj, pk = -1, -1, -1
     n_off = offsets.shape[0]
@@ -711,7 +526,7 @@ def _set_records(
         target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
         counters[3] += 1
         ok, kap, lens, cost = _try_rs(
-            pose, target, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost)
+            pose, target, r, col, (step, max_cands, pdir, rev_cost, dir_cost, steer_cost, 0)
         )
         if not ok:
             continue
@@ -727,7 +542,7 @@ def _set_records(
         rec_end[n, 1] = target[1]
         rec_end[n, 2] = target[2]
         rec_cost[n] = g + cost + _set_cost(target, term[i, j, k], last, gset, dir_cost)
-        size = _note_record(n, size, hf, hid, counters, rec_cost)
+        size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
     return size
 
 
@@ -748,17 +563,22 @@ def _reps_heuristic(pose: tuple[float, float, float], gset: Any, r: float) -> tu
 
 @njit(cache=True)
 def _note_record(
-    n: int, size: int, hf: Any, hid: Any, counters: Any, rec_cost: Any
+    n: int, size: int, hf: Any, hid: Any, counters: Any, rec_cost: Any, weight: float
 ) -> int:  # fmt: skip
     """Push goal record ``n`` on the heap (as node ``-1 - n``), keep the best one and
-    when the first was found; return the new heap size."""
+    when the first was found; return the new heap size.
+
+    The record's key is its cost times the heuristic weight, like the keys ``g + w h``
+    of the open nodes: a record ends the search once no open node's ``g / w + h`` is
+    below its cost, so a weighted search does not stop at the first costly record
+    (three gear shifts on 7m-top where one was feasible)."""
     counters[5] = n + 1
     best = counters[7]
     if best < 0:
         counters[6] = counters[2]
     if best < 0 or rec_cost[n] < rec_cost[best]:
         counters[7] = n
-    return _heap_push(hf, hid, size, rec_cost[n], -1 - n)
+    return _heap_push(hf, hid, size, weight * rec_cost[n], -1 - n)
 
 
 @njit(cache=True)
@@ -850,9 +670,11 @@ def _try_rs(
     """Analytic expansion: the cheapest collision-free Reeds-Shepp word to the goal.
 
     ``rsaux = (step, max_candidates, parent_dir, reverse_cost, direction_change_cost,
-    steer_cost)``. Returns ``(found, kappas (5,), lengths (5,), cost)``.
+    steer_cost, final_dir)``; a word that ends driving against ``final_dir`` (when not
+    0) costs one more direction change. Returns ``(found, kappas (5,), lengths (5,),
+    cost)``.
     """
-    step, max_cands, parent_dir, rev_cost, dir_cost, steer_cost = rsaux
+    step, max_cands, parent_dir, rev_cost, dir_cost, steer_cost, final_dir = rsaux
     words, segs = _rs_candidates(pose, goal, r)
     n = words.shape[0]
     kap = np.zeros((n, 5))
@@ -880,6 +702,8 @@ def _try_rs(
                 cost += dir_cost
             prev = d
             lens[q, j] = length
+        if final_dir != 0 and prev != 0 and prev != final_dir:  # noqa: PLR1714 - numba
+            cost += dir_cost
         costs[q] = cost
     order = np.argsort(costs, kind="mergesort")
     for t in range(min(n, max_cands)):
@@ -1082,6 +906,7 @@ class HybridAStar:
         *,
         accept: Callable[[Path], bool] | None = None,
         tie_break: tuple[float, ...] | None = None,
+        final_direction: int = 0,
     ) -> HybridAStarResult:
         """Plan from ``start`` to ``goal`` (a pose, or any pose of a goal set).
 
@@ -1104,6 +929,11 @@ class HybridAStar:
         tie_break : tuple, optional
             Goal sets only: ``(a1, a2, a3, a4, psi_pref, weight)``, the paper's cost J
             of the end pose times ``weight`` is added to its terminal cost.
+        final_direction : {0, -1, 1}
+            Goal poses only: the driving direction the path is to end in (0: either).
+            A connection that ends in the other direction costs one more
+            ``direction_change_cost`` (the paper's pipeline: -1, its final stage
+            reverses into the slot).
 
         Returns
         -------
@@ -1113,6 +943,12 @@ class HybridAStar:
         """
         if isinstance(goal, GoalSet):
             return self._plan_set(start, goal, accept, tie_break)
+        return self._plan_pose(start, goal, final_direction)
+
+    def _plan_pose(
+        self, start: ArrayLike, goal: ArrayLike, final_direction: int
+    ) -> HybridAStarResult:
+        """Search towards a goal pose (see :meth:`plan`)."""
         t0 = time.perf_counter()
         cfg = self.config
         s = _as_pose("start", start)
@@ -1138,10 +974,16 @@ class HybridAStar:
         c0 = self.grid.cell(s[0], s[1])
         h_grid0 = float(hgrid[c0]) if c0 is not None else math.inf
         st = _SearchState(s, max(h_rs0, h_grid0), h_rs0, h_grid0, self, cfg.heuristic_weight)
-        problem = self._problem(hgrid, g, to_set=False)
+        if final_direction not in (-1, 0, 1):
+            raise ConfigError(f"final_direction = {final_direction!r}: expected -1, 0 or 1")
+        problem = self._problem(hgrid, g, to_set=False, final_direction=final_direction)
+        # a zero-length chunk compiles (or loads) the kernel before the clock of the
+        # time limit starts: a limit on search time, not on JIT compilation
+        _search_chunk(st.nodes, st.heap, st.cells, problem, 0)
+        t_search = time.perf_counter()
         while True:
             code = _search_chunk(st.nodes, st.heap, st.cells, problem, 64)
-            status = self._status(code, st, t0)
+            status = self._status(code, st, t_search)
             if status is not None:
                 break
         stats = st.stats()
@@ -1198,9 +1040,11 @@ class HybridAStar:
             cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
         )  # fmt: skip
         rejected = 0
+        _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 0)  # compile
+        t_search = time.perf_counter()
         while True:
             code = _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 64)
-            status = self._status(code, st, t0)
+            status = self._status(code, st, t_search)
             if status is None:
                 continue
             if status != "solved":
@@ -1260,7 +1104,9 @@ class HybridAStar:
             self._yres, self._nyaw,
         )  # fmt: skip
 
-    def _problem(self, hgrid: NDArray[np.float64], goal: Any, *, to_set: bool) -> tuple:
+    def _problem(
+        self, hgrid: NDArray[np.float64], goal: Any, *, to_set: bool, final_direction: int = 0
+    ) -> tuple:
         cfg = self.config
         dir_cost = cfg.set_direction_change_cost if to_set else cfg.direction_change_cost
         return (
@@ -1270,7 +1116,7 @@ class HybridAStar:
             float(cfg.rs_near_distance),
             (float(cfg.collision_step), cfg.rs_max_candidates, float(cfg.reverse_cost),
              float(dir_cost), float(cfg.steer_cost)),
-            cfg.max_expansions,
+            cfg.max_expansions, cfg.goal_patience, final_direction,
         )  # fmt: skip
 
     def _status(self, code: int, st: _SearchState, t0: float) -> str | None:
