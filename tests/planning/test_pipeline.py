@@ -22,7 +22,7 @@ from reachpark.scenario import load_scenario
 #: Gear shifts of the default (goal_set) plans today.
 GOAL_SET_SHIFTS = {
     "7m-free": 1,
-    "7m-top": 1,
+    "7m-top": 3,
     "7m-bottom": 1,
     "6m-free": 1,
     "6m-top": 3,
@@ -180,10 +180,10 @@ def test_start_closer_to_a_wall_than_the_circle_covers(planners):
 #: cannot be reached driving backwards; 3 shifts, as in the paper.
 COST_J_REGRESSION = {
     "7m-free": (1, 14.90),
-    "7m-top": (3, 21.41),
+    "7m-top": (3, 19.19),
     "7m-bottom": (1, 16.07),
     "6m-free": (1, 14.37),
-    "6m-top": (3, 25.29),
+    "6m-top": (5, 25.40),
     "6m-bottom": (1, 15.96),
 }
 
@@ -239,13 +239,13 @@ def test_goal_set_ends_in_s_cfr_with_one_reverse_maneuver(planners, name):
 def test_goal_set_beats_the_fixed_intermediate_pose(planners):
     """The issue's example: the argmin of J took 4 gear shifts and 25.6 m (circle
     covers, the paper's law); with the exact footprint, the quartic law and the
-    set-consistent rollouts it takes 2 and 17.5 m."""
+    set-consistent rollouts (0.05 m steps) it takes 2 and 17.6 m."""
     start = np.array([10.14, -1.57, math.radians(81)])
     pl = planners["7m-free"]
     old = _mode(pl, "cost_j").plan(start)
     new = pl.plan(start)
     assert old.success and new.success
-    assert old.gear_shifts == 2 and old.path.length == pytest.approx(17.5, abs=0.1)
+    assert old.gear_shifts == 2 and old.path.length == pytest.approx(17.63, abs=0.1)
     # a start 0.3 m from the far wall, nose to it: the goal set does no worse
     assert new.gear_shifts <= old.gear_shifts and new.path.length < 20.0
 

@@ -90,8 +90,12 @@ class ClothoidConfig:
         with ``v = -nu x``). Default 0.005 m.
     step : float
         Arc-length step of the geometric rollout [m], for reachable sets and plans
-        alike (default 0.1 m): a plan's local path is exactly the rollout the set
-        tested, so every pose of S_cfr gives a local path that passes verification.
+        alike: a plan's local path is exactly the rollout the set tested, so every
+        pose of S_cfr gives a local path that passes verification. Default 0.05 m: the
+        curvature is constant over a step, and at 0.1 m these steps made the plan's
+        own steering, driven at the planned speed, ask up to 0.77 rad/s near the goal
+        (limit 0.5); at 0.05 m at most 0.35 rad/s on the paper's scenarios, for 1.7x
+        the set's computing time (``tests/control/test_feedforward.py``).
     plan_step : float
         Sample spacing of a plan's local path along those arcs [m] (default 0.02 m).
     max_length : float
@@ -121,7 +125,7 @@ class ClothoidConfig:
     eps_y: float = 0.02
     eps_psi: float = math.radians(0.5)
     x_stop: float = 0.005
-    step: float = 0.1
+    step: float = 0.05
     plan_step: float = 0.02
     max_length: float = 30.0
     ts: float = 0.01
