@@ -302,6 +302,18 @@ def _collect_entries(
     return entries
 
 
+#: Anchors of the built-in appendix sections: added sections go before them.
+_APPENDIX = ("animation", "runs", "parameters")
+
+
+def _ordered(builtin: Sequence[Section], added: Sequence[Section]) -> list[Section]:
+    """The built-in sections with the added ones before the appendix (animation, all
+    runs, parameters)."""
+    head = [s for s in builtin if s.anchor not in _APPENDIX]
+    tail = [s for s in builtin if s.anchor in _APPENDIX]
+    return [*head, *added, *tail]
+
+
 def _meta(meta: Mapping[str, Any] | None) -> dict[str, Any]:
     from reachpark import __version__
 
@@ -364,7 +376,7 @@ def build_report(
     _apply_extras(report, [] if extra is None else [extra] if callable(extra) else list(extra))
     info = _meta(meta)
     rows = paper_comparison(entries)
-    sections = builtin_sections(entries, rows, info, METRIC_KEYS) + report.sections
+    sections = _ordered(builtin_sections(entries, rows, info, METRIC_KEYS), report.sections)
     html_path = write_text(
         out / "index.html", render_html(title, intro or prose("intro"), sections, info)
     )

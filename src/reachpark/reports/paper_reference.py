@@ -9,7 +9,18 @@ at the bottom, and no final parking error.
 
 from __future__ import annotations
 
-__all__ = ["PAPER_GEAR_SHIFTS", "PAPER_RESULTS", "paper_values"]
+__all__ = ["PAPER_GEAR_SHIFTS", "PAPER_METHOD", "PAPER_RESULTS", "paper_values"]
+
+#: The paper's method as dotted overrides of a scenario: the intermediate pose by the
+#: cost J (not the goal set of S_cfr), the two-circle body in the reachable set, the
+#: paper's curvature law of the local planner, and no path smoother. The one place the
+#: report builds it; a named preset of the configuration can replace it.
+PAPER_METHOD: dict[str, object] = {
+    "planner.selection.mode": "cost_j",
+    "planner.reachable.body": "circles2",
+    "planner.clothoid.law": "paper",
+    "planner.smoother.enabled": False,
+}
 
 #: Tracking results the paper reports (Sec. IV; rear-axle centre, reference vs state).
 PAPER_RESULTS: dict[str, dict[str, float]] = {

@@ -31,7 +31,14 @@ from reachpark.reports.entries import ReportEntry
 from reachpark.reports.html import build_report
 from reachpark.reports.results import results_text
 
-__all__ = ["PAPER_CASES", "ReproduceResult", "reproduce", "run_scenario"]
+__all__ = [
+    "PAPER_CASES",
+    "ReproduceResult",
+    "comparison_sections",
+    "reproduce",
+    "run_scenario",
+    "study_runs",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -58,6 +65,8 @@ class ReproduceResult:
     table : list of dict
         The results table beside the paper's (:func:`~reachpark.reports.html.
         paper_comparison`).
+    study_rows : list of dict
+        The comparison runs (:func:`reachpark.reports.studies.study_row`).
     wall_s : float
         Wall time of the whole run [s].
     timings : dict
@@ -71,6 +80,7 @@ class ReproduceResult:
     entries: list[ReportEntry]
     table: list[dict[str, Any]]
     wall_s: float
+    study_rows: list[dict[str, Any]] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -82,6 +92,36 @@ class ReproduceResult:
     def table_text(self) -> str:
         """The results table as plain text."""
         return results_text(self.entries)
+
+
+def comparison_sections(
+    entries: Sequence[ReportEntry],
+    rows: Sequence[dict[str, Any]],
+    out: FsPath,
+    *,
+    sweep: str | os.PathLike[str] | None = None,
+) -> list[Any]:
+    """The sections of the comparison runs (and of a robustness sweep file)."""
+    from reachpark.reports import plots, study_sections
+    from reachpark.reports.sections import Figure
+
+    figs = [
+        Figure(r["figure"], f"{r['scenario']}: S_cfr of the exact footprint and the two circles")
+        for r in rows
+        if r.get("study") == "paper_method" and r.get("figure")
+    ]
+    sections = [study_sections.paper_method_section(entries, rows, figs)]
+    sections.append(study_sections.estimator_section(rows))
+    ctrl_figs = []
+    if any(r.get("study") == "controllers" and r["scenario"] in PAPER_CASES for r in rows):
+        from reachpark.reports.study_plots import plot_controllers
+
+        p = plots.save_figure(plot_controllers(rows), out / "figures" / "controllers.png")
+        ctrl_figs.append(Figure(p.relative_to(out).as_posix(), "RMSE per controller and profile"))
+    sections.append(study_sections.controllers_section(rows, ctrl_figs))
+    if sweep is not None:
+        sections.append(study_sections.sweep_robustness_section(sweep, out))
+    return [s for s in sections if s is not None]
 
 
 def _worker_init(threads: int) -> None:
@@ -102,7 +142,8 @@ def run_scenario(
     variants: bool | None = None,
     animation: bool | None = None,
     reachable_figures: Sequence[str] | None = None,
-) -> tuple[list[ReportEntry], float]:
+    studies: bool = True,
+) -> tuple[list[ReportEntry], list[dict[str, Any]], float]:
     """Plan, simulate, save and plot one scenario (one task of :func:`reproduce`).
 
     Parameters
@@ -123,11 +164,15 @@ def run_scenario(
     reachable_figures : sequence of {"reachable", "collision_free"}, optional
         Reachable-set figures (2-D and 3-D) to draw; default S_r for 7m-free and
         S_cfr for 7m-bottom.
+    studies : bool
+        Also the comparison runs (:func:`study_runs`): the paper's method, and the
+        estimator and controller comparisons on the same plan.
 
     Returns
     -------
-    (list of ReportEntry, float)
-        The main entry (then the variant's) and the wall time [s].
+    (list of ReportEntry, list of dict, float)
+        The main entry (then the variant's), the study rows
+        (:func:`reachpark.reports.studies.study_row`) and the wall time [s].
     """
     import reachpark
     from reachpark.io import save_simulation
@@ -195,15 +240,52 @@ def run_scenario(
 
         p = animate_run(res, fig_dir / f"{sname}-maneuver.gif")
         entry.figures["animation"] = p.relative_to(out).as_posix()
-    return entries, time.perf_counter() - t0
+    rows: list[dict[str, Any]] = []
+    if studies:
+        try:
+            rows = study_runs(scen, res, planner, out, cache_dir=cache_dir)
+        except Exception:  # the main run stands; its comparisons are left out
+            logger.exception("reproduce: comparison runs of %s failed", sname)
+    return entries, rows, time.perf_counter() - t0
 
 
-def _task(args: tuple[Any, ...]) -> tuple[list[ReportEntry], float]:
+def study_runs(
+    scen: Any,
+    res: Any,
+    planner: Any,
+    out: FsPath,
+    *,
+    cache_dir: str | os.PathLike[str] | None = None,
+) -> list[dict[str, Any]]:
+    """The comparison runs of one scenario: the paper's method planned and tracked
+    (with the figure of S_cfr of both body models, ``figures/<name>-bodies.png``), then
+    :func:`reachpark.reports.studies.comparison_rows` on the main run's plan."""
+    import reachpark
+    from reachpark.planning.pipeline import Planner
+    from reachpark.reports import plots, studies
+    from reachpark.reports.study_plots import plot_body_models
+
+    sname = scen.name
+    paper_scen = studies.paper_method_scenario(scen)
+    paper_planner = Planner(paper_scen, cache_dir=cache_dir)
+    row = studies.study_row("paper_method", reachpark.simulate(paper_scen, planner=paper_planner))
+    sets = [
+        (planner.reachable_set, f"new defaults ({scen.planner.reachable.body} body)"),
+        (paper_planner.reachable_set, "paper's method (two circles)"),
+    ]
+    fig = plot_body_models(sets, planner.lot, sname)
+    p = plots.save_figure(fig, out / "figures" / f"{sname}-bodies.png")
+    row["figure"] = p.relative_to(out).as_posix()
+    paper_case = sname in PAPER_CASES
+    return [row, *studies.comparison_rows(scen, res.plan, paper_case=paper_case)]
+
+
+def _task(args: tuple[Any, ...]) -> tuple[list[ReportEntry], list[dict[str, Any]], float]:
     """One scenario; an exception becomes a failed entry (the report is still written)."""
-    name, out_dir, seed, cache_dir = args
+    name, out_dir, seed, cache_dir, studies = args
     t0 = time.perf_counter()
     try:
-        return run_scenario(name, out_dir, seed=seed, cache_dir=cache_dir)
+        return run_scenario(name, out_dir, seed=seed, cache_dir=cache_dir, studies=studies)
     except Exception as exc:
         logger.exception("reproduce: scenario %s failed", name)
         entry = ReportEntry(
@@ -213,7 +295,7 @@ def _task(args: tuple[Any, ...]) -> tuple[list[ReportEntry], float]:
             status="error",
             message=f"{type(exc).__name__}: {exc}",
         )
-        return [entry], time.perf_counter() - t0
+        return [entry], [], time.perf_counter() - t0
 
 
 def _clean(out: FsPath) -> None:
@@ -271,6 +353,8 @@ def reproduce(
     progress: Callable[[str], Any] | None = None,
     cache_dir: str | os.PathLike[str] | None = None,
     scenarios: Sequence[str] | None = None,
+    studies: bool = True,
+    sweep: str | os.PathLike[str] | None = None,
 ) -> ReproduceResult:
     """Run everything the paper shows, end to end, and write the report.
 
@@ -291,6 +375,13 @@ def reproduce(
         Reachable-set cache (None: every set is computed).
     scenarios : sequence of str, optional
         Default: :func:`reachpark.builtin_scenarios` (the paper's six).
+    studies : bool
+        Also the comparison sections: the paper's method beside the new defaults, the
+        pose estimator on and off, the controllers (a few seeds each, see
+        :mod:`reachpark.reports.studies`).
+    sweep : path, optional
+        Results file of a robustness sweep (``reachpark sweep examples/robustness.toml
+        --out FILE``): adds its robustness curves (nothing is run for them).
 
     Returns
     -------
@@ -314,12 +405,16 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     _clean(out)
     cache = str(cache_dir) if cache_dir is not None else None
+    if sweep is not None and not FsPath(sweep).is_file():
+        raise ConfigError(f"sweep = {str(sweep)!r}: no such results file")
     results: dict[str, list[ReportEntry]] = {}
+    rows_of: dict[str, list[dict[str, Any]]] = {}
     timings: dict[str, float] = {}
     total = len(names)
 
-    def done(name: str, entries: list[ReportEntry], secs: float) -> None:
+    def done(name: str, entries: list[ReportEntry], rows: list[Any], secs: float) -> None:
         results[name] = entries
+        rows_of[name] = rows
         timings[name] = secs
         if progress is not None:
             e = entries[0]
@@ -335,19 +430,21 @@ def reproduce(
     jobs = min(int(jobs), total)
     if jobs == 1:
         for n in names:
-            ents, secs = _task((n, out, seed, cache))
-            done(n, ents, secs)
+            done(n, *_task((n, out, seed, cache, studies)))
     else:
         ctx = _mp_context()
         threads = max(1, (os.cpu_count() or 1) // jobs)
         with cf.ProcessPoolExecutor(
             max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(threads,)
         ) as pool:
-            futs = {pool.submit(_task, (n, str(out), seed, cache)): n for n in _cost_order(names)}
+            futs = {
+                pool.submit(_task, (n, str(out), seed, cache, studies)): n
+                for n in _cost_order(names)
+            }
             for f in cf.as_completed(futs):
-                ents, secs = f.result()
-                done(futs[f], ents, secs)
+                done(futs[f], *f.result())
     entries = [e for n in names for e in results[n]]
+    study_rows = [r for n in names for r in rows_of[n]]
     wall = time.perf_counter() - t0
     meta = {
         "seed": seed,
@@ -362,9 +459,12 @@ def reproduce(
                 }
             )
         ),
+        "comparison runs": len(study_rows),
+        "robustness sweep": FsPath(sweep).name if sweep is not None else "none (--sweep FILE)",
         "wall time of the runs [s]": f"{wall:.1f}",
     }
-    built = build_report(entries, out, meta=meta)
+    extra = comparison_sections(entries, study_rows, out, sweep=sweep)
+    built = build_report(entries, out, meta=meta, extra=extra)
     wall = time.perf_counter() - t0
     logger.info("reproduce: %d runs in %.1f s", len(entries), wall)
     return ReproduceResult(
@@ -375,5 +475,6 @@ def reproduce(
         entries=entries,
         table=built.table,
         wall_s=wall,
+        study_rows=study_rows,
         timings=timings,
     )

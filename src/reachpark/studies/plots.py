@@ -33,6 +33,8 @@ __all__ = [
     "plot_importances",
     "plot_metric_vs_parameter",
     "plot_optimization_history",
+    "plot_robustness",
+    "robustness_curves",
     "save_sweep_plots",
     "save_tuning_plots",
     "sweep_figures",
@@ -323,6 +325,142 @@ def sweep_report_section(
             f"<figcaption>{esc(name[:-4])}</figcaption></figure>"
         )
     return title, "\n".join(p for p in parts if p), images
+
+
+# ------------------------------------------------------------------- robustness
+#: Metrics of the robustness curves: (metric, label).
+ROBUSTNESS_METRICS = (("rmse_lat_m", "lateral RMSE [m]"), ("rmse_psi_rad", "heading RMSE [rad]"))
+
+
+def _crossing(xs: Sequence[float], ys: Sequence[float], level: float | None) -> Any:
+    """Where the piecewise-linear ``ys(xs)`` first rises above ``level``: a float, the
+    text ``"< x0"`` when it starts above, or None when it never crosses."""
+    if level is None:
+        return None
+    pts = [(x, y) for x, y in zip(xs, ys, strict=True) if math.isfinite(y)]
+    if not pts:
+        return None
+    if pts[0][1] > level:
+        return f"< {pts[0][0]:g}×"
+    for (x0, y0), (x1, y1) in itertools.pairwise(pts):
+        if y1 > level:
+            return x0 + (level - y0) * (x1 - x0) / (y1 - y0)
+    return None
+
+
+def robustness_curves(
+    rows: Sequence[Mapping[str, Any]],
+    *,
+    parameter: str = "disturbance.scale",
+    group: str = "controller.type",
+    metrics: Sequence[tuple[str, str]] = ROBUSTNESS_METRICS,
+) -> list[dict[str, Any]]:
+    """p50 and p95 over seeds of each metric against ``parameter``, per scenario and
+    ``group`` value, with the scale at which they cross the paper's value.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        Sweep rows (:func:`reachpark.studies.sweep.read_results`); rows with status
+        ``"error"`` are left out, failed runs count with their errors.
+    parameter, group : str
+        The swept parameter (x axis) and the parameter of one curve each.
+    metrics : sequence of (str, str)
+        Metric key and label.
+
+    Returns
+    -------
+    list of dict
+        ``scenario``, ``controller`` (the ``group`` value), ``metric``, ``label``,
+        ``scales``, ``p50``, ``p95``, ``n`` (runs per point), ``paper`` (the paper's
+        value or None), ``cross_p50``, ``cross_p95`` (see the crossing rule below).
+        A crossing is the linearly interpolated scale where the curve first rises above
+        the paper's value, ``"< x0"`` if it starts above it, None if it never does.
+
+    Examples
+    --------
+    >>> rows = [{"scenario": "7m-bottom", "disturbance.scale": s, "controller.type": "mpc",
+    ...          "seed": k, "rmse_lat_m": 0.01 * s, "rmse_psi_rad": 0.001 * s}
+    ...         for s in (1.0, 3.0) for k in range(3)]
+    >>> c = robustness_curves(rows)[0]
+    >>> c["p50"], round(c["cross_p50"], 6)
+    ([0.01, 0.03], 2.0)
+    """
+    from reachpark.reports.paper_reference import PAPER_RESULTS
+
+    ok = [r for r in _ok(rows) if r.get(parameter) is not None]
+    out = []
+    for scen in dict.fromkeys(r["scenario"] for r in ok):
+        srows = [r for r in ok if r["scenario"] == scen]
+        for g in _values(srows, group) or [None]:
+            grows = [r for r in srows if r.get(group) == g]
+            xs = [float(x) for x in _values(grows, parameter)]
+            for key, label in metrics:
+                p50, p95, n = [], [], []
+                for x in xs:
+                    v = [_as_float(r.get(key)) for r in grows if float(r[parameter]) == x]
+                    v = [a for a in v if a is not None and math.isfinite(a)]
+                    q = np.percentile(v, [50, 95]) if v else (math.nan, math.nan)
+                    p50.append(float(q[0]))
+                    p95.append(float(q[1]))
+                    n.append(len(v))
+                paper = PAPER_RESULTS.get(scen, {}).get(key)
+                out.append(
+                    dict(
+                        scenario=scen,
+                        controller=str(g),
+                        metric=key,
+                        label=label,
+                        scales=xs,
+                        p50=p50,
+                        p95=p95,
+                        n=n,
+                        paper=paper,
+                        cross_p50=_crossing(xs, p50, paper),
+                        cross_p95=_crossing(xs, p95, paper),
+                    )
+                )
+    return out
+
+
+def plot_robustness(curves: Sequence[Mapping[str, Any]]):
+    """The curves of :func:`robustness_curves`: one panel per metric (rows) and scenario
+    (columns), p50 solid and p95 dashed per controller, the paper's value dotted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    scenarios = list(dict.fromkeys(c["scenario"] for c in curves))
+    metrics = list(dict.fromkeys(c["metric"] for c in curves))
+    fig = Figure(figsize=(4.6 * len(scenarios), 3.2 * len(metrics)), layout="constrained")
+    axes = fig.subplots(len(metrics), len(scenarios), squeeze=False)
+    colors = {}
+    for c in curves:
+        ax = axes[metrics.index(c["metric"])][scenarios.index(c["scenario"])]
+        color = colors.setdefault(c["controller"], f"C{len(colors)}")
+        ax.plot(
+            c["scales"], c["p50"], marker="o", ms=3, color=color, label=f"{c['controller']} p50"
+        )
+        ax.plot(c["scales"], c["p95"], ls="--", color=color, lw=1, label=f"{c['controller']} p95")
+        if c.get("paper") is not None:
+            ax.axhline(c["paper"], color="k", ls=":", lw=1.2)
+            ax.annotate(
+                "paper",
+                (1.0, c["paper"]),
+                xycoords=("axes fraction", "data"),
+                ha="right",
+                va="bottom",
+                fontsize=7,
+            )
+        ax.set_title(f"{c['scenario']}: {c['label']}", fontsize=9)
+        ax.set_xlabel("disturbance scale (× harsh)")
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+    axes[0][-1].legend(fontsize=6, ncols=2)
+    return fig
 
 
 # ----------------------------------------------------------------------- tuning

@@ -1,0 +1,307 @@
+"""Sections of the comparison runs (:mod:`reachpark.reports.studies`): the paper's
+method beside the new defaults, the estimator on and off, the controllers, and the
+robustness curves of a sweep.
+
+Each builder takes study rows (plain dicts) and figure paths and returns a
+:class:`~reachpark.reports.sections.Section` (None when there is nothing to show); the
+tables are :class:`~reachpark.reports.table.Table` objects, the text is in
+``templates/prose.html``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path as FsPath
+from typing import Any
+
+from reachpark.errors import ConfigError
+from reachpark.reports.entries import ReportEntry
+from reachpark.reports.paper_reference import PAPER_RESULTS
+from reachpark.reports.render import prose, prose_text
+from reachpark.reports.results import final_position_error
+from reachpark.reports.sections import Figure, Section
+from reachpark.reports.studies import (
+    CONTROLLER_PROFILES,
+    CONTROLLERS,
+    ESTIMATOR_PROFILES,
+    rows_where,
+)
+from reachpark.reports.table import Cell, Table, format_value
+
+__all__ = [
+    "controllers_section",
+    "estimator_section",
+    "mean_metric",
+    "paper_method_section",
+    "robustness_section",
+    "sweep_robustness_section",
+]
+
+Row = Mapping[str, Any]
+
+#: Error columns of the estimator and controller tables: (key, header).
+_ERROR_COLUMNS = (
+    ("rmse_lat_m", "lateral RMSE [m]"),
+    ("rmse_psi_rad", "heading RMSE [rad]"),
+    ("max_lat_m", "lateral max [m]"),
+    ("max_psi_rad", "heading max [rad]"),
+    ("final_pos_m", "final position error [m]"),
+    ("final_psi_abs_rad", "final heading error [rad]"),
+    ("steer_rate_rms_rad_s", "steering-rate RMS [rad/s]"),
+)
+
+
+def _value(row: Row, key: str) -> float | None:
+    if key == "final_pos_m":
+        return final_position_error(dict(row))
+    if key == "final_psi_abs_rad":
+        v = row.get("final_psi_rad")
+        return abs(float(v)) if isinstance(v, int | float) else None
+    v = row.get(key)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        return None
+    return float(v)
+
+
+def mean_metric(rows: Sequence[Row], key: str) -> float | None:
+    """Mean of a metric over the rows that have a finite value (None if none has).
+
+    Examples
+    --------
+    >>> mean_metric([{"rmse_lat_m": 0.01}, {"rmse_lat_m": 0.03}, {"rmse_lat_m": None}],
+    ...             "rmse_lat_m")
+    0.02
+    """
+    vals = [v for v in (_value(r, key) for r in rows) if v is not None]
+    return sum(vals) / len(vals) if vals else None
+
+
+def _ok_cell(rows: Sequence[Row]) -> Cell:
+    ok = sum(bool(r.get("success")) and r.get("collision_free") is not False for r in rows)
+    return Cell(f"{ok}/{len(rows)}", cls="ok" if ok == len(rows) else "fail")
+
+
+def _seeds(rows: Sequence[Row]) -> int:
+    return len({r.get("seed") for r in rows})
+
+
+# ----------------------------------------------------------------- paper method
+def _method_row(scenario: str, label: str, ok: bool, status: str, m: Row) -> list[Cell | str]:
+    return [
+        Cell(scenario, strong=True),
+        label,
+        Cell(status, cls="ok" if ok else "fail"),
+        format_value(m.get("n_collision_free")),
+        format_value(m.get("plan_gear_shifts")),
+        format_value(m.get("path_length_m")),
+        *(format_value(_value(m, k)) for k, _ in _ERROR_COLUMNS[:5]),
+    ]
+
+
+def paper_method_section(
+    entries: Sequence[ReportEntry], rows: Sequence[Row], figures: Sequence[Figure]
+) -> Section | None:
+    """The paper's method (rows of study ``"paper_method"``) beside the new defaults
+    (the main entries), per scenario; ``figures``: the S_cfr of both body models."""
+    paper = {r["scenario"]: r for r in rows_where(rows, study="paper_method")}
+    if not paper:
+        return None
+    body = []
+    for e in entries:
+        if e.variant or e.scenario not in paper:
+            continue
+        body.append(_method_row(e.scenario, "new defaults", e.success, e.status, e.metrics))
+        p = paper[e.scenario]
+        body.append(_method_row(e.scenario, "paper's method", p["success"], p["status"], p))
+    columns = [
+        "scenario",
+        "method",
+        "status",
+        "|S_cfr|",
+        "gear shifts",
+        "path length [m]",
+        *(h for _, h in _ERROR_COLUMNS[:5]),
+    ]
+    table = Table(columns, body, left=3, notes=[prose_text("paper_method_note")])
+    return Section(
+        "Paper's method vs new defaults",
+        prose("paper_method"),
+        figures,
+        "paper-method",
+        [table],
+        columns=2,
+    )
+
+
+# -------------------------------------------------------------------- estimator
+def estimator_section(rows: Sequence[Row]) -> Section | None:
+    """The pose estimator off and on per disturbance profile (study ``"estimator"``)."""
+    est = rows_where(rows, study="estimator")
+    if not est:
+        return None
+    body = []
+    for scen in dict.fromkeys(r["scenario"] for r in est):
+        for prof in ESTIMATOR_PROFILES:
+            for e in ("none", "ekf"):
+                group = rows_where(est, scenario=scen, profile=prof, estimator=e)
+                if not group:
+                    continue
+                body.append(
+                    [
+                        Cell(scen, strong=True),
+                        prof,
+                        e,
+                        _ok_cell(group),
+                        *(format_value(mean_metric(group, k)) for k, _ in _ERROR_COLUMNS),
+                    ]
+                )
+    columns = ["scenario", "profile", "estimator", "parked", *(h for _, h in _ERROR_COLUMNS)]
+    n = _seeds(est)
+    table = Table(columns, body, left=4, notes=[prose_text("estimator_note", n)])
+    return Section("Pose estimator on and off", prose("estimator", n), (), "estimator", [table])
+
+
+# ------------------------------------------------------------------ controllers
+def _status_table(rows: Sequence[Row]) -> Table:
+    check = rows_where(rows, study="controllers", profile="paper", seed=0)
+    scenarios = list(dict.fromkeys(r["scenario"] for r in check))
+    body = []
+    for c in CONTROLLERS:
+        cells: list[Cell | str] = [Cell(c, strong=True)]
+        for s in scenarios:
+            r = rows_where(check, scenario=s, controller=c)
+            if not r:
+                cells.append("–")
+                continue
+            ok = bool(r[0]["success"]) and r[0].get("collision_free") is True
+            text = r[0]["status"] + (
+                "" if r[0].get("collision_free") is not False else ", collision"
+            )
+            cells.append(Cell(text, cls="ok" if ok else "fail"))
+        body.append(cells)
+    return Table(
+        ["controller", *scenarios],
+        body,
+        left=1,
+        title=prose_text("controllers_check_title"),
+        notes=[prose_text("controllers_check_note")],
+    )
+
+
+def controllers_section(rows: Sequence[Row], figures: Sequence[Figure] = ()) -> Section | None:
+    """Errors and solve times per controller and profile, and the status of every
+    controller in every scenario (study ``"controllers"``)."""
+    ctrl = rows_where(rows, study="controllers")
+    if not ctrl:
+        return None
+    cases = [s for s in dict.fromkeys(r["scenario"] for r in ctrl) if s in PAPER_RESULTS]
+    body = []
+    for scen in cases:
+        for prof in CONTROLLER_PROFILES:
+            for c in CONTROLLERS:
+                group = rows_where(ctrl, scenario=scen, profile=prof, controller=c)
+                if not group:
+                    continue
+                body.append(
+                    [
+                        Cell(scen, strong=True),
+                        prof,
+                        c,
+                        _ok_cell(group),
+                        *(format_value(mean_metric(group, k)) for k, _ in _ERROR_COLUMNS),
+                        format_value(mean_metric(group, "mpc_solve_ms_median")),
+                    ]
+                )
+    columns = [
+        "scenario",
+        "profile",
+        "controller",
+        "parked",
+        *(h for _, h in _ERROR_COLUMNS),
+        "solve time median [ms]",
+    ]
+    n = _seeds(rows_where(ctrl, scenario=cases[0])) if cases else 0
+    tables = (
+        [Table(columns, body, left=4, notes=[prose_text("controllers_note", n)])] if body else []
+    )
+    tables.append(_status_table(ctrl))
+    return Section("Controller comparison", prose("controllers", n), figures, "controllers", tables)
+
+
+# ------------------------------------------------------------------- robustness
+def robustness_section(curves: Sequence[Row], figures: Sequence[Figure], source: str) -> Section:
+    """Robustness curves of a sweep (:func:`reachpark.studies.plots.robustness_curves`):
+    p50 / p95 of the lateral and heading RMSE per disturbance scale and controller, with
+    the scale at which they cross the paper's values."""
+    scales = sorted({s for c in curves for s in c["scales"]})
+    body = []
+    for c in curves:
+        by_scale = dict(zip(c["scales"], zip(c["p50"], c["p95"], strict=True), strict=True))
+        cells: list[Cell | str] = [Cell(c["scenario"], strong=True), c["controller"], c["label"]]
+        for s in scales:
+            q = by_scale.get(s)
+            cells.append("–" if q is None else f"{format_value(q[0])} / {format_value(q[1])}")
+        cells += [
+            format_value(c.get("paper")),
+            _crossing(c.get("cross_p50")),
+            _crossing(c.get("cross_p95")),
+        ]
+        body.append(cells)
+    columns = [
+        "scenario",
+        "controller",
+        "metric",
+        *(f"{format_value(float(s))}× p50 / p95" for s in scales),
+        "paper",
+        "p50 crosses at",
+        "p95 crosses at",
+    ]
+    n = max((max(c["n"]) for c in curves if c["n"]), default=0)
+    table = Table(columns, body, left=3, notes=[prose_text("robustness_note", n)])
+    return Section(
+        "Robustness to the disturbance scale",
+        prose("robustness", source, n),
+        figures,
+        "robustness",
+        [table],
+    )
+
+
+def _crossing(v: Any) -> str:
+    if v is None:
+        return "not crossed"
+    if isinstance(v, str):
+        return v
+    return f"{format_value(float(v))}×"
+
+
+def sweep_robustness_section(
+    path: str | os.PathLike[str], out_dir: str | os.PathLike[str]
+) -> Section:
+    """The robustness section of a sweep results file (``reachpark sweep
+    examples/robustness.toml --out FILE``): curves computed, figure written to
+    ``out_dir/figures/robustness.png``.
+
+    Raises
+    ------
+    ConfigError
+        If the file holds no run with ``disturbance.scale`` and ``controller.type``.
+    """
+    from reachpark.reports.plots import save_figure
+    from reachpark.studies.plots import plot_robustness, robustness_curves
+    from reachpark.studies.sweep import read_results
+
+    src = FsPath(path)
+    rows = read_results(src)
+    curves = robustness_curves(rows)
+    if not any(c["scales"] for c in curves):
+        raise ConfigError(
+            f"sweep = {str(path)!r}: no runs with 'disturbance.scale' and 'controller.type' "
+            "(expected the results of a sweep like examples/robustness.toml)"
+        )
+    out = FsPath(out_dir)
+    fig_path = save_figure(plot_robustness(curves), out / "figures" / "robustness.png")
+    fig = Figure(fig_path.relative_to(out).as_posix(), prose_text("robustness_caption"))
+    return robustness_section(curves, [fig], src.name)
