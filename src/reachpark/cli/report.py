@@ -23,22 +23,62 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise CliError(f"--jobs = {args.jobs}: expected an integer >= 1")
     cache = None if args.no_cache else default_cache_dir()
+    if args.sweep is not None:
+        _check_sweep(args.sweep)
     res = reproduce(
         args.out,
         seed=args.seed,
         jobs=args.jobs,
         progress=_progress,
         cache_dir=cache,
+        studies=not args.no_studies,
+        sweep=args.sweep,
     )
     print(res.table_text())
     print(f"report: {res.index_html} ({len(res.entries)} runs, {res.wall_s:.1f} s)")
     return 0 if res.success else 1
 
 
+def _check_sweep(path: str) -> None:
+    p = FsPath(path)
+    if not p.is_file():
+        raise CliError(
+            f"--sweep {path}: no such file (expected the results file of "
+            "'reachpark sweep examples/robustness.toml --out FILE')"
+        )
+
+
+def _sweep_section(path: str, out: FsPath):
+    from reachpark.errors import ReachparkError
+    from reachpark.reports.study_sections import sweep_robustness_section
+
+    try:
+        return sweep_robustness_section(path, out)
+    except ReachparkError as exc:
+        raise CliError(f"--sweep {path}: {exc}") from None
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from reachpark.io import read_run_dir
-    from reachpark.reports.html import build_report
+    from reachpark.reports.html import add_sections, build_report
 
+    if args.sweep is not None:
+        _check_sweep(args.sweep)
+    out = FsPath(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {args.out}: is a file; expected a report directory")
+    if not args.run_dirs:
+        if args.sweep is None:
+            raise CliError("expected RUN_DIR arguments, or --sweep FILE with an existing --out")
+        if not (out / "report.json").is_file():
+            raise CliError(
+                f"--out {args.out}: no report there to add the sweep to (give RUN_DIR "
+                "arguments, or --out a directory written by 'reachpark reproduce' or "
+                "'reachpark report')"
+            )
+        built = add_sections(out, [_sweep_section(args.sweep, out)])
+        print(f"report: {built.html} (robustness curves of {args.sweep} added)")
+        return 0
     records = []
     for d in args.run_dirs:
         p = FsPath(d)
@@ -51,12 +91,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "of 'reachpark simulate --out DIR')"
             )
         records.append(read_run_dir(p))
-    out = FsPath(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out {args.out}: is a file; expected a report directory")
     created = not out.exists()
     try:
-        built = build_report(records, out, title=args.title, cache_dir=default_cache_dir())
+        extra = [_sweep_section(args.sweep, out)] if args.sweep is not None else None
+        built = build_report(
+            records, out, title=args.title, cache_dir=default_cache_dir(), extra=extra
+        )
     except BaseException:
         if created:  # leave nothing behind of a report that was not written
             shutil.rmtree(out, ignore_errors=True)
@@ -90,13 +130,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-cache", action="store_true", help="compute every reachable set (do not use the cache)"
     )
+    p.add_argument(
+        "--no-studies",
+        action="store_true",
+        help="leave out the comparison sections (paper's method, estimator, controllers)",
+    )
+    p.add_argument(
+        "--sweep",
+        metavar="FILE",
+        help="results of 'reachpark sweep examples/robustness.toml --out FILE': add its "
+        "robustness curves (nothing is run for them; default: no robustness section)",
+    )
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser(
         "report",
         help="build a report from run directories of 'reachpark simulate --out'",
+        description="A report of run directories; with --sweep FILE also the robustness "
+        "curves of a sweep results file. With --sweep and no RUN_DIR, the curves are "
+        "added to the report already in --out (e.g. the one 'reachpark reproduce' wrote).",
     )
-    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    p.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
+    p.add_argument(
+        "--sweep",
+        metavar="FILE",
+        help="sweep results file (.csv or .parquet) of examples/robustness.toml: add the "
+        "robustness curves (RMSE p50/p95 against disturbance.scale per controller)",
+    )
     p.add_argument(
         "--out", default="report", metavar="DIR", help="report directory (default: report)"
     )

@@ -236,6 +236,12 @@ def robustness_section(curves: Sequence[Row], figures: Sequence[Figure], source:
     p50 / p95 of the lateral and heading RMSE per disturbance scale and controller, with
     the scale at which they cross the paper's values."""
     scales = sorted({s for c in curves for s in c["scales"]})
+    known = {c: i for i, c in enumerate(CONTROLLERS)}
+    scen_order = {s: i for i, s in enumerate(dict.fromkeys(c["scenario"] for c in curves))}
+    curves = sorted(
+        curves,
+        key=lambda c: (scen_order[c["scenario"]], known.get(c["controller"], len(known))),
+    )
     body = []
     for c in curves:
         by_scale = dict(zip(c["scales"], zip(c["p50"], c["p95"], strict=True), strict=True))
@@ -253,7 +259,7 @@ def robustness_section(curves: Sequence[Row], figures: Sequence[Figure], source:
         "scenario",
         "controller",
         "metric",
-        *(f"{format_value(float(s))}× p50 / p95" for s in scales),
+        *(f"{float(s):g}× p50 / p95" for s in scales),
         "paper",
         "p50 crosses at",
         "p95 crosses at",
