@@ -99,6 +99,12 @@ def throughput(tmp: Path, seeds: int, workers: int) -> float:
     n = len(rows)
     rate = n / wall
     print(f"{n} runs on {workers} workers: {wall:.1f} s wall, {rate:.2f} runs/s")
+    cpu = sum(float(r["run_cpu_s"]) for r in rows)
+    print(
+        f"CPU of the runs: {cpu:.1f} s ({cpu / n:.3f} s per run); with {workers} free cores "
+        f"1000 runs would take about {1000 * cpu / n / workers:.0f} s plus start-up "
+        f"(load average now {os.getloadavg()[0]:.1f})"
+    )
     print(
         f"projected 1000 runs: {1000 / rate:.0f} s (target <= 300 s, >= "
         f"{TARGET_RUNS_PER_S:.2f} runs/s): {'met' if rate >= TARGET_RUNS_PER_S else 'MISSED'}"
@@ -141,34 +147,42 @@ def resume_check(tmp: Path, seeds: int, workers: int, after_s: float) -> None:
 
 
 def profile_one_run(top: int = 12) -> None:
-    """One MPC run of the campaign (harsh, EKF) under cProfile: time by stage."""
+    """One MPC run of the campaign (harsh, EKF) under cProfile, after a warm-up run in
+    the same process (as in a sweep worker: imports, lot structures and the reachable
+    set are in place): time by stage."""
     import reachpark
-    from reachpark.planning.pipeline import Planner
 
     scen = reachpark.load_scenario("6m-bottom").with_overrides(
         {"disturbance.profile": "harsh", "controller.estimator": "ekf"}
     )
-    Planner(scen).plan()  # the reachable set and lot structures, as a sweep worker has
+    reachpark.simulate(scen, seed=1)  # warm-up
     prof = cProfile.Profile()
     t0 = time.perf_counter()
     prof.enable()
-    res = reachpark.simulate(scen)
+    res = reachpark.simulate(scen, seed=2)
     prof.disable()
     wall = time.perf_counter() - t0
     st = pstats.Stats(prof)
     stages = {
-        "planning (Planner.plan)": "plan",
-        "feedforward OCP (compute_feedforward)": "compute_feedforward",
-        "lateral controller (command)": "command",
-        "plant step": "step",
+        "planning (Planner.plan)": ("planning/pipeline.py", "plan"),
+        "feedforward OCP (compute_feedforward)": ("control/feedforward.py", "compute_feedforward"),
+        "MPC set-up (MPCController.__init__)": ("control/mpc.py", "__init__"),
+        "MPC per call (command)": ("control/mpc.py", "command"),
+        "EKF (update)": ("simulation/estimator.py", "update"),
+        "plant (Plant.step)": ("simulation/plant.py", "step"),
+        "tracking loop (TrackingLoop.step, all of it)": ("simulation/tracking.py", "step"),
     }
-    print(f"one run (6m-bottom, mpc, harsh, EKF): {wall:.2f} s, status {res.status}")
-    for label, fn in stages.items():
+    print(f"one run (6m-bottom, mpc, harsh, EKF, warm process): {wall:.2f} s, {res.status}")
+    for label, (file, fn) in stages.items():
         cum = max(
-            (v[3] for k, v in st.stats.items() if k[2] == fn),  # type: ignore[attr-defined]
+            (
+                v[3]
+                for k, v in st.stats.items()  # type: ignore[attr-defined]
+                if k[2] == fn and k[0].replace(os.sep, "/").endswith(file)
+            ),
             default=0.0,
         )
-        print(f"  {label:40s} {cum:6.2f} s cumulative ({100 * cum / wall:4.0f} %)")
+        print(f"  {label:46s} {cum:6.3f} s ({100 * cum / wall:4.0f} %)")
     st.sort_stats("cumulative").print_stats(top)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import math
 import re
 
 import pytest
@@ -29,16 +30,34 @@ def test_reproduce_two_scenarios(tmp_path):
     assert not re.search(r"https?://", text)
     with res.metrics_csv.open(encoding="utf-8") as f:
         assert [r["run"] for r in csv.DictReader(f)] == names
-    assert [r["scenario"] for r in res.table] == ["7m-free", "7m-bottom"]
+    assert [(r["scenario"], r["standstill"]) for r in res.table] == [
+        ("7m-free", "yes (ours)"),
+        ("7m-bottom", "yes (ours)"),
+        ("7m-bottom", "no (paper)"),
+    ]
     assert "7m-bottom" in res.table_text()
+    # the comparison runs: the paper's method per scenario, the status check in both,
+    # controllers x profiles x seeds and the estimator study in the paper's case
+    studies = [(r["study"], r["scenario"]) for r in res.study_rows]
+    assert studies.count(("paper_method", "7m-free")) == 1
+    assert studies.count(("controllers", "7m-free")) == 4
+    assert studies.count(("controllers", "7m-bottom")) == 4 * 2 * 2
+    assert studies.count(("estimator", "7m-bottom")) == 4 * 2 * 2
+    for anchor in ("paper-method", "estimator", "controllers"):
+        assert f'id="{anchor}"' in text
+    assert (tmp_path / "rep" / "figures" / "7m-bottom-bodies.png").is_file()
+    assert (tmp_path / "rep" / "figures" / "controllers.png").is_file()
+    for r in res.study_rows:
+        assert all(math.isfinite(r[k]) for k in ("rmse_lat_m", "rmse_psi_rad")), r
 
 
 @pytest.mark.slow
 def test_reproduce_process_pool(tmp_path):
-    res = reproduce(tmp_path / "rep", scenarios=["7m-free", "6m-free"], jobs=2)
+    res = reproduce(tmp_path / "rep", scenarios=["7m-free", "6m-free"], jobs=2, studies=False)
     assert [e.name for e in res.entries] == ["7m-free", "6m-free"]
     assert set(res.timings) == {"7m-free", "6m-free"}
     assert res.index_html.is_file()
+    assert res.study_rows == []
 
 
 def test_reproduce_reports_a_failing_scenario(tmp_path):
