@@ -7,6 +7,13 @@ closed-loop simulation (:func:`reachpark.simulate`) and its run directory
 behaviour); then the figures and the report (:func:`reachpark.reports.html.
 build_report`).
 
+The comparison runs (``studies=True``, the default; :mod:`reachpark.reports.studies`)
+add, per scenario, the paper's method planned and tracked, and on the main run's plan
+the four lateral controllers (the status check); for the two tracking cases also the
+controllers on the "paper" and "harsh" profiles and the pose estimator off and on over
+four profiles, two seeds each. A robustness sweep is not run here: given its results
+file (``sweep=``), its curves are drawn.
+
 With ``jobs > 1`` the scenarios run in a process pool; each worker renders its own
 figures, so the parent only writes the HTML.
 """
