@@ -9,18 +9,14 @@ at the bottom, and no final parking error.
 
 from __future__ import annotations
 
+from reachpark.presets import PAPER_METHOD as _PRESET
+
 __all__ = ["PAPER_GEAR_SHIFTS", "PAPER_METHOD", "PAPER_RESULTS", "paper_values"]
 
-#: The paper's method as dotted overrides of a scenario: the intermediate pose by the
-#: cost J (not the goal set of S_cfr), the two-circle body in the reachable set, the
-#: paper's curvature law of the local planner, and no path smoother. The one place the
-#: report builds it; a named preset of the configuration can replace it.
-PAPER_METHOD: dict[str, object] = {
-    "planner.selection.mode": "cost_j",
-    "planner.reachable.body": "circles2",
-    "planner.clothoid.law": "paper",
-    "planner.smoother.enabled": False,
-}
+#: The paper's method as dotted overrides of a scenario (:data:`reachpark.presets.
+#: PAPER_METHOD`): the intermediate pose by the cost J, the two-circle body in the
+#: reachable set, the paper's curvature law, no path smoother.
+PAPER_METHOD: dict[str, object] = dict(_PRESET)
 
 #: Tracking results the paper reports (Sec. IV; rear-axle centre, reference vs state).
 PAPER_RESULTS: dict[str, dict[str, float]] = {
