@@ -85,13 +85,33 @@ def lqr_gain(
     """Gain ``K`` (``u = -K x``) and Riccati solution ``P`` of ``control.dlqr``.
 
     ``K = (R + B'PB)^-1 (B'PA + N')``. ``Q`` gets ``1e-9 I`` added, so that a zero
-    weight (``q_lat = 0``) still leaves the problem well posed.
+    weight (``q_lat = 0``) still leaves the problem well posed. Results are memoised
+    per process (a bounded table keyed by the exact input bytes): the controllers of
+    every run of a sweep solve the same Riccati equations, so only the first run of a
+    worker pays for them. The returned arrays are copies.
     """
-    import control as ct  # heavy (scipy.signal); only when a gain is computed
+    mats = [np.ascontiguousarray(m, dtype=float) for m in (A, B, Q, R)]
+    n = None if N is None else np.ascontiguousarray(N, dtype=float)
+    key = tuple((m.shape, m.tobytes()) for m in mats) + (
+        None if n is None else (n.shape, n.tobytes()),
+    )
+    hit = _GAINS.get(key)
+    if hit is None:
+        import control as ct  # heavy (scipy.signal); only when a gain is computed
 
-    Qr = Q + 1e-9 * np.eye(Q.shape[0])
-    K, P, _ = ct.dlqr(A, B, Qr, R, N) if N is not None else ct.dlqr(A, B, Qr, R)
-    return np.asarray(K, dtype=float), np.asarray(P, dtype=float)
+        Ar, Br, Q0, Rr = mats
+        Qr = Q0 + 1e-9 * np.eye(Q0.shape[0])
+        K, P, _ = ct.dlqr(Ar, Br, Qr, Rr, n) if n is not None else ct.dlqr(Ar, Br, Qr, Rr)
+        hit = (np.asarray(K, dtype=float), np.asarray(P, dtype=float))
+        if len(_GAINS) >= _GAINS_MAX:
+            _GAINS.pop(next(iter(_GAINS)))
+        _GAINS[key] = hit
+    return hit[0].copy(), hit[1].copy()
+
+
+#: Memo of :func:`lqr_gain` (insertion order; the oldest entry goes first).
+_GAINS: dict[tuple, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+_GAINS_MAX = 4096
 
 
 class LQRController:
