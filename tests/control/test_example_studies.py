@@ -37,7 +37,8 @@ def test_robustness_sweep_covers_every_controller():
         "stanley",
         "pure_pursuit",
     }
-    assert all(s.disturbance.name == "noisy" for s in study.scenarios)
+    assert all(s.disturbance.name == "harsh" for s in study.scenarios)
+    assert sorted({p["disturbance.scale"] for p in study.points()}) == [0.5, 1.0, 2.0, 3.5, 5.0]
 
 
 def test_campaign_is_a_thousand_runs_with_distinct_keys():
