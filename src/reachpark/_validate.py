@@ -1,4 +1,9 @@
-"""Small helpers to validate frozen configuration dataclasses (internal)."""
+"""Small helpers to validate frozen configuration dataclasses (internal).
+
+Every check raises a :class:`~reachpark.errors.ConfigError` anchored at the field it
+checks (``param``), so the configuration loader can name the field's full dotted path
+whatever ``owner`` the class shows when it is built directly.
+"""
 
 from __future__ import annotations
 
@@ -17,11 +22,14 @@ __all__ = [
     "check_range",
     "check_scenario",
     "check_type",
+    "fail",
 ]
 
 
-def _fmt(owner: str, name: str) -> str:
-    return f"{owner}.{name}" if owner else name
+def fail(owner: str, name: str, value: str, expected: str) -> ConfigError:
+    """The error ``owner.name = value: expected ...``, anchored at the field ``name``
+    (:func:`reachpark.config.anchor` replaces ``owner`` by the field's full path)."""
+    return ConfigError(param=name, detail=f" = {value}: expected {expected}", owner=owner)
 
 
 def check_finite(owner: str, name: str, value: Any) -> float:
@@ -29,9 +37,9 @@ def check_finite(owner: str, name: str, value: Any) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(f"{_fmt(owner, name)} = {value!r}: expected a finite number") from None
+        raise fail(owner, name, repr(value), "a finite number") from None
     if isinstance(value, bool) or not math.isfinite(v):
-        raise ConfigError(f"{_fmt(owner, name)} = {value!r}: expected a finite number")
+        raise fail(owner, name, repr(value), "a finite number")
     return v
 
 
@@ -40,7 +48,7 @@ def check_positive(owner: str, name: str, value: Any, *, allow_zero: bool = Fals
     v = check_finite(owner, name, value)
     if v < 0 or (v == 0 and not allow_zero):
         expected = "a number >= 0" if allow_zero else "a number > 0"
-        raise ConfigError(f"{_fmt(owner, name)} = {value!r}: expected {expected}")
+        raise fail(owner, name, repr(value), expected)
     return v
 
 
@@ -60,27 +68,23 @@ def check_range(
     if bad:
         lb = "(" if lo_open else "["
         rb = ")" if hi_open else "]"
-        raise ConfigError(
-            f"{_fmt(owner, name)} = {value!r}: expected a number in {lb}{lo}, {hi}{rb}"
-        )
+        raise fail(owner, name, repr(value), f"a number in {lb}{lo}, {hi}{rb}")
     return v
 
 
 def check_int(owner: str, name: str, value: Any, *, minimum: int = 0) -> int:
     """Return ``value`` as int, raising if it is not an integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
-        raise ConfigError(f"{_fmt(owner, name)} = {value!r}: expected an integer >= {minimum}")
+        raise fail(owner, name, repr(value), f"an integer >= {minimum}")
     if int(value) < minimum:
-        raise ConfigError(f"{_fmt(owner, name)} = {value!r}: expected an integer >= {minimum}")
+        raise fail(owner, name, repr(value), f"an integer >= {minimum}")
     return int(value)
 
 
 def check_in(owner: str, name: str, value: Any, choices: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``choices``, else raise."""
     if value not in choices:
-        raise ConfigError(
-            f"{_fmt(owner, name)} = {value!r}: expected one of {', '.join(map(repr, choices))}"
-        )
+        raise fail(owner, name, repr(value), f"one of {', '.join(map(repr, choices))}")
     return value
 
 
@@ -94,14 +98,14 @@ def check_type(name: str, value: Any, types: type | tuple[type, ...], expected: 
     number), else raise :class:`ConfigError` naming ``expected``."""
     number = isinstance(types, type) and types in (int, float)
     if not isinstance(value, types) or (number and isinstance(value, bool)):
-        raise ConfigError(f"{name} = {_short(value)}: expected {expected}")
+        raise fail("", name, _short(value), expected)
     return value
 
 
 def check_bool(owner: str, name: str, value: Any) -> bool:
     """Return ``value`` if it is a bool (``"no"``, ``0``, ``None`` are refused)."""
     if not isinstance(value, bool):
-        raise ConfigError(f"{_fmt(owner, name)} = {_short(value)}: expected True or False")
+        raise fail(owner, name, _short(value), "True or False")
     return value
 
 
@@ -117,4 +121,4 @@ def check_scenario(value: Any, name: str = "scenario") -> Any:
         if isinstance(value, str | os.PathLike)
         else ""
     )
-    raise ConfigError(f"{name} = {_short(value)}: expected a reachpark.Scenario{hint}")
+    raise fail("", name, _short(value), f"a reachpark.Scenario{hint}")

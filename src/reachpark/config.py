@@ -10,26 +10,34 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import hashlib
 import json
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Container, Iterable, Mapping
 from typing import Any, TypeVar
 
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "anchor",
     "apply_overrides",
+    "check_names",
     "config_hash",
     "dotted_fields",
+    "flatten",
     "from_mapping",
+    "suggest",
     "to_mapping",
+    "unflatten",
+    "unknown_name",
 ]
 
 T = TypeVar("T")
 
 
+@functools.cache
 def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
 
@@ -38,11 +46,123 @@ def _public_fields(cls: type) -> list[dataclasses.Field[Any]]:
     return [f for f in dataclasses.fields(cls) if not f.name.startswith("_") and f.init]
 
 
-def _closest(name: str, choices: list[str]) -> str:
-    close = difflib.get_close_matches(name, choices, n=3, cutoff=0.5)
+def suggest(name: str, choices: Iterable[str], n: int = 3) -> tuple[str, ...]:
+    """The names of ``choices`` closest to the misspelt ``name`` (at most ``n``).
+
+    Dotted names are compared whole and, failing that, by their last component
+    (``horizn`` finds ``controller.mpc.horizon``).
+
+    Examples
+    --------
+    >>> suggest("horizn", ["controller.mpc.horizon", "vehicle.wheelbase"])
+    ('controller.mpc.horizon',)
+    """
+    pool = list(dict.fromkeys(choices))
+    close = difflib.get_close_matches(name, pool, n=n, cutoff=0.5)
+    if not close:
+        tail = name.rsplit(".", 1)[-1]
+        by_tail = {c.rsplit(".", 1)[-1]: c for c in pool}
+        close = [by_tail[t] for t in difflib.get_close_matches(tail, list(by_tail), n=n)]
+    return tuple(close)
+
+
+def unknown_name(name: str, choices: Iterable[str], what: str = "parameter") -> ConfigError:
+    """The error for the unknown key ``name``: the closest valid ones, or all of them.
+
+    Examples
+    --------
+    >>> str(unknown_name("horizn", ["horizon", "dt"]))
+    "horizn: unknown parameter; did you mean 'horizon'?"
+    """
+    pool = list(dict.fromkeys(choices))
+    close = suggest(name, pool)
     if close:
-        return f"did you mean {', '.join(map(repr, close))}?"
-    return f"expected one of {', '.join(sorted(choices))}"
+        return ConfigError(param=name, detail=f": unknown {what}; ", suggestions=close)
+    shown = sorted(pool)
+    more = f", ... ({len(shown)} in all)" if len(shown) > 12 else ""
+    return ConfigError(
+        param=name, detail=f": unknown {what}; expected one of {', '.join(shown[:12])}{more}"
+    )
+
+
+def flatten(
+    table: Mapping[str, Any], leaves: Container[str] = (), prefix: str = ""
+) -> dict[str, Any]:
+    """Nested tables to dotted names (``{"a": {"b": 1}} -> {"a.b": 1}``).
+
+    A table at a name in ``leaves`` is a value, not a level (a study's range spec).
+
+    Examples
+    --------
+    >>> flatten({"controller": {"mpc": {"horizon": 30}}, "seed": 1})
+    {'controller.mpc.horizon': 30, 'seed': 1}
+    """
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) and name not in leaves:
+            out.update(flatten(value, leaves, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def unflatten(dotted: Mapping[str, Any]) -> dict[str, Any]:
+    """Dotted names to nested tables, the inverse of :func:`flatten`.
+
+    Examples
+    --------
+    >>> unflatten({"controller.mpc.horizon": 30, "seed": 1})
+    {'controller': {'mpc': {'horizon': 30}}, 'seed': 1}
+    """
+    out: dict[str, Any] = {}
+    for key, value in dotted.items():
+        *heads, leaf = key.split(".")
+        node = out
+        for h in heads:
+            node = node.setdefault(h, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{key}: {h} is given both as a value and as a table")
+        node[leaf] = value
+    return out
+
+
+def anchor(exc: ConfigError, prefix: str, cls: type | None = None) -> ConfigError:
+    """``exc`` (raised while building the field ``prefix``, of type ``cls``) anchored at
+    ``prefix``: its parameter name becomes ``prefix.name``.
+
+    This is the one place where messages get their full dotted path. Errors of the
+    validators (:mod:`reachpark._validate`) carry the field name they are about;
+    a message written by hand is re-anchored from its leading dotted name, dropping
+    the owner the class named itself by (``vehicle.wheelbase``, ``MPCConfig.horizon``).
+
+    Examples
+    --------
+    >>> e = ConfigError(param="horizon", detail=" = -3: expected an integer >= 2")
+    >>> str(anchor(anchor(e, "mpc"), "controller"))
+    'controller.mpc.horizon = -3: expected an integer >= 2'
+    """
+    if not prefix:
+        return exc
+    if exc.param:
+        return ConfigError(
+            param=f"{prefix}.{exc.param}",
+            detail=exc.detail,
+            suggestions=tuple(f"{prefix}.{s}" for s in exc.suggestions),
+        )
+    msg = str(exc)
+    name = msg.split(" ", 1)[0].rstrip(":")
+    tail = msg[len(name) :]
+    parts = name.split(".")
+    head = prefix.rsplit(".", 1)[-1]
+    owners = {head} | ({cls.__name__} if cls is not None else set())
+    for k in range(len(parts) - 1, 0, -1):
+        if parts[k - 1] in owners:
+            return ConfigError(param=f"{prefix}.{'.'.join(parts[k:])}", detail=tail)
+    named = tail.startswith((" =", ":")) or not tail
+    if name and named and parts[0].split("[", 1)[0].isidentifier():
+        return ConfigError(param=f"{prefix}.{name}", detail=tail)
+    return ConfigError(f"{prefix}: {msg}")
 
 
 def _is_dataclass_type(tp: Any) -> bool:
@@ -58,53 +178,74 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
-        errors = []
+        errors: list[ConfigError] = []
         for a in args:
             if a is type(None):
                 continue
             try:
                 return _convert(a, value, where)
             except ConfigError as exc:
-                errors.append(str(exc))
-        raise ConfigError(errors[0] if errors else f"{where} = {value!r}: invalid value")
+                errors.append(exc)
+        if errors:
+            raise errors[0]
+        raise _bad(where, value, "a valid value")
     if _is_dataclass_type(tp):
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
-            raise ConfigError(f"{where} = {value!r}: expected a table of {tp.__name__} fields")
-        return from_mapping(tp, value, where)
+            raise _bad(where, value, f"a table of {tp.__name__} fields")
+        try:
+            return _build(tp, value)
+        except ConfigError as exc:
+            raise anchor(exc, where, tp) from None
     if origin is tuple:
         if not isinstance(value, list | tuple):
-            raise ConfigError(f"{where} = {value!r}: expected a list")
+            raise _bad(where, value, "a list")
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_convert(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
         if len(args) != len(value):
-            raise ConfigError(f"{where} = {value!r}: expected a list of {len(args)} values")
+            raise _bad(where, value, f"a list of {len(args)} values")
         return tuple(
             _convert(a, v, f"{where}[{i}]")
             for i, (a, v) in enumerate(zip(args, value, strict=True))
         )
     if origin is typing.Literal:
         if value not in args:
-            raise ConfigError(f"{where} = {value!r}: expected one of {', '.join(map(repr, args))}")
+            raise _bad(where, value, f"one of {', '.join(map(repr, args))}")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {value!r}: expected true or false")
+            raise _bad(where, value, "true or false")
         return value
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
-            raise ConfigError(f"{where} = {value!r}: expected an integer")
+            raise _bad(where, value, "an integer")
         return int(value)
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{where} = {value!r}: expected a number")
+            raise _bad(where, value, "a number")
         return float(value)
     if tp is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{where} = {value!r}: expected a string")
+            raise _bad(where, value, "a string")
         return value
     return value
+
+
+def _bad(where: str, value: Any, expected: str) -> ConfigError:
+    return ConfigError(param=where, detail=f" = {value!r}: expected {expected}")
+
+
+def _build(cls: type[T], data: Mapping[str, Any]) -> T:
+    """``cls`` from ``data``; errors name the fields relative to ``cls``."""
+    hints = _hints(cls)
+    names = [f.name for f in _public_fields(cls)]
+    kwargs: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in names:
+            raise unknown_name(key, names + dotted_fields(cls))
+        kwargs[key] = _convert(hints[key], value, key)
+    return cls(**kwargs)
 
 
 def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
@@ -112,6 +253,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
 
     Unknown keys raise :class:`ConfigError` naming the closest valid ones; values are
     type-checked against the annotations and then validated by the dataclass itself.
+    Every message names the full dotted path of the parameter (:func:`anchor`).
 
     Parameters
     ----------
@@ -120,30 +262,22 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], where: str = "") -> T:
     data : mapping
         Field values; nested dataclasses as nested mappings.
     where : str
-        Dotted prefix used in error messages (e.g. ``"controller.mpc"``).
+        Dotted path of ``cls`` in the whole tree (e.g. ``"controller.mpc"``).
+
+    Examples
+    --------
+    >>> from reachpark.control.config import MPCConfig
+    >>> from_mapping(MPCConfig, {"horizon": 30}).horizon
+    30
+    >>> from_mapping(MPCConfig, {"horizon": -3}, "controller.mpc")
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: controller.mpc.horizon = -3: expected an integer >= 2
     """
-    hints = _hints(cls)
-    names = [f.name for f in _public_fields(cls)]
-    kwargs: dict[str, Any] = {}
-    for key, value in data.items():
-        full = f"{where}.{key}" if where else key
-        if key not in names:
-            raise ConfigError(f"{full}: unknown parameter; {_closest(key, names)}")
-        kwargs[key] = _convert(hints[key], value, full)
     try:
-        return cls(**kwargs)
+        return _build(cls, data)
     except ConfigError as exc:
-        msg = str(exc)
-        if where and not msg.startswith(where):
-            # Re-anchor the message at the full dotted name.
-            head = where.rsplit(".", 1)[-1]
-            if msg.startswith(head + "."):
-                msg = where + msg[len(head) :]
-            elif msg.startswith(cls.__name__ + "."):
-                msg = where + msg[len(cls.__name__) :]
-            else:
-                msg = f"{where}: {msg}"
-        raise ConfigError(msg) from None
+        raise anchor(exc, where, cls) from None
 
 
 def to_mapping(obj: Any) -> Any:
@@ -177,68 +311,55 @@ def dotted_fields(obj_or_cls: Any, prefix: str = "") -> list[str]:
     return out
 
 
-def _anchor(head: str, current: Any, msg: str) -> str:
-    """Re-anchor the dotted name that starts ``msg`` (raised inside the field ``head``,
-    whose value is ``current``) at ``head``, once: the dataclasses name their own fields
-    by their usual owner (``vehicle.wheelbase``, ``planner.reachable.resolution_x``) or
-    class (``MPCConfig.horizon``), and nested overrides by the bare field name."""
-    token = msg.split(" ", 1)[0]
-    name = token.rstrip(":")
-    tail = msg[len(name) :]
-    parts = name.split(".")
-    for k in range(len(parts) - 1, 0, -1):
-        if parts[k - 1] in (head, type(current).__name__):
-            return f"{head}.{'.'.join(parts[k:])}{tail}"
-    fields = {f.name for f in _public_fields(type(current))}
-    if parts[0].split("[", 1)[0] in fields or parts[0].isidentifier():
-        return f"{head}.{msg}"
-    return f"{head}: {msg}"
+def check_names(obj: Any, names: Iterable[str]) -> None:
+    """Raise :class:`ConfigError` for the first dotted name that is no parameter of the
+    dataclass tree ``obj`` (a leaf or a sub-tree), naming the closest valid ones."""
+    for name in names:
+        node: Any = obj
+        parts = name.split(".")
+        for i, part in enumerate(parts):
+            cls = node if isinstance(node, type) else type(node)
+            fields = [f.name for f in _public_fields(cls)] if _is_dataclass_type(cls) else []
+            if part not in fields:
+                where = ".".join(parts[:i])
+                if not fields:
+                    raise ConfigError(param=name, detail=": not a parameter (a value, not a table)")
+                rest = ".".join(parts[i:])
+                raise anchor(unknown_name(rest, fields + dotted_fields(node)), where)
+            value = getattr(node, part, None) if not isinstance(node, type) else None
+            node = value if dataclasses.is_dataclass(value) else _hints(cls)[part]
 
 
 def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
     """Return a copy of the dataclass tree ``obj`` with dotted-name overrides applied.
+
+    Messages name the full dotted path from ``obj`` (:func:`anchor`).
 
     Examples
     --------
     >>> from reachpark.vehicle import VehicleParams
     >>> apply_overrides(VehicleParams(), {"max_speed": 0.8}).max_speed
     0.8
+    >>> apply_overrides(VehicleParams(), {"max_speed": "fast"})
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: max_speed = 'fast': expected a number
     """
-    nested: dict[str, Any] = {}
-    for key, value in overrides.items():
-        head, _, rest = key.partition(".")
-        if rest:
-            nested.setdefault(head, {})[rest] = value
-        else:
-            nested[head] = value
-    cls = type(obj)
-    hints = _hints(cls)
-    names = [f.name for f in _public_fields(cls)]
+    dotted = flatten(overrides)
+    check_names(obj, dotted)
+    hints = _hints(type(obj))
     changes: dict[str, Any] = {}
-    for head, value in nested.items():
-        if head not in names:
-            valid = dotted_fields(obj)
-            guess = difflib.get_close_matches(
-                head, list(dict.fromkeys(names + valid)), n=3, cutoff=0.5
-            )
-            hint = (
-                f"did you mean {', '.join(map(repr, guess))}?"
-                if guess
-                else (f"expected one of {', '.join(names)}")
-            )
-            raise ConfigError(f"{head}: unknown parameter; {hint}")
+    for head, value in unflatten(dotted).items():
         current = getattr(obj, head)
         if isinstance(value, dict) and dataclasses.is_dataclass(current):
             try:
                 changes[head] = apply_overrides(current, value)
             except ConfigError as exc:
-                raise ConfigError(_anchor(head, current, str(exc))) from None
+                raise anchor(exc, head, type(current)) from None
         else:
             changes[head] = _convert(hints[head], value, head)
     try:
         return dataclasses.replace(obj, **changes)  # type: ignore[type-var]
-    except ConfigError:
-        raise
     except TypeError as exc:
         raise ConfigError(str(exc)) from None
 

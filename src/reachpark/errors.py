@@ -24,7 +24,45 @@ class ConfigError(ReachparkError, ValueError):
     """A parameter or configuration value is invalid.
 
     The message names the parameter, the value given and what was expected.
+
+    Parameters
+    ----------
+    message : str
+        The whole message (used as is when ``param`` is empty).
+    param : str
+        Dotted name of the parameter, relative to the object that raised the error;
+        :func:`reachpark.config.anchor` prefixes it with the path of that object in
+        the configuration tree.
+    detail : str
+        The message after the name (``" = -3: expected an integer >= 2"``).
+    owner : str
+        Shown before ``param`` until the error is anchored (``"MPCConfig"``).
+    suggestions : tuple of str
+        Close valid names (relative like ``param``), shown as ``did you mean ...?``.
+
+    Examples
+    --------
+    >>> str(ConfigError(param="horizon", detail=" = -3: expected an integer >= 2"))
+    'horizon = -3: expected an integer >= 2'
     """
+
+    def __init__(
+        self,
+        message: str = "",
+        *,
+        param: str = "",
+        detail: str = "",
+        owner: str = "",
+        suggestions: tuple[str, ...] = (),
+    ) -> None:
+        self.param = param
+        self.detail = detail
+        self.owner = owner
+        self.suggestions = tuple(suggestions)
+        if param:
+            hint = f"did you mean {', '.join(map(repr, self.suggestions))}?" if suggestions else ""
+            message = f"{owner + '.' if owner else ''}{param}{detail}{hint}"
+        super().__init__(message)
 
 
 class ScenarioError(ConfigError):

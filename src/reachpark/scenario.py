@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from reachpark._validate import check_finite, check_int, check_positive
-from reachpark.config import apply_overrides, from_mapping, to_mapping
+from reachpark._validate import check_finite, check_int, check_positive, fail
+from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
@@ -39,7 +39,9 @@ __all__ = [
     "Scenario",
     "StartPose",
     "builtin_scenarios",
+    "check_geometry",
     "load_scenario",
+    "scenario_from_mapping",
 ]
 
 
@@ -101,12 +103,14 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         v = check_positive("planner", "verify_step", self.verify_step)
         if v > 0.05:
-            raise ConfigError(f"planner.verify_step = {v!r}: expected at most 0.05 m")
+            raise fail("planner", "verify_step", repr(v), "at most 0.05 m")
         m_r, m_h = self.reachable.safety_margin, self.hybrid_astar.safety_margin
         if m_r != m_h:
-            raise ConfigError(
-                f"planner.hybrid_astar.safety_margin = {m_h!r}: expected the same as "
-                f"planner.reachable.safety_margin = {m_r!r}"
+            raise fail(
+                "planner",
+                "hybrid_astar.safety_margin",
+                repr(m_h),
+                f"the same as reachable.safety_margin = {m_r!r}",
             )
 
     @property
@@ -186,7 +190,7 @@ class Scenario:
         prof = ov.pop("disturbance.profile", None)
         base = self
         if prof is not None:
-            base = dataclasses.replace(self, disturbance=_profile(prof, "disturbance.profile"))
+            base = dataclasses.replace(self, disturbance=_profile(prof))
         return apply_overrides(base, ov) if ov else base
 
     def to_dict(self) -> dict[str, Any]:
@@ -194,11 +198,11 @@ class Scenario:
         return to_mapping(self)
 
 
-def _profile(name: Any, where: str) -> DisturbanceConfig:
+def _profile(name: Any) -> DisturbanceConfig:
     try:
         return DisturbanceConfig.profile(name)
     except ConfigError as exc:
-        raise ConfigError(f"{where} = {name!r}: {exc}") from None
+        raise ConfigError(param="disturbance.profile", detail=f" = {name!r}: {exc}") from None
 
 
 _SCHEMA_TOP = (
@@ -220,15 +224,7 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
     data = dict(data)
     unknown = [k for k in data if k not in _SCHEMA_TOP]
     if unknown:
-        import difflib
-
-        close = difflib.get_close_matches(unknown[0], _SCHEMA_TOP, n=2, cutoff=0.5)
-        hint = (
-            f"did you mean {', '.join(map(repr, close))}?"
-            if close
-            else (f"expected one of {', '.join(_SCHEMA_TOP)}")
-        )
-        raise ConfigError(f"{unknown[0]}: unknown key; {hint}")
+        raise unknown_name(unknown[0], _SCHEMA_TOP, "key")
     dist = data.pop("disturbance", None)
     lot = data.pop("lot", None)
     kwargs: dict[str, Any] = {}
@@ -268,14 +264,21 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
         if not isinstance(dist, dict):
             raise ConfigError(f"disturbance = {dist!r}: expected a table or a profile name")
         dist = dict(dist)
-        base = _profile(dist.pop("profile", "paper"), "disturbance.profile")
-        scen = dataclasses.replace(scen, disturbance=apply_overrides(base, dist) if dist else base)
+        base = _profile(dist.pop("profile", "paper"))
+        try:
+            scen = dataclasses.replace(
+                scen, disturbance=apply_overrides(base, dist) if dist else base
+            )
+        except ConfigError as exc:
+            raise anchor(exc, "disturbance", DisturbanceConfig) from None
     scen = dataclasses.replace(scen, source=source)
-    _check_geometry(scen)
+    check_geometry(scen)
     return scen
 
 
-def _check_geometry(scen: Scenario) -> None:
+def check_geometry(scen: Scenario) -> None:
+    """Raise :class:`ConfigError` when the lot is implausibly large or the start pose
+    is outside the lot or its footprint collides."""
     from reachpark.limits import check_lot_extent
 
     lot = scen.build_lot()
@@ -350,7 +353,7 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
         scen = scenario_from_mapping(data, source=label)
         if overrides:
             scen = scen.with_overrides(overrides)
-            _check_geometry(scen)
+            check_geometry(scen)
     except ConfigError as exc:
         raise ScenarioError(f"{label}: {exc}") from None
     return scen

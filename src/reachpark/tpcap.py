@@ -244,13 +244,13 @@ def scenario_from_case(
         Malformed text, invalid obstacle polygon, or a colliding start pose; the
         message starts with ``label``.
     """
-    from reachpark.scenario import Scenario, StartPose, _check_geometry
+    from reachpark.scenario import Scenario, StartPose, check_geometry
 
     try:
         if isinstance(case, str):
             case = parse_tpcap(case, label)
         veh = vehicle or TPCAP_VEHICLE
-        return _scenario(case, veh, name, label, Scenario, StartPose, _check_geometry)
+        return _scenario(case, veh, name, label, Scenario, StartPose, check_geometry)
     except ConfigError as exc:
         msg = str(exc)
         raise ScenarioError(msg if msg.startswith(label) else f"{label}: {msg}") from None

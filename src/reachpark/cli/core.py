@@ -27,19 +27,7 @@ from reachpark.cli._common import (
 )
 from reachpark.errors import ConfigError
 
-__all__ = ["flatten", "register"]
-
-
-def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested TOML tables to dotted names (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
-    out: dict[str, Any] = {}
-    for k, v in table.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(flatten(v, name + "."))
-        else:
-            out[name] = v
-    return out
+__all__ = ["register"]
 
 
 def _read_config(cfg: str) -> dict[str, Any]:
@@ -52,19 +40,21 @@ def _read_config(cfg: str) -> dict[str, Any]:
         raise CliError(f"--config {cfg}: not a UTF-8 text file (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
+    from reachpark.config import flatten
+
     return flatten(data)
 
 
 def _with_config(scen: Any, ov: dict[str, Any], label: str) -> Any:
     """``scen`` with overrides; an error names ``label`` (the file they come from)."""
     from reachpark.errors import ScenarioError
-    from reachpark.scenario import _check_geometry
+    from reachpark.scenario import check_geometry
 
     if not ov:
         return scen
     try:
         scen = scen.with_overrides(ov)
-        _check_geometry(scen)
+        check_geometry(scen)
     except ConfigError as exc:
         raise ScenarioError(f"{label}: {exc}") from None
     return scen

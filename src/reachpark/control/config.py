@@ -11,11 +11,12 @@ controller gains.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
-from reachpark._validate import check_in, check_int, check_positive, check_range
-from reachpark.errors import ConfigError
+from reachpark._validate import check_bool, check_in, check_int, check_positive, check_range, fail
+from reachpark.config import from_mapping
 
 __all__ = [
     "ControllerConfig",
@@ -38,20 +39,7 @@ def _frac(obj: Any, owner: str, names: tuple[str, ...]) -> None:
         object.__setattr__(obj, n, check_range(owner, n, getattr(obj, n), 0.0, 1.0, lo_open=True))
 
 
-def _bool(owner: str, name: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(f"{owner}.{name} = {value!r}: expected True or False")
-    return value
-
-
-def _from_dict(cls: type, data: dict[str, Any], owner: str) -> Any:
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ConfigError(
-            f"{owner}.{unknown[0]}: unknown parameter; expected one of {', '.join(sorted(known))}"
-        )
-    return cls(**data)
+_bool = check_bool
 
 
 @dataclass(frozen=True)
@@ -179,9 +167,9 @@ class MPCConfig:
             object.__setattr__(self, n, _bool(o, n, getattr(self, n)))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> MPCConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "MPCConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> MPCConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -242,9 +230,9 @@ class LQRConfig:
         object.__setattr__(self, "n_speeds", check_int(o, "n_speeds", self.n_speeds, minimum=2))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> LQRConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "LQRConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> LQRConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -299,9 +287,9 @@ class StanleyConfig:
         object.__setattr__(self, "feedforward", _bool(o, "feedforward", self.feedforward))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> StanleyConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "StanleyConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> StanleyConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -353,9 +341,9 @@ class PurePursuitConfig:
         object.__setattr__(self, "feedforward", _bool(o, "feedforward", self.feedforward))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> PurePursuitConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "PurePursuitConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> PurePursuitConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -454,9 +442,9 @@ class FeedforwardConfig:
             object.__setattr__(self, n, check_int(o, n, getattr(self, n), minimum=lo))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> FeedforwardConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "FeedforwardConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> FeedforwardConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -510,9 +498,9 @@ class LongitudinalConfig:
         _pos(self, o, ("ki", "kd", "ka"), allow_zero=True)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> LongitudinalConfig:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        return _from_dict(cls, data, "LongitudinalConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> LongitudinalConfig:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)
@@ -563,10 +551,7 @@ class ControllerConfig:
         check_in(o, "estimator", self.estimator, ("none", "ekf"))
         from reachpark.control.registry import CONTROLLERS
 
-        if self.type not in CONTROLLERS:
-            raise ConfigError(
-                f"{o}.type = {self.type!r}: expected one of {', '.join(map(repr, CONTROLLERS))}"
-            )
+        check_in(o, "type", self.type, tuple(CONTROLLERS))
         for n, t in (
             ("mpc", MPCConfig),
             ("lqr", LQRConfig),
@@ -576,24 +561,13 @@ class ControllerConfig:
             ("longitudinal", LongitudinalConfig),
         ):
             if not isinstance(getattr(self, n), t):
-                raise ConfigError(f"{o}.{n} = {getattr(self, n)!r}: expected a {t.__name__}")
+                raise fail(o, n, repr(getattr(self, n)), f"a {t.__name__}")
         object.__setattr__(
             self, "standstill_steering", _bool(o, "standstill_steering", self.standstill_steering)
         )
         _pos(self, o, ("align_tolerance", "align_timeout", "max_deviation"))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ControllerConfig:
-        """Build from a (nested) mapping; sub-configs may be given as mappings."""
-        d = dict(data)
-        for n, t in (
-            ("mpc", MPCConfig),
-            ("lqr", LQRConfig),
-            ("stanley", StanleyConfig),
-            ("pure_pursuit", PurePursuitConfig),
-            ("feedforward", FeedforwardConfig),
-            ("longitudinal", LongitudinalConfig),
-        ):
-            if isinstance(d.get(n), dict):
-                d[n] = t.from_dict(d[n])
-        return _from_dict(cls, d, "ControllerConfig")
+    def from_dict(cls, data: Mapping[str, Any]) -> ControllerConfig:
+        """Build from a nested mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)

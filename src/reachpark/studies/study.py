@@ -46,7 +46,6 @@ value; a misspelt parameter name lists the closest valid ones.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import itertools
 import math
 import tomllib
@@ -57,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.config import dotted_fields
+from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
 from reachpark.scenario import Scenario, load_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
@@ -130,18 +129,9 @@ _SAMPLERS = ("tpe", "random")
 _MAX_VALUES = 100_000
 
 
-def _closest(name: str, choices: list[str] | tuple[str, ...], n: int = 3) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=n, cutoff=0.5)
-    if not close:
-        # Dotted names: compare the last components too (``horizn`` -> ``...horizon``).
-        tail = name.rsplit(".", 1)[-1]
-        by_tail = {c.rsplit(".", 1)[-1]: c for c in choices}
-        close = [by_tail[t] for t in difflib.get_close_matches(tail, list(by_tail), n=n)]
-    if close:
-        return f"did you mean {', '.join(map(repr, close))}?"
-    shown = sorted(choices)
-    more = f", ... ({len(shown)} in all)" if len(shown) > 12 else ""
-    return f"expected one of {', '.join(shown[:12])}{more}"
+def _closest(name: str, choices: list[str] | tuple[str, ...]) -> str:
+    """``did you mean ...?`` (or the valid names) for the unknown key ``name``."""
+    return str(unknown_name(name, choices)).split("; ", 1)[1]
 
 
 def parameter_names(scenario: Scenario) -> list[str]:
@@ -414,19 +404,7 @@ class Study:
 
 
 # --------------------------------------------------------------------- loading
-def _flatten(
-    table: Mapping[str, Any], leaves: set[str], prefix: str = ""
-) -> Iterator[tuple[str, Any]]:
-    """Yield ``(dotted name, value)``; a table at a leaf name is a value (a spec)."""
-    for key, value in table.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping) and name not in leaves:
-            yield from _flatten(value, leaves, name + ".")
-        else:
-            yield name, value
-
-
-def _check_name(label: str, section: str, name: str, valid: list[str]) -> None:
+def _check_name(label: str, section: str, name: str, valid: list[str], scenario: Scenario) -> None:
     if name in ("seed", "source", "name"):
         raise ConfigError(
             f"{label}: {section}.{name}: cannot be set here; use the study's 'seeds' for "
@@ -435,7 +413,11 @@ def _check_name(label: str, section: str, name: str, valid: list[str]) -> None:
             else f"{label}: {section}.{name}: not a parameter of the run"
         )
     if name not in valid:
-        raise ConfigError(f"{label}: {section}.{name}: unknown parameter; {_closest(name, valid)}")
+        try:
+            check_names(scenario, [name])
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: {section}: {exc}") from None
+        raise ConfigError(f"{label}: {section}.{name}: not a parameter of the run")
 
 
 def _num(label: str, where: str, value: Any, *, integer: bool = False) -> float:
@@ -548,9 +530,9 @@ def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> Tu
         raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
     leaves = set(valid)
     params: list[TuneParameter] = []
-    for name, spec in _flatten(params_tbl, leaves):
+    for name, spec in flatten(params_tbl, leaves).items():
         where = f"tune.parameters.{name}"
-        _check_name(label, "tune.parameters", name, valid)
+        _check_name(label, "tune.parameters", name, valid, base)
         if not isinstance(spec, Mapping):
             raise ConfigError(
                 f"{label}: {where} = {spec!r}: expected a table {{low, high[, log][, step]}} "
@@ -713,8 +695,8 @@ def study_from_mapping(
     if not isinstance(ov_tbl, Mapping):
         raise ConfigError(f"{label}: overrides = {ov_tbl!r}: expected a table")
     overrides: dict[str, Any] = {}
-    for key, value in _flatten(ov_tbl, leaves):
-        _check_name(label, "overrides", key, valid)
+    for key, value in flatten(ov_tbl, leaves).items():
+        _check_name(label, "overrides", key, valid, raw[0][1])
         overrides[key] = value
     scenarios: list[Scenario] = []
     for lab, (_, scen) in zip(labels, raw, strict=True):
@@ -727,8 +709,8 @@ def study_from_mapping(
     if not isinstance(par_tbl, Mapping):
         raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
     params: list[ParameterSpec] = []
-    for key, spec in _flatten(par_tbl, leaves):
-        _check_name(label, "parameters", key, valid)
+    for key, spec in flatten(par_tbl, leaves).items():
+        _check_name(label, "parameters", key, valid, raw[0][1])
         if key in overrides:
             raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
         values, kind = _spec_values(label, key, spec, _is_int_field(scenarios[0], key))
