@@ -304,11 +304,20 @@ def dotted_fields(obj_or_cls: Any, prefix: str = "") -> list[str]:
         value = None if isinstance(obj_or_cls, type) else getattr(obj_or_cls, f.name)
         if value is not None and dataclasses.is_dataclass(value):
             out.extend(dotted_fields(value, name + "."))
-        elif value is None and _is_dataclass_type(tp):
-            out.extend(dotted_fields(tp, name + "."))
+        elif value is None and _is_dataclass_type(_tree_type(tp)):
+            out.extend(dotted_fields(_tree_type(tp), name + "."))
         else:
             out.append(name)
     return out
+
+
+def _tree_type(tp: Any) -> Any:
+    """The dataclass of an (optional) dataclass annotation, else ``tp``."""
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        classes = [a for a in typing.get_args(tp) if _is_dataclass_type(a)]
+        if len(classes) == 1:
+            return classes[0]
+    return tp
 
 
 def check_names(obj: Any, names: Iterable[str]) -> None:
@@ -327,7 +336,7 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
                 rest = ".".join(parts[i:])
                 raise anchor(unknown_name(rest, fields + dotted_fields(node)), where)
             value = getattr(node, part, None) if not isinstance(node, type) else None
-            node = value if dataclasses.is_dataclass(value) else _hints(cls)[part]
+            node = value if dataclasses.is_dataclass(value) else _tree_type(_hints(cls)[part])
 
 
 def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
