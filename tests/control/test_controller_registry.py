@@ -112,7 +112,11 @@ def test_dotted_overrides_reach_the_controllers():
         ("controller.lqr.n_speeds", 1, r"n_speeds = 1: expected an integer >= 2"),
         ("controller.lqr.steer_margin", 1.2, r"steer_margin = 1.2: expected a number in"),
         ("controller.pure_pursuit.min_lookahead", 0.0, r"min_lookahead = 0.0: expected"),
-        ("controller.pure_pursuit.lookahed_gain", 1.0, r"did you mean 'controller.pure_pursuit.lookahead_gain'"),
+        (
+            "controller.pure_pursuit.lookahed_gain",
+            1.0,
+            r"did you mean 'controller.pure_pursuit.lookahead_gain'",
+        ),
     ],
 )
 def test_bad_values_name_the_parameter(key, value, match):
