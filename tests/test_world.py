@@ -8,19 +8,13 @@ from shapely.geometry import Polygon
 
 import reachpark
 from reachpark.errors import ConfigError, ScenarioError
+from reachpark.frames import plan_in_frame, scenario_in_world, simulation_in_frame
 from reachpark.geometry import wrap_angle
 from reachpark.path import Path
 from reachpark.planning.pipeline import Planner
 from reachpark.planning.reachable import grid_axes
 from reachpark.vehicle import VehicleParams
-from reachpark.world import (
-    FrameTransform,
-    classify_slot,
-    goal_from_slot_corners,
-    plan_in_frame,
-    scenario_in_world,
-    simulation_in_frame,
-)
+from reachpark.world import FrameTransform, classify_slot, goal_from_slot_corners
 
 coord = st.floats(-200.0, 200.0, allow_nan=False)
 angle = st.floats(-10.0, 10.0, allow_nan=False)

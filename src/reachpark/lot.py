@@ -17,6 +17,7 @@ Two collision queries, both vectorised over many poses:
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -39,8 +40,13 @@ __all__ = [
     "DistanceField",
     "Lot",
     "ObstacleZone",
+    "blocked_geometry",
+    "derive_grid_region",
     "df_lower_bound",
+    "slot_mouth_x",
 ]
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -209,7 +215,7 @@ class Lot:
     grid_region : (x_lo, y_lo, x_hi, y_hi) or None
         Default reachable-set grid bounds of a lot without corridor parameters
         (derived from the free space in front of the slot, see
-        :func:`reachpark.world.derive_grid_region`).
+        :func:`derive_grid_region`).
     """
 
     restricted_areas: tuple[Polygon, ...]
@@ -437,3 +443,86 @@ def _grown(vehicle: VehicleParams, margin: float) -> VehicleParams:
         width=vehicle.width + 2 * margin,
         rear_overhang=vehicle.rear_overhang + margin,
     )
+
+
+# ------------------------------------------------------------ grid region
+def blocked_geometry(lot: Lot, reach: float = 20.0) -> shapely.Geometry:
+    """Restricted areas plus the outside of the workspace (parking frame)."""
+    xmin, ymin, xmax, ymax = lot.bounds
+    outside = box(xmin - reach, ymin - reach, xmax + reach, ymax + reach).difference(lot.workspace)
+    parts = [*lot.restricted_areas, outside]
+    return shapely.union_all(parts)
+
+
+def slot_mouth_x(blocked: shapely.Geometry, vehicle: VehicleParams) -> float:
+    """Slot mouth without an outline: the front end of the side obstacles next to the
+    goal footprint, at least the goal's front bumper."""
+    lr, L, hw = vehicle.rear_overhang, vehicle.length, vehicle.width / 2
+    xf = L - lr
+    best = xf
+    for y0, y1 in ((hw, hw + 1.5), (-hw - 1.5, -hw)):
+        hit = box(-lr, y0, xf + 1.5, y1).intersection(blocked)
+        if not hit.is_empty and hit.area > 1e-9:
+            best = max(best, float(hit.bounds[2]))
+    return best
+
+
+def derive_grid_region(
+    lot: Lot,
+    vehicle: VehicleParams,
+    *,
+    mouth_x: float | None = None,
+    depth: float = 8.0,
+    half_length: float = 7.0,
+) -> tuple[float, float, float, float]:
+    """Reachable-set grid bounds of a lot without corridor parameters (parking frame).
+
+    The rule generalises the paper's bounds: take the free space (workspace minus
+    restricted areas) inside the window ``x in [mouth_x, mouth_x + depth]``,
+    ``|y| <= half_length`` in front of the slot mouth; keep its connected part in front
+    of the mouth; with its bounding box ``(bx0, by0, bx1, by1)`` the grid spans
+    ``x in [mouth_x + l_vl/2, bx1 - l_vl/2]`` and ``y in [by0, by1]``. For the corridor
+    lot this is exactly the paper's ``[(l_sl - l_r) + l_vl/2, (l_sl - l_r) + l_cw -
+    l_vl/2] x [-l_cl/2, l_cl/2]``. When the free space is shallower than one vehicle
+    length the x range collapses to its lower end (S_cfr is then empty, and the plan
+    says why).
+
+    Parameters
+    ----------
+    lot : Lot
+    vehicle : VehicleParams
+    mouth_x : float, optional
+        x of the slot mouth; default the slot outline's largest x, else the front end
+        of the obstacles beside the goal footprint (at least its front bumper).
+    depth, half_length : float
+        The window [m].
+
+    Returns
+    -------
+    (x_lo, y_lo, x_hi, y_hi)
+    """
+    blocked = blocked_geometry(lot)
+    if mouth_x is None:
+        mouth_x = (
+            float(lot.slot.bounds[2]) if lot.slot is not None else slot_mouth_x(blocked, vehicle)
+        )
+    window = box(mouth_x, -half_length, mouth_x + depth, half_length)
+    free = window.difference(blocked)
+    L = vehicle.length
+    probe = shapely.Point(mouth_x + 1e-3, 0.0)
+    parts = [p for p in shapely.get_parts(free) if p.area > 1e-9]
+    if not parts:
+        return (mouth_x + L / 2, 0.0, mouth_x + L / 2, 0.0)
+    part = min(parts, key=lambda p: p.distance(probe))
+    _, by0, bx1, by1 = part.bounds
+    x_lo = mouth_x + L / 2
+    x_hi = max(x_lo, bx1 - L / 2)
+    if bx1 - L / 2 < x_lo:
+        logger.info(
+            "free space in front of the slot is %.2f m deep, less than one vehicle length "
+            "(%.2f m): the reachable-set grid collapses to x = %.3f",
+            bx1 - mouth_x,
+            L,
+            x_lo,
+        )
+    return (float(x_lo), float(by0), float(x_hi), float(by1))

@@ -41,7 +41,7 @@ Example scenario file (every length in metres, the start in the lot's frame)::
 
 Reachable-set grid of a world lot: ``planner.reachable.x_range`` / ``y_range`` (parking
 frame) when given, else derived from the free space in front of the slot mouth
-(:func:`derive_grid_region`). Every planner parameter keeps its parking-frame meaning:
+(:func:`reachpark.lot.derive_grid_region`). Every planner parameter keeps its parking-frame meaning:
 ``planner.selection.psi_pref_deg`` = +45 suits a start driving towards +y of the
 parking frame (to the left when looking out of the slot), -45 one driving towards -y.
 """
@@ -49,8 +49,8 @@ parking frame (to the left when looking out of the slot), -45 one driving toward
 from __future__ import annotations
 
 import dataclasses
-import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -62,7 +62,7 @@ from shapely.geometry import Polygon, box
 from reachpark._validate import check_finite, check_positive
 from reachpark.errors import ConfigError
 from reachpark.geometry import SE2, wrap_angle
-from reachpark.lot import Lot
+from reachpark.lot import Lot, blocked_geometry, derive_grid_region, slot_mouth_x
 from reachpark.path import Path
 from reachpark.vehicle import VehicleParams, footprint
 
@@ -74,17 +74,8 @@ __all__ = [
     "WorldObstacle",
     "build_world_lot",
     "classify_slot",
-    "derive_grid_region",
     "goal_from_slot_corners",
-    "plan_in_frame",
-    "scenario_in_world",
-    "simulation_in_frame",
 ]
-
-logger = logging.getLogger(__name__)
-
-#: Frames every output can be written in.
-FRAMES = ("world", "parking")
 
 
 # ------------------------------------------------------------------ transforms
@@ -185,18 +176,22 @@ class FrameTransform:
         planners work in the parking frame)."""
         return _map_lot(lot, self.polygon_to_world)
 
+    def lot_to_parking(self, lot: Lot) -> Lot:
+        """Inverse of :meth:`lot_to_world`."""
+        return _map_lot(lot, self.polygon_to_parking)
+
     def __repr__(self) -> str:
         g = [float(v) for v in self.goal]
         return f"FrameTransform(x={g[0]!r}, y={g[1]!r}, psi={g[2]!r})"
 
 
-def _map_polygon(poly: Polygon, fn: Any) -> Polygon:
+def _map_polygon(poly: Polygon, fn: Callable[[ArrayLike], NDArray[np.float64]]) -> Polygon:
     shell = fn(np.asarray(poly.exterior.coords)[:, :2])
     holes = [fn(np.asarray(r.coords)[:, :2]) for r in poly.interiors]
     return Polygon(shell, holes)
 
 
-def _map_lot(lot: Lot, fn: Any) -> Lot:
+def _map_lot(lot: Lot, fn: Callable[[Polygon], Polygon]) -> Lot:
     return Lot(
         tuple(fn(a) for a in lot.restricted_areas),
         fn(lot.workspace),
@@ -301,8 +296,8 @@ class WorldLotParams:
         Growth of the default workspace [m]. Default 3.0.
     grid_depth, grid_half_length : float
         The window in front of the slot mouth from which the reachable-set grid is
-        derived (see :func:`derive_grid_region`) [m]: its depth along the slot axis and
-        its half-length along the aisle. Defaults 8.0 and 7.0.
+        derived (see :func:`reachpark.lot.derive_grid_region`) [m]: its depth along
+        the slot axis and its half-length along the aisle. Defaults 8.0 and 7.0.
     origin : (float, float)
         All coordinates of this table are relative to ``origin`` (world = origin +
         table coordinates). Used to re-centre cases with very large coordinates;
@@ -427,7 +422,7 @@ def goal_from_slot_corners(
 
 # ------------------------------------------------------------------ the lot
 def _side_probes(
-    blocked: Any, vehicle: VehicleParams, side_depth: float, end_depth: float
+    blocked: shapely.Geometry, vehicle: VehicleParams, side_depth: float, end_depth: float
 ) -> dict[str, float]:
     """Free distances around the goal footprint (parking frame) to ``blocked``."""
     lr, L, hw = vehicle.rear_overhang, vehicle.length, vehicle.width / 2
@@ -452,91 +447,11 @@ def _side_probes(
     return out
 
 
-def _blocked_geometry(lot: Lot, reach: float = 20.0) -> Any:
-    """Restricted areas plus the outside of the workspace (parking frame)."""
-    xmin, ymin, xmax, ymax = lot.bounds
-    outside = box(xmin - reach, ymin - reach, xmax + reach, ymax + reach).difference(lot.workspace)
-    parts = [*lot.restricted_areas, outside]
-    return shapely.union_all(parts)
-
-
-def _mouth_x(blocked: Any, vehicle: VehicleParams) -> float:
-    """Slot mouth without an outline: the front end of the side obstacles next to the
-    goal footprint, at least the goal's front bumper."""
-    lr, L, hw = vehicle.rear_overhang, vehicle.length, vehicle.width / 2
-    xf = L - lr
-    best = xf
-    for y0, y1 in ((hw, hw + 1.5), (-hw - 1.5, -hw)):
-        hit = box(-lr, y0, xf + 1.5, y1).intersection(blocked)
-        if not hit.is_empty and hit.area > 1e-9:
-            best = max(best, float(hit.bounds[2]))
-    return best
-
-
-def derive_grid_region(
-    lot: Lot,
-    vehicle: VehicleParams,
-    *,
-    mouth_x: float | None = None,
-    depth: float = 8.0,
-    half_length: float = 7.0,
-) -> tuple[float, float, float, float]:
-    """Reachable-set grid bounds of a lot without corridor parameters (parking frame).
-
-    The rule generalises the paper's bounds: take the free space (workspace minus
-    restricted areas) inside the window ``x in [mouth_x, mouth_x + depth]``,
-    ``|y| <= half_length`` in front of the slot mouth; keep its connected part in front
-    of the mouth; with its bounding box ``(bx0, by0, bx1, by1)`` the grid spans
-    ``x in [mouth_x + l_vl/2, bx1 - l_vl/2]`` and ``y in [by0, by1]``. For the corridor
-    lot this is exactly the paper's ``[(l_sl - l_r) + l_vl/2, (l_sl - l_r) + l_cw -
-    l_vl/2] x [-l_cl/2, l_cl/2]``. When the free space is shallower than one vehicle
-    length the x range collapses to its lower end (S_cfr is then empty, and the plan
-    says why).
-
-    Parameters
-    ----------
-    lot : Lot
-    vehicle : VehicleParams
-    mouth_x : float, optional
-        x of the slot mouth; default the slot outline's largest x, else the front end
-        of the obstacles beside the goal footprint (at least its front bumper).
-    depth, half_length : float
-        The window [m].
-
-    Returns
-    -------
-    (x_lo, y_lo, x_hi, y_hi)
-    """
-    blocked = _blocked_geometry(lot)
-    if mouth_x is None:
-        mouth_x = float(lot.slot.bounds[2]) if lot.slot is not None else _mouth_x(blocked, vehicle)
-    window = box(mouth_x, -half_length, mouth_x + depth, half_length)
-    free = window.difference(blocked)
-    L = vehicle.length
-    probe = shapely.Point(mouth_x + 1e-3, 0.0)
-    parts = [p for p in shapely.get_parts(free) if p.area > 1e-9]
-    if not parts:
-        return (mouth_x + L / 2, 0.0, mouth_x + L / 2, 0.0)
-    part = min(parts, key=lambda p: p.distance(probe))
-    _, by0, bx1, by1 = part.bounds
-    x_lo = mouth_x + L / 2
-    x_hi = max(x_lo, bx1 - L / 2)
-    if bx1 - L / 2 < x_lo:
-        logger.info(
-            "free space in front of the slot is %.2f m deep, less than one vehicle length "
-            "(%.2f m): the reachable-set grid collapses to x = %.3f",
-            bx1 - mouth_x,
-            L,
-            x_lo,
-        )
-    return (float(x_lo), float(by0), float(x_hi), float(by1))
-
-
 def build_world_lot(params: WorldLotParams, vehicle: VehicleParams) -> Lot:
     """The :class:`~reachpark.lot.Lot` of a world lot, in its parking frame.
 
     Obstacles, boundary and slot outline are mapped into the parking frame; the
-    reachable-set grid region is derived with :func:`derive_grid_region`.
+    reachable-set grid region is derived with :func:`reachpark.lot.derive_grid_region`.
     """
     tf = params.table_transform(vehicle)
     areas: list[Polygon] = []
@@ -555,7 +470,7 @@ def build_world_lot(params: WorldLotParams, vehicle: VehicleParams) -> Lot:
     else:
         # Bounding box of obstacles, goal footprint and grid window (parking frame).
         blocked0 = shapely.union_all(areas) if areas else Polygon()
-        xm = float(slot.bounds[2]) if slot is not None else _mouth_x(blocked0, vehicle)
+        xm = float(slot.bounds[2]) if slot is not None else slot_mouth_x(blocked0, vehicle)
         win = box(xm, -params.grid_half_length, xm + params.grid_depth, params.grid_half_length)
         geoms = [*areas, goal_fp, win]
         b = shapely.union_all(geoms).bounds
@@ -565,8 +480,8 @@ def build_world_lot(params: WorldLotParams, vehicle: VehicleParams) -> Lot:
         raise ConfigError("lot.boundary: expected a simple polygon with positive area")
     lot = Lot(tuple(areas), workspace, tuple(names), slot, None, None, None)
     if slot is None:
-        blocked = _blocked_geometry(lot)
-        xm = _mouth_x(blocked, vehicle)
+        blocked = blocked_geometry(lot)
+        xm = slot_mouth_x(blocked, vehicle)
         pr = _side_probes(blocked, vehicle, 1.5, 3.0)
         hw = vehicle.width / 2
         left = hw + min(pr["left"], 0.75)
@@ -634,7 +549,7 @@ def classify_slot(lot: Lot, vehicle: VehicleParams) -> SlotClass:
     * blocked ahead and behind with a side open -> ``parallel``;
     * anything else -> ``unknown``.
     """
-    blocked = _blocked_geometry(lot)
+    blocked = blocked_geometry(lot)
     c = _side_probes(blocked, vehicle, SIDE_PROBE, END_PROBE)
     L = vehicle.length
 
@@ -673,106 +588,3 @@ def classify_slot(lot: Lot, vehicle: VehicleParams) -> SlotClass:
         kind = "unknown"
         msg = f"no perpendicular slot around the goal ({info})"
     return SlotClass(kind, msg, c)
-
-
-# ------------------------------------------------------------ outputs
-def plan_in_frame(plan: Any, frame: str) -> Any:
-    """The plan with every pose, path and polygon in ``frame`` (``"world"`` or
-    ``"parking"``).
-
-    A plan is computed in the parking frame; the world-frame copy carries the
-    transformed path, lot, start, intermediate and goal poses, ``frame = "world"``
-    and no reachable set (its grid lives in the parking frame).
-    """
-    if frame not in FRAMES:
-        raise ConfigError(f"frame = {frame!r}: expected one of {', '.join(map(repr, FRAMES))}")
-    current = getattr(plan, "frame", "parking")
-    if frame == current:
-        return plan
-    tf = plan.scenario.world_transform
-    if frame == "world":
-        to_pose, to_path, to_lot = tf.poses_to_world, tf.path_to_world, tf.lot_to_world
-    else:
-        to_pose, to_path = tf.poses_to_parking, tf.path_to_parking
-
-        def to_lot(lot: Lot) -> Lot:
-            return _map_lot(lot, tf.polygon_to_parking)
-
-    return dataclasses.replace(
-        plan,
-        lot=to_lot(plan.lot),
-        path=to_path(plan.path) if plan.path is not None else None,
-        start=to_pose(plan.start),
-        intermediate=to_pose(plan.intermediate) if plan.intermediate is not None else None,
-        goal=to_pose(plan.goal),
-        reachable_set=None if frame == "world" else plan.reachable_set,
-        frame=frame,
-    )
-
-
-_POSE_COLUMNS = (("x", "y", "psi"), ("x_ref", "y_ref", "psi_ref"))
-
-
-def simulation_in_frame(result: Any, frame: str) -> Any:
-    """A :class:`~reachpark.SimulationResult` with its plan and closed-loop log (the
-    poses ``x, y, psi`` and ``x_ref, y_ref, psi_ref``) in ``frame``; errors, speeds
-    and steering are frame-independent and stay as they are."""
-    plan = plan_in_frame(result.plan, frame)
-    if plan is result.plan:
-        return result
-    tr = result.tracking
-    if tr is not None and tr.log:
-        tf = result.scenario.world_transform
-        log = dict(tr.log)
-        for cx, cy, cp in _POSE_COLUMNS:
-            if cx in log:
-                xy = np.column_stack([log[cx], log[cy]])
-                if frame == "world":
-                    m, dpsi = tf.points_to_world(xy), tf.se2.theta
-                else:
-                    m, dpsi = tf.points_to_parking(xy), -tf.se2.theta
-                log[cx], log[cy], log[cp] = m[:, 0], m[:, 1], np.asarray(log[cp]) + dpsi
-        tr = dataclasses.replace(tr, log=log)
-    return dataclasses.replace(result, plan=plan, tracking=tr)
-
-
-def scenario_in_world(scenario: Any, x: float, y: float, psi_deg: float, name: str = "") -> Any:
-    """A copy of a scenario as a world lot whose parking frame sits at ``(x, y,
-    psi_deg)`` in the world: every restricted area, the workspace (as ``boundary``), the
-    slot outline (as ``slot_corners``) and the start are mapped into the world frame,
-    and the goal is given explicitly. Planning it gives the original plan up to the
-    transform (used by the tests; handy to place a lot of the paper's on a map).
-    """
-    lot = scenario.build_lot()
-    tf = FrameTransform(x, y, math.radians(psi_deg))
-    obstacles = tuple(
-        WorldObstacle(n, tuple(map(tuple, tf.points_to_world(np.asarray(a.exterior.coords)[:-1]))))
-        for a, n in zip(lot.restricted_areas, lot.zone_names, strict=True)
-    )
-    corners = None
-    if lot.slot is not None:
-        xs0, ys0, xs1, ys1 = lot.slot.bounds
-        pts = np.array([[xs0, ys1], [xs0, ys0], [xs1, ys0], [xs1, ys1]])
-        corners = tuple(map(tuple, tf.points_to_world(pts)))
-    boundary = tuple(map(tuple, tf.points_to_world(np.asarray(lot.workspace.exterior.coords)[:-1])))
-    depth, half = 8.0, 7.0
-    if lot.params is not None:
-        depth = lot.params.corridor_width + 1.0
-        half = lot.params.corridor_length / 2 + 1.0
-    wl = WorldLotParams(
-        goal=WorldGoal(float(x), float(y), float(psi_deg)),
-        slot_corners=corners,
-        obstacles=obstacles,
-        boundary=boundary,
-        grid_depth=depth,
-        grid_half_length=half,
-    )
-    start = tf.poses_to_world(scenario.start_pose)
-    from reachpark.scenario import StartPose
-
-    return dataclasses.replace(
-        scenario,
-        name=name or f"{scenario.name}-world",
-        lot=wl,
-        start=StartPose.from_pose(start),
-    )

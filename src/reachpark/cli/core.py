@@ -395,7 +395,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         planner=pl,
     )
     if args.out:
-        from reachpark.world import simulation_in_frame
+        from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
     print(

@@ -217,8 +217,8 @@ class Plan:
 
     def in_frame(self, frame: str) -> Plan:
         """This plan with poses, path and lot in ``frame`` (``"world"`` or
-        ``"parking"``); see :func:`reachpark.world.plan_in_frame`."""
-        from reachpark.world import plan_in_frame
+        ``"parking"``); see :func:`reachpark.frames.plan_in_frame`."""
+        from reachpark.frames import plan_in_frame
 
         return plan_in_frame(self, frame)
 

@@ -115,7 +115,7 @@ def _default_region(lot: Lot, vehicle: VehicleParams) -> tuple[float, float, flo
     if lot.grid_region is not None:
         return lot.grid_region
     if lot.slot is not None:
-        from reachpark.world import derive_grid_region
+        from reachpark.lot import derive_grid_region
 
         return derive_grid_region(lot, vehicle)
     return None
@@ -134,7 +134,7 @@ def grid_axes(
     Bounds: ``config.x_range`` / ``y_range`` when given; else the paper's bounds for a
     corridor lot; else the lot's ``grid_region`` (world lots); else, for a lot with a
     slot outline, the region derived from its free space
-    (:func:`reachpark.world.derive_grid_region`).
+    (:func:`reachpark.lot.derive_grid_region`).
     """
     region = _default_region(lot, vehicle)
     if config.x_range is not None:
