@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.studies.sweep import SweepResult, _as_float
+from reachpark.studies.sweep import SweepResult, as_float
 
 __all__ = [
     "DEFAULT_METRICS",
@@ -139,7 +139,7 @@ def plot_metric_vs_parameter(result: SweepResult, metric: str, parameter: str):
             xs, lo, med, hi = [], [], [], []
             for i, xv in enumerate(xs_all):
                 vals = [
-                    _success_rate(r) if metric == "success_rate" else _as_float(r.get(metric))
+                    _success_rate(r) if metric == "success_rate" else as_float(r.get(metric))
                     for r in crows
                     if r.get(parameter) == xv
                 ]
@@ -193,7 +193,7 @@ def plot_heatmap(result: SweepResult, metric: str, parameters: tuple[str, str]):
         for i, a in enumerate(v1):
             for j, b in enumerate(v2):
                 vals = [
-                    _as_float(r.get(metric))
+                    as_float(r.get(metric))
                     for r in rows
                     if r["scenario"] == scen and r.get(p1) == a and r.get(p2) == b
                 ]

@@ -46,9 +46,12 @@ from reachpark.studies.study import KNOWN_METRICS, RunSpec, Study
 __all__ = [
     "HEAD_COLUMNS",
     "STATUS_COLUMNS",
+    "SetStore",
     "SweepResult",
+    "as_float",
     "check_results_file",
     "execute_run",
+    "iter_rows",
     "process_pool",
     "read_results",
     "run_sweep",
@@ -144,7 +147,7 @@ def _resolve_set(ref: Any) -> ReachableSet | None:
     return rs
 
 
-class _SetStore:
+class SetStore:
     """Reachable sets of a sweep, one per lot (``Planner(scenario).key``)."""
 
     def __init__(self, cache_dir: str | FsPath | None) -> None:
@@ -654,7 +657,7 @@ class SweepResult:
             entry["completed"] = sum(r.get("status") == "completed" for r in rows)
             entry["errors"] = sum(r.get("status") == "error" for r in rows)
             for m in ms:
-                vals = [_as_float(r.get(m)) for r in rows if r.get("status") != "error"]
+                vals = [as_float(r.get(m)) for r in rows if r.get("status") != "error"]
                 vals = [v for v in vals if v is not None and math.isfinite(v)]
                 if vals:
                     q1, med, q3 = np.percentile(vals, [25, 50, 75])
@@ -667,7 +670,14 @@ class SweepResult:
         return out
 
 
-def _as_float(v: Any) -> float | None:
+def as_float(v: Any) -> float | None:
+    """A result cell as a float; None for empty, text or non-numeric cells.
+
+    Examples
+    --------
+    >>> as_float(2), as_float("x"), as_float(None)
+    (2.0, None, None)
+    """
     if v is None or isinstance(v, str):
         return None
     try:
@@ -789,11 +799,11 @@ def _progress_bar(total: int, desc: str, enabled: bool):
     return tqdm(total=total, desc=desc, unit="run", dynamic_ncols=True, smoothing=0.05)
 
 
-def _iter_rows(
+def iter_rows(
     specs: Sequence[RunSpec],
     *,
     executor: cf.Executor | None,
-    store: _SetStore,
+    store: SetStore,
     metrics: tuple[str, ...] | None,
     share: str = "auto",
     max_in_flight: int | None = None,
@@ -937,19 +947,10 @@ def run_sweep(
         )
 
 
-def _run_sweep(
-    study: Study,
-    journal: _Journal | None,
-    t0: float,
-    executor: cf.Executor | None,
-    progress: bool,
-    cache_dir: str | FsPath | None,
-    share: str,
-    retry_errors: bool,
-    max_in_flight: int | None,
-) -> SweepResult:
-    out = journal.out if journal is not None else None
-    specs = list(study.runs())
+def _todo(
+    specs: Sequence[RunSpec], journal: _Journal | None, retry_errors: bool
+) -> tuple[list[RunSpec], dict[str, dict[str, Any]]]:
+    """The runs still to do (each key once) and the rows already recorded."""
     previous: dict[str, dict[str, Any]] = {}
     if journal is not None:
         if retry_errors:
@@ -961,16 +962,26 @@ def _run_sweep(
         if s.run_key not in previous and s.run_key not in queued:
             todo.append(s)
             queued.add(s.run_key)
-    n_resumed = sum(1 for s in specs if s.run_key in previous)
-    if n_resumed:
-        logger.info("%s: %d of %d runs already recorded, skipped", out, n_resumed, len(specs))
-    store = _SetStore(cache_dir)
+    return todo, previous
+
+
+def _execute(
+    study: Study,
+    todo: Sequence[RunSpec],
+    journal: _Journal | None,
+    store: SetStore,
+    *,
+    executor: cf.Executor | None,
+    progress: bool,
+    share: str,
+    max_in_flight: int | None,
+) -> dict[str, dict[str, Any]]:
+    """Run ``todo``, journal each row as it arrives; the new rows by run key."""
     bar = _progress_bar(len(todo), f"sweep {study.name}", progress)
     new: dict[str, dict[str, Any]] = {}
     n_err = 0
-    t_runs = time.perf_counter()
     try:
-        for _, row in _iter_rows(
+        for _, row in iter_rows(
             todo,
             executor=executor,
             store=store,
@@ -1003,8 +1014,39 @@ def _run_sweep(
             journal.close()
     if journal is not None:
         journal.finish()
-    t_new = time.perf_counter() - t_runs
+    return new
 
+
+def _run_sweep(
+    study: Study,
+    journal: _Journal | None,
+    t0: float,
+    executor: cf.Executor | None,
+    progress: bool,
+    cache_dir: str | FsPath | None,
+    share: str,
+    retry_errors: bool,
+    max_in_flight: int | None,
+) -> SweepResult:
+    out = journal.out if journal is not None else None
+    specs = list(study.runs())
+    todo, previous = _todo(specs, journal, retry_errors)
+    n_resumed = sum(1 for s in specs if s.run_key in previous)
+    if n_resumed:
+        logger.info("%s: %d of %d runs already recorded, skipped", out, n_resumed, len(specs))
+    store = SetStore(cache_dir)
+    t_runs = time.perf_counter()
+    new = _execute(
+        study,
+        todo,
+        journal,
+        store,
+        executor=executor,
+        progress=progress,
+        share=share,
+        max_in_flight=max_in_flight,
+    )
+    t_new = time.perf_counter() - t_runs
     rows: list[dict[str, Any]] = []
     for s in specs:
         r = new.get(s.run_key) or previous.get(s.run_key)
@@ -1013,7 +1055,6 @@ def _run_sweep(
         if r["scenario"] != s.scenario or r["point"] != s.point:
             r = {**r, **_base_row(s)}
         rows.append(r)
-    columns = tuple(_column_order(rows, study.parameter_names))
     statuses = [r.get("status") for r in rows]
     n_ok = statuses.count("completed")
     n_errors = statuses.count("error")
@@ -1041,12 +1082,12 @@ def _run_sweep(
         + (f" ({stats['runs_per_s']:.2f} runs/s)" if new else "")
     )
     return SweepResult(
-        n_errors == 0,
-        "completed" if n_errors == 0 else "completed_with_errors",
-        msg,
-        study,
-        tuple(rows),
-        columns,
-        str(out) if out is not None else None,
-        stats,
+        success=n_errors == 0,
+        status="completed" if n_errors == 0 else "completed_with_errors",
+        message=msg,
+        study=study,
+        rows=tuple(rows),
+        columns=tuple(_column_order(rows, study.parameter_names)),
+        out=str(out) if out is not None else None,
+        stats=stats,
     )

@@ -37,7 +37,7 @@ from typing import Any
 
 from reachpark.errors import ConfigError, ReachparkError
 from reachpark.studies.study import Study, TuneConfig, TuneParameter, parameter_value
-from reachpark.studies.sweep import _as_float, _iter_rows, _SetStore
+from reachpark.studies.sweep import SetStore, as_float, iter_rows
 
 __all__ = [
     "MissingDependencyError",
@@ -81,7 +81,7 @@ def run_cost(row: Mapping[str, Any], tune: TuneConfig) -> float:
         return float(tune.failure_penalty)
     total = 0.0
     for m, w in tune.weights:
-        v = _as_float(row.get(m))
+        v = as_float(row.get(m))
         if v is None or not math.isfinite(v):
             return float(tune.failure_penalty)
         total += w * v
@@ -446,121 +446,29 @@ def run_tuning(
     url = storage if storage is not None else default_storage(study)
     storage_obj = _open_storage(optuna, url)
     name = study_name or study.name
-    probe = _load_or_create(optuna, study, storage_obj, name, force_new, url)
-    _fail_orphans(probe, storage_obj)
-    trials0 = probe.get_trials(deepcopy=False)
-    n_before = len(trials0)
-    # Seeded, offset by the trials already stored, so that a continued study does not
-    # repeat its first random trials. When another process is working on the same
-    # study right now, a fixed seed would repeat its samples: draw from OS entropy.
-    busy = any(t.state.name == "RUNNING" for t in trials0)
-    seed = None if busy else tune.seed + n_before
-    if busy:
-        logger.info("study %r has running trials (another process): sampler not seeded", name)
-    if tune.sampler == "random":
-        sampler = optuna.samplers.RandomSampler(seed=seed)
-    else:
-        with warnings.catch_warnings():
-            # constant_liar (parallel workers avoid one point) is "experimental" in optuna
-            warnings.simplefilter("ignore")
-            sampler = optuna.samplers.TPESampler(
-                seed=seed, n_startup_trials=tune.n_startup_trials, constant_liar=True
-            )
-    ostudy = (
-        optuna.load_study(study_name=name, storage=storage_obj, sampler=sampler)
-        if storage_obj is not None
-        else probe
-    )
-    if storage_obj is None:
-        ostudy.sampler = sampler
-    if n_before == 0:
-        ostudy.set_user_attr("reachpark_definition", study_definition(study))
-        ostudy.set_user_attr("reachpark_study", study.name)
-        ostudy.set_user_attr("scenarios", list(study.scenario_labels))
-        ostudy.set_user_attr("seeds", list(study.seeds))
-        if tune.baseline:
-            base = {p.name: parameter_value(study.scenarios[0], p.name) for p in tune.parameters}
-            outside = [
-                f"{p.name} = {base[p.name]!r}"
-                for p in tune.parameters
-                if not (p.contains(base[p.name]) and _on_step(p, base[p.name]))
-            ]
-            if outside:
-                logger.warning(
-                    "no baseline trial: the scenario's %s outside the search space",
-                    ", ".join(outside),
-                )
-            else:
-                ostudy.enqueue_trial(base, user_attrs={"baseline": True})
-
-    store = _SetStore(cache_dir)
+    ostudy, n_before = _prepare_study(optuna, study, tune, storage_obj, name, force_new, url)
+    store = SetStore(cache_dir)
     metric_names = tuple(dict.fromkeys((*(m for m, _ in tune.weights), "collision_free")))
-
     interrupted: list[int] = []
 
     def objective(trial: Any) -> float:
         trial.set_user_attr("host", socket.gethostname())
         trial.set_user_attr("pid", os.getpid())
         try:
-            return trial_value(trial)
+            return _trial_value(trial, study, tune, executor, store, metric_names)
         except KeyboardInterrupt:
             # Ctrl-C: this trial is incomplete (pruned, not a value); stop the study.
             interrupted.append(trial.number)
             trial.study.stop()
             raise optuna.TrialPruned("interrupted") from None
 
-    def trial_value(trial: Any) -> float:
-        params = {p.name: _suggest(trial, p) for p in tune.parameters}
-        specs = list(study.runs(points=[params]))
-        costs: list[float] = []
-        n_err = n_fail = n_coll = 0
-        per_scen: dict[str, list[float]] = {}
-        sums: dict[str, list[float]] = {m: [] for m, _ in tune.weights}
-        for s, row in _iter_rows(specs, executor=executor, store=store, metrics=metric_names):
-            c = run_cost(row, tune)
-            costs.append(c)
-            per_scen.setdefault(s.scenario, []).append(c)
-            st = row.get("status")
-            n_err += st == "error"
-            n_fail += st not in ("completed", "error")
-            n_coll += row.get("collision_free") is False
-            if st == "completed":
-                for m, vals in sums.items():
-                    v = _as_float(row.get(m))
-                    if v is not None and math.isfinite(v):
-                        vals.append(v)
-            if st == "error":
-                logger.warning("trial %d: run raised: %s", trial.number, row.get("message"))
-        trial.set_user_attr("n_runs", len(costs))
-        trial.set_user_attr("n_errors", n_err)
-        trial.set_user_attr("n_failed", n_fail)
-        trial.set_user_attr("n_collisions", n_coll)
-        for sc, cs in per_scen.items():
-            trial.set_user_attr(f"cost[{sc}]", sum(cs) / len(cs))
-        for m, vs in sums.items():
-            if vs:
-                trial.set_user_attr(f"mean[{m}]", sum(vs) / len(vs))
-        return sum(costs) / len(costs) if costs else float(tune.failure_penalty)
-
-    bar = None
-    callbacks = []
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n_trials, desc=f"tune {name}", unit="trial", dynamic_ncols=True)
-
-        def _cb(st: Any, tr: Any) -> None:
-            bar.update(1)
-            with contextlib.suppress(ValueError):
-                bar.set_postfix(best=f"{st.best_value:.5g}", refresh=False)
-
-        callbacks.append(_cb)
+    bar = _trial_bar(n_trials, name) if progress else None
     try:
         ostudy.optimize(
             objective,
             n_trials=n_trials,
             timeout=timeout,
-            callbacks=callbacks,
+            callbacks=[bar[1]] if bar is not None else [],
             catch=(),
             gc_after_trial=False,
         )
@@ -569,35 +477,167 @@ def run_tuning(
         _fail_orphans(ostudy, storage_obj, pid=os.getpid())
     finally:
         if bar is not None:
-            bar.close()
+            bar[0].close()
         store.close()
-    trials = ostudy.get_trials(deepcopy=False)
-    complete = [t for t in trials if t.state.name == "COMPLETE"]
-    baseline = [t for t in complete if t.user_attrs.get("baseline")]
-    wall = time.perf_counter() - t0
     stats = {
-        "wall_s": wall,
+        "wall_s": time.perf_counter() - t0,
         "reachable_sets": {
             k: {"seconds": store.seconds[k], "source": store.sources.get(k, "")}
             for k in store.seconds
         },
     }
+    return _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
+
+
+def _sampler(optuna: Any, tune: TuneConfig, seed: int | None) -> Any:
+    if tune.sampler == "random":
+        return optuna.samplers.RandomSampler(seed=seed)
+    with warnings.catch_warnings():
+        # constant_liar (parallel workers avoid one point) is "experimental" in optuna
+        warnings.simplefilter("ignore")
+        return optuna.samplers.TPESampler(
+            seed=seed, n_startup_trials=tune.n_startup_trials, constant_liar=True
+        )
+
+
+def _prepare_study(
+    optuna: Any,
+    study: Study,
+    tune: TuneConfig,
+    storage_obj: Any,
+    name: str,
+    force_new: bool,
+    url: str | None,
+) -> tuple[Any, int]:
+    """The Optuna study with its sampler, and the number of trials it had before;
+    a new study records its definition and gets the baseline trial."""
+    probe = _load_or_create(optuna, study, storage_obj, name, force_new, url)
+    _fail_orphans(probe, storage_obj)
+    trials0 = probe.get_trials(deepcopy=False)
+    n_before = len(trials0)
+    # Seeded, offset by the trials already stored, so that a continued study does not
+    # repeat its first random trials. When another process is working on the same
+    # study right now, a fixed seed would repeat its samples: draw from OS entropy.
+    busy = any(t.state.name == "RUNNING" for t in trials0)
+    if busy:
+        logger.info("study %r has running trials (another process): sampler not seeded", name)
+    sampler = _sampler(optuna, tune, None if busy else tune.seed + n_before)
+    if storage_obj is not None:
+        ostudy = optuna.load_study(study_name=name, storage=storage_obj, sampler=sampler)
+    else:
+        ostudy = probe
+        ostudy.sampler = sampler
+    if n_before == 0:
+        ostudy.set_user_attr("reachpark_definition", study_definition(study))
+        ostudy.set_user_attr("reachpark_study", study.name)
+        ostudy.set_user_attr("scenarios", list(study.scenario_labels))
+        ostudy.set_user_attr("seeds", list(study.seeds))
+        if tune.baseline:
+            _enqueue_baseline(ostudy, study, tune)
+    return ostudy, n_before
+
+
+def _enqueue_baseline(ostudy: Any, study: Study, tune: TuneConfig) -> None:
+    base = {p.name: parameter_value(study.scenarios[0], p.name) for p in tune.parameters}
+    outside = [
+        f"{p.name} = {base[p.name]!r}"
+        for p in tune.parameters
+        if not (p.contains(base[p.name]) and _on_step(p, base[p.name]))
+    ]
+    if outside:
+        logger.warning(
+            "no baseline trial: the scenario's %s outside the search space", ", ".join(outside)
+        )
+    else:
+        ostudy.enqueue_trial(base, user_attrs={"baseline": True})
+
+
+def _trial_value(
+    trial: Any,
+    study: Study,
+    tune: TuneConfig,
+    executor: cf.Executor | None,
+    store: SetStore,
+    metric_names: tuple[str, ...],
+) -> float:
+    """Run one trial's runs; its value is the mean cost (statistics as user attributes)."""
+    params = {p.name: _suggest(trial, p) for p in tune.parameters}
+    specs = list(study.runs(points=[params]))
+    costs: list[float] = []
+    n_err = n_fail = n_coll = 0
+    per_scen: dict[str, list[float]] = {}
+    sums: dict[str, list[float]] = {m: [] for m, _ in tune.weights}
+    for s, row in iter_rows(specs, executor=executor, store=store, metrics=metric_names):
+        c = run_cost(row, tune)
+        costs.append(c)
+        per_scen.setdefault(s.scenario, []).append(c)
+        st = row.get("status")
+        n_err += st == "error"
+        n_fail += st not in ("completed", "error")
+        n_coll += row.get("collision_free") is False
+        if st == "completed":
+            for m, vals in sums.items():
+                v = as_float(row.get(m))
+                if v is not None and math.isfinite(v):
+                    vals.append(v)
+        if st == "error":
+            logger.warning("trial %d: run raised: %s", trial.number, row.get("message"))
+    trial.set_user_attr("n_runs", len(costs))
+    trial.set_user_attr("n_errors", n_err)
+    trial.set_user_attr("n_failed", n_fail)
+    trial.set_user_attr("n_collisions", n_coll)
+    for sc, cs in per_scen.items():
+        trial.set_user_attr(f"cost[{sc}]", sum(cs) / len(cs))
+    for m, vs in sums.items():
+        if vs:
+            trial.set_user_attr(f"mean[{m}]", sum(vs) / len(vs))
+    return sum(costs) / len(costs) if costs else float(tune.failure_penalty)
+
+
+def _trial_bar(n_trials: int, name: str) -> tuple[Any, Any]:
+    """A tqdm bar over the trials and the Optuna callback that advances it."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=n_trials, desc=f"tune {name}", unit="trial", dynamic_ncols=True)
+
+    def callback(st: Any, tr: Any) -> None:
+        bar.update(1)
+        with contextlib.suppress(ValueError):
+            bar.set_postfix(best=f"{st.best_value:.5g}", refresh=False)
+
+    return bar, callback
+
+
+def _tuning_result(
+    ostudy: Any,
+    name: str,
+    url: str | None,
+    n_before: int,
+    interrupted: bool,
+    stats: dict[str, Any],
+) -> TuningResult:
+    trials = ostudy.get_trials(deepcopy=False)
+    complete = [t for t in trials if t.state.name == "COMPLETE"]
+    baseline = [t for t in complete if t.user_attrs.get("baseline")]
+    common = {
+        "study_name": name,
+        "storage": url,
+        "n_trials": len(trials),
+        "n_new": len(trials) - n_before,
+        "trials": tuple(map(_trial_dict, trials)),
+        "stats": stats,
+        "optuna_study": ostudy,
+    }
     if not complete:
         return TuningResult(
-            False,
-            "interrupted" if interrupted else "no_complete_trial",
-            "interrupted before a trial completed" if interrupted else "no trial completed",
-            name,
-            url,
-            math.nan,
-            {},
-            -1,
-            math.nan,
-            len(trials),
-            len(trials) - n_before,
-            tuple(map(_trial_dict, trials)),
-            stats,
-            ostudy,
+            success=False,
+            status="interrupted" if interrupted else "no_complete_trial",
+            message="interrupted before a trial completed" if interrupted else "no trial completed",
+            best_value=math.nan,
+            best_params={},
+            best_trial=-1,
+            baseline_value=math.nan,
+            **common,
         )
     best = ostudy.best_trial
     base_v = float(baseline[0].value) if baseline else math.nan
@@ -606,21 +646,13 @@ def run_tuning(
         if baseline and base_v > 0
         else ""
     )
-    if interrupted:
-        msg = f"interrupted; {msg}"
     return TuningResult(
-        True,
-        "interrupted" if interrupted else "completed",
-        msg,
-        name,
-        url,
-        float(best.value),
-        dict(best.params),
-        best.number,
-        base_v,
-        len(trials),
-        len(trials) - n_before,
-        tuple(map(_trial_dict, trials)),
-        stats,
-        ostudy,
+        success=True,
+        status="interrupted" if interrupted else "completed",
+        message=f"interrupted; {msg}" if interrupted else msg,
+        best_value=float(best.value),
+        best_params=dict(best.params),
+        best_trial=best.number,
+        baseline_value=base_v,
+        **common,
     )
