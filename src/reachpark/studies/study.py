@@ -430,6 +430,69 @@ def _num(label: str, where: str, value: Any, *, integer: bool = False) -> float:
     return float(value)
 
 
+def _range_values(
+    label: str, where: str, spec: Mapping[str, Any], is_int: bool
+) -> tuple[list[Any], str]:
+    """The values of a range spec ``{low, high, num | step | samples[, seed][, log]}``."""
+    for k in ("low", "high"):
+        if k not in spec:
+            raise ConfigError(f"{label}: {where} = {dict(spec)!r}: missing '{k}'")
+    lo = _num(label, f"{where}.low", spec["low"])
+    hi = _num(label, f"{where}.high", spec["high"])
+    if hi < lo:
+        raise ConfigError(f"{label}: {where} = {dict(spec)!r}: expected low <= high")
+    log = spec.get("log", False)
+    if not isinstance(log, bool):
+        raise ConfigError(f"{label}: {where}.log = {log!r}: expected true or false")
+    if log and lo <= 0:
+        raise ConfigError(f"{label}: {where}.low = {spec['low']!r}: log needs low > 0")
+    how = [k for k in ("num", "step", "samples") if k in spec]
+    if len(how) != 1:
+        raise ConfigError(
+            f"{label}: {where} = {dict(spec)!r}: give exactly one of 'num' (evenly "
+            "spaced), 'step' (a step) or 'samples' (random)"
+        )
+    if "seed" in spec and how[0] != "samples":
+        raise ConfigError(f"{label}: {where}.seed: only with 'samples'")
+    if how[0] == "num":
+        n = int(_num(label, f"{where}.num", spec["num"], integer=True))
+        if not 1 <= n <= _MAX_VALUES:
+            raise ConfigError(
+                f"{label}: {where}.num = {spec['num']!r}: expected 1 to {_MAX_VALUES}"
+            )
+        arr = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+        kind = "range"
+    elif how[0] == "step":
+        if log:
+            raise ConfigError(f"{label}: {where}: 'log' does not combine with 'step'")
+        st = _num(label, f"{where}.step", spec["step"])
+        if st <= 0:
+            raise ConfigError(f"{label}: {where}.step = {spec['step']!r}: expected > 0")
+        n = int(math.floor((hi - lo) / st + 1e-9)) + 1
+        if n > _MAX_VALUES:
+            raise ConfigError(f"{label}: {where}.step = {st!r}: {n} values, too many")
+        arr = lo + st * np.arange(n)
+        kind = "range"
+    else:
+        n = int(_num(label, f"{where}.samples", spec["samples"], integer=True))
+        if not 1 <= n <= _MAX_VALUES:
+            raise ConfigError(
+                f"{label}: {where}.samples = {spec['samples']!r}: expected 1 to {_MAX_VALUES}"
+            )
+        seed = int(_num(label, f"{where}.seed", spec.get("seed", 0), integer=True))
+        rng = np.random.default_rng(seed)
+        if log:
+            arr = np.exp(rng.uniform(math.log(lo), math.log(hi), n))
+        else:
+            arr = rng.uniform(lo, hi, n)
+        kind = "random"
+    if is_int:
+        values = list(dict.fromkeys(int(round(v)) for v in arr))
+    else:
+        values = [_clean_float(float(v)) for v in arr]
+    return values, kind
+
+
 def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[Any, ...], str]:
     where = f"parameters.{name}"
     if isinstance(spec, list):
@@ -447,63 +510,7 @@ def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[
                 )
             values, kind = list(spec["values"]), "grid"
         else:
-            for k in ("low", "high"):
-                if k not in spec:
-                    raise ConfigError(f"{label}: {where} = {dict(spec)!r}: missing '{k}'")
-            lo = _num(label, f"{where}.low", spec["low"])
-            hi = _num(label, f"{where}.high", spec["high"])
-            if hi < lo:
-                raise ConfigError(f"{label}: {where} = {dict(spec)!r}: expected low <= high")
-            log = spec.get("log", False)
-            if not isinstance(log, bool):
-                raise ConfigError(f"{label}: {where}.log = {log!r}: expected true or false")
-            if log and lo <= 0:
-                raise ConfigError(f"{label}: {where}.low = {spec['low']!r}: log needs low > 0")
-            how = [k for k in ("num", "step", "samples") if k in spec]
-            if len(how) != 1:
-                raise ConfigError(
-                    f"{label}: {where} = {dict(spec)!r}: give exactly one of 'num' (evenly "
-                    "spaced), 'step' (a step) or 'samples' (random)"
-                )
-            if "seed" in spec and how[0] != "samples":
-                raise ConfigError(f"{label}: {where}.seed: only with 'samples'")
-            if how[0] == "num":
-                n = int(_num(label, f"{where}.num", spec["num"], integer=True))
-                if not 1 <= n <= _MAX_VALUES:
-                    raise ConfigError(
-                        f"{label}: {where}.num = {spec['num']!r}: expected 1 to {_MAX_VALUES}"
-                    )
-                arr = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
-                kind = "range"
-            elif how[0] == "step":
-                if log:
-                    raise ConfigError(f"{label}: {where}: 'log' does not combine with 'step'")
-                st = _num(label, f"{where}.step", spec["step"])
-                if st <= 0:
-                    raise ConfigError(f"{label}: {where}.step = {spec['step']!r}: expected > 0")
-                n = int(math.floor((hi - lo) / st + 1e-9)) + 1
-                if n > _MAX_VALUES:
-                    raise ConfigError(f"{label}: {where}.step = {st!r}: {n} values, too many")
-                arr = lo + st * np.arange(n)
-                kind = "range"
-            else:
-                n = int(_num(label, f"{where}.samples", spec["samples"], integer=True))
-                if not 1 <= n <= _MAX_VALUES:
-                    raise ConfigError(
-                        f"{label}: {where}.samples = {spec['samples']!r}: expected 1 to "
-                        f"{_MAX_VALUES}"
-                    )
-                seed = int(_num(label, f"{where}.seed", spec.get("seed", 0), integer=True))
-                rng = np.random.default_rng(seed)
-                if log:
-                    arr = np.exp(rng.uniform(math.log(lo), math.log(hi), n))
-                else:
-                    arr = rng.uniform(lo, hi, n)
-                kind = "random"
-            if is_int:
-                values = list(dict.fromkeys(int(round(v)) for v in arr))
-            else:
-                values = [_clean_float(float(v)) for v in arr]
+            values, kind = _range_values(label, where, spec, is_int)
     else:
         raise ConfigError(
             f"{label}: {where} = {spec!r}: expected a list of values or a table "
@@ -519,64 +526,52 @@ def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[
     return tuple(values), kind
 
 
-def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> TuneConfig:
-    if not isinstance(data, Mapping):
-        raise ConfigError(f"{label}: tune = {data!r}: expected a table")
-    for k in data:
-        if k not in _TUNE_KEYS:
-            raise ConfigError(f"{label}: tune.{k}: unknown key; {_closest(k, _TUNE_KEYS)}")
-    params_tbl = data.get("parameters")
-    if not isinstance(params_tbl, Mapping) or not params_tbl:
-        raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
-    leaves = set(valid)
-    params: list[TuneParameter] = []
-    for name, spec in flatten(params_tbl, leaves).items():
-        where = f"tune.parameters.{name}"
-        _check_name(label, "tune.parameters", name, valid, base)
-        if not isinstance(spec, Mapping):
+def _tune_parameter(label: str, name: str, spec: Any, base: Scenario) -> TuneParameter:
+    """One entry of ``[tune.parameters]``: ``{low, high[, log][, step][, type]}`` or
+    ``{choices = [...]}``."""
+    where = f"tune.parameters.{name}"
+    if not isinstance(spec, Mapping):
+        raise ConfigError(
+            f"{label}: {where} = {spec!r}: expected a table {{low, high[, log][, step]}} "
+            "or {choices = [...]}"
+        )
+    for k in spec:
+        if k not in _TUNE_PARAM_KEYS:
+            raise ConfigError(f"{label}: {where}.{k}: unknown key; {_closest(k, _TUNE_PARAM_KEYS)}")
+    if "choices" in spec:
+        ch = spec["choices"]
+        if not isinstance(ch, list) or not ch or len(spec) > 1 + ("type" in spec):
             raise ConfigError(
-                f"{label}: {where} = {spec!r}: expected a table {{low, high[, log][, step]}} "
-                "or {choices = [...]}"
+                f"{label}: {where} = {dict(spec)!r}: 'choices' takes a non-empty list and no bounds"
             )
-        for k in spec:
-            if k not in _TUNE_PARAM_KEYS:
-                raise ConfigError(
-                    f"{label}: {where}.{k}: unknown key; {_closest(k, _TUNE_PARAM_KEYS)}"
-                )
-        if "choices" in spec:
-            ch = spec["choices"]
-            if not isinstance(ch, list) or not ch or len(spec) > 1 + ("type" in spec):
-                raise ConfigError(
-                    f"{label}: {where} = {dict(spec)!r}: 'choices' takes a non-empty list "
-                    "and no bounds"
-                )
-            params.append(TuneParameter(name, "categorical", choices=tuple(ch)))
-            continue
-        for k in ("low", "high"):
-            if k not in spec:
-                raise ConfigError(f"{label}: {where} = {dict(spec)!r}: missing '{k}'")
-        is_int = _is_int_field(base, name)
-        kind = spec.get("type", "int" if is_int else "float")
-        if kind not in ("float", "int"):
-            raise ConfigError(f"{label}: {where}.type = {kind!r}: expected 'float' or 'int'")
-        lo = _num(label, f"{where}.low", spec["low"], integer=kind == "int")
-        hi = _num(label, f"{where}.high", spec["high"], integer=kind == "int")
-        if hi <= lo:
-            raise ConfigError(f"{label}: {where} = {dict(spec)!r}: expected low < high")
-        log = spec.get("log", False)
-        if not isinstance(log, bool):
-            raise ConfigError(f"{label}: {where}.log = {log!r}: expected true or false")
-        if log and lo <= 0:
-            raise ConfigError(f"{label}: {where}.low = {spec['low']!r}: log needs low > 0")
-        step = spec.get("step")
-        if step is not None:
-            step = _num(label, f"{where}.step", step, integer=kind == "int")
-            if step <= 0 or log:
-                raise ConfigError(
-                    f"{label}: {where}.step = {spec['step']!r}: expected > 0 and no 'log'"
-                )
-        params.append(TuneParameter(name, kind, lo, hi, log, step))
-    obj = data.get("objective", {})
+        return TuneParameter(name, "categorical", choices=tuple(ch))
+    for k in ("low", "high"):
+        if k not in spec:
+            raise ConfigError(f"{label}: {where} = {dict(spec)!r}: missing '{k}'")
+    kind = spec.get("type", "int" if _is_int_field(base, name) else "float")
+    if kind not in ("float", "int"):
+        raise ConfigError(f"{label}: {where}.type = {kind!r}: expected 'float' or 'int'")
+    lo = _num(label, f"{where}.low", spec["low"], integer=kind == "int")
+    hi = _num(label, f"{where}.high", spec["high"], integer=kind == "int")
+    if hi <= lo:
+        raise ConfigError(f"{label}: {where} = {dict(spec)!r}: expected low < high")
+    log = spec.get("log", False)
+    if not isinstance(log, bool):
+        raise ConfigError(f"{label}: {where}.log = {log!r}: expected true or false")
+    if log and lo <= 0:
+        raise ConfigError(f"{label}: {where}.low = {spec['low']!r}: log needs low > 0")
+    step = spec.get("step")
+    if step is not None:
+        step = _num(label, f"{where}.step", step, integer=kind == "int")
+        if step <= 0 or log:
+            raise ConfigError(
+                f"{label}: {where}.step = {spec['step']!r}: expected > 0 and no 'log'"
+            )
+    return TuneParameter(name, kind, lo, hi, log, step)
+
+
+def _objective_section(label: str, obj: Any) -> dict[str, Any]:
+    """``[tune.objective]`` as keyword arguments of :class:`TuneConfig`."""
     if not isinstance(obj, Mapping):
         raise ConfigError(f"{label}: tune.objective = {obj!r}: expected a table")
     for k in obj:
@@ -584,7 +579,7 @@ def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> Tu
             raise ConfigError(
                 f"{label}: tune.objective.{k}: unknown key; {_closest(k, _OBJECTIVE_KEYS)}"
             )
-    weights = TuneConfig.__dataclass_fields__["weights"].default
+    out: dict[str, Any] = {}
     if "weights" in obj:
         w = obj["weights"]
         if not isinstance(w, Mapping) or not w:
@@ -598,13 +593,29 @@ def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> Tu
                     f"{_closest(m, KNOWN_METRICS)}"
                 )
             _num(label, f"tune.objective.weights.{m}", v)
-        weights = tuple((str(m), float(v)) for m, v in w.items())
-    pens = {}
+        out["weights"] = tuple((str(m), float(v)) for m, v in w.items())
     for k in ("failure_penalty", "collision_penalty"):
         if k in obj:
-            pens[k] = _num(label, f"tune.objective.{k}", obj[k])
-            if pens[k] < 0:
+            out[k] = _num(label, f"tune.objective.{k}", obj[k])
+            if out[k] < 0:
                 raise ConfigError(f"{label}: tune.objective.{k} = {obj[k]!r}: expected >= 0")
+    return out
+
+
+def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> TuneConfig:
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{label}: tune = {data!r}: expected a table")
+    for k in data:
+        if k not in _TUNE_KEYS:
+            raise ConfigError(f"{label}: tune.{k}: unknown key; {_closest(k, _TUNE_KEYS)}")
+    params_tbl = data.get("parameters")
+    if not isinstance(params_tbl, Mapping) or not params_tbl:
+        raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
+    params: list[TuneParameter] = []
+    for name, spec in flatten(params_tbl, set(valid)).items():
+        _check_name(label, "tune.parameters", name, valid, base)
+        params.append(_tune_parameter(label, name, spec, base))
+    objective = _objective_section(label, data.get("objective", {}))
     sampler = data.get("sampler", "tpe")
     if sampler not in _SAMPLERS:
         raise ConfigError(
@@ -619,14 +630,113 @@ def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> Tu
     if not isinstance(baseline, bool):
         raise ConfigError(f"{label}: tune.baseline = {baseline!r}: expected true or false")
     return TuneConfig(
-        tuple(params),
-        weights,
+        parameters=tuple(params),
         sampler=sampler,
         seed=seed,
         n_startup_trials=nst,
         baseline=baseline,
-        **pens,
+        **objective,
     )
+
+
+def _labels(label: str, data: Mapping[str, Any], source: str) -> tuple[str, str]:
+    """The study's ``name`` and ``description``."""
+    for k in data:
+        if k not in _TOP_KEYS:
+            raise ConfigError(f"{label}: {k}: unknown key; {_closest(k, _TOP_KEYS)}")
+    name = data.get("name", FsPath(source).stem if source else "study")
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f"{label}: name = {name!r}: expected a non-empty string")
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise ConfigError(f"{label}: description = {desc!r}: expected a string")
+    return name, desc
+
+
+def _load_scenarios(label: str, scen_names: Any, base: FsPath) -> tuple[list[str], list[Scenario]]:
+    """The ``scenarios`` list loaded, with a label unique within the study each."""
+    if isinstance(scen_names, str):
+        scen_names = [scen_names]
+    if not isinstance(scen_names, list) or not scen_names:
+        raise ConfigError(
+            f"{label}: scenarios = {scen_names!r}: expected a list of scenario names or TOML paths"
+        )
+    labels: list[str] = []
+    scenarios: list[Scenario] = []
+    for i, s in enumerate(scen_names):
+        if not isinstance(s, str):
+            raise ConfigError(f"{label}: scenarios[{i}] = {s!r}: expected a string")
+        ref: str | FsPath = s
+        if s.endswith(".toml") or "/" in s:
+            p = FsPath(s)
+            ref = p if p.is_absolute() else base / p
+        try:
+            scen = load_scenario(ref)
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: scenarios[{i}] = {s!r}: {exc}") from None
+        lab = scen.name if scen.name and scen.name != "custom" else s
+        if lab in labels:
+            lab = s
+        if lab in labels:
+            raise ConfigError(f"{label}: scenarios: {s!r} is listed twice")
+        labels.append(lab)
+        scenarios.append(scen)
+    return labels, scenarios
+
+
+def _parameters_section(
+    label: str, par_tbl: Any, valid: list[str], overrides: Mapping[str, Any], base: Scenario
+) -> tuple[ParameterSpec, ...]:
+    if not isinstance(par_tbl, Mapping):
+        raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
+    params: list[ParameterSpec] = []
+    for key, spec in flatten(par_tbl, set(valid)).items():
+        _check_name(label, "parameters", key, valid, base)
+        if key in overrides:
+            raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
+        values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
+        if key == "disturbance.profile":
+            for v in values:
+                if v not in DisturbanceConfig.PROFILES:
+                    raise ConfigError(
+                        f"{label}: parameters.{key} = {v!r}: expected one of "
+                        f"{', '.join(map(repr, DisturbanceConfig.PROFILES))}"
+                    )
+        params.append(ParameterSpec(key, values, kind))
+    return tuple(params)
+
+
+def _seeds(label: str, data: Mapping[str, Any]) -> tuple[int, ...]:
+    seeds_raw = data.get("seeds", 1)
+    start = int(_num(label, "seed_start", data.get("seed_start", 0), integer=True))
+    if isinstance(seeds_raw, list):
+        if not seeds_raw or "seed_start" in data:
+            raise ConfigError(
+                f"{label}: seeds = {seeds_raw!r}: expected a non-empty list (without seed_start)"
+            )
+        seeds = tuple(
+            int(_num(label, f"seeds[{i}]", s, integer=True)) for i, s in enumerate(seeds_raw)
+        )
+        if len(set(seeds)) != len(seeds):
+            raise ConfigError(f"{label}: seeds = {seeds_raw!r}: duplicate seeds")
+        return seeds
+    n = _num(label, "seeds", seeds_raw, integer=True)
+    if not 1 <= n <= _MAX_VALUES:
+        raise ConfigError(f"{label}: seeds = {seeds_raw!r}: expected 1 to {_MAX_VALUES}")
+    return tuple(range(start, start + int(n)))
+
+
+def _metrics(label: str, metrics: Any) -> tuple[str, ...] | None:
+    if metrics is None:
+        return None
+    if not isinstance(metrics, list) or not metrics:
+        raise ConfigError(f"{label}: metrics = {metrics!r}: expected a list of metric names")
+    for i, m in enumerate(metrics):
+        if m not in KNOWN_METRICS:
+            raise ConfigError(
+                f"{label}: metrics[{i}] = {m!r}: unknown metric; {_closest(str(m), KNOWN_METRICS)}"
+            )
+    return tuple(dict.fromkeys(metrics))
 
 
 def study_from_mapping(
@@ -649,124 +759,37 @@ def study_from_mapping(
         Naming the file, the key and the value.
     """
     label = source or "<study>"
+    name, desc = _labels(label, data, source)
     base = FsPath(base_dir) if base_dir is not None else FsPath(".")
-    for k in data:
-        if k not in _TOP_KEYS:
-            raise ConfigError(f"{label}: {k}: unknown key; {_closest(k, _TOP_KEYS)}")
-    name = data.get("name", FsPath(source).stem if source else "study")
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f"{label}: name = {name!r}: expected a non-empty string")
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise ConfigError(f"{label}: description = {desc!r}: expected a string")
-
-    scen_names = data.get("scenarios")
-    if isinstance(scen_names, str):
-        scen_names = [scen_names]
-    if not isinstance(scen_names, list) or not scen_names:
-        raise ConfigError(
-            f"{label}: scenarios = {scen_names!r}: expected a list of scenario names or TOML paths"
-        )
-    raw: list[tuple[str, Scenario]] = []
-    for i, s in enumerate(scen_names):
-        if not isinstance(s, str):
-            raise ConfigError(f"{label}: scenarios[{i}] = {s!r}: expected a string")
-        ref: str | FsPath = s
-        if s.endswith(".toml") or "/" in s:
-            p = FsPath(s)
-            ref = p if p.is_absolute() else base / p
-        try:
-            raw.append((s, load_scenario(ref)))
-        except ConfigError as exc:
-            raise ConfigError(f"{label}: scenarios[{i}] = {s!r}: {exc}") from None
-    labels: list[str] = []
-    for s, scen in raw:
-        lab = scen.name if scen.name and scen.name != "custom" else s
-        if lab in labels:
-            lab = s
-        if lab in labels:
-            raise ConfigError(f"{label}: scenarios: {s!r} is listed twice")
-        labels.append(lab)
-
-    valid = parameter_names(raw[0][1])
-    leaves = set(valid)
-
+    labels, raw = _load_scenarios(label, data.get("scenarios"), base)
+    valid = parameter_names(raw[0])
     ov_tbl = data.get("overrides", {})
     if not isinstance(ov_tbl, Mapping):
         raise ConfigError(f"{label}: overrides = {ov_tbl!r}: expected a table")
-    overrides: dict[str, Any] = {}
-    for key, value in flatten(ov_tbl, leaves).items():
-        _check_name(label, "overrides", key, valid, raw[0][1])
-        overrides[key] = value
+    overrides = flatten(ov_tbl, set(valid))
+    for key in overrides:
+        _check_name(label, "overrides", key, valid, raw[0])
     scenarios: list[Scenario] = []
-    for lab, (_, scen) in zip(labels, raw, strict=True):
+    for lab, scen in zip(labels, raw, strict=True):
         try:
             scenarios.append(scen.with_overrides(overrides) if overrides else scen)
         except ConfigError as exc:
             raise ConfigError(f"{label}: overrides (scenario {lab}): {exc}") from None
-
-    par_tbl = data.get("parameters", {})
-    if not isinstance(par_tbl, Mapping):
-        raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
-    params: list[ParameterSpec] = []
-    for key, spec in flatten(par_tbl, leaves).items():
-        _check_name(label, "parameters", key, valid, raw[0][1])
-        if key in overrides:
-            raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
-        values, kind = _spec_values(label, key, spec, _is_int_field(scenarios[0], key))
-        if key == "disturbance.profile":
-            for v in values:
-                if v not in DisturbanceConfig.PROFILES:
-                    raise ConfigError(
-                        f"{label}: parameters.{key} = {v!r}: expected one of "
-                        f"{', '.join(map(repr, DisturbanceConfig.PROFILES))}"
-                    )
-        params.append(ParameterSpec(key, values, kind))
-
+    params = _parameters_section(label, data.get("parameters", {}), valid, overrides, scenarios[0])
     mode = data.get("mode", "grid")
     if mode not in ("grid", "zip"):
         raise ConfigError(f"{label}: mode = {mode!r}: expected 'grid' or 'zip'")
     if mode == "zip" and len({len(p.values) for p in params}) > 1:
         lens = {p.name: len(p.values) for p in params}
         raise ConfigError(f"{label}: mode = 'zip': every parameter needs as many values ({lens})")
-
-    seeds_raw = data.get("seeds", 1)
-    start = data.get("seed_start", 0)
-    start = int(_num(label, "seed_start", start, integer=True))
-    if isinstance(seeds_raw, list):
-        if not seeds_raw or "seed_start" in data:
-            raise ConfigError(
-                f"{label}: seeds = {seeds_raw!r}: expected a non-empty list (without seed_start)"
-            )
-        seeds = tuple(
-            int(_num(label, f"seeds[{i}]", s, integer=True)) for i, s in enumerate(seeds_raw)
-        )
-        if len(set(seeds)) != len(seeds):
-            raise ConfigError(f"{label}: seeds = {seeds_raw!r}: duplicate seeds")
-    else:
-        n = _num(label, "seeds", seeds_raw, integer=True)
-        if not 1 <= n <= _MAX_VALUES:
-            raise ConfigError(f"{label}: seeds = {seeds_raw!r}: expected 1 to {_MAX_VALUES}")
-        seeds = tuple(range(start, start + int(n)))
-
-    metrics = data.get("metrics")
-    if metrics is not None:
-        if not isinstance(metrics, list) or not metrics:
-            raise ConfigError(f"{label}: metrics = {metrics!r}: expected a list of metric names")
-        for i, m in enumerate(metrics):
-            if m not in KNOWN_METRICS:
-                raise ConfigError(
-                    f"{label}: metrics[{i}] = {m!r}: unknown metric; "
-                    f"{_closest(str(m), KNOWN_METRICS)}"
-                )
-        metrics = tuple(dict.fromkeys(metrics))
-
+    seeds = _seeds(label, data)
+    metrics = _metrics(label, data.get("metrics"))
     tune = _tune_section(label, data["tune"], valid, scenarios[0]) if "tune" in data else None
     return Study(
         name=name,
         scenario_labels=tuple(labels),
         scenarios=tuple(scenarios),
-        parameters=tuple(params),
+        parameters=params,
         seeds=seeds,
         metrics=metrics,
         mode=mode,

@@ -216,6 +216,12 @@ class SetStore:
         self._refs[(key, share)] = ref
         return ref
 
+    def stats(self) -> dict[str, dict[str, Any]]:
+        """Per lot key: seconds to get the set and where it came from."""
+        return {
+            k: {"seconds": self.seconds[k], "source": self.sources.get(k, "")} for k in self.seconds
+        }
+
     def close(self) -> None:
         if self._tmp is not None:
             self._tmp.cleanup()
@@ -1070,10 +1076,7 @@ def _run_sweep(
         "wall_s": wall,
         "runs_wall_s": t_new,
         "runs_per_s": len(new) / t_new if new and t_new > 0 else 0.0,
-        "reachable_sets": {
-            k: {"seconds": store.seconds[k], "source": store.sources.get(k, "")}
-            for k in store.seconds
-        },
+        "reachable_sets": store.stats(),
         "host": socket.gethostname(),
     }
     msg = (

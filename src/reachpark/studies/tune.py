@@ -30,7 +30,7 @@ import os
 import socket
 import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -450,18 +450,7 @@ def run_tuning(
     store = SetStore(cache_dir)
     metric_names = tuple(dict.fromkeys((*(m for m, _ in tune.weights), "collision_free")))
     interrupted: list[int] = []
-
-    def objective(trial: Any) -> float:
-        trial.set_user_attr("host", socket.gethostname())
-        trial.set_user_attr("pid", os.getpid())
-        try:
-            return _trial_value(trial, study, tune, executor, store, metric_names)
-        except KeyboardInterrupt:
-            # Ctrl-C: this trial is incomplete (pruned, not a value); stop the study.
-            interrupted.append(trial.number)
-            trial.study.stop()
-            raise optuna.TrialPruned("interrupted") from None
-
+    objective = _objective(optuna, study, tune, executor, store, metric_names, interrupted)
     bar = _trial_bar(n_trials, name) if progress else None
     try:
         ostudy.optimize(
@@ -479,13 +468,7 @@ def run_tuning(
         if bar is not None:
             bar[0].close()
         store.close()
-    stats = {
-        "wall_s": time.perf_counter() - t0,
-        "reachable_sets": {
-            k: {"seconds": store.seconds[k], "source": store.sources.get(k, "")}
-            for k in store.seconds
-        },
-    }
+    stats = {"wall_s": time.perf_counter() - t0, "reachable_sets": store.stats()}
     return _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
 
 
@@ -550,6 +533,31 @@ def _enqueue_baseline(ostudy: Any, study: Study, tune: TuneConfig) -> None:
         )
     else:
         ostudy.enqueue_trial(base, user_attrs={"baseline": True})
+
+
+def _objective(
+    optuna: Any,
+    study: Study,
+    tune: TuneConfig,
+    executor: cf.Executor | None,
+    store: SetStore,
+    metric_names: tuple[str, ...],
+    interrupted: list[int],
+) -> Callable[[Any], float]:
+    """The Optuna objective; a trial interrupted by Ctrl-C is appended to
+    ``interrupted``, pruned, and stops the study."""
+
+    def objective(trial: Any) -> float:
+        trial.set_user_attr("host", socket.gethostname())
+        trial.set_user_attr("pid", os.getpid())
+        try:
+            return _trial_value(trial, study, tune, executor, store, metric_names)
+        except KeyboardInterrupt:
+            interrupted.append(trial.number)
+            trial.study.stop()
+            raise optuna.TrialPruned("interrupted") from None
+
+    return objective
 
 
 def _trial_value(
