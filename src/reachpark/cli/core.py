@@ -408,60 +408,62 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if res.success else 1
 
 
+def _scenario_arguments(q: argparse.ArgumentParser, tpcap: bool | str = False) -> None:
+    """SCENARIO and --config; with ``tpcap`` also --tpcap, and unless it is ``"only"``
+    the planning method, the output frame and the direct query's time limit."""
+    q.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?" if tpcap else None,
+        help="built-in scenario name or scenario TOML file"
+        + (" (optional with --tpcap)" if tpcap else ""),
+    )
+    q.add_argument(
+        "--config",
+        metavar="FILE.toml",
+        help="override any parameter (same dotted names as the scenario)",
+    )
+    if not tpcap:
+        return
+    q.add_argument(
+        "--tpcap",
+        metavar="CASE.csv",
+        help="a TPCAP-format case (one CSV row) or the name of a built-in case, "
+        "instead of SCENARIO",
+    )
+    if tpcap == "only":
+        return
+    from reachpark.planning.registry import METHODS
+
+    q.add_argument(
+        "--method",
+        choices=sorted(METHODS),
+        help="planning method: "
+        + "; ".join(f"{k}: {m.description}" for k, m in sorted(METHODS.items()))
+        + " (default reachable)",
+    )
+    q.add_argument("--direct", action="store_true", help="same as --method direct")
+    q.add_argument(
+        "--frame",
+        choices=("world", "parking"),
+        help="frame of the outputs (and of --start); default the frame the scenario is given in",
+    )
+    q.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="S",
+        help="time budget of the direct Hybrid A* query [s]",
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the core subcommands."""
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
     p.set_defaults(func=_cmd_scenarios)
 
-    def scen_arg(q: argparse.ArgumentParser, tpcap: bool | str = False) -> None:
-        q.add_argument(
-            "scenario",
-            metavar="SCENARIO",
-            nargs="?" if tpcap else None,
-            help="built-in scenario name or scenario TOML file"
-            + (" (optional with --tpcap)" if tpcap else ""),
-        )
-        q.add_argument(
-            "--config",
-            metavar="FILE.toml",
-            help="override any parameter (same dotted names as the scenario)",
-        )
-        if not tpcap:
-            return
-        q.add_argument(
-            "--tpcap",
-            metavar="CASE.csv",
-            help="a TPCAP-format case (one CSV row) or the name of a built-in case, "
-            "instead of SCENARIO",
-        )
-        if tpcap == "only":
-            return
-        from reachpark.planning.registry import METHODS
-
-        q.add_argument(
-            "--method",
-            choices=sorted(METHODS),
-            help="planning method: "
-            + "; ".join(f"{k}: {m.description}" for k, m in sorted(METHODS.items()))
-            + " (default reachable)",
-        )
-        q.add_argument("--direct", action="store_true", help="same as --method direct")
-        q.add_argument(
-            "--frame",
-            choices=("world", "parking"),
-            help="frame of the outputs (and of --start); default the frame the scenario "
-            "is given in",
-        )
-        q.add_argument(
-            "--time-limit",
-            type=float,
-            metavar="S",
-            help="time budget of the direct Hybrid A* query [s]",
-        )
-
     p = sub.add_parser("reachable-set", help="compute S_r and S_cfr of a scenario's lot")
-    scen_arg(p, tpcap="only")
+    _scenario_arguments(p, tpcap="only")
     p.add_argument("--resolution", metavar="DX,DY,DPSI_DEG")
     p.add_argument("--body", choices=("circles2", "circles3", "circles4", "exact"))
     p.add_argument("--out", metavar="FILE.npz")
@@ -471,7 +473,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_reachable)
 
     p = sub.add_parser("rollout", help="run the clothoid local planner from one pose")
-    scen_arg(p)
+    _scenario_arguments(p)
     p.add_argument("pose", metavar="X,Y,PSI_DEG")
     p.add_argument("--out", metavar="path.json")
     p.add_argument(
@@ -482,7 +484,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_rollout)
 
     p = sub.add_parser("plan", help="plan from the start pose to the goal")
-    scen_arg(p, tpcap=True)
+    _scenario_arguments(p, tpcap=True)
     p.add_argument("--start", metavar="X,Y,PSI_DEG")
     p.add_argument("--psi-pref", type=float, metavar="DEG")
     p.add_argument("--out", metavar="plan.json")
@@ -491,7 +493,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
-    scen_arg(p, tpcap=True)
+    _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
     p.add_argument("--disturbance", choices=("paper", "noisy", "none"))
     p.add_argument(

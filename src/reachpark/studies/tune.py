@@ -451,22 +451,12 @@ def run_tuning(
     metric_names = tuple(dict.fromkeys((*(m for m, _ in tune.weights), "collision_free")))
     interrupted: list[int] = []
     objective = _objective(optuna, study, tune, executor, store, metric_names, interrupted)
-    bar = _trial_bar(n_trials, name) if progress else None
     try:
-        ostudy.optimize(
-            objective,
-            n_trials=n_trials,
-            timeout=timeout,
-            callbacks=[bar[1]] if bar is not None else [],
-            catch=(),
-            gc_after_trial=False,
-        )
+        _optimize(ostudy, objective, n_trials, timeout, name if progress else None)
     except KeyboardInterrupt:  # outside a trial's runs (in Optuna's bookkeeping)
         interrupted.append(-1)
         _fail_orphans(ostudy, storage_obj, pid=os.getpid())
     finally:
-        if bar is not None:
-            bar[0].close()
         store.close()
     stats = {"wall_s": time.perf_counter() - t0, "reachable_sets": store.stats()}
     return _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
@@ -600,6 +590,30 @@ def _trial_value(
         if vs:
             trial.set_user_attr(f"mean[{m}]", sum(vs) / len(vs))
     return sum(costs) / len(costs) if costs else float(tune.failure_penalty)
+
+
+def _optimize(
+    ostudy: Any,
+    objective: Callable[[Any], float],
+    n_trials: int,
+    timeout: float | None,
+    bar_name: str | None,
+) -> None:
+    """``ostudy.optimize`` with a progress bar over the trials (unless ``bar_name`` is
+    None)."""
+    bar = _trial_bar(n_trials, bar_name) if bar_name is not None else None
+    try:
+        ostudy.optimize(
+            objective,
+            n_trials=n_trials,
+            timeout=timeout,
+            callbacks=[bar[1]] if bar is not None else [],
+            catch=(),
+            gc_after_trial=False,
+        )
+    finally:
+        if bar is not None:
+            bar[0].close()
 
 
 def _trial_bar(n_trials: int, name: str) -> tuple[Any, Any]:
