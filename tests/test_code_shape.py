@@ -1,0 +1,115 @@
+"""Shape of the source: short functions, no private names imported across modules.
+
+Functions are measured from ``def`` to their last line (docstring included).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import reachpark
+
+ROOT = Path(reachpark.__file__).parent
+
+#: Hard limit and soft limit of a function's length [lines].
+MAX_LINES = 120
+LONG_LINES = 80
+#: Functions over the soft limit, in the whole package.
+MAX_LONG = 14
+
+#: Packages being reworked on other lines of development, measured now; their
+#: functions may not grow past these lengths, and no new ones may pass the limits.
+#: Target for them too: MAX_LINES and MAX_LONG.
+OVER_MAX = {
+    "control/feedforward.py:compute_feedforward": 190,
+    "control/mpc.py:LateralMPC.__init__": 162,
+    "planning/smoother.py:smooth_global_stage": 129,
+}
+#: Functions over LONG_LINES in planning/ and simulation/ today.
+LONG_PLANNING_SIMULATION = 7
+#: ... and everywhere else (control/, reports/ and tpcap.py today).
+LONG_ELSEWHERE = 9
+#: Private names planning/ imports across its modules today (Reeds-Shepp internals).
+PRIVATE_IMPORTS = {
+    "planning/hybrid_astar.py": {
+        "_LEFT",
+        "_RIGHT",
+        "_STRAIGHT",
+        "_WORD_TYPES",
+        "_rs_candidates",
+        "_rs_length",
+    },
+}
+
+
+def _functions(tree: ast.AST) -> list[tuple[str, int]]:
+    """``(qualified name, lines)`` of every function and method."""
+    out: list[tuple[str, int]] = []
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                name = f"{prefix}{child.name}"
+                out.append((name, child.end_lineno - child.lineno + 1))
+                visit(child, name + ".")
+            elif isinstance(child, ast.ClassDef):
+                visit(child, f"{prefix}{child.name}.")
+            else:
+                visit(child, prefix)
+
+    visit(tree, "")
+    return out
+
+
+def _modules() -> list[tuple[str, ast.Module]]:
+    return [
+        (p.relative_to(ROOT).as_posix(), ast.parse(p.read_text(encoding="utf-8")))
+        for p in sorted(ROOT.rglob("*.py"))
+    ]
+
+
+def _lengths() -> dict[str, int]:
+    return {f"{rel}:{name}": n for rel, tree in _modules() for name, n in _functions(tree)}
+
+
+def _in_planning_or_simulation(key: str) -> bool:
+    return key.startswith(("planning/", "simulation/"))
+
+
+def test_the_measure_counts_every_line_of_a_function():
+    tree = ast.parse("class A:\n    def f(self):\n        x = 1\n\n        return x\n")
+    assert _functions(tree) == [("A.f", 4)]
+
+
+def test_no_function_over_the_hard_limit():
+    lengths = _lengths()
+    over = {k: n for k, n in lengths.items() if n > MAX_LINES}
+    grown = {k: n for k, n in over.items() if n > OVER_MAX.get(k, MAX_LINES)}
+    assert not grown, f"functions over {MAX_LINES} lines: {grown}"
+
+
+def test_few_functions_over_the_soft_limit():
+    long = sorted(((n, k) for k, n in _lengths().items() if n > LONG_LINES), reverse=True)
+    print("\n".join(f"{n:4d}  {k}" for n, k in long))
+    ps = [k for _, k in long if _in_planning_or_simulation(k)]
+    rest = [k for _, k in long if not _in_planning_or_simulation(k)]
+    assert len(ps) <= LONG_PLANNING_SIMULATION, ps
+    assert len(rest) <= LONG_ELSEWHERE, rest
+    assert len(rest) <= MAX_LONG
+    # studies/, cli/, config, scenario, world, frames and io: none at all.
+    strict = ("studies/", "cli/", "config.py", "scenario.py", "world.py", "frames.py", "io.py")
+    assert not [k for k in rest if k.startswith(strict)], rest
+
+
+def test_no_private_name_imported_across_modules():
+    found: dict[str, set[str]] = {}
+    for rel, tree in _modules():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("reachpark"):
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        found.setdefault(rel, set()).add(alias.name)
+    extra = {k: v - PRIVATE_IMPORTS.get(k, set()) for k, v in found.items()}
+    extra = {k: v for k, v in extra.items() if v}
+    assert not extra, f"private names imported from another module: {extra}"
