@@ -66,8 +66,15 @@ def suggest(name: str, choices: Iterable[str], n: int = 3) -> tuple[str, ...]:
     return tuple(close)
 
 
-def unknown_name(name: str, choices: Iterable[str], what: str = "parameter") -> ConfigError:
-    """The error for the unknown key ``name``: the closest valid ones, or all of them.
+def unknown_name(
+    name: str,
+    choices: Iterable[str],
+    what: str = "parameter",
+    *,
+    listed: Iterable[str] | None = None,
+) -> ConfigError:
+    """The error for the unknown key ``name``: the closest of ``choices``, or else the
+    valid keys (``listed``, default ``choices``).
 
     Examples
     --------
@@ -78,7 +85,7 @@ def unknown_name(name: str, choices: Iterable[str], what: str = "parameter") -> 
     close = suggest(name, pool)
     if close:
         return ConfigError(param=name, detail=f": unknown {what}; ", suggestions=close)
-    shown = sorted(pool)
+    shown = sorted(dict.fromkeys(listed if listed is not None else pool))
     more = f", ... ({len(shown)} in all)" if len(shown) > 12 else ""
     return ConfigError(
         param=name, detail=f": unknown {what}; expected one of {', '.join(shown[:12])}{more}"
@@ -243,7 +250,7 @@ def _build(cls: type[T], data: Mapping[str, Any]) -> T:
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
         if key not in names:
-            raise unknown_name(key, names + dotted_fields(cls))
+            raise unknown_name(key, names + dotted_fields(cls), listed=names)
         kwargs[key] = _convert(hints[key], value, key)
     return cls(**kwargs)
 
@@ -334,7 +341,8 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
                 if not fields:
                     raise ConfigError(param=name, detail=": not a parameter (a value, not a table)")
                 rest = ".".join(parts[i:])
-                raise anchor(unknown_name(rest, fields + dotted_fields(node)), where)
+                error = unknown_name(rest, fields + dotted_fields(node), listed=fields)
+                raise anchor(error, where)
             value = getattr(node, part, None) if not isinstance(node, type) else None
             node = value if dataclasses.is_dataclass(value) else _tree_type(_hints(cls)[part])
 

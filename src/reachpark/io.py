@@ -27,12 +27,17 @@ import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from reachpark.config import to_mapping
 from reachpark.errors import ConfigError, OutputError
+
+if TYPE_CHECKING:
+    from reachpark.planning.pipeline import Plan
+    from reachpark.simulation.run import SimulationResult
+    from reachpark.simulation.tracking import TrackingResult
 
 __all__ = [
     "RUN_FILES",
@@ -220,7 +225,7 @@ def write_json(data: Any, path: str | os.PathLike[str]) -> None:
     write_text(path, json.dumps(_clean(data), indent=1))
 
 
-def write_plan_json(plan: Any, path: str | os.PathLike[str]) -> None:
+def write_plan_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     """Write a plan in the ``reachpark.plan/1`` format.
 
     The heading of the path is unwrapped (continuous from sample to sample, no 2 pi
@@ -233,7 +238,7 @@ def write_plan_json(plan: Any, path: str | os.PathLike[str]) -> None:
     write_json(doc, path)
 
 
-def write_trajectory_csv(tracking: Any, path: str | os.PathLike[str]) -> None:
+def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str]) -> None:
     """Write the closed-loop log, one row per plant step (heading unwrapped)."""
     columns = TRAJECTORY_COLUMNS
     table = tracking.log_table()
@@ -248,7 +253,7 @@ def write_trajectory_csv(tracking: Any, path: str | os.PathLike[str]) -> None:
             w.writerow([f"{v:.6g}" if isinstance(v, float | np.floating) else int(v) for v in row])
 
 
-def _write_run_files(result: Any, out: FsPath, figures: bool) -> list[str]:
+def _write_run_files(result: SimulationResult, out: FsPath, figures: bool) -> list[str]:
     from reachpark import __version__
 
     names = ["plan.json"]
@@ -309,7 +314,7 @@ def check_run_dir_target(out: FsPath) -> set[str]:
 
 
 def save_simulation(
-    result: Any, out_dir: str | os.PathLike[str], *, figures: bool = True
+    result: SimulationResult, out_dir: str | os.PathLike[str], *, figures: bool = True
 ) -> list[FsPath]:
     """Write ``plan.json``, ``trajectory.csv``, ``metrics.json`` (and figures) of a run.
 

@@ -7,6 +7,7 @@ The pose of the vehicle is the pose of the centre of its rear axle (``cra``):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -14,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_int, check_positive, check_range
+from reachpark.config import from_mapping
 from reachpark.errors import ConfigError
 
 __all__ = ["BodyCircles", "VehicleParams", "body_circles", "footprint", "kinematic_step"]
@@ -123,16 +125,9 @@ class VehicleParams:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> VehicleParams:
-        """Build from a mapping, rejecting unknown keys with :class:`ConfigError`."""
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ConfigError(
-                f"vehicle.{unknown[0]}: unknown parameter; "
-                f"expected one of {', '.join(sorted(known))}"
-            )
-        return cls(**data)
+    def from_dict(cls, data: Mapping[str, Any]) -> VehicleParams:
+        """Build from a mapping (:func:`reachpark.config.from_mapping`)."""
+        return from_mapping(cls, data)
 
 
 @dataclass(frozen=True)

@@ -59,7 +59,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon, box
 
-from reachpark._validate import check_finite, check_positive
+from reachpark._validate import check_finite, check_positive, fail
 from reachpark.errors import ConfigError
 from reachpark.geometry import SE2, wrap_angle
 from reachpark.lot import Lot, blocked_geometry, derive_grid_region, slot_mouth_x
@@ -211,18 +211,18 @@ def _points(owner: str, name: str, pts: Any, minimum: int) -> tuple[tuple[float,
     except (TypeError, ValueError, IndexError):
         out, bad = (), True
     if bad or len(out) < minimum or not all(math.isfinite(v) for p in out for v in p):
-        raise ConfigError(
-            f"{owner}.{name} = {pts!r}: expected at least {minimum} finite [x, y] vertices"
-        )
+        raise fail(owner, name, repr(pts), f"at least {minimum} finite [x, y] vertices")
     return out
 
 
 def _valid_polygon(owner: str, name: str, pts: tuple[tuple[float, float], ...]) -> Polygon:
     poly = Polygon(pts)
     if not poly.is_valid or poly.area <= 0:
-        raise ConfigError(
-            f"{owner}.{name} = {[list(p) for p in pts]!r}: expected a simple polygon with "
-            "positive area (vertices in order, no self-intersection)"
+        raise fail(
+            owner,
+            name,
+            repr([list(p) for p in pts]),
+            "a simple polygon with positive area (vertices in order, no self-intersection)",
         )
     return poly
 
@@ -318,23 +318,22 @@ class WorldLotParams:
     def __post_init__(self) -> None:
         o = "lot"
         if self.type != "world":
-            raise ConfigError(f"lot.type = {self.type!r}: expected 'world'")
+            raise fail(o, "type", repr(self.type), "'world'")
         if self.goal is None and self.slot_corners is None:
             raise ConfigError(
-                "lot.goal: missing; a world lot needs its goal pose (goal = {x, y, psi_deg}) "
-                "or its slot_corners"
+                param="goal",
+                owner=o,
+                detail=": missing; a world lot needs its goal pose (goal = {x, y, psi_deg}) "
+                "or its slot_corners",
             )
         if self.slot_corners is not None:
             pts = _points(o, "slot_corners", self.slot_corners, 4)
             if len(pts) != 4:
-                raise ConfigError(
-                    f"lot.slot_corners = {[list(p) for p in pts]!r}: expected exactly four corners"
-                )
+                raise fail(o, "slot_corners", repr([list(p) for p in pts]), "exactly four corners")
             poly = _valid_polygon(o, "slot_corners", pts)
             if not poly.equals(poly.convex_hull):
-                raise ConfigError(
-                    f"lot.slot_corners = {[list(p) for p in pts]!r}: expected a convex "
-                    "quadrilateral"
+                raise fail(
+                    o, "slot_corners", repr([list(p) for p in pts]), "a convex quadrilateral"
                 )
             object.__setattr__(self, "slot_corners", pts)
         if self.boundary is not None:
@@ -349,7 +348,7 @@ class WorldLotParams:
             object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
         org = tuple(self.origin)
         if len(org) != 2:
-            raise ConfigError(f"lot.origin = {self.origin!r}: expected [x, y]")
+            raise fail(o, "origin", repr(self.origin), "[x, y]")
         ox, oy = check_finite(o, "origin[0]", org[0]), check_finite(o, "origin[1]", org[1])
         object.__setattr__(self, "origin", (ox, oy))
 

@@ -14,7 +14,7 @@ import sys
 import time
 import tomllib
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from reachpark.cli._common import (
     CliError,
@@ -26,6 +26,9 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+
+if TYPE_CHECKING:
+    from reachpark.scenario import Scenario
 
 __all__ = ["register"]
 
@@ -45,7 +48,7 @@ def _read_config(cfg: str) -> dict[str, Any]:
     return flatten(data)
 
 
-def _with_config(scen: Any, ov: dict[str, Any], label: str) -> Any:
+def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
     """``scen`` with overrides; an error names ``label`` (the file they come from)."""
     from reachpark.errors import ScenarioError
     from reachpark.scenario import check_geometry
@@ -88,7 +91,7 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
     return _with_config(scen, {k: v for k, v in cfg_ov.items() if k not in ov}, f"--config {cfg}")
 
 
-def _check_goal(scen: Any) -> None:
+def _check_goal(scen: Scenario) -> None:
     """A goal the parked vehicle cannot occupy is bad input (exit 2), not a failed plan."""
     import numpy as np
 
@@ -102,7 +105,7 @@ def _check_goal(scen: Any) -> None:
         )
 
 
-def _method(args: argparse.Namespace, scen: Any) -> str:
+def _method(args: argparse.Namespace, scen: Scenario) -> str:
     """The planning method (a key of the registry); a TPCAP case whose goal is no reverse
     perpendicular slot needs a method that plans any goal."""
     from reachpark.planning.registry import METHODS
@@ -126,7 +129,7 @@ def _method(args: argparse.Namespace, scen: Any) -> str:
     return method
 
 
-def _frame(args: argparse.Namespace, scen: Any) -> str:
+def _frame(args: argparse.Namespace, scen: Scenario) -> str:
     return getattr(args, "frame", None) or scen.frame
 
 
@@ -158,7 +161,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def _reachable_preflight(scen: Any, res: tuple[float, float, float] | None, args: Any) -> None:
+def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None, args: Any) -> None:
     """Refuse a grid that does not fit in memory before computing it (``--force``)."""
     import dataclasses
 
@@ -262,7 +265,7 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     return 0 if r.success else 1
 
 
-def _planner(scen: Any, args: argparse.Namespace, method: str = "reachable"):
+def _planner(scen: Scenario, args: argparse.Namespace, method: str = "reachable"):
     from reachpark.planning.registry import make_planner
 
     return make_planner(
@@ -274,7 +277,7 @@ def _planner(scen: Any, args: argparse.Namespace, method: str = "reachable"):
     )
 
 
-def _start(args: argparse.Namespace, scen: Any = None, frame: str = "parking"):
+def _start(args: argparse.Namespace, scen: Scenario | None = None, frame: str = "parking"):
     """``--start`` (given in ``frame``) as a parking-frame pose, or None."""
     if not args.start:
         return None
