@@ -4,6 +4,16 @@ Every configuration object of reachpark is a frozen dataclass; a run is one tree
 them (see :class:`reachpark.scenario.Scenario`). This module turns mappings (from
 TOML) into such trees with strict validation, applies dotted-name overrides such as
 ``{"controller.mpc.horizon": 30}``, and turns trees back into plain mappings.
+
+It is the one path of every configuration source: scenario files, ``--config``
+files, study files and the API (:meth:`reachpark.Scenario.with_overrides`). A bad
+value gets the same message from all of them, naming the full dotted path, the value
+and what was expected (``controller.mpc.horizon = -3: expected an integer >= 2``):
+the validators of the dataclasses raise a :class:`~reachpark.errors.ConfigError`
+about their own field (``param``), and :func:`anchor` prefixes it with the field's
+path as the error leaves each level of the tree. Unknown names get the closest valid
+ones (:func:`suggest`); :func:`flatten` and :func:`unflatten` convert between dotted
+names and nested tables.
 """
 
 from __future__ import annotations
