@@ -14,7 +14,7 @@ import sys
 import time
 import tomllib
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from reachpark.cli._common import (
     CliError,
@@ -27,19 +27,10 @@ from reachpark.cli._common import (
 )
 from reachpark.errors import ConfigError
 
-__all__ = ["flatten", "register"]
+if TYPE_CHECKING:
+    from reachpark.scenario import Scenario
 
-
-def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested TOML tables to dotted names (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
-    out: dict[str, Any] = {}
-    for k, v in table.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(flatten(v, name + "."))
-        else:
-            out[name] = v
-    return out
+__all__ = ["register"]
 
 
 def _read_config(cfg: str) -> dict[str, Any]:
@@ -52,19 +43,21 @@ def _read_config(cfg: str) -> dict[str, Any]:
         raise CliError(f"--config {cfg}: not a UTF-8 text file (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
+    from reachpark.config import flatten
+
     return flatten(data)
 
 
-def _with_config(scen: Any, ov: dict[str, Any], label: str) -> Any:
+def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
     """``scen`` with overrides; an error names ``label`` (the file they come from)."""
     from reachpark.errors import ScenarioError
-    from reachpark.scenario import _check_geometry
+    from reachpark.scenario import check_geometry
 
     if not ov:
         return scen
     try:
         scen = scen.with_overrides(ov)
-        _check_geometry(scen)
+        check_geometry(scen)
     except ConfigError as exc:
         raise ScenarioError(f"{label}: {exc}") from None
     return scen
@@ -98,7 +91,7 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
     return _with_config(scen, {k: v for k, v in cfg_ov.items() if k not in ov}, f"--config {cfg}")
 
 
-def _check_goal(scen: Any) -> None:
+def _check_goal(scen: Scenario) -> None:
     """A goal the parked vehicle cannot occupy is bad input (exit 2), not a failed plan."""
     import numpy as np
 
@@ -112,7 +105,7 @@ def _check_goal(scen: Any) -> None:
         )
 
 
-def _method(args: argparse.Namespace, scen: Any) -> str:
+def _method(args: argparse.Namespace, scen: Scenario) -> str:
     """The planning method (a key of the registry); a TPCAP case whose goal is no reverse
     perpendicular slot needs a method that plans any goal."""
     from reachpark.planning.registry import METHODS
@@ -136,7 +129,7 @@ def _method(args: argparse.Namespace, scen: Any) -> str:
     return method
 
 
-def _frame(args: argparse.Namespace, scen: Any) -> str:
+def _frame(args: argparse.Namespace, scen: Scenario) -> str:
     return getattr(args, "frame", None) or scen.frame
 
 
@@ -168,7 +161,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
-def _reachable_preflight(scen: Any, res: tuple[float, float, float] | None, args: Any) -> None:
+def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None, args: Any) -> None:
     """Refuse a grid that does not fit in memory before computing it (``--force``)."""
     import dataclasses
 
@@ -272,7 +265,7 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     return 0 if r.success else 1
 
 
-def _planner(scen: Any, args: argparse.Namespace, method: str = "reachable"):
+def _planner(scen: Scenario, args: argparse.Namespace, method: str = "reachable"):
     from reachpark.planning.registry import make_planner
 
     return make_planner(
@@ -284,7 +277,7 @@ def _planner(scen: Any, args: argparse.Namespace, method: str = "reachable"):
     )
 
 
-def _start(args: argparse.Namespace, scen: Any = None, frame: str = "parking"):
+def _start(args: argparse.Namespace, scen: Scenario | None = None, frame: str = "parking"):
     """``--start`` (given in ``frame``) as a parking-frame pose, or None."""
     if not args.start:
         return None
@@ -405,7 +398,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         planner=pl,
     )
     if args.out:
-        from reachpark.world import simulation_in_frame
+        from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
     print(
@@ -418,60 +411,62 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0 if res.success else 1
 
 
+def _scenario_arguments(q: argparse.ArgumentParser, tpcap: bool | str = False) -> None:
+    """SCENARIO and --config; with ``tpcap`` also --tpcap, and unless it is ``"only"``
+    the planning method, the output frame and the direct query's time limit."""
+    q.add_argument(
+        "scenario",
+        metavar="SCENARIO",
+        nargs="?" if tpcap else None,
+        help="built-in scenario name or scenario TOML file"
+        + (" (optional with --tpcap)" if tpcap else ""),
+    )
+    q.add_argument(
+        "--config",
+        metavar="FILE.toml",
+        help="override any parameter (same dotted names as the scenario)",
+    )
+    if not tpcap:
+        return
+    q.add_argument(
+        "--tpcap",
+        metavar="CASE.csv",
+        help="a TPCAP-format case (one CSV row) or the name of a built-in case, "
+        "instead of SCENARIO",
+    )
+    if tpcap == "only":
+        return
+    from reachpark.planning.registry import METHODS
+
+    q.add_argument(
+        "--method",
+        choices=sorted(METHODS),
+        help="planning method: "
+        + "; ".join(f"{k}: {m.description}" for k, m in sorted(METHODS.items()))
+        + " (default reachable)",
+    )
+    q.add_argument("--direct", action="store_true", help="same as --method direct")
+    q.add_argument(
+        "--frame",
+        choices=("world", "parking"),
+        help="frame of the outputs (and of --start); default the frame the scenario is given in",
+    )
+    q.add_argument(
+        "--time-limit",
+        type=float,
+        metavar="S",
+        help="time budget of the direct Hybrid A* query [s]",
+    )
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the core subcommands."""
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
     p.set_defaults(func=_cmd_scenarios)
 
-    def scen_arg(q: argparse.ArgumentParser, tpcap: bool | str = False) -> None:
-        q.add_argument(
-            "scenario",
-            metavar="SCENARIO",
-            nargs="?" if tpcap else None,
-            help="built-in scenario name or scenario TOML file"
-            + (" (optional with --tpcap)" if tpcap else ""),
-        )
-        q.add_argument(
-            "--config",
-            metavar="FILE.toml",
-            help="override any parameter (same dotted names as the scenario)",
-        )
-        if not tpcap:
-            return
-        q.add_argument(
-            "--tpcap",
-            metavar="CASE.csv",
-            help="a TPCAP-format case (one CSV row) or the name of a built-in case, "
-            "instead of SCENARIO",
-        )
-        if tpcap == "only":
-            return
-        from reachpark.planning.registry import METHODS
-
-        q.add_argument(
-            "--method",
-            choices=sorted(METHODS),
-            help="planning method: "
-            + "; ".join(f"{k}: {m.description}" for k, m in sorted(METHODS.items()))
-            + " (default reachable)",
-        )
-        q.add_argument("--direct", action="store_true", help="same as --method direct")
-        q.add_argument(
-            "--frame",
-            choices=("world", "parking"),
-            help="frame of the outputs (and of --start); default the frame the scenario "
-            "is given in",
-        )
-        q.add_argument(
-            "--time-limit",
-            type=float,
-            metavar="S",
-            help="time budget of the direct Hybrid A* query [s]",
-        )
-
     p = sub.add_parser("reachable-set", help="compute S_r and S_cfr of a scenario's lot")
-    scen_arg(p, tpcap="only")
+    _scenario_arguments(p, tpcap="only")
     p.add_argument("--resolution", metavar="DX,DY,DPSI_DEG")
     p.add_argument("--body", choices=("circles2", "circles3", "circles4", "exact"))
     p.add_argument("--out", metavar="FILE.npz")
@@ -481,7 +476,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_reachable)
 
     p = sub.add_parser("rollout", help="run the clothoid local planner from one pose")
-    scen_arg(p)
+    _scenario_arguments(p)
     p.add_argument("pose", metavar="X,Y,PSI_DEG")
     p.add_argument("--out", metavar="path.json")
     p.add_argument(
@@ -492,7 +487,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_rollout)
 
     p = sub.add_parser("plan", help="plan from the start pose to the goal")
-    scen_arg(p, tpcap=True)
+    _scenario_arguments(p, tpcap=True)
     p.add_argument("--start", metavar="X,Y,PSI_DEG")
     p.add_argument("--psi-pref", type=float, metavar="DEG")
     p.add_argument("--out", metavar="plan.json")
@@ -501,7 +496,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
-    scen_arg(p, tpcap=True)
+    _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
     p.add_argument("--disturbance", choices=("paper", "noisy", "none"))
     p.add_argument(

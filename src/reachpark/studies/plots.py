@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.studies.sweep import SweepResult, _as_float
+from reachpark.studies.sweep import SweepResult, as_float
 
 __all__ = [
     "DEFAULT_METRICS",
@@ -141,7 +141,7 @@ def plot_metric_vs_parameter(result: SweepResult, metric: str, parameter: str):
             xs, lo, med, hi = [], [], [], []
             for i, xv in enumerate(xs_all):
                 vals = [
-                    _success_rate(r) if metric == "success_rate" else _as_float(r.get(metric))
+                    _success_rate(r) if metric == "success_rate" else as_float(r.get(metric))
                     for r in crows
                     if r.get(parameter) == xv
                 ]
@@ -195,7 +195,7 @@ def plot_heatmap(result: SweepResult, metric: str, parameters: tuple[str, str]):
         for i, a in enumerate(v1):
             for j, b in enumerate(v2):
                 vals = [
-                    _as_float(r.get(metric))
+                    as_float(r.get(metric))
                     for r in rows
                     if r["scenario"] == scen and r.get(p1) == a and r.get(p2) == b
                 ]
@@ -398,7 +398,7 @@ def robustness_curves(
             for key, label in metrics:
                 p50, p95, n = [], [], []
                 for x in xs:
-                    v = [_as_float(r.get(key)) for r in grows if float(r[parameter]) == x]
+                    v = [as_float(r.get(key)) for r in grows if float(r[parameter]) == x]
                     v = [a for a in v if a is not None and math.isfinite(a)]
                     q = np.percentile(v, [50, 95]) if v else (math.nan, math.nan)
                     p50.append(float(q[0]))
