@@ -89,3 +89,26 @@ def test_config_overrides(capsys, tmp_path):
     cfg.write_text("[planner.selection]\npsi_pref_deg = 50.0\n[lot]\ncorridor_widht = 3\n")
     code, _, err = run(capsys, "plan", "7m-free", "--config", str(cfg))
     assert code == 2 and "corridor_width" in err
+
+
+def test_simulate_disturbance_choices_are_the_profiles():
+    from reachpark.cli.core import DISTURBANCE_PROFILES
+    from reachpark.simulation.disturbance import DisturbanceConfig
+
+    assert set(DISTURBANCE_PROFILES) == set(DisturbanceConfig.PROFILES)
+
+
+def test_simulate_controller_and_estimator_options(tmp_path):
+    from reachpark.cli.main import main
+
+    out = tmp_path / "run"
+    code = main(
+        [
+            "simulate", "7m-free", "--controller", "stanley", "--estimator", "ekf",
+            "--disturbance", "harsh", "--out", str(out), "--no-figures",
+        ]
+    )  # fmt: skip
+    assert code in (0, 1)
+    meta = json.loads((out / "metrics.json").read_text())
+    params = json.dumps(meta)
+    assert '"stanley"' in params and '"ekf"' in params and '"harsh"' in params

@@ -377,6 +377,11 @@ def print_metrics(metrics: dict[str, Any], file: Any = None) -> None:
         print(f"  {label:20s} {txt:>10s} {unit}", file=f)
 
 
+#: The named disturbance profiles (:attr:`reachpark.simulation.disturbance.
+#: DisturbanceConfig.PROFILES`; listed here so that building the parser stays light).
+DISTURBANCE_PROFILES = ("paper", "noisy", "harsh", "mismatch", "none")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from reachpark.io import check_run_dir_target, save_simulation
     from reachpark.simulation.run import simulate
@@ -386,6 +391,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     ov: dict[str, Any] = {}
     if args.disturbance:
         ov["disturbance.profile"] = args.disturbance
+    if args.controller:
+        ov["controller.type"] = args.controller
+    if args.estimator:
+        ov["controller.estimator"] = args.estimator
     scen = _scenario(args, ov)
     _check_goal(scen)
     method = _method(args, scen)
@@ -498,7 +507,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=("paper", "noisy", "none"))
+    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES, help="named profile")
+    p.add_argument(
+        "--controller",
+        metavar="NAME",
+        help="lateral controller, a name of reachpark.control.registry.CONTROLLERS "
+        "(mpc, lqr, stanley, pure_pursuit; controller.type, default the scenario's)",
+    )
+    p.add_argument(
+        "--estimator",
+        choices=("none", "ekf"),
+        help="state estimator (controller.estimator; default the scenario's, none)",
+    )
     p.add_argument(
         "--no-standstill-steering",
         action="store_true",
