@@ -369,6 +369,226 @@ def _intervals(length: float, cfg: FeedforwardConfig) -> int:
     return min(n, max(q, cfg.max_intervals // q * q))
 
 
+@dataclass(frozen=True, eq=False)
+class _Grid:
+    """The plan of one segment part resampled on the OCP's ``n + 1`` nodes."""
+
+    s: NDArray[np.float64]
+    x: NDArray[np.float64]
+    y: NDArray[np.float64]
+    psi: NDArray[np.float64]
+    #: Mean curvature per interval (from the heading change) and per node.
+    kap_mid: NDArray[np.float64]
+    kappa: NDArray[np.float64]
+    h: float
+
+
+def _segment_grid(path: Path, sl: slice, d: int, length: float, n: int) -> _Grid:
+    """Resample the plan of ``sl`` on ``n`` equal intervals of arc length."""
+    s_raw = path.s[sl] - path.s[sl.start]
+    sg = np.linspace(0.0, length, n + 1)
+    su, iu = np.unique(s_raw, return_index=True)
+    psi_u = np.unwrap(path.psi[sl])[iu]
+    xs = np.interp(sg, su, path.x[sl][iu])
+    ys = np.interp(sg, su, path.y[sl][iu])
+    ps = np.interp(sg, su, psi_u)
+    h = length / n
+    kap_mid = d * np.diff(ps) / h
+    # curvature per node: that of the interval starting there (from the headings,
+    # whatever the sampling convention of the plan's kappa)
+    ks = np.concatenate([kap_mid, kap_mid[-1:]])
+    return _Grid(s=sg, x=xs, y=ys, psi=ps, kap_mid=kap_mid, kappa=ks, h=h)
+
+
+def _steer_bounds(
+    ks: NDArray[np.float64], l: float, dmax: float, max_steer: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Steering bound per node and the plan's steering within it.
+
+    The bound is the margin where the plan allows it, the plan's own steering (up to
+    the limit) where it asks for more (a plan at full lock leaves no margin).
+    """
+    draw = np.abs(np.arctan(ks * l))
+    dneed = np.maximum(draw, np.concatenate([draw[1:], draw[-1:]]))
+    dneed = np.maximum(dneed, np.concatenate([draw[:1], draw[:-1]]))
+    dlim = np.clip(dneed, dmax, max_steer)
+    dpath = np.clip(np.arctan(ks * l), -dlim, dlim)
+    return dlim, dpath
+
+
+def _local_from(
+    path: Path, sl: slice, last_segment: bool, d: int, local_start: int | None, last_rev: bool
+) -> float | None:
+    """Arc length within the part where the final (local) stage starts, if it does."""
+    if not (last_segment and d < 0):
+        return None
+    if local_start is None:
+        return 0.0 if last_rev else None
+    if sl.start <= local_start < sl.stop - 1:
+        return float(path.s[local_start] - path.s[sl.start])
+    if local_start < sl.start + 1:
+        return 0.0
+    return None
+
+
+def _initial_steer_range(
+    cfg: ControllerConfig, prev_delta: float, dmax: float
+) -> tuple[float, float]:
+    """Bounds of the part's initial steering: free with standstill steering, else the
+    previous part's final steering (within the margin)."""
+    d0lo, d0hi = (-dmax, dmax) if cfg.standstill_steering else (prev_delta, prev_delta)
+    d0lo, d0hi = max(d0lo, -dmax), min(d0hi, dmax)
+    if d0lo > d0hi:
+        d0lo = d0hi = float(np.clip(prev_delta, -dmax, dmax))
+    return d0lo, d0hi
+
+
+def _solve_segment_ocp(
+    ocp: _SpatialOCP,
+    grid: _Grid,
+    d: int,
+    vmid: NDArray[np.float64],
+    dlim: NDArray[np.float64],
+    d0: tuple[float, float],
+    delta_fb: NDArray[np.float64],
+    l: float,
+    rate: float,
+    ff: FeedforwardConfig,
+) -> tuple[bool, str, NDArray[np.float64] | None, float]:
+    """Solve the spatial OCP warm-started from the fallback: ``(ok, IPOPT status,
+    states, solve time)``."""
+    n = len(grid.s) - 1
+    x0 = np.vstack([np.zeros(n + 1), np.zeros(n + 1), delta_fb])
+    w0 = np.diff(delta_fb) / grid.h
+    t0 = time.perf_counter()
+    ok, status, xsol, _wsol = ocp.solve(
+        dict(
+            ds=grid.h,
+            kap=grid.kap_mid[None, :],
+            vel=vmid[None, :],
+            dir=float(d),
+            l=l,
+            d0=[d0[0], d0[1]],
+            rate=rate,
+            dlim=dlim[None, :],
+            w=[ff.q_lat, ff.q_psi, ff.r_rate],
+        ),
+        x0,
+        w0,
+    )
+    solve_t = time.perf_counter() - t0
+    ok = ok and xsol is not None and bool(np.all(np.isfinite(xsol)))
+    return ok, status, xsol, solve_t
+
+
+def _rate_over_time(delta: NDArray[np.float64], dt: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Steering rate per interval over time (last value repeated)."""
+    rate_t = np.zeros(len(delta))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(dt > 0, np.diff(delta) / dt, 0.0)
+    rate_t[:-1] = r
+    rate_t[-1] = r[-1] if len(r) else 0.0
+    return rate_t
+
+
+def _segment_reference(
+    path: Path,
+    k: int,
+    p_no: int,
+    sl: slice,
+    local_from: float | None,
+    prev_delta: float,
+    vehicle: VehicleParams,
+    cfg: ControllerConfig,
+    stats: dict[str, Any],
+    messages: list[str],
+) -> SegmentReference | None:
+    """Feedforward of one segment part (None if it is too short to drive); records
+    its statistics in ``stats`` and an IPOPT failure in ``messages``."""
+    ff = cfg.feedforward
+    l = vehicle.wheelbase
+    dmax = ff.steer_margin * vehicle.max_steer
+    rate = ff.rate_margin * vehicle.max_steer_rate
+    s_raw = path.s[sl] - path.s[sl.start]
+    length = float(s_raw[-1]) if len(s_raw) else 0.0
+    if len(s_raw) < 2 or length < 1e-3:
+        return None
+    d = int(path.direction[sl.start])
+    n = _intervals(length, ff)
+    grid = _segment_grid(path, sl, d, length, n)
+    dlim, dpath = _steer_bounds(grid.kappa, l, dmax, vehicle.max_steer)
+    if local_from is not None:
+        # park with the plan's final wheel angle (straight wheels with the quartic
+        # law): the OCP would otherwise keep some steering over the last
+        # centimetres, where errors hardly cost anything any more
+        dlim[-1] = min(dlim[-1], abs(float(dpath[-1])) + math.radians(0.5))
+    prof: SpeedProfile = speed_profile(
+        grid.s,
+        dpath,
+        vehicle,
+        ff,
+        x=grid.x if local_from is not None else None,
+        nu=cfg.longitudinal.nu if local_from is not None else None,
+        local_from=local_from,
+        initial_steer=None if cfg.standstill_steering else prev_delta,
+    )
+    vmid = 0.5 * (prof.v[1:] + prof.v[:-1])
+    dt = np.diff(prof.t)
+    d0lo, d0hi = _initial_steer_range(cfg, prev_delta, dmax)
+    # initial guess / fallback
+    d_start = float(dpath[0]) if cfg.standstill_steering else d0lo
+    delta_fb = _rate_limited(dpath, dt, rate, d_start)
+    status, solve_t, used_fb = "not run", 0.0, True
+    e_lat = np.zeros(n + 1)
+    e_psi = np.zeros(n + 1)
+    delta = delta_fb
+    if ff.method == "ocp":
+        ocp, built = _get_ocp(n, ff)
+        if built:
+            stats["build_time_s"] += ocp.build_time
+        ok, status, xsol, solve_t = _solve_segment_ocp(
+            ocp, grid, d, vmid, dlim, (d0lo, d0hi), delta_fb, l, rate, ff
+        )
+        if ok and xsol is not None:
+            e_lat, e_psi, delta = xsol[0].copy(), xsol[1].copy(), xsol[2].copy()
+            used_fb = False
+        else:
+            messages.append(f"segment {k}.{p_no}: IPOPT failed ({status}); curvature fallback used")
+            log.warning("feedforward segment %d: IPOPT status %s, using fallback", k, status)
+    stats["segments"].append(
+        {
+            "index": k,
+            "part": p_no,
+            "intervals": n,
+            "ipopt_status": status,
+            "solve_time_s": solve_t,
+            "fallback_used": used_fb,
+        }
+    )
+    return SegmentReference(
+        index=k,
+        part=p_no,
+        direction=d,
+        path_slice=sl,
+        s=grid.s,
+        x=grid.x,
+        y=grid.y,
+        psi=grid.psi,
+        kappa=grid.kappa,
+        e_lat=e_lat,
+        e_psi=e_psi,
+        delta=delta,
+        steer_rate=_rate_over_time(delta, dt),
+        v=prof.v,
+        v_cap=prof.v_cap,
+        t=prof.t,
+        local_from=local_from,
+        ipopt_status=status,
+        solve_time_s=solve_t,
+        fallback_used=used_fb,
+    )
+
+
 def compute_feedforward(
     path: Path,
     vehicle: VehicleParams,
@@ -402,9 +622,6 @@ def compute_feedforward(
     cfg = config or ControllerConfig()
     ff = cfg.feedforward
     t_all = time.perf_counter()
-    l = vehicle.wheelbase
-    dmax = ff.steer_margin * vehicle.max_steer
-    rate = ff.rate_margin * vehicle.max_steer_rate
     slices = path.segment_slices()
     last_rev = len(slices) > 0 and int(path.direction[slices[-1].start]) < 0
     segs: list[SegmentReference] = []
@@ -416,138 +633,15 @@ def compute_feedforward(
         for p_no, sl in enumerate(_split_at_jumps(path, sl0, vehicle, cfg)):
             parts.append((k, p_no, sl))
     for k, p_no, sl in parts:
-        s_raw = path.s[sl] - path.s[sl.start]
-        length = float(s_raw[-1]) if len(s_raw) else 0.0
-        if len(s_raw) < 2 or length < 1e-3:
-            continue
         d = int(path.direction[sl.start])
-        n = _intervals(length, ff)
-        sg = np.linspace(0.0, length, n + 1)
-        su, iu = np.unique(s_raw, return_index=True)
-        psi_u = np.unwrap(path.psi[sl])[iu]
-        xs = np.interp(sg, su, path.x[sl][iu])
-        ys = np.interp(sg, su, path.y[sl][iu])
-        ps = np.interp(sg, su, psi_u)
-        h = length / n
-        kap_mid = d * np.diff(ps) / h
-        # curvature per node: that of the interval starting there (from the headings,
-        # whatever the sampling convention of the plan's kappa)
-        ks = np.concatenate([kap_mid, kap_mid[-1:]])
-        # steering bound: the margin where the plan allows it, the plan's own steering
-        # (up to the limit) where it asks for more (a plan at full lock leaves no margin)
-        draw = np.abs(np.arctan(ks * l))
-        dneed = np.maximum(draw, np.concatenate([draw[1:], draw[-1:]]))
-        dneed = np.maximum(dneed, np.concatenate([draw[:1], draw[:-1]]))
-        dlim = np.clip(dneed, dmax, vehicle.max_steer)
-        dpath = np.clip(np.arctan(ks * l), -dlim, dlim)
-        # local stage in this segment?
-        local_from: float | None = None
-        if k == len(slices) - 1 and d < 0:
-            if local_start is None:
-                local_from = 0.0 if last_rev else None
-            elif sl.start <= local_start < sl.stop - 1:
-                local_from = float(path.s[local_start] - path.s[sl.start])
-            elif local_start < sl.start + 1:
-                local_from = 0.0
-        if local_from is not None:
-            # park with the plan's final wheel angle (straight wheels with the quartic
-            # law): the OCP would otherwise keep some steering over the last
-            # centimetres, where errors hardly cost anything any more
-            dlim[-1] = min(dlim[-1], abs(float(dpath[-1])) + math.radians(0.5))
-        prof: SpeedProfile = speed_profile(
-            sg,
-            dpath,
-            vehicle,
-            ff,
-            x=xs if local_from is not None else None,
-            nu=cfg.longitudinal.nu if local_from is not None else None,
-            local_from=local_from,
-            initial_steer=None if cfg.standstill_steering else prev_delta,
+        local_from = _local_from(path, sl, k == len(slices) - 1, d, local_start, last_rev)
+        seg = _segment_reference(
+            path, k, p_no, sl, local_from, prev_delta, vehicle, cfg, stats, messages
         )
-        vmid = 0.5 * (prof.v[1:] + prof.v[:-1])
-        dt = np.diff(prof.t)
-        d0lo, d0hi = (-dmax, dmax) if cfg.standstill_steering else (prev_delta, prev_delta)
-        d0lo, d0hi = max(d0lo, -dmax), min(d0hi, dmax)
-        if d0lo > d0hi:
-            d0lo = d0hi = float(np.clip(prev_delta, -dmax, dmax))
-        # initial guess / fallback
-        d_start = float(dpath[0]) if cfg.standstill_steering else d0lo
-        delta_fb = _rate_limited(dpath, dt, rate, d_start)
-        status, solve_t, used_fb = "not run", 0.0, True
-        e_lat = np.zeros(n + 1)
-        e_psi = np.zeros(n + 1)
-        delta = delta_fb
-        if ff.method == "ocp":
-            ocp, built = _get_ocp(n, ff)
-            if built:
-                stats["build_time_s"] += ocp.build_time
-            x0 = np.vstack([e_lat, e_psi, delta_fb])
-            w0 = np.diff(delta_fb) / h
-            t0 = time.perf_counter()
-            ok, status, xsol, _wsol = ocp.solve(
-                dict(
-                    ds=h,
-                    kap=kap_mid[None, :],
-                    vel=vmid[None, :],
-                    dir=float(d),
-                    l=l,
-                    d0=[d0lo, d0hi],
-                    rate=rate,
-                    dlim=dlim[None, :],
-                    w=[ff.q_lat, ff.q_psi, ff.r_rate],
-                ),
-                x0,
-                w0,
-            )
-            solve_t = time.perf_counter() - t0
-            if ok and xsol is not None and np.all(np.isfinite(xsol)):
-                e_lat, e_psi, delta = xsol[0].copy(), xsol[1].copy(), xsol[2].copy()
-                used_fb = False
-            else:
-                messages.append(
-                    f"segment {k}.{p_no}: IPOPT failed ({status}); curvature fallback used"
-                )
-                log.warning("feedforward segment %d: IPOPT status %s, using fallback", k, status)
-        rate_t = np.zeros(n + 1)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(dt > 0, np.diff(delta) / dt, 0.0)
-        rate_t[:-1] = r
-        rate_t[-1] = r[-1] if len(r) else 0.0
-        segs.append(
-            SegmentReference(
-                index=k,
-                part=p_no,
-                direction=d,
-                path_slice=sl,
-                s=sg,
-                x=xs,
-                y=ys,
-                psi=ps,
-                kappa=ks,
-                e_lat=e_lat,
-                e_psi=e_psi,
-                delta=delta,
-                steer_rate=rate_t,
-                v=prof.v,
-                v_cap=prof.v_cap,
-                t=prof.t,
-                local_from=local_from,
-                ipopt_status=status,
-                solve_time_s=solve_t,
-                fallback_used=used_fb,
-            )
-        )
-        stats["segments"].append(
-            {
-                "index": k,
-                "part": p_no,
-                "intervals": n,
-                "ipopt_status": status,
-                "solve_time_s": solve_t,
-                "fallback_used": used_fb,
-            }
-        )
-        prev_delta = float(delta[-1])
+        if seg is None:
+            continue
+        segs.append(seg)
+        prev_delta = float(seg.delta[-1])
     total = time.perf_counter() - t_all
     fb = any(sg.fallback_used for sg in segs)
     if not segs:
