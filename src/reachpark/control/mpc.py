@@ -81,6 +81,166 @@ class MPCStep:
     iterations: int
 
 
+# ------------------------------------------------------------- QP structure
+def _csc_index(M: sp.csc_matrix, r: int, c: int) -> int:
+    """Position of the entry ``(r, c)`` in the data of the CSC matrix ``M``."""
+    start, stop = M.indptr[c], M.indptr[c + 1]
+    hit = np.flatnonzero(M.indices[start:stop] == r)
+    if len(hit) != 1:
+        raise RuntimeError(f"entry ({r}, {c}) missing from the sparsity pattern")
+    return int(start + hit[0])
+
+
+@dataclass(frozen=True, eq=False)
+class _CostPattern:
+    """The QP's cost matrix ``P = 2 H`` (upper triangle) and its time-varying entries."""
+
+    P: sp.csc_matrix
+    #: Stage weights of the scaled states ``(e_lat, e_psi, delta)``.
+    weights: NDArray[np.float64]
+    #: Data positions of the terminal block's 6 upper entries, and their (row, col)
+    #: within the block.
+    term_idx: NDArray[np.int64]
+    term_rc: list[tuple[int, int]]
+    #: Data positions of the lateral weights of stages 1 .. N - 1.
+    lat_idx: NDArray[np.int64]
+
+
+def _cost_pattern(cfg: MPCConfig, n_h: int, sc: NDArray[np.float64]) -> _CostPattern:
+    """Stage costs on the states 1 .. N - 1 and the inputs, a placeholder terminal
+    block (all its upper entries kept in the pattern)."""
+    nxv = 3 * (n_h + 1)
+    nv = nxv + n_h
+    H = np.zeros((nv, nv))
+    w = np.array([cfg.q_lat, cfg.q_psi, cfg.q_steer]) * sc**2
+    for k in range(1, n_h):
+        for j in range(3):
+            H[3 * k + j, 3 * k + j] += w[j]
+    for k in range(n_h):
+        u, d = nxv + k, 3 * k + 2
+        H[u, u] += cfg.r_steer + cfg.r_rate
+        H[d, d] += cfg.r_rate
+        H[d, u] += -cfg.r_rate
+        H[u, d] += -cfg.r_rate
+    t0, t1 = 3 * n_h, 3 * n_h + 2  # first and last row of the terminal block
+    rows, cols, vals = [], [], []
+    for r in range(nv):
+        for c in range(r, nv):
+            in_term = r >= t0 and c <= t1
+            if H[r, c] != 0.0 or in_term:
+                rows.append(r)
+                cols.append(c)
+                vals.append(2.0 * H[r, c] if not in_term else 1.0)
+    Pm = sp.csc_matrix((vals, (rows, cols)), shape=(nv, nv))
+    Pm.sort_indices()
+    upper = [(r, c) for r in range(t0, t1 + 1) for c in range(r, t1 + 1)]
+    return _CostPattern(
+        P=Pm,
+        weights=w,
+        term_idx=np.array([_csc_index(Pm, r, c) for r, c in upper], dtype=np.int64),
+        term_rc=[(r - t0, c - t0) for r, c in upper],
+        lat_idx=np.array([_csc_index(Pm, 3 * k, 3 * k) for k in range(1, n_h)], dtype=np.int64),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _ConstraintPattern:
+    """The QP's constraint matrix: initial state, dynamics, steering, command and
+    rate bounds (in this order of rows)."""
+
+    A: sp.csc_matrix
+    #: Data positions of the time-varying dynamics entries, 3 per step:
+    #: ``v dt`` (e_lat row), ``-v dt kappa^2`` and ``v dt b`` (e_psi row).
+    var_idx: NDArray[np.int64]
+    dyn_row0: int
+    n_eq: int
+    bound_row0: int
+    rate_row0: int
+
+
+def _constraint_pattern(n_h: int, a: float) -> _ConstraintPattern:
+    """Rows of the constraints with 1.0 placeholders for the entries that vary per
+    step (they may be 0 but stay in the pattern)."""
+    nxv = 3 * (n_h + 1)
+    ar, ac, av = [0, 1, 2], [0, 1, 2], [1.0, 1.0, 1.0]  # initial state
+    row = dyn_row0 = 3
+    var_pos: list[tuple[int, int]] = []  # (row, col) of the time-varying entries
+    for k in range(n_h):
+        x0, x1, u = 3 * k, 3 * (k + 1), nxv + k
+        ar += [row, row, row]  # e_lat
+        ac += [x1, x0, x0 + 1]
+        av += [-1.0, 1.0, 1.0]
+        ar += [row + 1] * 4  # e_psi
+        ac += [x1 + 1, x0, x0 + 1, x0 + 2]
+        av += [-1.0, 1.0, 1.0, 1.0]
+        ar += [row + 2, row + 2]  # delta
+        ac += [x1 + 2, u]
+        av += [-1.0, 1.0 - a]
+        if a != 0.0:
+            ar.append(row + 2)
+            ac.append(x0 + 2)
+            av.append(a)
+        var_pos += [(row, x0 + 1), (row + 1, x0), (row + 1, x0 + 2)]
+        row += 3
+    n_eq = bound_row0 = row
+    for k in range(1, n_h + 1):  # steering bounds
+        ar.append(row)
+        ac.append(3 * k + 2)
+        av.append(1.0)
+        row += 1
+    for k in range(n_h):  # command bounds
+        ar.append(row)
+        ac.append(nxv + k)
+        av.append(1.0)
+        row += 1
+    rate_row0 = row
+    for k in range(n_h):  # rate: u_k - delta_k
+        ar += [row, row]
+        ac += [nxv + k, 3 * k + 2]
+        av += [1.0, -1.0]
+        row += 1
+    Am = sp.csc_matrix((av, (ar, ac)), shape=(row, nxv + n_h))
+    Am.sort_indices()
+    return _ConstraintPattern(
+        A=Am,
+        var_idx=np.array([_csc_index(Am, r, c) for r, c in var_pos], dtype=np.int64),
+        dyn_row0=dyn_row0,
+        n_eq=n_eq,
+        bound_row0=bound_row0,
+        rate_row0=rate_row0,
+    )
+
+
+def _osqp_problem(
+    P: sp.csc_matrix,
+    q: NDArray[np.float64],
+    A: sp.csc_matrix,
+    lo: NDArray[np.float64],
+    up: NDArray[np.float64],
+    cfg: MPCConfig,
+) -> osqp.OSQP:
+    """The OSQP problem, set up once (every step only updates its data)."""
+    prob = osqp.OSQP()
+    prob.setup(
+        P,
+        q,
+        A,
+        lo,
+        up,
+        eps_abs=cfg.eps_abs,
+        eps_rel=cfg.eps_rel,
+        max_iter=cfg.max_iter,
+        polishing=cfg.polishing,
+        check_termination=cfg.check_termination,
+        warm_starting=True,
+        # a fixed rho-adaptation interval: OSQP's default (0) adapts on measured
+        # setup time, which makes results depend on machine load
+        adaptive_rho_interval=25,
+        verbose=False,
+    )
+    return prob
+
+
 class LateralMPC:
     """LTV-MPC of ``(e_lat, e_psi, delta)`` with the steering command as input.
 
@@ -112,111 +272,21 @@ class LateralMPC:
         self.dmax = self.limits.max_steer
         # the step of the command that keeps the actuator's rate within its limit
         self.du_max = self.limits.max_step
-        nx = 3
-        self.nxv = nxv = nx * (n_h + 1)
+        self.nxv = nxv = 3 * (n_h + 1)
         nv = nxv + n_h
-
-        def xi(k: int, j: int) -> int:
-            return nx * k + j
-
-        def ui(k: int) -> int:
-            return nxv + k
-
-        # ---------------- cost (upper triangle); P = 2 H
         # the QP's state variables are scaled: z = (e_lat / sl, e_psi / sp, delta), so
         # that all variables and weights are of order one (better ADMM convergence)
         self._sc = sc = np.array([0.01, 0.01, 1.0])
-        H = np.zeros((nv, nv))
-        w = np.array([cfg.q_lat, cfg.q_psi, cfg.q_steer]) * sc**2
-        self._w = w
-        for k in range(1, n_h):
-            for j in range(3):
-                H[xi(k, j), xi(k, j)] += w[j]
-        for k in range(n_h):
-            H[ui(k), ui(k)] += cfg.r_steer + cfg.r_rate
-            H[xi(k, 2), xi(k, 2)] += cfg.r_rate
-            H[xi(k, 2), ui(k)] += -cfg.r_rate
-            H[ui(k), xi(k, 2)] += -cfg.r_rate
-        # terminal block placeholder (all 6 upper entries kept in the pattern)
-        rows, cols, vals = [], [], []
-        for r in range(nv):
-            for c in range(r, nv):
-                in_term = r >= xi(n_h, 0) and c <= xi(n_h, 2)
-                if H[r, c] != 0.0 or in_term:
-                    rows.append(r)
-                    cols.append(c)
-                    vals.append(2.0 * H[r, c] if not in_term else 1.0)
-        Pm = sp.csc_matrix((vals, (rows, cols)), shape=(nv, nv))
-        Pm.sort_indices()
-        self._term_idx = np.array(
-            [
-                self._csc_index(Pm, r, c)
-                for r in range(xi(n_h, 0), xi(n_h, 2) + 1)
-                for c in range(r, xi(n_h, 2) + 1)
-            ],
-            dtype=np.int64,
-        )
-        self._lat_idx = np.array(
-            [self._csc_index(Pm, xi(k, 0), xi(k, 0)) for k in range(1, n_h)], dtype=np.int64
-        )
-        self._term_rc = [
-            (r - xi(n_h, 0), c - xi(n_h, 0))
-            for r in range(xi(n_h, 0), xi(n_h, 2) + 1)
-            for c in range(r, xi(n_h, 2) + 1)
-        ]
-        # ---------------- constraints
-        ar, ac, av = [], [], []
-        row = 0
-        for j in range(3):  # initial state
-            ar.append(row)
-            ac.append(xi(0, j))
-            av.append(1.0)
-            row += 1
-        self._dyn_row0 = row
-        var_pos: list[tuple[int, int]] = []  # (row, col) of the time-varying entries
-        for k in range(n_h):
-            r0 = row
-            # e_lat
-            ar += [r0, r0, r0]
-            ac += [xi(k + 1, 0), xi(k, 0), xi(k, 1)]
-            av += [-1.0, 1.0, 1.0]
-            # e_psi
-            ar += [r0 + 1, r0 + 1, r0 + 1, r0 + 1]
-            ac += [xi(k + 1, 1), xi(k, 0), xi(k, 1), xi(k, 2)]
-            av += [-1.0, 1.0, 1.0, 1.0]
-            # delta
-            ar += [r0 + 2, r0 + 2]
-            ac += [xi(k + 1, 2), ui(k)]
-            av += [-1.0, 1.0 - self.a]
-            if self.a != 0.0:
-                ar.append(r0 + 2)
-                ac.append(xi(k, 2))
-                av.append(self.a)
-            # placeholders 1.0: these entries vary (and may be 0) but stay in the pattern
-            var_pos += [(r0, xi(k, 1)), (r0 + 1, xi(k, 0)), (r0 + 1, xi(k, 2))]
-            row += 3
-        self._n_eq = row
-        self._bound_row0 = row
-        for k in range(1, n_h + 1):  # steering bounds
-            ar.append(row)
-            ac.append(xi(k, 2))
-            av.append(1.0)
-            row += 1
-        for k in range(n_h):  # command bounds
-            ar.append(row)
-            ac.append(ui(k))
-            av.append(1.0)
-            row += 1
-        self._rate_row0 = row
-        for k in range(n_h):  # rate: u_k - delta_k
-            ar += [row, row]
-            ac += [ui(k), xi(k, 2)]
-            av += [1.0, -1.0]
-            row += 1
-        m = row
-        Am = sp.csc_matrix((av, (ar, ac)), shape=(m, nv))
-        Am.sort_indices()
-        self._A_idx = np.array([self._csc_index(Am, r, c) for r, c in var_pos], dtype=np.int64)
+        cost = _cost_pattern(cfg, n_h, sc)
+        Pm = cost.P
+        self._w = cost.weights
+        self._term_idx, self._lat_idx, self._term_rc = cost.term_idx, cost.lat_idx, cost.term_rc
+        cons = _constraint_pattern(n_h, self.a)
+        Am = cons.A
+        self._A_idx = cons.var_idx
+        self._dyn_row0, self._n_eq = cons.dyn_row0, cons.n_eq
+        self._bound_row0, self._rate_row0 = cons.bound_row0, cons.rate_row0
+        m = Am.shape[0]
         self._l = np.zeros(m)
         self._u = np.zeros(m)
         self._l[self._bound_row0 : self._rate_row0] = -self.dmax
@@ -226,9 +296,21 @@ class LateralMPC:
         self._q = np.zeros(nv)
         self._Ax = np.empty(3 * n_h)
         self._m, self._nv = m, nv
-        # ---------------- terminal cost table (dlqr), per direction and speed
+        self._build_terminal_table(Pm)
+        self.prob = _osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
+        self.failures = 0
+        self.solve_ms: list[float] = []
+        self.solve_cpu_ms: list[float] = []
+        self._last_u: NDArray[np.float64] | None = None
+        self._last_age = 0
+        self._last_x: NDArray[np.float64] | None = None
+
+    def _build_terminal_table(self, Pm: sp.csc_matrix) -> None:
+        """Terminal cost (dlqr) per direction and speed; the cost matrix ``Pm`` starts
+        with the forward one at the top speed."""
+        cfg = self.cfg
         self._v_grid = np.linspace(
-            cfg.terminal_min_speed, max(vehicle.max_speed, cfg.terminal_min_speed), 10
+            cfg.terminal_min_speed, max(self.vehicle.max_speed, cfg.terminal_min_speed), 10
         )
         self._P_table = {d: [self._terminal(d * v) for v in self._v_grid] for d in (-1, 1)}
         self._term_key: tuple[int, int] | None = None
@@ -237,41 +319,8 @@ class LateralMPC:
         self._term_key = (1, len(self._v_grid) - 1)
         self._term_vals = np.array([2.0 * P0[r, c] for r, c in self._term_rc])
         self._px_idx = np.concatenate([self._term_idx, self._lat_idx])
-        # ---------------- OSQP
-        self.prob = osqp.OSQP()
-        self.prob.setup(
-            Pm,
-            self._q,
-            Am,
-            self._l,
-            self._u,
-            eps_abs=cfg.eps_abs,
-            eps_rel=cfg.eps_rel,
-            max_iter=cfg.max_iter,
-            polishing=cfg.polishing,
-            check_termination=cfg.check_termination,
-            warm_starting=True,
-            # a fixed rho-adaptation interval: OSQP's default (0) adapts on measured
-            # setup time, which makes results depend on machine load
-            adaptive_rho_interval=25,
-            verbose=False,
-        )
-        self.failures = 0
-        self.solve_ms: list[float] = []
-        self.solve_cpu_ms: list[float] = []
-        self._last_u: NDArray[np.float64] | None = None
-        self._last_age = 0
-        self._last_x: NDArray[np.float64] | None = None
 
     # ------------------------------------------------------------------ helpers
-    @staticmethod
-    def _csc_index(M: sp.csc_matrix, r: int, c: int) -> int:
-        start, stop = M.indptr[c], M.indptr[c + 1]
-        hit = np.flatnonzero(M.indices[start:stop] == r)
-        if len(hit) != 1:
-            raise RuntimeError(f"entry ({r}, {c}) missing from the sparsity pattern")
-        return int(start + hit[0])
-
     def _lat_factor(self, v: float) -> float:
         ref = self.cfg.lat_speed_ref
         if ref <= 0:
