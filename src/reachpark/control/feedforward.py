@@ -401,18 +401,24 @@ def _segment_grid(path: Path, sl: slice, d: int, length: float, n: int) -> _Grid
 
 
 def _steer_bounds(
-    ks: NDArray[np.float64], l: float, dmax: float, max_steer: float
+    ks: NDArray[np.float64], l: float, dmax: float, max_steer: float, parks: bool
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Steering bound per node and the plan's steering within it.
 
     The bound is the margin where the plan allows it, the plan's own steering (up to
-    the limit) where it asks for more (a plan at full lock leaves no margin).
+    the limit) where it asks for more (a plan at full lock leaves no margin). A part
+    that ``parks`` (the local stage) ends with the plan's final wheel angle.
     """
     draw = np.abs(np.arctan(ks * l))
     dneed = np.maximum(draw, np.concatenate([draw[1:], draw[-1:]]))
     dneed = np.maximum(dneed, np.concatenate([draw[:1], draw[:-1]]))
     dlim = np.clip(dneed, dmax, max_steer)
     dpath = np.clip(np.arctan(ks * l), -dlim, dlim)
+    if parks:
+        # park with the plan's final wheel angle (straight wheels with the quartic
+        # law): the OCP would otherwise keep some steering over the last
+        # centimetres, where errors hardly cost anything any more
+        dlim[-1] = min(dlim[-1], abs(float(dpath[-1])) + math.radians(0.5))
     return dlim, dpath
 
 
@@ -503,8 +509,8 @@ def _segment_reference(
     stats: dict[str, Any],
     messages: list[str],
 ) -> SegmentReference | None:
-    """Feedforward of one segment part (None if it is too short to drive); records
-    its statistics in ``stats`` and an IPOPT failure in ``messages``."""
+    """Feedforward of one segment part (None if it is too short to drive); adds the
+    time of a problem build to ``stats`` and an IPOPT failure to ``messages``."""
     ff = cfg.feedforward
     l = vehicle.wheelbase
     dmax = ff.steer_margin * vehicle.max_steer
@@ -516,12 +522,7 @@ def _segment_reference(
     d = int(path.direction[sl.start])
     n = _intervals(length, ff)
     grid = _segment_grid(path, sl, d, length, n)
-    dlim, dpath = _steer_bounds(grid.kappa, l, dmax, vehicle.max_steer)
-    if local_from is not None:
-        # park with the plan's final wheel angle (straight wheels with the quartic
-        # law): the OCP would otherwise keep some steering over the last
-        # centimetres, where errors hardly cost anything any more
-        dlim[-1] = min(dlim[-1], abs(float(dpath[-1])) + math.radians(0.5))
+    dlim, dpath = _steer_bounds(grid.kappa, l, dmax, vehicle.max_steer, local_from is not None)
     prof: SpeedProfile = speed_profile(
         grid.s,
         dpath,
@@ -539,9 +540,7 @@ def _segment_reference(
     d_start = float(dpath[0]) if cfg.standstill_steering else d0lo
     delta_fb = _rate_limited(dpath, dt, rate, d_start)
     status, solve_t, used_fb = "not run", 0.0, True
-    e_lat = np.zeros(n + 1)
-    e_psi = np.zeros(n + 1)
-    delta = delta_fb
+    e_lat, e_psi, delta = np.zeros(n + 1), np.zeros(n + 1), delta_fb
     if ff.method == "ocp":
         ocp, built = _get_ocp(n, ff)
         if built:
@@ -555,16 +554,6 @@ def _segment_reference(
         else:
             messages.append(f"segment {k}.{p_no}: IPOPT failed ({status}); curvature fallback used")
             log.warning("feedforward segment %d: IPOPT status %s, using fallback", k, status)
-    stats["segments"].append(
-        {
-            "index": k,
-            "part": p_no,
-            "intervals": n,
-            "ipopt_status": status,
-            "solve_time_s": solve_t,
-            "fallback_used": used_fb,
-        }
-    )
     return SegmentReference(
         index=k,
         part=p_no,
@@ -640,6 +629,16 @@ def compute_feedforward(
         )
         if seg is None:
             continue
+        stats["segments"].append(
+            {
+                "index": k,
+                "part": p_no,
+                "intervals": len(seg.s) - 1,
+                "ipopt_status": seg.ipopt_status,
+                "solve_time_s": seg.solve_time_s,
+                "fallback_used": seg.fallback_used,
+            }
+        )
         segs.append(seg)
         prev_delta = float(seg.delta[-1])
     total = time.perf_counter() - t_all
