@@ -354,6 +354,69 @@ def _rect(cx: float, cy: float, length: float, width: float, angle: float) -> ND
     return np.column_stack([cx + c * loc[:, 0] - s * loc[:, 1], cy + s * loc[:, 0] + c * loc[:, 1]])
 
 
+def _neighbours(rng: np.random.Generator, sw: float, both: bool) -> list[NDArray[np.float64]]:
+    """Vehicles in the three slots on each side of the target (slot width ``sw``):
+    shifted, set back and turned at random, kept out of the target slot; a slot
+    beside the target is empty with probability 0.1 unless ``both``."""
+    out: list[NDArray[np.float64]] = []
+    for k in (-3, -2, -1, 1, 2, 3):
+        if abs(k) == 1 and rng.random() < 0.1 and not both:
+            continue  # an empty slot beside the target
+        pl, pw = rng.uniform(4.5, 4.9), rng.uniform(1.8, 1.95)
+        spare = sw - pw
+        dx = rng.uniform(-spare / 3, spare / 3)
+        setback = rng.uniform(0.0, 0.4)
+        ang = math.radians(rng.uniform(-6.0, 6.0))
+        cx, cy = k * sw + dx, setback + pl / 2
+        corners = _rect(cx, cy, pl, pw, math.pi / 2 + ang)
+        # Keep a turned neighbour out of the target slot (|x| <= sw / 2).
+        shift = 0.0
+        if k > 0:
+            shift = max(0.0, sw / 2 + 0.05 - float(corners[:, 0].min()))
+        else:
+            shift = -max(0.0, float(corners[:, 0].max()) - (-sw / 2 - 0.05))
+        corners[:, 0] += shift
+        out.append(corners)
+    return out
+
+
+def _far_side(
+    rng: np.random.Generator, sw: float, far: float, half_row: float
+) -> list[NDArray[np.float64]]:
+    """What closes the aisle at ``y = far``: a wall or (probability 0.5) a row of
+    parked vehicles."""
+    if rng.random() < 0.5:
+        return [_rect(0.0, far + 0.15, 2 * half_row, 0.3, 0.0)]  # wall
+    out: list[NDArray[np.float64]] = []
+    for k in range(-4, 5):
+        pl = rng.uniform(4.5, 4.9)
+        cx = k * sw + rng.uniform(-0.2, 0.2)
+        out.append(_rect(cx, far + 0.1 + pl / 2, pl, rng.uniform(1.8, 1.95), math.pi / 2))
+    return out
+
+
+def _random_transform(
+    rng: np.random.Generator,
+    start: NDArray[np.float64],
+    goal: NDArray[np.float64],
+    obstacles: list[NDArray[np.float64]],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], list[NDArray[np.float64]]]:
+    """The case turned by a random angle and moved by up to 50 m along each axis."""
+    th = rng.uniform(-math.pi, math.pi)
+    t = rng.uniform(-50.0, 50.0, size=2)
+    c, s = math.cos(th), math.sin(th)
+    rot = np.array([[c, -s], [s, c]])
+
+    def tf_pts(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return p @ rot.T + t
+
+    return (
+        np.array([*tf_pts(start[:2]), start[2] + th]),
+        np.array([*tf_pts(goal[:2]), goal[2] + th]),
+        [tf_pts(o) for o in obstacles],
+    )
+
+
 def perpendicular_case(
     rng: np.random.Generator | int,
     *,
@@ -407,36 +470,12 @@ def perpendicular_case(
     sw = float(slot_width if slot_width is not None else rng.uniform(2.4, 3.0))
     has_pillar = bool(pillar if pillar is not None else rng.random() < 0.5)
     sl = 5.3
-    obstacles: list[NDArray[np.float64]] = []
     half_row = 13.0
-    for k in (-3, -2, -1, 1, 2, 3):
-        if abs(k) == 1 and rng.random() < 0.1 and not both_neighbours:
-            continue  # an empty slot beside the target
-        pl, pw = rng.uniform(4.5, 4.9), rng.uniform(1.8, 1.95)
-        spare = sw - pw
-        dx = rng.uniform(-spare / 3, spare / 3)
-        setback = rng.uniform(0.0, 0.4)
-        ang = math.radians(rng.uniform(-6.0, 6.0))
-        cx, cy = k * sw + dx, setback + pl / 2
-        corners = _rect(cx, cy, pl, pw, math.pi / 2 + ang)
-        # Keep a turned neighbour out of the target slot (|x| <= sw / 2).
-        shift = 0.0
-        if k > 0:
-            shift = max(0.0, sw / 2 + 0.05 - float(corners[:, 0].min()))
-        else:
-            shift = -max(0.0, float(corners[:, 0].max()) - (-sw / 2 - 0.05))
-        corners[:, 0] += shift
-        obstacles.append(corners)
+    obstacles = _neighbours(rng, sw, both_neighbours)
     # Curb behind the row.
     obstacles.append(_rect(0.0, -0.45, 2 * half_row, 0.3, 0.0))
     far = sl + aw
-    if rng.random() < 0.5:
-        obstacles.append(_rect(0.0, far + 0.15, 2 * half_row, 0.3, 0.0))  # wall
-    else:
-        for k in range(-4, 5):
-            pl = rng.uniform(4.5, 4.9)
-            cx = k * sw + rng.uniform(-0.2, 0.2)
-            obstacles.append(_rect(cx, far + 0.1 + pl / 2, pl, rng.uniform(1.8, 1.95), math.pi / 2))
+    obstacles += _far_side(rng, sw, far, half_row)
     if has_pillar:
         px = rng.uniform(-3.0, 3.0)
         obstacles.append(_rect(px, far - 0.3, 0.6, 0.6, 0.0))
@@ -457,16 +496,6 @@ def perpendicular_case(
         "start_side": int(side),
     }
     if transform:
-        th = rng.uniform(-math.pi, math.pi)
-        t = rng.uniform(-50.0, 50.0, size=2)
-        c, s = math.cos(th), math.sin(th)
-        rot = np.array([[c, -s], [s, c]])
-
-        def tf_pts(p: NDArray[np.float64]) -> NDArray[np.float64]:
-            return p @ rot.T + t
-
-        obstacles = [tf_pts(o) for o in obstacles]
-        start = np.array([*tf_pts(start[:2]), start[2] + th])
-        goal = np.array([*tf_pts(goal[:2]), goal[2] + th])
+        start, goal, obstacles = _random_transform(rng, start, goal, obstacles)
     text = format_tpcap(start, goal, obstacles)
     return {"text": text, "start": start, "goal": goal, "obstacles": obstacles, "params": params}
