@@ -509,11 +509,49 @@ def smooth_global_stage(
     if local is not None and len(local):
         end_curvature = float(local.kappa[0]) if end_curvature is None else end_curvature
         end_direction = int(local.direction[0]) if end_direction is None else end_direction
-    rest = local
     segs = path.segments()
+    parts, infos, rest, n_failed = _smooth_segments(
+        segs,
+        lot,
+        vehicle,
+        cfg,
+        local=local,
+        end_curvature=end_curvature,
+        end_direction=end_direction,
+        kw=dict(step=step, verify_step=verify_step, margin=margin),
+    )
+    n_smoothed = sum(f["used"] == "smoothed" for f in infos)
+    if not n_smoothed:
+        result_path, rest = path, local
+    else:
+        result_path = Path.concatenate(parts)
+        if parts[-1] is segs[-1]:  # the last segment kept its raw shape
+            rest = local
+    seconds = time.perf_counter() - t0
+    status, msg = _outcome(n_smoothed, n_failed, infos)
+    ok = status in (SmoothingStatus.SMOOTHED, SmoothingStatus.PARTIAL)
+    return SmoothingResult(ok, status, msg, result_path, path, seconds, {"segments": infos}, rest)
+
+
+def _smooth_segments(
+    segs: list[Any],
+    lot: Any,
+    vehicle: Any,
+    cfg: SmootherConfig,
+    *,
+    local: Any | None,
+    end_curvature: float | None,
+    end_direction: int | None,
+    kw: dict[str, Any],
+) -> tuple[list[Any], list[dict[str, Any]], Any | None, int]:
+    """Smooth each segment (the last one to the junction's curvature where the car
+    drives through it): the parts (raw where smoothing failed), one info per segment
+    (``"used"``: ``"raw"`` or ``"smoothed"``), what remains of the local stage and
+    the number of segments whose smoothing failed."""
+    rest = local
+    n_failed = 0
     parts: list[Any] = []
     infos: list[dict[str, Any]] = []
-    n_smoothed = n_failed = 0
     for i, seg in enumerate(segs):
         last = i == len(segs) - 1
         d = int(seg.direction[0])
@@ -524,42 +562,32 @@ def smooth_global_stage(
         # the junction constraint holds where the car drives through it; at a cusp
         # the wheels are re-aligned at standstill anyway
         k_end = end_curvature if (last and cfg.junction and end_direction == d) else None
-        kw = dict(
-            stop_at_end=not (last and end_direction == d),
-            step=step,
-            verify_step=verify_step,
-            margin=margin,
-        )
+        seg_kw = dict(stop_at_end=not (last and end_direction == d), **kw)
         if k_end is None:
-            out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **kw)
+            out, info = _smooth_segment(seg, lot, vehicle, cfg, end_curvature=None, **seg_kw)
         else:
-            out, info, rest = _junction_segment(seg, local, k_end, lot, vehicle, cfg, **kw)
+            out, info, rest = _junction_segment(seg, local, k_end, lot, vehicle, cfg, **seg_kw)
         if out is None:
             n_failed += 1
             parts.append(seg)
             info["used"] = "raw"
             log.info("smoother: segment %d keeps its raw shape: %s", i, info["reason"])
         else:
-            n_smoothed += 1
             parts.append(out)
             info["used"] = "smoothed"
         infos.append(info)
-    if not n_smoothed:
-        result_path, rest = path, local
-    else:
-        result_path = Path.concatenate(parts)
-        if parts[-1] is segs[-1]:  # the last segment kept its raw shape
-            rest = local
-    seconds = time.perf_counter() - t0
-    stats = {"segments": infos}
+    return parts, infos, rest, n_failed
+
+
+def _outcome(
+    n_smoothed: int, n_failed: int, infos: list[dict[str, Any]]
+) -> tuple[SmoothingStatus, str]:
+    """Status and message of the smoothing from the segments' counts and infos."""
     if n_smoothed and not n_failed:
-        status, msg = SmoothingStatus.SMOOTHED, f"{n_smoothed} segment(s) smoothed"
-    elif n_smoothed:
-        status = SmoothingStatus.PARTIAL
-        msg = f"{n_smoothed} segment(s) smoothed, {n_failed} kept raw"
-    else:
-        status = SmoothingStatus.RAW
-        reasons = [f["reason"] for f in infos if f.get("reason")]
-        msg = "raw path used: " + ("; ".join(reasons[:2]) if reasons else "nothing to smooth")
-    ok = status in (SmoothingStatus.SMOOTHED, SmoothingStatus.PARTIAL)
-    return SmoothingResult(ok, status, msg, result_path, path, seconds, stats, rest)
+        return SmoothingStatus.SMOOTHED, f"{n_smoothed} segment(s) smoothed"
+    if n_smoothed:
+        return SmoothingStatus.PARTIAL, f"{n_smoothed} segment(s) smoothed, {n_failed} kept raw"
+    reasons = [f["reason"] for f in infos if f.get("reason")]
+    return SmoothingStatus.RAW, "raw path used: " + (
+        "; ".join(reasons[:2]) if reasons else "nothing to smooth"
+    )
