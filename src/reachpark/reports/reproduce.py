@@ -184,7 +184,6 @@ def run_scenario(
     import reachpark
     from reachpark.io import save_simulation
     from reachpark.planning.pipeline import Planner
-    from reachpark.reports import plots
     from reachpark.reports.entries import make_entry
 
     t0 = time.perf_counter()
@@ -203,6 +202,33 @@ def run_scenario(
     which = reachable_figures
     if which is None:
         which = {_FIG5_SCENARIO: ("reachable",), _FIG6_SCENARIO: ("collision_free",)}.get(sname, ())
+    _reachable_figures(planner, which, sname, entry, out)
+    entries = [entry]
+    if (variants if variants is not None else paper_case) and res.plan.success:
+        entries.append(_no_standstill_variant(scen, res, entry, out))
+    if (animation if animation is not None else sname == _ANIMATION_SCENARIO) and (
+        res.tracking is not None
+    ):
+        from reachpark.reports.animation import animate_run
+
+        p = animate_run(res, fig_dir / f"{sname}-maneuver.gif")
+        entry.figures["animation"] = p.relative_to(out).as_posix()
+    rows: list[dict[str, Any]] = []
+    if studies:
+        try:
+            rows = study_runs(scen, res, planner, out, cache_dir=cache_dir)
+        except Exception:  # the main run stands; its comparisons are left out
+            logger.exception("reproduce: comparison runs of %s failed", sname)
+    return entries, rows, time.perf_counter() - t0
+
+
+def _reachable_figures(
+    planner: Any, which: Sequence[str], sname: str, entry: ReportEntry, out: FsPath
+) -> None:
+    """Draw the reachable-set figures ``which`` (2-D and 3-D) into ``out/figures``
+    and add them to ``entry``."""
+    from reachpark.reports import plots
+
     rs = planner.reachable_set
     lot = planner.lot
     for w in which:
@@ -219,41 +245,37 @@ def run_scenario(
                     + (", (x, y) projection" if kind == "2d" else " in (x, y, psi)")
                 ),
             )
-            p = plots.save_figure(fig, fig_dir / f"{sname}-rs{kind}-{w}.png")
+            p = plots.save_figure(fig, out / "figures" / f"{sname}-rs{kind}-{w}.png")
             entry.figures[f"rs{kind}"] = p.relative_to(out).as_posix()
-    entries = [entry]
-    if (variants if variants is not None else paper_case) and res.plan.success:
-        res_off = reachpark.simulate(scen, plan=res.plan, standstill_steering=False)
-        off_dir = out / "runs" / f"{sname}-no-standstill"
-        save_simulation(res_off, off_dir, figures=False)
-        e_off = make_entry(
-            res_off,
-            out,
-            name=f"{sname}-no-standstill",
-            variant="no standstill steering",
-            kinds=("steering",),
-            run_dir=off_dir,
-        )
-        fig = plots.plot_comparison(
-            [res, res_off], ["standstill steering at cusps", "no standstill steering (paper)"]
-        )
-        p = plots.save_figure(fig, fig_dir / f"{sname}-comparison.png")
-        entry.figures["comparison"] = p.relative_to(out).as_posix()
-        entries.append(e_off)
-    if (animation if animation is not None else sname == _ANIMATION_SCENARIO) and (
-        res.tracking is not None
-    ):
-        from reachpark.reports.animation import animate_run
 
-        p = animate_run(res, fig_dir / f"{sname}-maneuver.gif")
-        entry.figures["animation"] = p.relative_to(out).as_posix()
-    rows: list[dict[str, Any]] = []
-    if studies:
-        try:
-            rows = study_runs(scen, res, planner, out, cache_dir=cache_dir)
-        except Exception:  # the main run stands; its comparisons are left out
-            logger.exception("reproduce: comparison runs of %s failed", sname)
-    return entries, rows, time.perf_counter() - t0
+
+def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath) -> ReportEntry:
+    """The main run's plan tracked without standstill steering (the paper's
+    behaviour): its run directory, its entry, and the comparison figure added to the
+    main ``entry``."""
+    import reachpark
+    from reachpark.io import save_simulation
+    from reachpark.reports import plots
+    from reachpark.reports.entries import make_entry
+
+    sname = scen.name
+    res_off = reachpark.simulate(scen, plan=res.plan, standstill_steering=False)
+    off_dir = out / "runs" / f"{sname}-no-standstill"
+    save_simulation(res_off, off_dir, figures=False)
+    e_off = make_entry(
+        res_off,
+        out,
+        name=f"{sname}-no-standstill",
+        variant="no standstill steering",
+        kinds=("steering",),
+        run_dir=off_dir,
+    )
+    fig = plots.plot_comparison(
+        [res, res_off], ["standstill steering at cusps", "no standstill steering (paper)"]
+    )
+    p = plots.save_figure(fig, out / "figures" / f"{sname}-comparison.png")
+    entry.figures["comparison"] = p.relative_to(out).as_posix()
+    return e_off
 
 
 def study_runs(
@@ -352,6 +374,53 @@ def _cost_order(names: Sequence[str]) -> list[str]:
     return sorted(names, key=lambda n: -cost(n))
 
 
+def _progress_line(name: str, e: ReportEntry, secs: float, n_done: int, total: int) -> str:
+    """One line about a finished scenario: status, gear shifts, lateral RMSE, time."""
+    rl = e.metrics.get("rmse_lat_m")
+    extra = f", lateral RMSE {rl:.3g} m" if isinstance(rl, float) else ""
+    if e.plan_gear_shifts is not None:
+        extra = f", {e.plan_gear_shifts} gear shift(s)" + extra
+    if e.status == "error":
+        extra = f": {e.message}"
+    return f"[{n_done}/{total}] {name}: {e.status}{extra} ({secs:.1f} s)"
+
+
+def _run_tasks(
+    names: Sequence[str],
+    out: FsPath,
+    seed: int,
+    cache: str | None,
+    studies: bool,
+    jobs: int,
+    done: Callable[..., None],
+) -> None:
+    """Run every scenario (in this process, or in a pool of ``jobs`` workers, longest
+    first) and pass each result to ``done(name, entries, rows, seconds)``."""
+    if jobs == 1:
+        for n in names:
+            done(n, *_task((n, out, seed, cache, studies)))
+        return
+    ctx = _mp_context()
+    threads = max(1, (os.cpu_count() or 1) // jobs)
+    with cf.ProcessPoolExecutor(
+        max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(threads,)
+    ) as pool:
+        futs = {
+            pool.submit(_task, (n, str(out), seed, cache, studies)): n for n in _cost_order(names)
+        }
+        for f in cf.as_completed(futs):
+            done(futs[f], *f.result())
+
+
+def _body_models(entries: Sequence[ReportEntry]) -> str:
+    """The reachable sets' body models of the runs, sorted, comma separated."""
+    return ", ".join(
+        sorted(
+            {str(e.parameters.get("planner", {}).get("reachable", {}).get("body")) for e in entries}
+        )
+    )
+
+
 def reproduce(
     out_dir: str | os.PathLike[str] = "reports",
     *,
@@ -424,32 +493,10 @@ def reproduce(
         rows_of[name] = rows
         timings[name] = secs
         if progress is not None:
-            e = entries[0]
-            m = e.metrics
-            rl = m.get("rmse_lat_m")
-            extra = f", lateral RMSE {rl:.3g} m" if isinstance(rl, float) else ""
-            if e.plan_gear_shifts is not None:
-                extra = f", {e.plan_gear_shifts} gear shift(s)" + extra
-            if e.status == "error":
-                extra = f": {e.message}"
-            progress(f"[{len(results)}/{total}] {name}: {e.status}{extra} ({secs:.1f} s)")
+            progress(_progress_line(name, entries[0], secs, len(results), total))
 
     jobs = min(int(jobs), total)
-    if jobs == 1:
-        for n in names:
-            done(n, *_task((n, out, seed, cache, studies)))
-    else:
-        ctx = _mp_context()
-        threads = max(1, (os.cpu_count() or 1) // jobs)
-        with cf.ProcessPoolExecutor(
-            max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(threads,)
-        ) as pool:
-            futs = {
-                pool.submit(_task, (n, str(out), seed, cache, studies)): n
-                for n in _cost_order(names)
-            }
-            for f in cf.as_completed(futs):
-                done(futs[f], *f.result())
+    _run_tasks(names, out, seed, cache, studies, jobs, done)
     entries = [e for n in names for e in results[n]]
     study_rows = [r for n in names for r in rows_of[n]]
     wall = time.perf_counter() - t0
@@ -458,14 +505,7 @@ def reproduce(
         "scenarios": ", ".join(names),
         "worker processes": jobs,
         "reachable-set cache": "used (sets computed where missing)" if cache else "none",
-        "body model (reachable sets)": ", ".join(
-            sorted(
-                {
-                    str(e.parameters.get("planner", {}).get("reachable", {}).get("body"))
-                    for e in entries
-                }
-            )
-        ),
+        "body model (reachable sets)": _body_models(entries),
         "comparison runs": len(study_rows),
         "robustness sweep": FsPath(sweep).name if sweep is not None else "none (--sweep FILE)",
         "wall time of the runs [s]": f"{wall:.1f}",
