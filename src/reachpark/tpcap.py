@@ -395,6 +395,21 @@ def _far_side(
     return out
 
 
+def _start_pose(
+    rng: np.random.Generator, start_side: int | None, y_mid: float
+) -> tuple[NDArray[np.float64], float]:
+    """The start in the aisle (centre line ``y_mid``), 4-9 m from the slot heading
+    towards it, and its side (``start_side`` or drawn)."""
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    if start_side is not None:
+        if start_side not in (1, -1):
+            raise ConfigError(f"start_side = {start_side!r}: expected 1 or -1")
+        side = float(start_side)
+    sx = -side * rng.uniform(4.0, 9.0)
+    sy = y_mid + rng.uniform(-0.3, 0.3)
+    return np.array([sx, sy, 0.0 if side > 0 else math.pi]), side
+
+
 def _random_transform(
     rng: np.random.Generator,
     start: NDArray[np.float64],
@@ -480,14 +495,8 @@ def perpendicular_case(
         px = rng.uniform(-3.0, 3.0)
         obstacles.append(_rect(px, far - 0.3, 0.6, 0.6, 0.0))
     goal = np.array([0.0, veh.rear_overhang + 0.3, math.pi / 2])
-    side = 1.0 if rng.random() < 0.5 else -1.0
-    if start_side is not None:
-        if start_side not in (1, -1):
-            raise ConfigError(f"start_side = {start_side!r}: expected 1 or -1")
-        side = float(start_side)
-    sx = -side * rng.uniform(4.0, 9.0)
-    sy = sl + aw / 2 + rng.uniform(-0.3, 0.3)
-    start = np.array([sx, sy, 0.0 if side > 0 else math.pi])
+    start, side = _start_pose(rng, start_side, sl + aw / 2)
+    sx = float(start[0])
     params = {
         "aisle_width": aw,
         "slot_width": sw,
