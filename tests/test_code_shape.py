@@ -15,21 +15,12 @@ ROOT = Path(reachpark.__file__).parent
 #: Hard limit and soft limit of a function's length [lines].
 MAX_LINES = 120
 LONG_LINES = 80
-#: Functions over the soft limit, in the whole package.
-MAX_LONG = 14
-
-#: Packages being reworked on other lines of development, measured now; their
-#: functions may not grow past these lengths, and no new ones may pass the limits.
-#: Target for them too: MAX_LINES and MAX_LONG.
-OVER_MAX = {
-    "control/feedforward.py:compute_feedforward": 190,
-    "control/mpc.py:LateralMPC.__init__": 162,
-    "planning/smoother.py:smooth_global_stage": 129,
-}
-#: Functions over LONG_LINES in planning/ and simulation/ today.
+#: Functions over the soft limit, in the whole package (measured).
+MAX_LONG = 12
+#: ... of them in planning/ and simulation/ (four numba kernels among them).
 LONG_PLANNING_SIMULATION = 7
-#: ... and everywhere else (control/, reports/ and tpcap.py today).
-LONG_ELSEWHERE = 9
+#: ... and everywhere else (control/ and reports/ today).
+LONG_ELSEWHERE = 5
 #: Private names planning/ imports across its modules today (Reeds-Shepp internals).
 PRIVATE_IMPORTS = {
     "planning/hybrid_astar.py": {
@@ -85,8 +76,7 @@ def test_the_measure_counts_every_line_of_a_function():
 def test_no_function_over_the_hard_limit():
     lengths = _lengths()
     over = {k: n for k, n in lengths.items() if n > MAX_LINES}
-    grown = {k: n for k, n in over.items() if n > OVER_MAX.get(k, MAX_LINES)}
-    assert not grown, f"functions over {MAX_LINES} lines: {grown}"
+    assert not over, f"functions over {MAX_LINES} lines: {over}"
 
 
 def test_few_functions_over_the_soft_limit():
@@ -96,7 +86,7 @@ def test_few_functions_over_the_soft_limit():
     rest = [k for _, k in long if not _in_planning_or_simulation(k)]
     assert len(ps) <= LONG_PLANNING_SIMULATION, ps
     assert len(rest) <= LONG_ELSEWHERE, rest
-    assert len(rest) <= MAX_LONG
+    assert len(long) <= MAX_LONG, long
     # studies/, cli/, config, scenario, world, frames and io: none at all.
     strict = ("studies/", "cli/", "config.py", "scenario.py", "world.py", "frames.py", "io.py")
     assert not [k for k in rest if k.startswith(strict)], rest
