@@ -99,22 +99,19 @@ def test_final_maneuver_ends_with_the_plans_final_steering():
 
 PAPER_SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
 
-#: Known defect: in the last 0.2-0.3 m of the clothoid stage the quartic law's gain
-#: (growing as 1 / X^2) saturates on millimetre residuals and flips between the steering
-#: limits (6m-free: -31.5 to +23.7 deg 0.17 m before the goal), which the plan's own
-#: steering rate shows; a curvature bound that shrinks towards the goal is the fix.
-_NEAR_GOAL_FLIP = pytest.mark.xfail(
-    strict=True, reason="quartic law saturates and flips in the last 0.3 m (known defect)"
+#: Known defect: on 7m-top's 0.8 m forward shuffle between two cusps the smoother bends
+#: faster than the steering rate allows at the planned speed and plans to slow down
+#: (speed scale 0.15), but the feedforward's speed profile does not take that slow-down
+#: over: the plan's steering asks 0.91 rad/s there at the feedforward's 0.09 m/s (the
+#: feedforward itself stays within its rate margin by departing from the plan).
+_SHUFFLE = pytest.mark.xfail(
+    strict=True, reason="smoother's slow-down not carried into the speed profile (7m-top)"
 )
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=_NEAR_GOAL_FLIP) if n in ("7m-top", "6m-free") else n
-        for n in PAPER_SCENARIOS
-    ],
+    "name", [pytest.param(n, marks=_SHUFFLE) if n == "7m-top" else n for n in PAPER_SCENARIOS]
 )
 def test_plan_steering_rate_within_the_limit_at_the_feedforward_speed(planners, name):
     """The plan's own steering ``atan(kappa l)``, driven at the feedforward's speed

@@ -52,7 +52,7 @@ def reach_slice(
 ):  # pragma: no cover - numba
     """Roll out every (y, psi) pose of one x slice; fill ``out_r`` / ``out_c``.
 
-    ``law = (d, kmax, ga, gb, step, x_stop, max_len, eps_y, eps_psi)``. ``out_r[j, k]``: the
+    ``law = (d, kmax, ga, gb, xt, step, x_stop, max_len, eps_y, eps_psi)``. ``out_r[j, k]``: the
     rollout reaches the goal within the tolerances (S_r); ``out_c[j, k]``: and the body
     is free over every step (S_cfr).
 
@@ -60,7 +60,7 @@ def reach_slice(
     ``(y, psi)``, the rollout of ``(y, psi)`` mirrored is the rollout of ``(-y, -psi)``:
     one rollout serves both, with the collision test run on both copies.
     """
-    d, kmax, ga, gb, step, x_stop, max_len, eps_y, eps_psi = law
+    d, kmax, ga, gb, xt, step, x_stop, max_len, eps_y, eps_psi = law
     ny = yg.shape[0]
     npsi = pg.shape[0]
     n_max = int(max_len / step) + 64 if time_mode == 0 else 4_000_000
@@ -84,7 +84,7 @@ def reach_slice(
             if px <= x_stop + 1e-12:
                 ok = True
                 break
-            kap = curvature_law(px, py, pp, d, kmax, ga, gb)
+            kap = curvature_law(px, py, pp, d, kmax, ga, gb, xt)
             if time_mode == 0:
                 sig = step_length(px, c, d, step, x_stop)
                 h, chord, cm, sm, c, s = _arc_step(px, py, c, s, kap, sig)
@@ -131,7 +131,7 @@ def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no c
     interleaving independent rollouts lets the CPU overlap them. Results are identical
     to :func:`reach_slice`. The grid is assumed symmetric in ``(y, psi)`` (mirror).
     """
-    d, kmax, ga, gb, step, x_stop, max_len, eps_y, eps_psi = law
+    d, kmax, ga, gb, xt, step, x_stop, max_len, eps_y, eps_psi = law
     LANES = 32
     ny = yg.shape[0]
     npsi = pg.shape[0]
@@ -193,7 +193,7 @@ def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no c
             for q in range(LANES):
                 if not act[q]:
                     continue
-                kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb)
+                kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb, xt)
                 sig = step_length(px[q], c[q], d, step, x_stop)
                 h, chord, cm, sm, c[q], s[q] = _arc_step(px[q], py[q], c[q], s[q], kap, sig)
                 mx[q] = px[q] - 0.5 * chord * cm

@@ -45,13 +45,17 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always")
-def curvature_law(x, y, psi, d, kmax, ga, gb):  # pragma: no cover - numba
+def curvature_law(x, y, psi, d, kmax, ga, gb, xt):  # pragma: no cover - numba
     """The local planner's curvature at one pose (numba-callable, also from kernels):
-    ``(ga X psi - gb y) / X**2`` with ``X = x + d``, saturated at ``kmax``; the gains
-    are :attr:`ClothoidConfig.law_gains`."""
+    ``(ga X psi - gb y) / X**2`` with ``X = x + d``, scaled by ``(x / xt)**2`` over the
+    last ``xt`` metres (bounding its gain there by ``gb / xt**2``), saturated at
+    ``kmax``; ``(ga, gb, xt)`` are :attr:`ClothoidConfig.law_gains`."""
     X = x + d
     X = max(X, 1e-9)
     k = (ga * X * psi - gb * y) / (X * X)
+    if x < xt:
+        r = max(x, 0.0) / xt
+        k *= r * r
     if k > kmax:
         k = kmax
     elif k < -kmax:
@@ -83,7 +87,7 @@ def max_steps(max_len: float, step: float) -> int:
 @numba.njit(cache=True, inline="always")
 def _kappa(x, y, psi, d, kmax):  # pragma: no cover - numba
     """The paper's law (kept for callers without gains)."""
-    return curvature_law(x, y, psi, d, kmax, 4.0, 6.0)
+    return curvature_law(x, y, psi, d, kmax, 4.0, 6.0, 0.0)
 
 
 @numba.njit(cache=True, inline="always")
@@ -100,7 +104,7 @@ def _arc_reverse(x, y, psi, k, sigma):  # pragma: no cover - numba
 
 @numba.njit(cache=True)
 def _rollout_geometric(
-    x, y, psi, d, kmax, ga, gb, step, x_stop, max_len, record, rec_step
+    x, y, psi, d, kmax, ga, gb, xt, step, x_stop, max_len, record, rec_step
 ):  # pragma: no cover
     """Exact arcs of length ``step``; with ``record``, samples every ``rec_step`` or
     closer ALONG those arcs (the geometry does not depend on ``rec_step``)."""
@@ -116,7 +120,7 @@ def _rollout_geometric(
     s = 0.0
     ok = False
     for _ in range(n_max):
-        k = curvature_law(x, y, psi, d, kmax, ga, gb)
+        k = curvature_law(x, y, psi, d, kmax, ga, gb, xt)
         if record:
             xs[n] = x
             ys[n] = y
@@ -153,13 +157,13 @@ def _rollout_geometric(
 
 @numba.njit(cache=True)
 def _rollout_time(  # pragma: no cover - numba
-    x, y, psi, d, kmax, ga, gb, wheelbase, ts, nu, vmax, x_stop, max_len
+    x, y, psi, d, kmax, ga, gb, xt, wheelbase, ts, nu, vmax, x_stop, max_len
 ):
     n_max = 2_000_000
     xs = [x]
     ys = [y]
     ps = [psi]
-    ks = [curvature_law(x, y, psi, d, kmax, ga, gb)]
+    ks = [curvature_law(x, y, psi, d, kmax, ga, gb, xt)]
     ss = [0.0]
     s = 0.0
     ok = False
@@ -169,7 +173,7 @@ def _rollout_time(  # pragma: no cover - numba
             break
         v = -nu * x
         v = max(v, -vmax)
-        k = curvature_law(x, y, psi, d, kmax, ga, gb)
+        k = curvature_law(x, y, psi, d, kmax, ga, gb, xt)
         delta = math.atan(k * wheelbase)
         x, y, psi = (
             x + ts * v * math.cos(psi),
@@ -180,7 +184,7 @@ def _rollout_time(  # pragma: no cover - numba
         xs.append(x)
         ys.append(y)
         ps.append(psi)
-        ks.append(curvature_law(x, y, psi, d, kmax, ga, gb))
+        ks.append(curvature_law(x, y, psi, d, kmax, ga, gb, xt))
         ss.append(s)
         if s > max_len:
             break
@@ -194,8 +198,10 @@ def clothoid_curvature(
     cfg = config or ClothoidConfig()
     p = np.asarray(pose, dtype=float)
     X = np.maximum(p[..., 0] + cfg.towing_distance, 1e-9)
-    ga, gb = cfg.law_gains
+    ga, gb, xt = cfg.law_gains
     k = (ga * X * p[..., 2] - gb * p[..., 1]) / X**2
+    if xt > 0:
+        k = k * np.clip(p[..., 0] / xt, 0.0, 1.0) ** 2
     kmax = cfg.max_curvature(vehicle)
     return np.clip(k, -kmax, kmax)
 

@@ -8,7 +8,7 @@ Examples
 --------
 >>> from reachpark.planning.config import BodyModel, ClothoidConfig, HybridAStarConfig
 >>> ClothoidConfig().law_gains
-(6.0, 12.0)
+(6.0, 12.0, 0.3)
 >>> HybridAStarConfig(body="circles2").body is BodyModel.CIRCLES2
 True
 """
@@ -115,6 +115,13 @@ class ClothoidConfig:
         ``m = 3, 4`` for the quartic, whose curvature falls linearly to zero at the
         goal. See ``benchmarks/bench_clothoid_laws.py`` for the comparison with a
         longer towing distance and a final straight stretch.
+    final_taper : float
+        The quartic law's curvature is scaled by ``(x / final_taper)**2`` over the last
+        ``final_taper`` metres [m] (default 0.3; 0 switches it off; not applied to the
+        paper's law). The law's gain grows as ``1 / X**2``: without the taper,
+        millimetre residuals saturate it in the last decimetres and the plan's steering
+        flips between the limits there (6m-free: -31.5 to +23.7 deg 0.17 m before the
+        goal); with it the wheels run straight into the goal.
     steer_fraction : float
         The planner saturates the steering at this fraction of ``vehicle.max_steer``
         (default 0.9, as Hybrid A*): a reference that asks for the full steering limit
@@ -132,11 +139,15 @@ class ClothoidConfig:
     nu: float = 0.5
     steer_fraction: float = 0.9
     law: str = "quartic"
+    final_taper: float = 0.3
 
     @property
-    def law_gains(self) -> tuple[float, float]:
-        """Gains ``(a, b)`` of the curvature law ``kappa = (a X psi - b y) / X**2``."""
-        return CURVATURE_LAWS[self.law]
+    def law_gains(self) -> tuple[float, float, float]:
+        """``(a, b, x_t)``: the gains of the curvature law ``kappa = (a X psi - b y) /
+        X**2`` and the length ``x_t`` of its final taper (``final_taper``; 0 for the
+        paper's law, which has none)."""
+        a, b = CURVATURE_LAWS[self.law]
+        return a, b, (self.final_taper if self.law != "paper" else 0.0)
 
     def max_curvature(self, vehicle: VehicleParams) -> float:
         """Saturation of the planner's curvature, ``tan(steer_fraction max_steer) / l``."""
@@ -148,6 +159,9 @@ class ClothoidConfig:
             object.__setattr__(
                 self, name, check_positive(o, name, getattr(self, name), allow_zero=True)
             )
+        object.__setattr__(
+            self, "final_taper", check_positive(o, "final_taper", self.final_taper, allow_zero=True)
+        )
         for name in ("eps_y", "eps_psi", "step", "plan_step", "max_length", "ts", "nu"):
             object.__setattr__(self, name, check_positive(o, name, getattr(self, name)))
         if self.towing_distance == 0 and self.x_stop == 0:

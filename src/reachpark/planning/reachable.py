@@ -395,7 +395,7 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
     free = ~hit(x, y, p, 0.0)
     kmax = clothoid.max_curvature(vehicle)
     d = clothoid.towing_distance
-    ga, gb = clothoid.law_gains
+    ga, gb, xt = clothoid.law_gains
     n_max = max_steps(clothoid.max_length, clothoid.step)
     for _ in range(n_max):
         done = active & (x <= clothoid.x_stop + 1e-12)
@@ -406,7 +406,10 @@ def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
             break
         xa, ya, pa = x[idx], y[idx], p[idx]
         Xv = np.maximum(xa + d, 1e-9)
-        k = np.clip((ga * Xv * pa - gb * ya) / (Xv * Xv), -kmax, kmax)
+        k = (ga * Xv * pa - gb * ya) / (Xv * Xv)
+        if xt > 0:
+            k = k * np.clip(xa / xt, 0.0, 1.0) ** 2
+        k = np.clip(k, -kmax, kmax)
         cp = np.cos(pa)
         sig = np.minimum(clothoid.step, np.maximum(0.25 * (xa + d), 0.1 * clothoid.step))
         short = (cp > 1e-3) & (xa - sig * cp < clothoid.x_stop)
