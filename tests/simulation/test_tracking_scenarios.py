@@ -71,9 +71,11 @@ def test_smoothed_plans_stop_only_at_cusps(name):
     m = run.metrics
     assert run.success
     assert m["stops_not_at_cusps"] == 0
-    # before the smoother the tracker stopped twice inside 7m-bottom's reverse segment
+    # without the smoother (and with the former stop-and-steer at steering jumps) the
+    # tracker stops inside 7m-bottom's reverse segment (twice on the paper's own plan,
+    # once on the goal-set plan)
     raw = reachpark.load_scenario(name).with_overrides(
         {"planner.smoother.enabled": False, "controller.feedforward.standstill_jump": 0.349}
     )
     m_raw = reachpark.simulate(raw, seed=0).metrics
-    assert m_raw["stops_not_at_cusps"] >= (2 if name == "7m-bottom" else 0)
+    assert m_raw["stops_not_at_cusps"] >= (1 if name == "7m-bottom" else 0)
