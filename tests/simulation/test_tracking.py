@@ -189,3 +189,11 @@ def test_synthetic_parking_paths_with_paper_disturbances(n_cusps, lat, psi):
     assert abs(m["final_long_m"]) < 0.05 and abs(m["final_lat_m"]) < 0.05
     assert abs(m["final_psi_rad"]) < 0.01
     assert m["max_steer_rate_rad_s"] <= VEH.max_steer_rate + 1e-9
+
+
+def test_trajectory_file_columns_are_the_loop_log_columns():
+    # io spells the columns out to stay light; they must be the loop's log columns
+    from reachpark.io import TRAJECTORY_COLUMNS
+    from reachpark.simulation.tracking import LOG_COLUMNS
+
+    assert TRAJECTORY_COLUMNS == LOG_COLUMNS
