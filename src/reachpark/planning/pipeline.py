@@ -895,11 +895,12 @@ class Planner:
                 path, n_global, ver = smoothed
         stage = np.array(["global"] * n_global + ["local"] * (len(path) - n_global))
         shifts = path.n_direction_changes
-        where = "candidate" if scen.planner.selection.mode == "cost_j" else "end pose"
+        # the ranked candidate's number in the paper's rule; the goal set has no ranking
+        which = f", candidate {tried}" if scen.planner.selection.mode == "cost_j" else ""
         msg = (
             f"planned{'' if ctx.method == 'reachable' else f' ({ctx.method})'}: {shifts} gear "
             f"shift(s), {path.length:.2f} m, intermediate pose ({inter[0]:.2f}, "
-            f"{inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg), {where} {tried}"
+            f"{inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg){which}"
         )
         return self._result(
             scen, PlanStatus.PLANNED, msg, success=True, path=path, stage=stage,
