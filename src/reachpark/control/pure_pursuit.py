@@ -26,8 +26,7 @@ import numpy as np
 
 from reachpark.control.config import ControllerConfig, PurePursuitConfig
 from reachpark.control.lateral import LateralCommand, LateralRequest
-from reachpark.control.limits import SteeringLimits, lag_lead
-from reachpark.control.reference import Polyline
+from reachpark.control.reference import PolylineTracker
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["PurePursuitController", "pursuit_curvature"]
@@ -56,7 +55,7 @@ def pursuit_curvature(
     return direction * 2.0 * y_b / d2
 
 
-class PurePursuitController:
+class PurePursuitController(PolylineTracker):
     """Pure pursuit behind the :class:`~reachpark.control.lateral.LateralController`
     interface.
 
@@ -70,21 +69,7 @@ class PurePursuitController:
 
     def __init__(self, vehicle: VehicleParams, config: ControllerConfig) -> None:
         cfg: PurePursuitConfig = config.pure_pursuit
-        self.cfg = cfg
-        self.dt = cfg.dt
-        self.l = vehicle.wheelbase
-        self.lead = lag_lead(cfg.dt, vehicle.steer_time_constant)
-        self.horizon = math.ceil(self.lead / cfg.dt - 1e-9)
-        self.limits = SteeringLimits.from_vehicle(
-            vehicle, cfg.dt, cfg.steer_margin, cfg.rate_margin
-        )
-        self._ref: object = None
-        self._path: Polyline | None = None
-
-    def reset(self) -> None:
-        """Drop the cached reference path (a new part comes)."""
-        self._ref = None
-        self._path = None
+        super().__init__(vehicle, cfg)
 
     def lookahead_distance(self, v: float) -> float:
         """``max(min_lookahead, lookahead_gain |v|)`` [m]."""
@@ -94,9 +79,7 @@ class PurePursuitController:
         """The pure pursuit steering for one control sample."""
         t0 = time.perf_counter()
         ref = request.reference
-        if ref is not self._ref or self._path is None:
-            self._ref, self._path = ref, Polyline.feedforward(ref)
-        path, d, s = self._path, request.direction, request.s
+        path, d, s = self.polyline(ref), request.direction, request.s
         dist = self.lookahead_distance(request.v)
         x, y, _ = request.pose
         c = pursuit_curvature(request.pose, path.lookahead(x, y, s, dist), d)

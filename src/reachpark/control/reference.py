@@ -9,15 +9,16 @@ projection of the rear axle), so their cost does not grow with the part's length
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
     from reachpark.control.feedforward import SegmentReference
+    from reachpark.vehicle import VehicleParams
 
-__all__ = ["Polyline"]
+__all__ = ["Polyline", "PolylineTracker"]
 
 
 class Polyline:
@@ -136,3 +137,49 @@ class Polyline:
         t = (-b + math.sqrt(max(b * b - 4.0 * a * c, 0.0))) / (2.0 * a)
         t = min(max(t, 0.0), 1.0)
         return ax + t * dx, ay + t * dy
+
+
+class PolylineTracker:
+    """Shared set-up of the geometric trackers (Stanley, pure pursuit).
+
+    The control period ``dt`` of their configuration, the feedforward taken one
+    actuator lag ahead (``lead``, and the preview ``horizon`` that covers it), the
+    steering limits, and the driving part's reference path as a :class:`Polyline`,
+    built once per part (``ahead``: moved that far along the reference heading, e.g.
+    a wheelbase for the front axle).
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+    cfg : StanleyConfig or PurePursuitConfig
+        Uses ``dt``, ``steer_margin`` and ``rate_margin``.
+    ahead : float
+        Offset of the tracked point along the reference heading [m].
+    """
+
+    def __init__(self, vehicle: VehicleParams, cfg: Any, ahead: float = 0.0) -> None:
+        from reachpark.control.limits import SteeringLimits, lag_lead
+
+        self.cfg = cfg
+        self.dt = cfg.dt
+        self.l = vehicle.wheelbase
+        self.lead = lag_lead(cfg.dt, vehicle.steer_time_constant)
+        self.horizon = math.ceil(self.lead / cfg.dt - 1e-9)
+        self.limits = SteeringLimits.from_vehicle(
+            vehicle, cfg.dt, cfg.steer_margin, cfg.rate_margin
+        )
+        self._ahead = ahead
+        self._ref: object = None
+        self._line: Polyline | None = None
+
+    def reset(self) -> None:
+        """Drop the cached reference path (a new part comes)."""
+        self._ref = None
+        self._line = None
+
+    def polyline(self, reference: SegmentReference) -> Polyline:
+        """The reference path of the driving part (built on its first use)."""
+        if reference is not self._ref or self._line is None:
+            self._ref = reference
+            self._line = Polyline.feedforward(reference, ahead=self._ahead)
+        return self._line

@@ -27,14 +27,13 @@ import time
 
 from reachpark.control.config import ControllerConfig, StanleyConfig
 from reachpark.control.lateral import LateralCommand, LateralRequest
-from reachpark.control.limits import SteeringLimits, lag_lead
-from reachpark.control.reference import Polyline
+from reachpark.control.reference import PolylineTracker
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["StanleyController"]
 
 
-class StanleyController:
+class StanleyController(PolylineTracker):
     """Stanley behind the :class:`~reachpark.control.lateral.LateralController` interface.
 
     Parameters
@@ -46,33 +45,18 @@ class StanleyController:
 
     def __init__(self, vehicle: VehicleParams, config: ControllerConfig) -> None:
         cfg: StanleyConfig = config.stanley
-        self.cfg = cfg
-        self.dt = cfg.dt
-        self.l = vehicle.wheelbase
-        self.lead = lag_lead(cfg.dt, vehicle.steer_time_constant)
-        self.horizon = math.ceil(self.lead / cfg.dt - 1e-9)
-        self.limits = SteeringLimits.from_vehicle(
-            vehicle, cfg.dt, cfg.steer_margin, cfg.rate_margin
-        )
-        self._ref: object = None
-        self._front: Polyline | None = None
-
-    def reset(self) -> None:
-        """Drop the cached front-axle path (a new part comes)."""
-        self._ref = None
-        self._front = None
+        # the front axle's reference path: the reference moved a wheelbase ahead
+        super().__init__(vehicle, cfg, ahead=vehicle.wheelbase)
 
     def front_error(self, request: LateralRequest) -> float:
         """Cross-track error [m] of the front axle from the front-axle reference path,
         positive left."""
-        if request.reference is not self._ref or self._front is None:
-            self._ref = request.reference
-            self._front = Polyline.feedforward(request.reference, ahead=self.l)
+        front = self.polyline(request.reference)
         x, y, psi = request.pose
         fx, fy = x + self.l * math.cos(psi), y + self.l * math.sin(psi)
         s = request.s
         reach = 1.0 + abs(request.e_lat)
-        _, e = self._front.project(fx, fy, s - reach, s + reach)
+        _, e = front.project(fx, fy, s - reach, s + reach)
         return e
 
     def command(self, request: LateralRequest) -> LateralCommand:
