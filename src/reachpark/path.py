@@ -93,6 +93,45 @@ class Path:
         """Front-wheel angle ``atan(kappa l)`` at every sample [rad]."""
         return np.arctan(self.kappa * wheelbase)
 
+    def steering_support(
+        self, wheelbase: float, piece: float = 0.1
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The reference steering of one driving segment as a continuous function of
+        arc length: support points ``(s, atan(kappa l))``, linear in between.
+
+        A plan's curvature is piecewise linear where it was smoothed (one value per
+        node) and piecewise constant where it was rolled out as exact arcs (the clothoid
+        stage: equal values over each rollout step). A run of equal values no longer
+        than ``piece`` [m] is one support point at the run's middle, so a staircase of
+        short constant-curvature steps reads as the steering a car drives through it,
+        not as steps of infinite rate; a longer run (an arc of Hybrid A*) keeps both of
+        its ends, so a jump between two arcs stays a jump; distinct values are support
+        points of their own. ``s`` is measured from the path's start.
+
+        Examples
+        --------
+        >>> s = np.linspace(0.0, 0.4, 9)
+        >>> k = np.repeat([0.0, 0.1, 0.2], 3)  # three constant steps of 0.1 m
+        >>> sp, d = Path(s, s, 0 * s, 0 * s, k, np.ones(9, dtype=int)).steering_support(1.0)
+        >>> sp.round(3).tolist(), d.round(4).tolist()
+        ([0.05, 0.2, 0.35], [0.0, 0.0997, 0.1974])
+        >>> sp, d = Path(s, s, 0 * s, 0 * s, k, np.ones(9, dtype=int)).steering_support(1.0, 0.05)
+        >>> sp.round(3).tolist()  # longer than a piece: both ends kept
+        [0.0, 0.1, 0.15, 0.25, 0.3, 0.4]
+        """
+        s = self.s - (self.s[0] if len(self) else 0.0)
+        k = self.kappa
+        if len(k) == 0:
+            return s.copy(), k.copy()
+        starts = np.flatnonzero(np.concatenate([[True], np.abs(np.diff(k)) > 1e-12]))
+        ends = np.concatenate([starts[1:] - 1, [len(k) - 1]])
+        short = s[ends] - s[starts] <= piece
+        pts = np.where(short, 0.5 * (s[starts] + s[ends]), s[starts])
+        sp = np.concatenate([pts, s[ends[~short]]])
+        kp = np.concatenate([k[starts], k[ends[~short]]])
+        order = np.argsort(sp, kind="stable")
+        return sp[order], np.arctan(kp[order] * wheelbase)
+
     # ----------------------------------------------------------------- segments
     @property
     def cusps(self) -> NDArray[np.intp]:

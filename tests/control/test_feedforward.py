@@ -9,6 +9,7 @@ import pytest
 from synthetic_paths import arc_path, parking_path, straight_path
 
 from reachpark.control import ControllerConfig, FeedforwardConfig, compute_feedforward
+from reachpark.simulation.metrics import max_ref_steer_rate
 from reachpark.vehicle import VehicleParams
 
 VEH = VehicleParams()
@@ -99,25 +100,17 @@ def test_final_maneuver_ends_with_the_plans_final_steering():
 
 PAPER_SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
 
-#: Known defect: on 7m-top's 0.8 m forward shuffle between two cusps the smoother bends
-#: faster than the steering rate allows at the planned speed and plans to slow down
-#: (speed scale 0.15), but the feedforward's speed profile does not take that slow-down
-#: over: the plan's steering asks 0.91 rad/s there at the feedforward's 0.09 m/s (the
-#: feedforward itself stays within its rate margin by departing from the plan).
-_SHUFFLE = pytest.mark.xfail(
-    strict=True, reason="smoother's slow-down not carried into the speed profile (7m-top)"
-)
-
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=_SHUFFLE) if n == "7m-top" else n for n in PAPER_SCENARIOS]
-)
+@pytest.mark.parametrize("name", PAPER_SCENARIOS)
 def test_plan_steering_rate_within_the_limit_at_the_feedforward_speed(planners, name):
     """The plan's own steering ``atan(kappa l)``, driven at the feedforward's speed
     profile, asks for no more than the vehicle's steering rate anywhere but at the
     cusps (the first and last interval of each driving segment, driven from and to
-    standstill, where the car may steer at standstill)."""
+    standstill, where the car may steer at standstill). The plan's steering is read on
+    its own support points (:func:`reference_steering`: smoothed nodes, the middles of
+    the clothoid's constant-curvature steps), not resampled on the feedforward's grid,
+    where linear interpolation of the headings would turn it into a staircase."""
     planner = planners[name]
     plan = planner.plan()
     assert plan.success, plan.message
@@ -126,11 +119,11 @@ def test_plan_steering_rate_within_the_limit_at_the_feedforward_speed(planners, 
         plan.path, veh, planner.scenario.controller, local_start=plan.local_start
     )
     assert ff.status == "optimal"
-    for seg in ff.segments:
-        steer = np.arctan(seg.kappa[:-1] * veh.wheelbase)  # per interval
-        dt = 0.5 * (np.diff(seg.t)[1:] + np.diff(seg.t)[:-1])  # between interval centres
-        rate = np.abs(np.diff(steer)) / dt
-        assert rate[1:-1].max(initial=0.0) <= veh.max_steer_rate, (seg.index, rate.max())
+    segs = plan.path.segments()
+    assert len(ff.segments) == len(segs)  # one part per driving segment
+    for seg, part in zip(segs, ff.segments, strict=True):
+        rate = max_ref_steer_rate(seg, veh.wheelbase, part.s - part.s[0], part.t)
+        assert rate <= veh.max_steer_rate, (part.index, rate)
         # and the feedforward itself keeps its margin
         margin = planner.scenario.controller.feedforward.rate_margin
-        assert np.abs(seg.steer_rate).max() <= margin * veh.max_steer_rate + 1e-6
+        assert np.abs(part.steer_rate).max() <= margin * veh.max_steer_rate + 1e-6

@@ -37,9 +37,33 @@ def test_metrics_compare_both_methods(planners):
     # first sample is the joint with the global stage, which keeps that stage's kappa)
     local = ours.path[slice(ours.local_start + 1, None)]
     assert steering_smoothness(local)["kappa_jumps"] == 0
+    # the raw direct plan (smoother off) has Hybrid A*'s curvature steps ...
+    raw = plan_direct(pl.scenario.with_overrides({"planner.smoother.enabled": False}))
+    mr = plan_metrics(raw)
+    assert "smoother" not in raw.stats
     assert (
-        md["kappa_jumps"] >= 1 and md["max_dkappa_ds"] > steering_smoothness(local)["max_dkappa_ds"]
+        mr["kappa_jumps"] >= 1 and mr["max_dkappa_ds"] > steering_smoothness(local)["max_dkappa_ds"]
     )
+    # ... which the smoother removes, as for the reachable method's global stage
+    assert direct.stats["smoother"]["status"] == "smoothed"
+    assert md["kappa_jumps"] == 0 and md["max_dkappa_ds"] < mr["max_dkappa_ds"]
+    assert direct.timing_s["smoothing"] > 0.0
+
+
+def test_smoothed_direct_plan_verifies_and_keeps_its_end_poses(planners):
+    pl = planners["6m-bottom"]
+    p = plan_direct(pl.scenario)
+    raw = plan_direct(pl.scenario.with_overrides({"planner.smoother.enabled": False}))
+    assert p.success and p.stats["smoother"]["status"] in ("smoothed", "partial")
+    assert np.allclose(p.path.start, raw.path.start, atol=1e-9)
+    assert np.allclose(p.path.end, raw.path.end, atol=1e-6)
+    assert p.gear_shifts == raw.gear_shifts
+    v = verify_path(p.path, pl.lot, pl.vehicle, step=0.02, eps_xy=1e-3, eps_psi=1e-3)
+    assert v.ok, v.failures
+    veh = pl.vehicle
+    for seg, info in zip(p.path.segments(), p.stats["smoother"]["segments"], strict=True):
+        if info["used"] == "smoothed":
+            assert np.abs(np.diff(seg.steering(veh.wheelbase))).max() < 0.2
 
 
 def test_direct_failures_have_reasons(planners):

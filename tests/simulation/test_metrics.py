@@ -125,6 +125,29 @@ def test_max_ref_steer_jump_of_a_curvature_step():
     assert M.max_ref_steer_jump(path2, 2.63) == pytest.approx(0.0)
 
 
+def test_max_ref_steer_rate_closed_form():
+    # steering linear in s (a smoothed segment: one support point per node) driven at
+    # 0.5 m/s: rate = 0.5 * d(delta)/ds
+    s = np.linspace(0.0, 2.0, 41)
+    lin = Path(s, s, 0 * s, 0 * s, np.tan(0.1 * s) / 2.63, np.ones(41, np.int8))
+    t = s / 0.5
+    assert M.max_ref_steer_rate(lin, 2.63, s, t) == pytest.approx(0.05, rel=1e-9)
+    # the same steering rolled out as 5 cm constant steps, sampled at 1 cm: read
+    # through the steps' middles, not as steps of infinite rate
+    sf = np.linspace(0.0, 2.0, 201)
+    mid = (np.floor(sf / 0.05 - 1e-9).clip(0) + 0.5) * 0.05
+    stair = Path(sf, sf, 0 * sf, 0 * sf, np.tan(0.1 * mid) / 2.63, np.ones(201, np.int8))
+    assert M.max_ref_steer_rate(stair, 2.63, sf, sf / 0.5) == pytest.approx(0.05, rel=0.05)
+    # two long arcs, lock to lock (raw Hybrid A*): the jump over one sample remains
+    k = np.where(s < 1.0, 0.2, -0.2)
+    arcs = Path(s, s, 0 * s, 0 * s, k, np.ones(41, np.int8))
+    jump = 2 * math.atan(0.2 * 2.63)
+    assert M.max_ref_steer_rate(arcs, 2.63, s, t) == pytest.approx(jump / 0.1)
+    # constant curvature: no rate
+    const = Path(s, s, 0 * s, 0 * s, np.full(41, 0.2), np.ones(41, np.int8))
+    assert M.max_ref_steer_rate(const, 2.63, s, t) == 0.0
+
+
 def test_summarize_reports_the_reference_metrics():
     t = np.linspace(0.0, 1.0, 11)
     z = np.zeros(11)

@@ -422,6 +422,11 @@ class FeedforwardConfig:
         smoothed (:mod:`reachpark.planning.smoother`), so their steering is continuous
         within each driving segment and the car stops only at cusps; a value such as
         0.35 (20 deg) suits raw Hybrid A* paths (``planner.smoother.enabled = false``).
+    plan_rate_margin : float
+        The speed is also at most ``plan_rate_margin * max_steer_rate / |d delta/ds|``
+        with ``delta`` the plan's own steering (:meth:`reachpark.path.Path.steering_support`),
+        so the plan, driven at the profile, never asks for more than the car's steering
+        rate, even where the feedforward departs from it (default 0.9).
     min_speed : float
         Speed floor [m/s] used only to integrate the time along the profile near
         standstill (the profile itself reaches 0 at cusps).
@@ -446,6 +451,7 @@ class FeedforwardConfig:
     jump_heading_error: float = 0.01
     jump_window: float = 0.1
     standstill_jump: float = 0.0
+    plan_rate_margin: float = 0.9
     min_speed: float = 0.02
     max_iter: int = 300
     tol: float = 1e-7
@@ -453,7 +459,11 @@ class FeedforwardConfig:
     def __post_init__(self) -> None:
         o = "FeedforwardConfig"
         check_in(o, "method", self.method, ("ocp", "curvature"))
-        _frac(self, o, ("steer_margin", "rate_margin", "speed_margin", "accel_margin"))
+        _frac(
+            self,
+            o,
+            ("steer_margin", "rate_margin", "speed_margin", "accel_margin", "plan_rate_margin"),
+        )
         _pos(
             self, o, ("ds", "steer_window", "min_speed", "tol", "jump_heading_error", "jump_window")
         )

@@ -497,6 +497,18 @@ def _rate_over_time(delta: NDArray[np.float64], dt: NDArray[np.float64]) -> NDAr
     return rate_t
 
 
+def _plan_steer_slope(seg: Path, wheelbase: float, s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``|d delta/ds|`` of the plan's own steering at the nodes ``s``: the larger slope
+    of the two support intervals a node touches (:meth:`Path.steering_support`)."""
+    sp, d = seg.steering_support(wheelbase)
+    if len(sp) < 2:
+        return np.zeros(len(s))
+    slope = np.abs(np.diff(d)) / np.maximum(np.diff(sp), 1e-9)
+    i = np.clip(np.searchsorted(sp, s, side="right") - 1, 0, len(slope) - 1)
+    j = np.clip(np.searchsorted(sp, s, side="left") - 1, 0, len(slope) - 1)
+    return np.maximum(slope[i], slope[j])
+
+
 def _segment_reference(
     path: Path,
     k: int,
@@ -532,6 +544,7 @@ def _segment_reference(
         nu=cfg.longitudinal.nu if local_from is not None else None,
         local_from=local_from,
         initial_steer=None if cfg.standstill_steering else prev_delta,
+        steer_slope=_plan_steer_slope(path[sl], l, grid.s),
     )
     vmid = 0.5 * (prof.v[1:] + prof.v[:-1])
     dt = np.diff(prof.t)

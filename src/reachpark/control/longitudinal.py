@@ -70,6 +70,7 @@ def speed_profile(
     nu: float | None = None,
     local_from: float | None = None,
     initial_steer: float | None = None,
+    steer_slope: ArrayLike | None = None,
 ) -> SpeedProfile:
     """Time-optimal-ish speed profile along a segment (two-pass, acceleration limited).
 
@@ -91,6 +92,11 @@ def speed_profile(
         The wheel angle the segment must start with (no steering at standstill): the
         mismatch ``D`` to the plan's initial steering is a jump, driven at the
         heading-error budget's speed until the steering has caught up.
+    steer_slope : array_like, optional
+        ``|d delta / ds|`` of the plan's own steering at ``s`` [rad/m]: the speed there
+        is at most ``plan_rate_margin * max_steer_rate / slope``, so the plan's steering,
+        driven at this profile, changes no faster than the car can steer (the smoother
+        may bend a short segment sharply where it plans to drive slowly).
     """
     s = np.asarray(s, dtype=float)
     dp = np.asarray(delta_path, dtype=float)
@@ -120,6 +126,11 @@ def speed_profile(
                 np.inf,
             )
         cap = np.minimum(cap, np.maximum(lim2, ff.min_speed))
+    if steer_slope is not None:
+        slope = np.asarray(steer_slope, dtype=float)
+        with np.errstate(divide="ignore"):
+            lim3 = ff.plan_rate_margin * vehicle.max_steer_rate / np.maximum(slope, 1e-12)
+        cap = np.minimum(cap, np.maximum(lim3, ff.min_speed))
     if initial_steer is not None and len(s) >= 2:
         jump0 = abs(float(dp[0]) - float(initial_steer))
         if jump0 > 1e-6:

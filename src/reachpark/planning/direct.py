@@ -35,7 +35,8 @@ from reachpark.planning.pipeline import (
     new_timing,
     with_start,
 )
-from reachpark.planning.verify import verify_path
+from reachpark.planning.smoother import smooth_global_stage
+from reachpark.planning.verify import Verification, verify_path
 from reachpark.scenario import Scenario
 
 __all__ = ["DirectPlanner", "plan_direct", "plan_metrics", "steering_smoothness"]
@@ -88,7 +89,6 @@ class DirectPlanner:
         scen = with_start(scen, start)
         start_pose = scen.start_pose
         goal = np.zeros(3)
-        cfg = scen.planner
         timing = new_timing()
         stats: dict[str, Any] = {"method": "direct", "hybrid_astar": []}
 
@@ -133,19 +133,8 @@ class DirectPlanner:
         stats["hybrid_astar"].append(ga.stats.to_dict())
         if not ga.success or ga.path is None:
             return result(False, PlanStatus.NO_PATH, f"Hybrid A*: {ga.status}: {ga.message}", ga=ga)
-        path = ga.path
-        t0 = time.perf_counter()
-        ver = verify_path(
-            path,
-            lot,
-            veh,
-            step=cfg.verify_step,
-            margin=cfg.safety_margin,
-            goal=(0.0, 0.0, 0.0),
-            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
-            eps_psi=cfg.clothoid.eps_psi,
-        )
-        timing["verification"] = time.perf_counter() - t0
+        raw = ga.path
+        ver = self._verify(raw, timing)
         if not ver.ok:
             logger.error("direct plan failed its verification: %s", "; ".join(ver.failures))
             return result(
@@ -155,11 +144,53 @@ class DirectPlanner:
                 ga=ga,
                 ver=ver,
             )
+        path, ver = self._smoothed(raw, ver, timing, stats)
         msg = (
             f"planned (direct Hybrid A*): {path.n_direction_changes} gear shift(s), "
             f"{path.length:.2f} m, {ga.stats.expansions} expansions"
         )
         return result(True, PlanStatus.PLANNED, msg, path, ga, ver)
+
+    def _verify(self, path: Path, timing: dict[str, float]) -> Verification:
+        cfg = self.scenario.planner
+        t0 = time.perf_counter()
+        ver = verify_path(
+            path,
+            self.lot,
+            self.vehicle,
+            step=cfg.verify_step,
+            margin=cfg.safety_margin,
+            goal=(0.0, 0.0, 0.0),
+            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
+            eps_psi=cfg.clothoid.eps_psi,
+        )
+        timing["verification"] += time.perf_counter() - t0
+        return ver
+
+    def _smoothed(
+        self, raw: Path, ver: Verification, timing: dict[str, float], stats: dict[str, Any]
+    ) -> tuple[Path, Verification]:
+        """The verified raw path smoothed like the reachable method's global stage
+        (:func:`~reachpark.planning.smoother.smooth_global_stage`, the car stopping at
+        the goal), or the raw path where smoothing is off, fails or does not verify
+        (``stats["smoother"]`` says which)."""
+        cfg = self.scenario.planner
+        if not cfg.smoother.enabled:
+            return raw, ver
+        sm = smooth_global_stage(
+            raw, self.lot, self.vehicle, cfg.smoother,
+            verify_step=cfg.verify_step, margin=cfg.safety_margin,
+        )  # fmt: skip
+        timing["smoothing"] += sm.seconds
+        stats["smoother"] = sm.summary()
+        if sm.path is raw:
+            return raw, ver
+        ver2 = self._verify(sm.path, timing)
+        if not ver2.ok:
+            stats["smoother"]["status"] = "raw"
+            stats["smoother"]["message"] = f"raw path used: {ver2.failures[0]}"
+            return raw, ver
+        return sm.path, ver2
 
 
 def plan_direct(

@@ -34,6 +34,7 @@ TABLE_METRICS: tuple[tuple[str, str, str], ...] = (
 EXTRA_METRICS: tuple[tuple[str, str, str], ...] = (
     ("stops_not_at_cusps", "stops not at cusps", ""),
     ("final_steer_rad", "final steering", "rad"),
+    ("max_ref_steer_rate_rad_s", "plan steering rate", "rad/s"),
     ("time_to_park_s", "time to park", "s"),
 )
 

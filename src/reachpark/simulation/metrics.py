@@ -34,6 +34,7 @@ __all__ = [
     "gear_shifts",
     "max_abs",
     "max_ref_steer_jump",
+    "max_ref_steer_rate",
     "max_steer_rate",
     "rmse",
     "steer_rate_rms",
@@ -232,6 +233,33 @@ def max_ref_steer_jump(path: Path, wheelbase: float, window: float = 0.1) -> flo
         ahead = np.interp(np.minimum(su + window, su[-1]), su, d)
         out = max(out, float(np.max(np.abs(ahead - d))))
     return out
+
+
+def max_ref_steer_rate(
+    seg: Path, wheelbase: float, s_profile: ArrayLike, t_profile: ArrayLike
+) -> float:
+    """Largest rate [rad/s] of the reference steering of one driving segment
+    (:meth:`Path.steering_support <reachpark.path.Path.steering_support>`)
+    when it is driven on the timing ``t(s)`` of a speed profile (``s`` from the
+    segment's start), the first and last interval excluded: they are driven from and
+    to standstill, where the car may steer at standstill (at the cusps).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from reachpark.path import Path
+    >>> s = np.linspace(0.0, 1.0, 11)
+    >>> seg = Path(s, s, 0 * s, 0 * s, 0.1 * s, np.ones(11, dtype=int))
+    >>> round(max_ref_steer_rate(seg, 1.0, [0.0, 1.0], [0.0, 2.0]), 4)  # 0.5 m/s
+    0.05
+    """
+    sp, d = seg.steering_support(wheelbase)
+    if len(sp) < 3:
+        return 0.0
+    t = np.interp(sp, np.asarray(s_profile, dtype=float), np.asarray(t_profile, dtype=float))
+    dt = np.diff(t)
+    rate = np.abs(np.diff(d)) / np.maximum(dt, 1e-12)
+    return float(rate[1:-1].max(initial=0.0))
 
 
 def steer_rate_rms(t: ArrayLike, steer: ArrayLike) -> float:

@@ -38,6 +38,7 @@ METRIC_KEYS = (
     "wall_s",
     "stops_not_at_cusps",
     "max_ref_steer_jump_rad",
+    "max_ref_steer_rate_rad_s",
     "steer_rate_rms_rad_s",
     "final_steer_rad",
     "time_to_park_s",

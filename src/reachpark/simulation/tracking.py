@@ -699,6 +699,18 @@ class TrackingLoop:
             wheelbase=self.vehicle.wheelbase,
         )
         mets.update(loop_metrics(logs, self.ts))
+        mets["max_ref_steer_rate_rad_s"] = max(
+            (
+                _metrics.max_ref_steer_rate(
+                    self.path[part.path_slice],
+                    self.vehicle.wheelbase,
+                    part.s - part.s[0],
+                    part.t,
+                )
+                for part in self.ff.segments
+            ),
+            default=0.0,
+        )
         return TrackingResult(
             success=status == TrackingStatus.PARKED,
             status=TrackingStatus(status),
