@@ -25,6 +25,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     cache = None if args.no_cache else default_cache_dir()
     if args.sweep is not None:
         _check_sweep(args.sweep)
+    if args.holdout is not None:
+        _check_holdout(args.holdout)
     res = reproduce(
         args.out,
         seed=args.seed,
@@ -33,6 +35,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         cache_dir=cache,
         studies=not args.no_studies,
         sweep=args.sweep,
+        holdout=args.holdout,
     )
     print(res.table_text())
     print(f"report: {res.index_html} ({len(res.entries)} runs, {res.wall_s:.1f} s)")
@@ -46,6 +49,34 @@ def _check_sweep(path: str) -> None:
             f"--sweep {path}: no such file (expected the results file of "
             "'reachpark sweep examples/robustness.toml --out FILE')"
         )
+
+
+def _check_holdout(path: str) -> None:
+    from reachpark.errors import ReachparkError
+    from reachpark.studies.holdout import read_holdout
+
+    if not FsPath(path).is_file():
+        raise CliError(
+            f"--holdout {path}: no such file (expected the comparison file of "
+            "'reachpark holdout STUDY ... --out FILE')"
+        )
+    try:
+        read_holdout(path)
+    except ReachparkError as exc:
+        raise CliError(f"--holdout {exc}") from None
+
+
+def _holdout_section(path: str, out: FsPath):
+    from reachpark.reports.study_sections import tuned_holdout_section
+
+    return tuned_holdout_section(path, out)
+
+
+def _extra_sections(args: argparse.Namespace, out: FsPath) -> list:
+    extra = [_sweep_section(args.sweep, out)] if args.sweep is not None else []
+    if args.holdout is not None:
+        extra.append(_holdout_section(args.holdout, out))
+    return extra
 
 
 def _sweep_section(path: str, out: FsPath):
@@ -64,20 +95,26 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     if args.sweep is not None:
         _check_sweep(args.sweep)
+    if args.holdout is not None:
+        _check_holdout(args.holdout)
     out = FsPath(args.out)
     if out.exists() and not out.is_dir():
         raise CliError(f"--out {args.out}: is a file; expected a report directory")
     if not args.run_dirs:
-        if args.sweep is None:
-            raise CliError("expected RUN_DIR arguments, or --sweep FILE with an existing --out")
+        if args.sweep is None and args.holdout is None:
+            raise CliError(
+                "expected RUN_DIR arguments, or --sweep FILE or --holdout FILE with an "
+                "existing --out"
+            )
         if not (out / "report.json").is_file():
             raise CliError(
-                f"--out {args.out}: no report there to add the sweep to (give RUN_DIR "
+                f"--out {args.out}: no report there to add the sections to (give RUN_DIR "
                 "arguments, or --out a directory written by 'reachpark reproduce' or "
                 "'reachpark report')"
             )
-        built = add_sections(out, [_sweep_section(args.sweep, out)])
-        print(f"report: {built.html} (robustness curves of {args.sweep} added)")
+        built = add_sections(out, _extra_sections(args, out))
+        added = [f for f in (args.sweep, args.holdout) if f is not None]
+        print(f"report: {built.html} (sections of {' and '.join(added)} added)")
         return 0
     records = []
     for d in args.run_dirs:
@@ -93,7 +130,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         records.append(read_run_dir(p))
     created = not out.exists()
     try:
-        extra = [_sweep_section(args.sweep, out)] if args.sweep is not None else None
+        extra = _extra_sections(args, out) or None
         built = build_report(
             records, out, title=args.title, cache_dir=default_cache_dir(), extra=extra
         )
@@ -141,14 +178,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="results of 'reachpark sweep examples/robustness.toml --out FILE': add its "
         "robustness curves (nothing is run for them; default: no robustness section)",
     )
+    _holdout_arg(p)
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser(
         "report",
         help="build a report from run directories of 'reachpark simulate --out'",
         description="A report of run directories; with --sweep FILE also the robustness "
-        "curves of a sweep results file. With --sweep and no RUN_DIR, the curves are "
-        "added to the report already in --out (e.g. the one 'reachpark reproduce' wrote).",
+        "curves of a sweep results file, with --holdout FILE the tuned controllers on "
+        "held-out seeds. With --sweep or --holdout and no RUN_DIR, the sections are added "
+        "to the report already in --out (e.g. the one 'reachpark reproduce' wrote).",
     )
     p.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
     p.add_argument(
@@ -160,5 +199,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out", default="report", metavar="DIR", help="report directory (default: report)"
     )
+    _holdout_arg(p)
     p.add_argument("--title", default="reachpark report", help="title of the report")
     p.set_defaults(func=_cmd_report)
+
+
+def _holdout_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--holdout",
+        metavar="FILE",
+        help="comparison file of 'reachpark holdout STUDY ... --out FILE': add the "
+        "section 'Tuned controllers on held-out seeds' (nothing is run for it)",
+    )

@@ -1,4 +1,5 @@
-"""``reachpark sweep`` and ``reachpark tune``: batch studies from a study file.
+"""``reachpark sweep``, ``reachpark tune`` and ``reachpark holdout``: batch studies from
+study files.
 
 Optional packages (the ``study`` extra: optuna, dask/distributed, pyarrow) are imported
 inside the handlers; a missing one is a one-line error.
@@ -17,6 +18,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.cli._common import CliError, default_cache_dir
+from reachpark.errors import OutputError
 
 __all__ = ["register"]
 
@@ -24,7 +26,7 @@ _EXTRA = "install the 'study' extra: pip install 'reachpark[study]'"
 
 
 def register(subparsers: Any) -> None:
-    """Add the ``sweep`` and ``tune`` subcommands."""
+    """Add the ``sweep``, ``tune`` and ``holdout`` subcommands."""
     p = subparsers.add_parser(
         "sweep",
         help="run a parameter sweep of a study file",
@@ -75,6 +77,41 @@ def register(subparsers: Any) -> None:
     _executor_args(t)
     t.add_argument("--plot", metavar="DIR", help="write the tuning figures to DIR")
     t.set_defaults(func=_cmd_tune)
+
+    h = subparsers.add_parser(
+        "holdout",
+        help="compare tuned parameters with the defaults on held-out seeds",
+        description="For each tuning study: run the scenarios' own values and the best "
+        "trial's (from the study's Optuna storage, or --best FILE) on the study's held-out "
+        "seeds ([tune] holdout_seeds, never used by the tuner), and write the comparison "
+        "(one row per study and parameter set) for 'reachpark report --holdout'.",
+    )
+    h.add_argument("studies", nargs="+", metavar="STUDY.toml", help="tuning study files")
+    h.add_argument(
+        "--out", required=True, metavar="FILE.csv", help="comparison file (written atomically)"
+    )
+    h.add_argument(
+        "--runs",
+        metavar="DIR",
+        help="results of the runs, one resumable file per study (default: FILE_runs/ beside --out)",
+    )
+    h.add_argument(
+        "--best",
+        action="append",
+        metavar="FILE.toml",
+        help="tuned values from 'reachpark tune --out' instead of the stored study; once "
+        "per study, in the same order",
+    )
+    h.add_argument(
+        "--seeds", metavar="START:STOP", help="held-out seeds (default: each study's own)"
+    )
+    h.add_argument(
+        "--storage",
+        metavar="URL",
+        help="Optuna storage URL of every study (default sqlite:///<study>.optuna.db)",
+    )
+    _executor_args(h)
+    h.set_defaults(func=_cmd_holdout)
 
 
 def _executor_args(p: argparse.ArgumentParser) -> None:
@@ -289,3 +326,95 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         print(f"reachpark tune: interrupted; {res.message}", file=sys.stderr)
         return 130
     return 0
+
+
+def _holdout_inputs(args: argparse.Namespace) -> list[tuple[Any, Any, tuple[int, ...]]]:
+    """Per study: the study, its tuned values and its held-out seeds (all checked
+    before any run)."""
+    from reachpark.studies import load_study
+    from reachpark.studies.holdout import best_from_toml
+    from reachpark.studies.study import holdout_seed_range
+    from reachpark.studies.tune import stored_best
+
+    if args.best is not None and len(args.best) != len(args.studies):
+        raise CliError(
+            f"--best given {len(args.best)} time(s) for {len(args.studies)} studies: "
+            "expected one per study, in the same order"
+        )
+    out = []
+    for i, path in enumerate(args.studies):
+        study = load_study(path)
+        if study.tune is None:
+            raise CliError(f"{path}: no [tune] section")
+        if args.seeds is not None:
+            seeds = holdout_seed_range(args.seeds, study.seeds, where=f"--seeds (study {path})")
+        else:
+            seeds = study.tune.holdout_seeds
+        if args.best is not None:
+            best = best_from_toml(study, args.best[i])
+        else:
+            best = stored_best(study, storage=args.storage)
+        out.append((study, best, seeds))
+    names = [s.name for s, _, _ in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise CliError(f"study {dup[0]!r} given twice")
+    return out
+
+
+def _holdout_paths(args: argparse.Namespace) -> tuple[FsPath, FsPath]:
+    from reachpark.cli._common import out_file
+
+    out = FsPath(out_file(args.out, "--out", (".csv",)) or args.out)
+    runs = FsPath(args.runs) if args.runs else out.with_name(out.stem + "_runs")
+    if runs.exists() and not runs.is_dir():
+        raise CliError(f"--runs {runs}: is a file; expected a directory")
+    if not out.parent.is_dir():
+        raise CliError(f"--out {args.out}: no directory {out.parent}")
+    if out.is_file() and out.stat().st_size > 0:
+        from reachpark.errors import ConfigError
+        from reachpark.studies.holdout import read_holdout
+
+        try:
+            read_holdout(out)
+        except ConfigError as exc:
+            raise OutputError(f"{exc}; refusing to overwrite it: choose another --out") from None
+    return out, runs
+
+
+def _cmd_holdout(args: argparse.Namespace) -> int:
+    from reachpark.studies.holdout import holdout_study, run_holdout, write_holdout
+    from reachpark.studies.sweep import check_results_file
+
+    out, runs = _holdout_paths(args)
+    inputs = _holdout_inputs(args)
+    for study, best, seeds in inputs:  # refuse a foreign results file before any work
+        check_results_file(runs / f"{study.name}.csv", holdout_study(study, best.params, seeds))
+    results = []
+    with _executor(args) as (ex, where):
+        for study, best, seeds in inputs:
+            print(
+                f"holdout {study.name}: 2 x {len(study.scenarios)} scenarios x {len(seeds)} "
+                f"seeds on {where}",
+                file=sys.stderr,
+            )
+            runs.mkdir(parents=True, exist_ok=True)
+            res = run_holdout(
+                study,
+                best,
+                seeds=seeds,
+                executor=ex,
+                out=runs / f"{study.name}.csv",
+                progress=_progress(args),
+                cache_dir=_cache(args),
+            )
+            print(res.message)
+            results.append(res)
+    write_holdout(results, out)
+    table = [["study", "controller", "objective defaults", "objective tuned", "change"]]
+    for r in results:
+        d, t = r.defaults.objective, r.tuned_stats.objective
+        table.append([r.study, r.controller, _fmt(d), _fmt(t), f"{-100 * r.improvement:+.1f} %"])
+    print(_table(table))
+    print(f"comparison: {out} (runs: {runs}/)")
+    return 0 if all(r.success for r in results) else 1

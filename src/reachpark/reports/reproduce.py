@@ -107,8 +107,10 @@ def comparison_sections(
     out: FsPath,
     *,
     sweep: str | os.PathLike[str] | None = None,
+    holdout: str | os.PathLike[str] | None = None,
 ) -> list[Any]:
-    """The sections of the comparison runs (and of a robustness sweep file)."""
+    """The sections of the comparison runs (and of a robustness sweep file and a
+    held-out comparison file of ``reachpark holdout``)."""
     from reachpark.reports import plots, study_sections
     from reachpark.reports.sections import Figure
 
@@ -128,6 +130,8 @@ def comparison_sections(
     sections.append(study_sections.controllers_section(rows, ctrl_figs))
     if sweep is not None:
         sections.append(study_sections.sweep_robustness_section(sweep, out))
+    if holdout is not None:
+        sections.append(study_sections.tuned_holdout_section(holdout, out))
     return [s for s in sections if s is not None]
 
 
@@ -431,6 +435,7 @@ def reproduce(
     scenarios: Sequence[str] | None = None,
     studies: bool = True,
     sweep: str | os.PathLike[str] | None = None,
+    holdout: str | os.PathLike[str] | None = None,
 ) -> ReproduceResult:
     """Run everything the paper shows, end to end, and write the report.
 
@@ -458,6 +463,9 @@ def reproduce(
     sweep : path, optional
         Results file of a robustness sweep (``reachpark sweep examples/robustness.toml
         --out FILE``): adds its robustness curves (nothing is run for them).
+    holdout : path, optional
+        Comparison file of ``reachpark holdout`` (tuned controllers on held-out
+        seeds): adds its section (nothing is run for it).
 
     Returns
     -------
@@ -483,6 +491,10 @@ def reproduce(
     cache = str(cache_dir) if cache_dir is not None else None
     if sweep is not None and not FsPath(sweep).is_file():
         raise ConfigError(f"sweep = {str(sweep)!r}: no such results file")
+    if holdout is not None:
+        from reachpark.studies.holdout import read_holdout
+
+        read_holdout(holdout)  # a bad file fails before the runs
     results: dict[str, list[ReportEntry]] = {}
     rows_of: dict[str, list[dict[str, Any]]] = {}
     timings: dict[str, float] = {}
@@ -508,9 +520,12 @@ def reproduce(
         "body model (reachable sets)": _body_models(entries),
         "comparison runs": len(study_rows),
         "robustness sweep": FsPath(sweep).name if sweep is not None else "none (--sweep FILE)",
+        "tuned on held-out seeds": (
+            FsPath(holdout).name if holdout is not None else "none (--holdout FILE)"
+        ),
         "wall time of the runs [s]": f"{wall:.1f}",
     }
-    extra = comparison_sections(entries, study_rows, out, sweep=sweep)
+    extra = comparison_sections(entries, study_rows, out, sweep=sweep, holdout=holdout)
     built = build_report(entries, out, meta=meta, extra=extra)
     wall = time.perf_counter() - t0
     logger.info("reproduce: %d runs in %.1f s", len(entries), wall)

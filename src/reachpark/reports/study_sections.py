@@ -1,6 +1,6 @@
 """Sections of the comparison runs (:mod:`reachpark.reports.studies`): the paper's
-method beside the new defaults, the estimator on and off, the controllers, and the
-robustness curves of a sweep.
+method beside the new defaults, the estimator on and off, the controllers, the
+robustness curves of a sweep, and the tuned controllers on held-out seeds.
 
 Each builder takes study rows (plain dicts) and figure paths and returns a
 :class:`~reachpark.reports.sections.Section` (None when there is nothing to show); the
@@ -28,7 +28,7 @@ from reachpark.reports.studies import (
     ESTIMATOR_PROFILES,
     rows_where,
 )
-from reachpark.reports.table import Cell, Table, format_value
+from reachpark.reports.table import Cell, Table, format_parameter, format_value
 
 __all__ = [
     "controllers_section",
@@ -37,6 +37,8 @@ __all__ = [
     "paper_method_section",
     "robustness_section",
     "sweep_robustness_section",
+    "tuned_holdout_section",
+    "tuned_holdout_table_section",
 ]
 
 Row = Mapping[str, Any]
@@ -311,3 +313,175 @@ def sweep_robustness_section(
     fig_path = save_figure(plot_robustness(curves), out / "figures" / "robustness.png")
     fig = Figure(fig_path.relative_to(out).as_posix(), prose_text("robustness_caption"))
     return robustness_section(curves, [fig], src.name)
+
+
+# ------------------------------------------------------- tuned on held-out seeds
+def _pct(v: float | None) -> str:
+    return "–" if v is None or not math.isfinite(v) else f"{100 * v:+.1f} %"
+
+
+def _change(new: Any, old: Any) -> float | None:
+    if not isinstance(new, int | float) or not isinstance(old, int | float) or not old > 0:
+        return None
+    return float(new) / float(old) - 1.0
+
+
+def _seed_span(text: str) -> str:
+    """``"1000:1025"`` as ``"1000 to 1024"`` (other seed lists as they are)."""
+    a, sep, b = str(text).partition(":")
+    if sep and a.isdigit() and b.isdigit():
+        return f"{a} to {int(b) - 1}"
+    return str(text)
+
+
+def _param(v: Any) -> str:
+    return format_parameter(v) if isinstance(v, bool | str) else format_value(v)
+
+
+def _pair(r: Row, a: str, b: str) -> str:
+    return f"{format_value(r[a])} / {format_value(r[b])}"
+
+
+def _holdout_rows(rows: Sequence[Row]) -> list[list[Cell | str]]:
+    """Two rows per study (defaults, tuned) of the main table."""
+    body: list[list[Cell | str]] = []
+    for study in dict.fromkeys(r["study"] for r in rows):
+        pair = {r["variant"]: r for r in rows if r["study"] == study}
+        base = pair.get("defaults")
+        for variant in ("defaults", "tuned"):
+            r = pair.get(variant)
+            if r is None:
+                continue
+            parked = (r["n_completed"] or 0) - (r["n_collisions"] or 0)
+            change = _change(r["objective"], base["objective"]) if base and r is not base else None
+            body.append(
+                [
+                    Cell(r["controller"], strong=True),
+                    variant,
+                    Cell(f"{parked}/{r['n_runs']}", cls="ok" if parked == r["n_runs"] else "fail"),
+                    format_value(r["objective"]),
+                    Cell(_pct(change), cls="" if change is None else "ok" if change < 0 else "fail")
+                    if variant == "tuned"
+                    else "",
+                    _pair(r, "rmse_lat_p50_m", "rmse_lat_p95_m"),
+                    _pair(r, "rmse_psi_p50_rad", "rmse_psi_p95_rad"),
+                    format_value(r["max_lat_m"]),
+                    format_value(r["final_pos_p95_m"]),
+                    format_value(r["final_psi_p95_rad"]),
+                ]
+            )
+    return body
+
+
+def _holdout_studies_table(rows: Sequence[Row]) -> Table:
+    body = []
+    for study in dict.fromkeys(r["study"] for r in rows):
+        pair = {r["variant"]: r for r in rows if r["study"] == study}
+        d, t = pair.get("defaults"), pair.get("tuned")
+        head = t or d
+        assert head is not None
+        tuning = _change(head["tuning_best"], head["tuning_baseline"])
+        held = _change(t["objective"], d["objective"]) if d and t else None
+        tuned = (t or {}).get("params", {})
+        params = ", ".join(f"{k.rsplit('.', 1)[-1]} {_param(v)}" for k, v in tuned.items())
+        body.append(
+            [
+                Cell(head["controller"], strong=True),
+                Cell(study, code=True),
+                format_value(head["n_trials"]),
+                _seed_span(head["tuning_seeds"]),
+                f"{format_value(head['tuning_baseline'])} → {format_value(head['tuning_best'])}",
+                _pct(tuning),
+                _seed_span(head["holdout_seeds"]),
+                f"{format_value(d['objective'] if d else None)} → "
+                f"{format_value(t['objective'] if t else None)}",
+                _pct(held),
+                params or "–",
+            ]
+        )
+    columns = [
+        "controller",
+        "study",
+        "trials",
+        "tuning seeds",
+        "objective (tuning seeds)",
+        "change",
+        "held-out seeds",
+        "objective (held-out)",
+        "change",
+        "tuned values",
+    ]
+    return Table(
+        columns,
+        body,
+        left=2,
+        title=prose_text("tuned_holdout_studies_title"),
+        notes=[prose_text("tuned_holdout_studies_note")],
+    )
+
+
+def _joined(rows: Sequence[Row], key: str, quote: bool = False) -> str:
+    vals = list(dict.fromkeys(str(r[key]) for r in rows))
+    if key.endswith("seeds"):
+        vals = [_seed_span(v) for v in vals]
+    return " / ".join(f'"{v}"' if quote else v for v in vals)
+
+
+def tuned_holdout_table_section(
+    rows: Sequence[Row], figures: Sequence[Figure] = (), source: str = ""
+) -> Section:
+    """Defaults and tuned parameters of each tuning study on its held-out seeds (rows of
+    :func:`reachpark.studies.holdout.read_holdout`)."""
+    columns = [
+        "controller",
+        "parameters",
+        "parked",
+        "objective",
+        "change",
+        "lateral RMSE p50 / p95 [m]",
+        "heading RMSE p50 / p95 [rad]",
+        "lateral max [m]",
+        "final position p95 [m]",
+        "final heading p95 [rad]",
+    ]
+    n = _joined(rows, "n_holdout_seeds")
+    main = Table(columns, _holdout_rows(rows), left=2, notes=[prose_text("tuned_holdout_note", n)])
+    intro = prose(
+        "tuned_holdout",
+        source,
+        list(dict.fromkeys(r["study"] for r in rows)),
+        _joined(rows, "n_trials"),
+        _joined(rows, "tuning_seeds"),
+        _joined(rows, "holdout_seeds"),
+        _joined(rows, "profile", quote=True),
+        " and ".join(dict.fromkeys(s for r in rows for s in str(r["scenarios"]).split())),
+        _joined(rows, "objective_terms"),
+    )
+    return Section(
+        "Tuned controllers on held-out seeds",
+        intro,
+        figures,
+        "tuned-holdout",
+        [main, _holdout_studies_table(rows)],
+    )
+
+
+def tuned_holdout_section(path: str | os.PathLike[str], out_dir: str | os.PathLike[str]) -> Section:
+    """The section of a comparison file of ``reachpark holdout`` (figure written to
+    ``out_dir/figures/tuned_holdout.png``).
+
+    Raises
+    ------
+    ConfigError
+        If the file is not a comparison file of ``reachpark holdout``.
+    """
+    from reachpark.reports.plots import save_figure
+    from reachpark.studies.holdout import read_holdout
+    from reachpark.studies.plots import plot_holdout
+
+    src = FsPath(path)
+    rows = read_holdout(src)
+    out = FsPath(out_dir)
+    fig_path = save_figure(plot_holdout(rows), out / "figures" / "tuned_holdout.png")
+    fig = Figure(fig_path.relative_to(out).as_posix(), prose_text("tuned_holdout_caption"))
+    return tuned_holdout_table_section(rows, [fig], src.name)

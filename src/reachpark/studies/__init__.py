@@ -5,11 +5,13 @@
   :class:`concurrent.futures.Executor`, resumable, one row per run;
 * :func:`run_tuning` -- Optuna tuning of the ``[tune]`` section (needs the ``study``
   extra: ``pip install 'reachpark[study]'``);
+* :func:`run_holdout` -- the scenarios' own and the tuned values on held-out seeds;
 * :mod:`reachpark.studies.plots` -- figures of sweeps and tuning runs.
 """
 
 from __future__ import annotations
 
+from reachpark.studies.holdout import HoldoutResult, read_holdout, run_holdout, write_holdout
 from reachpark.studies.study import (
     ParameterSpec,
     RunSpec,
@@ -23,6 +25,7 @@ from reachpark.studies.sweep import SweepResult, read_results, run_sweep, write_
 from reachpark.studies.tune import TuningResult, run_tuning
 
 __all__ = [
+    "HoldoutResult",
     "ParameterSpec",
     "RunSpec",
     "Study",
@@ -31,9 +34,12 @@ __all__ = [
     "TuneParameter",
     "TuningResult",
     "load_study",
+    "read_holdout",
     "read_results",
+    "run_holdout",
     "run_sweep",
     "run_tuning",
     "study_from_mapping",
+    "write_holdout",
     "write_results",
 ]

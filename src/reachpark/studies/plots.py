@@ -30,6 +30,7 @@ from reachpark.studies.sweep import SweepResult, as_float
 __all__ = [
     "DEFAULT_METRICS",
     "plot_heatmap",
+    "plot_holdout",
     "plot_importances",
     "plot_metric_vs_parameter",
     "plot_optimization_history",
@@ -460,6 +461,51 @@ def plot_robustness(curves: Sequence[Mapping[str, Any]]):
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
     axes[0][-1].legend(fontsize=6, ncols=2)
+    return fig
+
+
+def plot_holdout(rows: Sequence[Mapping[str, Any]]):
+    """Rows of :func:`reachpark.studies.holdout.read_holdout`: lateral and heading RMSE
+    per controller, defaults and tuned side by side (bar: p50, tick: p95).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    studies = list(dict.fromkeys(r["study"] for r in rows))
+    labels = [next(r["controller"] for r in rows if r["study"] == s) for s in studies]
+    fig = Figure(figsize=(max(5.0, 1.4 * len(studies) + 2.0) * 2, 3.4), layout="constrained")
+    axes = fig.subplots(1, 2)
+    metrics = (("rmse_lat", "m", "lateral RMSE [m]"), ("rmse_psi", "rad", "heading RMSE [rad]"))
+    x = np.arange(len(studies))
+    for ax, (key, unit, title) in zip(axes, metrics, strict=True):
+        for j, variant in enumerate(("defaults", "tuned")):
+            by = {r["study"]: r for r in rows if r["variant"] == variant}
+            p50 = [as_float(by.get(s, {}).get(f"{key}_p50_{unit}")) for s in studies]
+            p95 = [as_float(by.get(s, {}).get(f"{key}_p95_{unit}")) for s in studies]
+            xs = x + (j - 0.5) * 0.38
+            ax.bar(
+                xs,
+                [math.nan if v is None else v for v in p50],
+                width=0.36,
+                color=f"C{j}",
+                label=f"{variant} p50",
+            )
+            ax.plot(
+                xs,
+                [math.nan if v is None else v for v in p95],
+                "_",
+                ms=14,
+                mew=2,
+                color="k",
+                label="p95" if j else None,
+            )
+        ax.set_xticks(x, labels)
+        ax.set_title(title, fontsize=9)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0].legend(fontsize=7)
     return fig
 
 

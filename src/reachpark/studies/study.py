@@ -33,7 +33,10 @@ A study file is TOML. Its top-level keys:
 ``[tune]``
     Optuna tuning (see :mod:`reachpark.studies.tune`): ``sampler`` (``"tpe"`` default,
     ``"random"``), ``seed``, ``n_startup_trials``, ``baseline`` (enqueue the scenario's
-    own values as the first trial, default true), ``[tune.parameters]`` with
+    own values as the first trial, default true), ``holdout_seeds`` (``"START:STOP"``:
+    the seeds ``reachpark holdout`` evaluates the tuned values on, disjoint from
+    ``seeds``; default 25 seeds from the first multiple of 1000 above them, e.g.
+    ``"1000:1025"``), ``[tune.parameters]`` with
     ``{low, high[, log][, step][, type]}`` or ``{choices = [...]}`` per dotted name and
     ``[tune.objective]`` with ``weights`` (metric -> weight; default
     ``{rmse_lat_m = 1.0, rmse_psi_rad = 1.0}``), ``failure_penalty`` and
@@ -48,8 +51,9 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import re
 import tomllib
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -63,16 +67,20 @@ from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
+    "HOLDOUT_SEEDS",
     "KNOWN_METRICS",
     "ParameterSpec",
     "RunSpec",
     "Study",
     "TuneConfig",
     "TuneParameter",
+    "default_holdout_seeds",
+    "holdout_seed_range",
     "load_study",
     "parameter_names",
     "parameter_value",
     "run_key",
+    "seeds_text",
     "study_from_mapping",
 ]
 
@@ -121,12 +129,22 @@ _TOP_KEYS = (
     "tune",
 )
 _SPEC_KEYS = ("values", "low", "high", "num", "step", "samples", "seed", "log")
-_TUNE_KEYS = ("parameters", "objective", "sampler", "seed", "n_startup_trials", "baseline")
+_TUNE_KEYS = (
+    "parameters",
+    "objective",
+    "sampler",
+    "seed",
+    "n_startup_trials",
+    "baseline",
+    "holdout_seeds",
+)
 _TUNE_PARAM_KEYS = ("low", "high", "log", "step", "type", "choices")
 _OBJECTIVE_KEYS = ("weights", "failure_penalty", "collision_penalty")
 _SAMPLERS = ("tpe", "random")
 #: Values of one varied parameter at most.
 _MAX_VALUES = 100_000
+#: Held-out seeds of a tuning study by default.
+HOLDOUT_SEEDS = 25
 
 
 def _closest(name: str, choices: list[str] | tuple[str, ...]) -> str:
@@ -163,6 +181,72 @@ def _is_int_field(scenario: Scenario, name: str) -> bool:
 def _clean_float(v: float) -> float:
     """Round away float noise of ranges (``0.30000000000000004`` -> ``0.3``)."""
     return float(f"{v:.12g}")
+
+
+def seeds_text(seeds: Sequence[int]) -> str:
+    """Seeds as ``"START:STOP"`` when they are consecutive, else comma-separated.
+
+    Examples
+    --------
+    >>> seeds_text(range(1000, 1025)), seeds_text([3, 1])
+    ('1000:1025', '3,1')
+    """
+    seeds = [int(s) for s in seeds]
+    if seeds and seeds == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}:{seeds[0] + len(seeds)}"
+    return ",".join(map(str, seeds))
+
+
+def default_holdout_seeds(tuning_seeds: Sequence[int], n: int = HOLDOUT_SEEDS) -> tuple[int, ...]:
+    """``n`` consecutive seeds from the first multiple of 1000 above the tuning seeds.
+
+    Examples
+    --------
+    >>> seeds_text(default_holdout_seeds(range(10)))
+    '1000:1025'
+    >>> seeds_text(default_holdout_seeds([5, 1999], n=3))
+    '2000:2003'
+    """
+    start = 1000 * (max(tuning_seeds, default=-1) // 1000 + 1)
+    return tuple(range(start, start + n))
+
+
+def holdout_seed_range(
+    value: Any, tuning_seeds: Sequence[int], *, where: str = "tune.holdout_seeds"
+) -> tuple[int, ...]:
+    """Parse held-out seeds ``"START:STOP"`` (STOP excluded) and check that they are
+    disjoint from the tuning seeds.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``where``, the value and what was expected.
+
+    Examples
+    --------
+    >>> holdout_seed_range("1000:1003", range(10))
+    (1000, 1001, 1002)
+    >>> holdout_seed_range("5:20", range(10))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: tune.holdout_seeds = '5:20': overlaps the tuning seeds ...
+    """
+    m = re.fullmatch(r"\s*(\d+)\s*:\s*(\d+)\s*", value) if isinstance(value, str) else None
+    if m is None or int(m[2]) <= int(m[1]):
+        raise ConfigError(
+            f'{where} = {value!r}: expected "START:STOP" with integers 0 <= START < STOP '
+            "(seeds START to STOP - 1)"
+        )
+    start, stop = int(m[1]), int(m[2])
+    if stop - start > _MAX_VALUES:
+        raise ConfigError(f"{where} = {value!r}: expected at most {_MAX_VALUES} seeds")
+    common = sorted(set(range(start, stop)).intersection(tuning_seeds))
+    if common:
+        raise ConfigError(
+            f"{where} = {value!r}: overlaps the tuning seeds ({common[0]} to {common[-1]} "
+            f"of {seeds_text(tuning_seeds)}); expected seeds the tuner never used"
+        )
+    return tuple(range(start, stop))
 
 
 @dataclass(frozen=True)
@@ -252,6 +336,9 @@ class TuneConfig:
         Random trials before TPE models the space.
     baseline : bool
         Enqueue the scenario's own values as the first trial of a new study.
+    holdout_seeds : tuple of int
+        Seeds of the held-out evaluation (:mod:`reachpark.studies.holdout`), disjoint
+        from the study's tuning seeds; empty: :func:`default_holdout_seeds`.
     """
 
     parameters: tuple[TuneParameter, ...]
@@ -262,6 +349,7 @@ class TuneConfig:
     seed: int = 0
     n_startup_trials: int = 10
     baseline: bool = True
+    holdout_seeds: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -602,7 +690,9 @@ def _objective_section(label: str, obj: Any) -> dict[str, Any]:
     return out
 
 
-def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> TuneConfig:
+def _tune_section(
+    label: str, data: Any, valid: list[str], base: Scenario, seeds: tuple[int, ...]
+) -> TuneConfig:
     if not isinstance(data, Mapping):
         raise ConfigError(f"{label}: tune = {data!r}: expected a table")
     for k in data:
@@ -629,12 +719,20 @@ def _tune_section(label: str, data: Any, valid: list[str], base: Scenario) -> Tu
     baseline = data.get("baseline", True)
     if not isinstance(baseline, bool):
         raise ConfigError(f"{label}: tune.baseline = {baseline!r}: expected true or false")
+    if "holdout_seeds" in data:
+        try:
+            holdout = holdout_seed_range(data["holdout_seeds"], seeds)
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: {exc}") from None
+    else:
+        holdout = default_holdout_seeds(seeds)
     return TuneConfig(
         parameters=tuple(params),
         sampler=sampler,
         seed=seed,
         n_startup_trials=nst,
         baseline=baseline,
+        holdout_seeds=holdout,
         **objective,
     )
 
@@ -784,7 +882,9 @@ def study_from_mapping(
         raise ConfigError(f"{label}: mode = 'zip': every parameter needs as many values ({lens})")
     seeds = _seeds(label, data)
     metrics = _metrics(label, data.get("metrics"))
-    tune = _tune_section(label, data["tune"], valid, scenarios[0]) if "tune" in data else None
+    tune = (
+        _tune_section(label, data["tune"], valid, scenarios[0], seeds) if "tune" in data else None
+    )
     return Study(
         name=name,
         scenario_labels=tuple(labels),

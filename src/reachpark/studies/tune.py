@@ -41,11 +41,13 @@ from reachpark.studies.sweep import SetStore, as_float, iter_rows
 
 __all__ = [
     "MissingDependencyError",
+    "StoredBest",
     "TuningResult",
     "default_storage",
     "overrides_to_toml",
     "run_cost",
     "run_tuning",
+    "stored_best",
     "study_definition",
 ]
 
@@ -677,4 +679,95 @@ def _tuning_result(
         best_trial=best.number,
         baseline_value=base_v,
         **common,
+    )
+
+
+@dataclass(frozen=True)
+class StoredBest:
+    """The best trial of a stored tuning study (what ``reachpark holdout`` evaluates).
+
+    Attributes
+    ----------
+    params : dict
+        The best trial's parameters (dotted names).
+    source : str
+        Where they come from (the storage URL, or a TOML fragment's path).
+    n_trials : int or None
+        Completed trials of the study (None: unknown, e.g. from a TOML fragment).
+    best_trial : int or None
+        Number of the best trial.
+    best_value, baseline_value : float
+        Tuning objective of the best and of the baseline trial (NaN: unknown).
+    """
+
+    params: dict[str, Any]
+    source: str
+    n_trials: int | None = None
+    best_trial: int | None = None
+    best_value: float = math.nan
+    baseline_value: float = math.nan
+
+
+def _sqlite_file(url: str) -> FsPath | None:
+    if not url.startswith("sqlite:") or ":///" not in url:
+        return None
+    path = url.split(":///", 1)[1].split("?", 1)[0]
+    return FsPath(path) if path not in ("", ":memory:") else None
+
+
+def stored_best(
+    study: Study, storage: str | None = None, study_name: str | None = None
+) -> StoredBest:
+    """The best trial of the tuning study stored for ``study``.
+
+    Parameters
+    ----------
+    study : Study
+        With a ``[tune]`` section.
+    storage : str, optional
+        Optuna storage URL (default :func:`default_storage`).
+    study_name : str, optional
+        Default: the study's name.
+
+    Raises
+    ------
+    ConfigError
+        No stored study (or no completed trial), or the stored study was created from
+        another study definition (the study file was edited after tuning).
+    """
+    label = study.path or study.name
+    if study.tune is None:
+        raise ConfigError(f"{label}: no [tune] section")
+    url = storage if storage is not None else default_storage(study)
+    if url is None:
+        raise ConfigError(f"{label}: a study without a file has no stored tuning study")
+    run_hint = f"run 'reachpark tune {label} --trials N' first"
+    db = _sqlite_file(url)
+    if db is not None and not db.is_file():
+        raise ConfigError(f"{label}: no tuning results ({db.name} does not exist); {run_hint}")
+    optuna = _import_optuna()
+    storage_obj = _open_storage(optuna, url)
+    name = study_name or study.name
+    try:
+        ostudy = optuna.load_study(study_name=name, storage=storage_obj)
+    except KeyError:
+        raise ConfigError(f"{label}: no tuning study {name!r} in {url}; {run_hint}") from None
+    stored = ostudy.user_attrs.get("reachpark_definition") or {}
+    if stored.get("hash") != study_definition(study)["hash"]:
+        raise ConfigError(
+            f"{label}: tuning study {name!r} in {url} was created from another study "
+            "definition (the file was edited after tuning); tune again (--force-new)"
+        )
+    complete = [t for t in ostudy.get_trials(deepcopy=False) if t.state.name == "COMPLETE"]
+    if not complete:
+        raise ConfigError(f"{label}: tuning study {name!r} has no completed trial; {run_hint}")
+    best = min(complete, key=lambda t: t.value)
+    base = [t for t in complete if t.user_attrs.get("baseline")]
+    return StoredBest(
+        params=dict(best.params),
+        source=url,
+        n_trials=len(complete),
+        best_trial=best.number,
+        best_value=float(best.value),
+        baseline_value=float(base[0].value) if base else math.nan,
     )
