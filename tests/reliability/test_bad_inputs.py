@@ -16,6 +16,7 @@ from reliability_helpers import snapshot
 
 import reachpark
 from reachpark.errors import ConfigError, OutputError, ReachparkError, ScenarioError
+from reachpark.studies.holdout import HOLDOUT_COLUMNS
 
 
 @dataclass(frozen=True)
@@ -172,7 +173,11 @@ BAD_STUDIES: list[tuple[str, str | bytes, str]] = [
 def _study_rows() -> list[Row]:
     rows = []
     for sid, text, pat in BAD_STUDIES:
-        for cmd, extra in (("sweep", ("--workers", "0")), ("tune", ("--trials", "1"))):
+        for cmd, extra in (
+            ("sweep", ("--workers", "0")),
+            ("tune", ("--trials", "1")),
+            ("holdout", ("--out", "c.csv")),
+        ):
             rows.append(
                 Row(
                     f"study-{sid}-{cmd}",
@@ -437,7 +442,127 @@ OTHER_ROWS: list[Row] = [
     ),
 ]
 
-ROWS = _scenario_rows() + _config_rows() + _study_rows() + OTHER_ROWS
+# --- holdout (a stored tuning study, or --best FILE) and the report's --holdout
+_HOLD_STUDY = _GOOD_STUDY.replace(
+    "[tune.parameters]", '[tune]\nholdout_seeds = "0:3"\n[tune.parameters]'
+)
+_BEST = "[controller.mpc]\nq_lat = 3.0\n"
+_HOLDOUT_CSV = (
+    ",".join(HOLDOUT_COLUMNS)
+    + "\n"
+    + ",".join(
+        '"{}"' if c == "params" else "x" if c in ("study", "variant") else ""
+        for c in HOLDOUT_COLUMNS
+    )
+    + "\n"
+)
+_HOLD = ("holdout", "s.toml", "--out", "c.csv", "--workers", "0")
+HOLDOUT_ROWS = [
+    Row(
+        "holdout-no-db",
+        _HOLD,
+        r"s\.toml: no tuning results \(s\.optuna\.db does not exist\); run 'reachpark tune "
+        r"s\.toml --trials N' first",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row("holdout-no-section", _HOLD, r"s\.toml: no \[tune\] section", files={"s.toml": _S}),
+    Row(
+        "holdout-study-seeds-overlap",
+        _HOLD,
+        r"s\.toml: tune\.holdout_seeds = '0:3': overlaps the tuning seeds \(0 to 0 of 0:1\)",
+        files={"s.toml": _HOLD_STUDY},
+    ),
+    Row(
+        "holdout-seeds-overlap",
+        (*_HOLD, "--seeds", "0:5"),
+        r"--seeds \(study s\.toml\) = '0:5': overlaps the tuning seeds",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "holdout-seeds-bad",
+        (*_HOLD, "--seeds", "12"),
+        r"--seeds \(study s\.toml\) = '12': expected \"START:STOP\"",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "holdout-best-count",
+        (*_HOLD, "--best", "b.toml", "--best", "b.toml"),
+        r"--best given 2 time\(s\) for 1 studies",
+        files={"s.toml": _GOOD_STUDY, "b.toml": _BEST},
+    ),
+    Row(
+        "holdout-best-missing",
+        (*_HOLD, "--best", "nope.toml"),
+        r"nope\.toml: cannot read",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "holdout-best-key",
+        (*_HOLD, "--best", "b.toml"),
+        r"b\.toml: controller\.mpc\.horizon: not a tuned parameter of s\.toml",
+        files={"s.toml": _GOOD_STUDY, "b.toml": "[controller.mpc]\nhorizon = 3\n"},
+    ),
+    Row(
+        "holdout-twice",
+        ("holdout", "s.toml", "s.toml", "--out", "c.csv", "--best", "b.toml", "--best", "b.toml"),
+        r"study 's' given twice",
+        files={"s.toml": _GOOD_STUDY, "b.toml": _BEST},
+    ),
+    Row(
+        "holdout-out-suffix",
+        ("holdout", "s.toml", "--out", "c.txt"),
+        r"--out c\.txt: unknown file type; expected \.csv",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "holdout-out-foreign",
+        (*_HOLD, "--best", "b.toml"),
+        r"c\.csv: not a comparison file of 'reachpark holdout'.*refusing to overwrite it",
+        files={"s.toml": _GOOD_STUDY, "b.toml": _BEST, "c.csv": _FOREIGN_CSV},
+    ),
+    Row(
+        "holdout-out-no-dir",
+        ("holdout", "s.toml", "--out", "nodir/c.csv"),
+        r"--out nodir/c\.csv: no directory nodir",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "holdout-runs-file",
+        (*_HOLD, "--runs", "f"),
+        r"--runs f: is a file; expected a directory",
+        files={"s.toml": _GOOD_STUDY, "f": "x"},
+    ),
+    Row(
+        "holdout-runs-foreign",
+        (*_HOLD, "--best", "b.toml", "--runs", "r"),
+        r"r/s\.csv: 1 of its 1 rows are no runs of study 's-holdout'",
+        files={"s.toml": _GOOD_STUDY, "b.toml": _BEST, "r/s.csv": _OTHER_RESULTS},
+    ),
+    Row(
+        "report-holdout-missing",
+        ("report", "--holdout", "nope.csv", "--out", "rep"),
+        r"--holdout nope\.csv: no such file",
+    ),
+    Row(
+        "report-holdout-foreign",
+        ("report", "--holdout", "c.csv", "--out", "rep"),
+        r"--holdout c\.csv: not a comparison file of 'reachpark holdout'",
+        files={"c.csv": _FOREIGN_CSV},
+    ),
+    Row(
+        "report-holdout-no-report",
+        ("report", "--holdout", "c.csv", "--out", "rep"),
+        r"--out rep: no report there",
+        files={"c.csv": _HOLDOUT_CSV},
+    ),
+    Row(
+        "reproduce-holdout-missing",
+        ("reproduce", "--holdout", "nope.csv", "--out", "rep"),
+        r"--holdout nope\.csv: no such file",
+    ),
+]
+
+ROWS = _scenario_rows() + _config_rows() + _study_rows() + OTHER_ROWS + HOLDOUT_ROWS
 
 
 def test_catalogue_size():
