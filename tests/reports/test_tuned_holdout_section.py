@@ -60,6 +60,8 @@ def _result(controller: str, d: float, t: float, *, study: str = "") -> HoldoutR
         defaults=_stats(d, 0.005),
         tuned_stats=_stats(t, 0.004, collisions=1 if t > d else 0),
         objective_terms="mean of 1 rmse_lat_m + 1 rmse_psi_rad; failed run 1, collision +1",
+        n_pairs=50,
+        n_better=40 if t < d else 10,
     )
 
 
@@ -82,8 +84,9 @@ def test_section_tables_text_and_figure(tmp_path):
     ]
     assert body[1][4] == "-25.0 %" and main_t.body[1][4].cls == "ok"
     assert body[3][4] == "+25.0 %" and main_t.body[3][4].cls == "fail"
-    assert body[0][4] == ""  # no change on the defaults' row
-    assert body[0][5] == "0.005 / 0.01"
+    assert body[0][4] == body[0][5] == ""  # no change on the defaults' row
+    assert body[1][5] == "40/50" and body[3][5] == "10/50"
+    assert body[0][6] == "0.005 / 0.01"
     srow = [c.text for c in studies_t.body[0]]
     assert srow[:4] == ["mpc", "tune-mpc", "30", "0 to 9"]
     assert srow[5] == "-10.0 %" and srow[6] == "1000 to 1024" and srow[8] == "-25.0 %"
@@ -96,8 +99,10 @@ def test_section_tables_text_and_figure(tmp_path):
         "tuning seeds 0 to 9",
         "held-out seeds 1000 to 1024",
         "tuned_holdout.csv",
+        "lower objective for 1 of 2 controllers; 2 lower the median lateral RMSE and 0 raise",
     ):
         assert text.replace('"', "&#34;") in intro, text
+    assert "trades heading" not in intro  # no heading error rose
     assert "25 per scenario" in main_t.notes[0]
 
 
@@ -136,3 +141,15 @@ def test_report_holdout_on_the_command_line(tmp_path, capsys):
     empty = tmp_path / "empty"
     assert main(["report", "--holdout", str(cmp), "--out", str(empty)]) == 2
     assert "no report there" in capsys.readouterr().err and not empty.exists()
+
+
+def test_the_text_names_a_trade_of_heading_for_lateral_error(tmp_path):
+    from reachpark.studies.holdout import read_holdout
+
+    rows = read_holdout(_file(tmp_path))
+    for r in rows:
+        if r["variant"] == "tuned":
+            r["rmse_psi_p50_rad"] = 0.0025  # above the defaults' 0.002
+    intro = re.sub(r"\s+", " ", str(ss.tuned_holdout_table_section(rows).intro))
+    assert "2 lower the median lateral RMSE and 2 raise the median heading RMSE" in intro
+    assert "trades heading accuracy for lateral accuracy" in intro

@@ -100,6 +100,7 @@ def test_run_holdout_against_hand_computed_values(tmp_path, fake_simulate):
     assert res.improvement == pytest.approx(want)
     assert res.tuning_seeds == (0, 1) and res.holdout_seeds == (100, 101)
     assert res.controller == "mpc" and res.profile == st.scenarios[0].disturbance.name
+    assert (res.n_pairs, res.n_better) == (2, 2)  # the tuned horizon costs less on each seed
     # resumed: the recorded runs are not run again
     again = run_holdout(st, {"controller.mpc.horizon": 10}, **kw)
     assert len(fake_simulate.calls) == 4

@@ -77,7 +77,10 @@ def register(subparsers: Any) -> None:
     _executor_args(t)
     t.add_argument("--plot", metavar="DIR", help="write the tuning figures to DIR")
     t.set_defaults(func=_cmd_tune)
+    _register_holdout(subparsers)
 
+
+def _register_holdout(subparsers: Any) -> None:
     h = subparsers.add_parser(
         "holdout",
         help="compare tuned parameters with the defaults on held-out seeds",

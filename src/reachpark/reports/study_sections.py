@@ -16,6 +16,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path as FsPath
 from typing import Any
 
+from markupsafe import Markup
+
 from reachpark.errors import ConfigError
 from reachpark.reports.entries import ReportEntry
 from reachpark.reports.paper_reference import PAPER_RESULTS
@@ -363,6 +365,7 @@ def _holdout_rows(rows: Sequence[Row]) -> list[list[Cell | str]]:
                     Cell(_pct(change), cls="" if change is None else "ok" if change < 0 else "fail")
                     if variant == "tuned"
                     else "",
+                    f"{r['n_better']}/{r['n_pairs']}" if variant == "tuned" else "",
                     _pair(r, "rmse_lat_p50_m", "rmse_lat_p95_m"),
                     _pair(r, "rmse_psi_p50_rad", "rmse_psi_p95_rad"),
                     format_value(r["max_lat_m"]),
@@ -427,6 +430,32 @@ def _joined(rows: Sequence[Row], key: str, quote: bool = False) -> str:
     return " / ".join(f'"{v}"' if quote else v for v in vals)
 
 
+def _holdout_finding(rows: Sequence[Row]) -> Markup:
+    """The paragraph that counts the controllers the tuning helped on held-out seeds."""
+    pairs = []
+    for study in dict.fromkeys(r["study"] for r in rows):
+        pair = {r["variant"]: r for r in rows if r["study"] == study}
+        if "defaults" in pair and "tuned" in pair:
+            pairs.append((pair["defaults"], pair["tuned"]))
+
+    def moved(key: str, sign: float) -> int:  # pairs with sign * (tuned - defaults) < 0
+        return sum(
+            1
+            for d, t in pairs
+            if isinstance(d[key], float)
+            and isinstance(t[key], float)
+            and sign * (t[key] - d[key]) < 0
+        )
+
+    return prose(
+        "tuned_holdout_finding",
+        len(pairs),
+        moved("objective", 1.0),
+        moved("rmse_lat_p50_m", 1.0),
+        moved("rmse_psi_p50_rad", -1.0),
+    )
+
+
 def tuned_holdout_table_section(
     rows: Sequence[Row], figures: Sequence[Figure] = (), source: str = ""
 ) -> Section:
@@ -438,6 +467,7 @@ def tuned_holdout_table_section(
         "parked",
         "objective",
         "change",
+        "tuned better",
         "lateral RMSE p50 / p95 [m]",
         "heading RMSE p50 / p95 [rad]",
         "lateral max [m]",
@@ -457,6 +487,7 @@ def tuned_holdout_table_section(
         " and ".join(dict.fromkeys(s for r in rows for s in str(r["scenarios"]).split())),
         _joined(rows, "objective_terms"),
     )
+    intro += _holdout_finding(rows)
     return Section(
         "Tuned controllers on held-out seeds",
         intro,

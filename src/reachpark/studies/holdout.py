@@ -191,6 +191,9 @@ class HoldoutResult:
         The two parameter sets on the held-out seeds.
     objective_terms : str
         The objective in words (:func:`objective_text`).
+    n_pairs, n_better : int
+        Runs of the same scenario and seed with both parameter sets, and those of them
+        where the tuned run cost less (a paired comparison: the same disturbance).
     stats : dict
         The held-out sweep's statistics (:attr:`SweepResult.stats`).
     """
@@ -209,6 +212,8 @@ class HoldoutResult:
     defaults: VariantStats
     tuned_stats: VariantStats
     objective_terms: str = ""
+    n_pairs: int = 0
+    n_better: int = 0
     stats: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -234,6 +239,8 @@ class HoldoutResult:
             "holdout_seeds": seeds_text(self.holdout_seeds),
             "n_holdout_seeds": len(self.holdout_seeds),
             "objective_terms": self.objective_terms,
+            "n_pairs": self.n_pairs,
+            "n_better": self.n_better,
         }
         out = []
         for variant, params, st in (
@@ -262,6 +269,8 @@ HOLDOUT_COLUMNS: tuple[str, ...] = (
     "holdout_seeds",
     "n_holdout_seeds",
     "objective_terms",
+    "n_pairs",
+    "n_better",
     *(f.name for f in dataclasses.fields(VariantStats)),
     "params",
 )
@@ -356,6 +365,17 @@ def holdout_study(
     )
 
 
+def _paired(rows: Sequence[Mapping[str, Any]], study: Study) -> tuple[int, int]:
+    """Pairs of runs (same scenario and seed) and those where the tuned one cost less."""
+    assert study.tune is not None
+    cost: dict[tuple[Any, Any, Any], float] = {
+        (r["scenario"], r["seed"], r["point"]): run_cost(r, study.tune) for r in rows
+    }
+    pairs = [(k[0], k[1]) for k in cost if k[2] == 0 and (k[0], k[1], 1) in cost]
+    better = sum(cost[(sc, sd, 1)] < cost[(sc, sd, 0)] for sc, sd in pairs)
+    return len(pairs), better
+
+
 def run_holdout(
     study: Study,
     tuned: StoredBest | Mapping[str, Any],
@@ -398,6 +418,7 @@ def run_holdout(
     res = run_sweep(hs, executor=executor, out=out, progress=progress, cache_dir=cache_dir)
     defaults = variant_stats([r for r in res.rows if r["point"] == 0], study)
     tuned_st = variant_stats([r for r in res.rows if r["point"] == 1], study)
+    n_pairs, n_better = _paired(res.rows, study)
     controllers = dict.fromkeys(s.controller.type for s in study.scenarios)
     profiles = dict.fromkeys(s.disturbance.name for s in study.scenarios)
     change = tuned_st.objective / defaults.objective - 1 if defaults.objective > 0 else math.nan
@@ -421,6 +442,8 @@ def run_holdout(
         defaults=defaults,
         tuned_stats=tuned_st,
         objective_terms=objective_text(study),
+        n_pairs=n_pairs,
+        n_better=n_better,
         stats=dict(res.stats),
     )
 
@@ -442,7 +465,7 @@ def write_holdout(results: Sequence[HoldoutResult], path: str | FsPath) -> FsPat
 
 
 _INT_COLUMNS = frozenset(
-    ("n_tuning_seeds", "n_trials", "best_trial", "n_holdout_seeds")
+    ("n_tuning_seeds", "n_trials", "best_trial", "n_holdout_seeds", "n_pairs", "n_better")
     + tuple(f.name for f in dataclasses.fields(VariantStats) if f.type == "int")
 )
 _FLOAT_COLUMNS = frozenset(

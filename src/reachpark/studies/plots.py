@@ -476,7 +476,7 @@ def plot_holdout(rows: Sequence[Mapping[str, Any]]):
 
     studies = list(dict.fromkeys(r["study"] for r in rows))
     labels = [next(r["controller"] for r in rows if r["study"] == s) for s in studies]
-    fig = Figure(figsize=(max(5.0, 1.4 * len(studies) + 2.0) * 2, 3.4), layout="constrained")
+    fig = Figure(figsize=(2 * max(4.0, len(studies) + 1.0), 3.2), layout="constrained")
     axes = fig.subplots(1, 2)
     metrics = (("rmse_lat", "m", "lateral RMSE [m]"), ("rmse_psi", "rad", "heading RMSE [rad]"))
     x = np.arange(len(studies))
