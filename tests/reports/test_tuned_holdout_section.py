@@ -153,3 +153,17 @@ def test_the_text_names_a_trade_of_heading_for_lateral_error(tmp_path):
     intro = re.sub(r"\s+", " ", str(ss.tuned_holdout_table_section(rows).intro))
     assert "2 lower the median lateral RMSE and 2 raise the median heading RMSE" in intro
     assert "trades heading accuracy for lateral accuracy" in intro
+
+
+def test_reproduce_draws_the_section_from_the_file(tmp_path):
+    from reachpark.reports.reproduce import reproduce
+
+    cmp = _file(tmp_path)
+    res = reproduce(tmp_path / "rep", scenarios=["no-such-scenario"], studies=False, holdout=cmp)
+    text = res.index_html.read_text(encoding="utf-8")
+    assert 'id="tuned-holdout"' in text and "tuned_holdout.csv" in text
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="not a comparison file"):
+        reproduce(tmp_path / "rep2", scenarios=["no-such-scenario"], holdout=bad)
+    assert not (tmp_path / "rep2").exists()  # refused before anything was written

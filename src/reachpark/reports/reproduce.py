@@ -485,16 +485,16 @@ def reproduce(
     names = list(scenarios) if scenarios is not None else reachpark.builtin_scenarios()
     if not names:
         raise ConfigError("scenarios: expected at least one scenario")
+    if holdout is not None:
+        from reachpark.studies.holdout import read_holdout
+
+        read_holdout(holdout)  # a bad file fails before anything is written
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     _clean(out)
     cache = str(cache_dir) if cache_dir is not None else None
     if sweep is not None and not FsPath(sweep).is_file():
         raise ConfigError(f"sweep = {str(sweep)!r}: no such results file")
-    if holdout is not None:
-        from reachpark.studies.holdout import read_holdout
-
-        read_holdout(holdout)  # a bad file fails before the runs
     results: dict[str, list[ReportEntry]] = {}
     rows_of: dict[str, list[dict[str, Any]]] = {}
     timings: dict[str, float] = {}
