@@ -48,7 +48,7 @@ def _result(controller: str, d: float, t: float, *, study: str = "") -> HoldoutR
         scenarios=("7m-bottom", "6m-bottom"),
         tuning_seeds=tuple(range(10)),
         holdout_seeds=tuple(range(1000, 1025)),
-        tuned=StoredBest(
+        best=StoredBest(
             {f"controller.{controller}.k": 2.5, f"controller.{controller}.ff": True},
             "sqlite:///x.db",
             n_trials=30,
@@ -58,7 +58,7 @@ def _result(controller: str, d: float, t: float, *, study: str = "") -> HoldoutR
         ),
         defaults_params={f"controller.{controller}.k": 1.0, f"controller.{controller}.ff": False},
         defaults=_stats(d, 0.005),
-        tuned_stats=_stats(t, 0.004, collisions=1 if t > d else 0),
+        tuned=_stats(t, 0.004, collisions=1 if t > d else 0),
         objective_terms="mean of 1 rmse_lat_m + 1 rmse_psi_rad; failed run 1, collision +1",
         n_pairs=50,
         n_better=40 if t < d else 10,

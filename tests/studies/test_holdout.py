@@ -86,8 +86,8 @@ def test_run_holdout_against_hand_computed_values(tmp_path, fake_simulate):
     assert {seed for _, seed in fake_simulate.calls} == {100, 101}  # never 0 or 1
     assert len(fake_simulate.calls) == 4
     assert res.defaults_params == {"controller.mpc.horizon": h0}
-    assert res.tuned.params == {"controller.mpc.horizon": 10}
-    for stats, h in ((res.defaults, h0), (res.tuned_stats, 10)):
+    assert res.best.params == {"controller.mpc.horizon": 10}
+    for stats, h in ((res.defaults, h0), (res.tuned, 10)):
         lat = [0.01 * h + 0.001 * s for s in (100, 101)]
         assert stats.n_runs == stats.n_completed == 2
         assert stats.n_failed == stats.n_errors == stats.n_collisions == 0
@@ -104,7 +104,7 @@ def test_run_holdout_against_hand_computed_values(tmp_path, fake_simulate):
     # resumed: the recorded runs are not run again
     again = run_holdout(st, {"controller.mpc.horizon": 10}, **kw)
     assert len(fake_simulate.calls) == 4
-    assert again.tuned_stats == res.tuned_stats
+    assert again.tuned == res.tuned
 
 
 def test_failures_and_errors_count_in_the_objective(tmp_path, fake_simulate):
@@ -112,9 +112,9 @@ def test_failures_and_errors_count_in_the_objective(tmp_path, fake_simulate):
     st = _study(tmp_path)
     res = run_holdout(st, {"controller.mpc.horizon": 10}, progress=False)
     assert not res.success and res.status is HoldoutStatus.COMPLETED_WITH_ERRORS
-    assert res.tuned_stats.n_errors == 1 and res.tuned_stats.n_completed == 1
+    assert res.tuned.n_errors == 1 and res.tuned.n_completed == 1
     # the run that raised costs the failure penalty (1.0)
-    assert res.tuned_stats.objective == pytest.approx((0.1 + 0.1 + 1.0) / 2)
+    assert res.tuned.objective == pytest.approx((0.1 + 0.1 + 1.0) / 2)
 
 
 def test_variant_stats_collisions_and_final_errors(tmp_path):
@@ -181,7 +181,7 @@ def test_comparison_file_round_trip_and_errors(tmp_path, fake_simulate):
     assert [r["variant"] for r in rows] == ["defaults", "tuned"]
     assert list(rows[0]) == list(HOLDOUT_COLUMNS)
     assert rows[1]["params"] == {"controller.mpc.horizon": 10}
-    assert rows[1]["objective"] == pytest.approx(res.tuned_stats.objective)
+    assert rows[1]["objective"] == pytest.approx(res.tuned.objective)
     assert rows[0]["n_holdout_seeds"] == 2 and rows[0]["holdout_seeds"] == "100:102"
     assert rows[0]["n_trials"] is None  # given as a dict: no tuning study behind them
     text = path.read_text(encoding="utf-8")

@@ -416,7 +416,7 @@ def _cmd_holdout(args: argparse.Namespace) -> int:
     write_holdout(results, out)
     table = [["study", "controller", "objective defaults", "objective tuned", "change"]]
     for r in results:
-        d, t = r.defaults.objective, r.tuned_stats.objective
+        d, t = r.defaults.objective, r.tuned.objective
         table.append([r.study, r.controller, _fmt(d), _fmt(t), f"{-100 * r.improvement:+.1f} %"])
     print(_table(table))
     print(f"comparison: {out} (runs: {runs}/)")

@@ -63,8 +63,6 @@ _METRICS = (
     "final_psi_rad",
     "collision_free",
 )
-#: The two parameter points of a held-out sweep, in order.
-VARIANTS = ("defaults", "tuned")
 
 
 class HoldoutStatus(StrEnum):
@@ -183,11 +181,11 @@ class HoldoutResult:
         Their disturbance profile(s).
     scenarios : tuple of str
     tuning_seeds, holdout_seeds : tuple of int
-    tuned : StoredBest
+    best : StoredBest
         The tuned parameters and where they come from (trials, best trial).
     defaults_params : dict
         The scenarios' own values of the tuned parameters.
-    defaults, tuned_stats : VariantStats
+    defaults, tuned : VariantStats
         The two parameter sets on the held-out seeds.
     objective_terms : str
         The objective in words (:func:`objective_text`).
@@ -207,10 +205,10 @@ class HoldoutResult:
     scenarios: tuple[str, ...]
     tuning_seeds: tuple[int, ...]
     holdout_seeds: tuple[int, ...]
-    tuned: StoredBest
+    best: StoredBest
     defaults_params: dict[str, Any]
     defaults: VariantStats
-    tuned_stats: VariantStats
+    tuned: VariantStats
     objective_terms: str = ""
     n_pairs: int = 0
     n_better: int = 0
@@ -220,7 +218,7 @@ class HoldoutResult:
     def improvement(self) -> float:
         """Relative decrease of the held-out objective, tuned against defaults (NaN if
         the defaults' objective is not positive)."""
-        d, t = self.defaults.objective, self.tuned_stats.objective
+        d, t = self.defaults.objective, self.tuned.objective
         return 1.0 - t / d if math.isfinite(d) and d > 0 else math.nan
 
     def rows(self) -> list[dict[str, Any]]:
@@ -232,10 +230,10 @@ class HoldoutResult:
             "scenarios": " ".join(self.scenarios),
             "tuning_seeds": seeds_text(self.tuning_seeds),
             "n_tuning_seeds": len(self.tuning_seeds),
-            "n_trials": self.tuned.n_trials,
-            "best_trial": self.tuned.best_trial,
-            "tuning_best": self.tuned.best_value,
-            "tuning_baseline": self.tuned.baseline_value,
+            "n_trials": self.best.n_trials,
+            "best_trial": self.best.best_trial,
+            "tuning_best": self.best.best_value,
+            "tuning_baseline": self.best.baseline_value,
             "holdout_seeds": seeds_text(self.holdout_seeds),
             "n_holdout_seeds": len(self.holdout_seeds),
             "objective_terms": self.objective_terms,
@@ -245,7 +243,7 @@ class HoldoutResult:
         out = []
         for variant, params, st in (
             ("defaults", self.defaults_params, self.defaults),
-            ("tuned", self.tuned.params, self.tuned_stats),
+            ("tuned", self.best.params, self.tuned),
         ):
             row = {**head, "variant": variant, **dataclasses.asdict(st)}
             row["params"] = json.dumps(params, sort_keys=True)
@@ -378,7 +376,7 @@ def _paired(rows: Sequence[Mapping[str, Any]], study: Study) -> tuple[int, int]:
 
 def run_holdout(
     study: Study,
-    tuned: StoredBest | Mapping[str, Any],
+    best: StoredBest | Mapping[str, Any],
     *,
     seeds: Sequence[int] | None = None,
     executor: cf.Executor | None = None,
@@ -392,7 +390,7 @@ def run_holdout(
     ----------
     study : Study
         The tuning study (with a ``[tune]`` section).
-    tuned : StoredBest or mapping
+    best : StoredBest or mapping
         The tuned values (:func:`reachpark.studies.tune.stored_best`,
         :func:`best_from_toml`, or a dict of dotted names).
     seeds : sequence of int, optional
@@ -411,7 +409,8 @@ def run_holdout(
     ConfigError
         No ``[tune]`` section, no tuned value, or seeds that overlap the tuning seeds.
     """
-    best = tuned if isinstance(tuned, StoredBest) else StoredBest(dict(tuned), "parameters")
+    if not isinstance(best, StoredBest):
+        best = StoredBest(dict(best), "parameters")
     if not best.params:
         raise ConfigError(f"{study.path or study.name}: no tuned parameters to evaluate")
     hs = holdout_study(study, best.params, seeds)
@@ -437,10 +436,10 @@ def run_holdout(
         scenarios=tuple(study.scenario_labels),
         tuning_seeds=tuple(study.seeds),
         holdout_seeds=tuple(hs.seeds),
-        tuned=best,
+        best=best,
         defaults_params={s.name: s.values[0] for s in hs.parameters},
         defaults=defaults,
-        tuned_stats=tuned_st,
+        tuned=tuned_st,
         objective_terms=objective_text(study),
         n_pairs=n_pairs,
         n_better=n_better,
