@@ -14,6 +14,9 @@ lateral / heading RMSE, the largest lateral error and the final errors, the numb
 collisions (exact footprint) and the largest disagreement between the recomputed and
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
 
+``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
+the planner's curvature reserve against a car that is not the model.
+
 Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
 and speed scale (no sensor, no estimator: what an ideal estimator would give), and
 ``--floor`` prints the Pareto front of (lateral, heading) RMS for the profile's
@@ -32,6 +35,7 @@ import math
 import os
 import tempfile
 import time
+import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path as FsPath
 
@@ -205,12 +209,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--floor", action="store_true", help="print the Pareto floor and exit")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes over the seeds")
     ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scenario override (TOML value), e.g. planner.clothoid.steer_fraction=0.85",
+    )
+    ap.add_argument(
         "--no-dead-time",
         action="store_true",
         help="do not tell the controller the profile's steering dead time",
     )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
+    overrides = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            ap.error(f"--set {item!r}: expected KEY=VALUE")
+        overrides[key.strip()] = tomllib.loads(f"v = {value}")["v"]
     if args.floor:
         for prof in args.profiles.split(","):
             dist = DisturbanceConfig.profile(prof, scale=args.scale)
@@ -237,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = {}
     pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
     for name in args.cases.split(","):
-        sc = reachpark.load_scenario(name)
+        sc = reachpark.load_scenario(name).with_overrides(overrides)
         plan = reachpark.plan(sc)
         for prof in args.profiles.split(","):
             for est in args.estimators.split(","):

@@ -85,7 +85,11 @@ class MPCConfig:
     eps_abs, eps_rel : float
         OSQP tolerances.
     max_iter : int
-        OSQP iteration limit.
+        OSQP iteration limit (default 4000). With 400, 4.5 % ("harsh") and 9 %
+        ("mismatch") of the steps of 7m-bottom, seed 3, with the EKF ended at the
+        limit or "solved inaccurate" and fell back to the last solved sequence (with
+        4000: 0 and 1 step); the limit costs time only on those steps (p99 solve
+        time 1.2 -> 5.4 ms there, median unchanged).
     polishing : bool
         OSQP solution polishing (the 1.x name of ``polish``).
     check_termination : int
@@ -126,7 +130,7 @@ class MPCConfig:
     rate_margin: float = 1.0
     eps_abs: float = 1e-5
     eps_rel: float = 1e-5
-    max_iter: int = 400
+    max_iter: int = 4000
     polishing: bool = False
     check_termination: int = 10
     offset_estimation: bool = True
