@@ -35,6 +35,7 @@ COLS = (
     ("time_to_park_s", "time to park [s]", "{:.1f}"),
     ("stops_not_at_cusps", "stops not at cusps", "{:d}"),
     ("max_ref_steer_jump_rad", "max ref. steer jump [deg]", "{:.1f}"),
+    ("max_ref_steer_rate_rad_s", "plan steer rate [rad/s]", "{:.2f}"),
     ("final_steer_rad", "final steer [deg]", "{:+.1f}"),
     ("rmse_lat_m", "lat. RMSE [m]", "{:.4f}"),
     ("rmse_psi_rad", "heading RMSE [rad]", "{:.4f}"),
