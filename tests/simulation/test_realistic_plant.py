@@ -227,3 +227,35 @@ def test_plugged_controller_and_estimator():
     assert r.metrics["pose_error_rms_xy_m"] == 0.0
     p = ctl.requests[0].preview
     assert p.s.shape == (4,) and p.v.shape == (3,) and np.all(p.v <= 0)
+
+
+@pytest.mark.slow
+def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
+    """examples/curvature_reserve.toml plans within 0.85 of the steering limit, and the
+    "mismatch" car (5 % less steering gain, 3 % longer wheelbase, 60 ms dead time) parks
+    without collision on seeds where it collides with the default plan."""
+    import tomllib
+    from pathlib import Path
+
+    import reachpark
+    from reachpark.config import flatten
+
+    frag = Path(__file__).resolve().parents[2] / "examples" / "curvature_reserve.toml"
+    over = flatten(tomllib.loads(frag.read_text(encoding="utf-8")))
+    base = reachpark.load_scenario("7m-bottom").with_overrides(
+        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+    )
+    reserve = base.with_overrides(over)
+    plan = reachpark.plan(reserve)
+    assert plan.success and plan.gear_shifts == 1
+    veh = reserve.vehicle
+    assert np.abs(plan.path.kappa).max() <= math.tan(0.95 * veh.max_steer) / veh.wheelbase
+    default_plan = reachpark.plan(base)
+    collided = 0
+    for seed in (1, 2, 3):  # the default plan collides on 2 and 3 (14 of seeds 0-49)
+        d = reachpark.simulate(base, seed=seed, disturbance="mismatch", plan=default_plan)
+        r = reachpark.simulate(reserve, seed=seed, disturbance="mismatch", plan=plan)
+        collided += not d.metrics["collision_free"]
+        assert r.success and r.metrics["collision_free"], (seed, r.message)
+        assert r.metrics["max_lat_m"] < 0.1
+    assert collided == 2  # the default plan leaves the feedback too little there
