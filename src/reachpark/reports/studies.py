@@ -23,6 +23,7 @@ from reachpark.reports.paper_reference import PAPER_METHOD
 
 __all__ = [
     "CONTROLLERS",
+    "CONTROLLER_EKF_PROFILES",
     "CONTROLLER_PROFILES",
     "ESTIMATOR_PROFILES",
     "ROW_METRICS",
@@ -39,6 +40,9 @@ logger = logging.getLogger(__name__)
 CONTROLLERS = ("mpc", "lqr", "stanley", "pure_pursuit")
 #: Disturbance profiles of the controller comparison.
 CONTROLLER_PROFILES = ("paper", "harsh")
+#: Profiles of the controller comparison run with the pose estimator (their pose fixes
+#: are noisy, late and at 20 Hz: no one would drive a controller on them raw).
+CONTROLLER_EKF_PROFILES = ("harsh",)
 #: Disturbance profiles of the estimator comparison.
 ESTIMATOR_PROFILES = ("paper", "noisy", "harsh", "mismatch")
 #: Disturbance seeds (0 .. STUDY_SEEDS - 1) of the estimator and controller comparisons.
@@ -114,7 +118,8 @@ def comparison_rows(
 
     Every scenario: each controller of :data:`CONTROLLERS` on the "paper" profile,
     seed 0 (the status check). The paper's tracking cases (``paper_case``) also: each
-    controller on each of :data:`CONTROLLER_PROFILES`, and the estimator off and on
+    controller on each of :data:`CONTROLLER_PROFILES` (with the EKF on
+    :data:`CONTROLLER_EKF_PROFILES`), and the estimator off and on
     for each of :data:`ESTIMATOR_PROFILES` (MPC), over ``seeds`` seeds.
 
     Returns
@@ -132,6 +137,8 @@ def comparison_rows(
         for ctrl in CONTROLLERS:
             for seed in ctrl_seeds:
                 ov = {"disturbance.profile": prof, "controller.type": ctrl}
+                if prof in CONTROLLER_EKF_PROFILES:
+                    ov["controller.estimator"] = "ekf"
                 rows.append(study_row("controllers", _track(scen, plan, ov, seed)))
     if paper_case:
         for prof in ESTIMATOR_PROFILES:
