@@ -296,6 +296,37 @@ def test_trial_of_a_killed_run_is_marked_failed(tmp_path, fake):
     assert sum(s == "RUNNING" for s in states.values()) == 0
 
 
+def test_trial_killed_before_its_owner_was_recorded_is_failed_only_when_no_run_owns_it(
+    tmp_path, fake
+):
+    """A run killed between Optuna's ask and the objective's first line leaves a RUNNING
+    trial with no host / pid (found by tests/reliability/test_kill.py). The next run
+    fails it when every open run recorded on the study is gone, and leaves it alone
+    while a run that may own it is alive."""
+    import os
+    import socket
+
+    import optuna
+
+    host = socket.gethostname()
+    study = load_study(study_file(tmp_path / "t.toml", TUNE_A))
+    url = f"sqlite:///{tmp_path / 'x.db'}"
+    run_tuning(study, 1, storage=url, progress=False)
+    st = optuna.load_study(study_name="tune-mpc", storage=url)
+    # the finished run closed its session record
+    assert st.user_attrs[f"session {host} {os.getpid()}"] is None
+    bare = st.ask()
+    st.set_user_attr("session other-host 1", 0.0)  # a live run on another machine
+    res = run_tuning(study, 1, storage=url, progress=False)
+    assert {t["number"]: t["state"] for t in res.trials}[bare.number] == "RUNNING"
+    st.set_user_attr("session other-host 1", None)  # it ended
+    st.set_user_attr(f"session {host} {2**22 + 12345}", 0.0)  # killed here: no such pid
+    res = run_tuning(study, 1, storage=url, progress=False)
+    states = {t["number"]: t["state"] for t in res.trials}
+    assert states[bare.number] == "FAIL"
+    assert sum(s == "RUNNING" for s in states.values()) == 0
+
+
 # ------------------------------------------------------------ 12, 14, 16: messages
 def test_plot_without_suffix_says_what_it_wrote(tmp_path, cli):
     code, out, _ = cli("plan", "7m-free", "--plot", tmp_path / "name")

@@ -325,20 +325,53 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+def _session_key(host: str, pid: int) -> str:
+    return f"session {host} {pid}"
+
+
+def _sessions(ostudy: Any) -> list[tuple[str, int]]:
+    """The ``(host, pid)`` of every run working on the study that has not ended (a
+    run closes its record when it ends; a killed one cannot)."""
+    out = []
+    for key, value in ostudy.user_attrs.items():
+        parts = key.split(" ")
+        if value is not None and len(parts) == 3 and parts[0] == "session" and parts[2].isdigit():
+            out.append((parts[1], int(parts[2])))
+    return out
+
+
+def _session(ostudy: Any, storage: Any, *, open_: bool) -> None:
+    """Open (before the first trial is asked for) or close this run's record on the
+    study: a trial killed before it got its ``host`` and ``pid`` can then still be
+    told from one of a live run."""
+    if storage is not None:
+        value = time.time() if open_ else None
+        ostudy.set_user_attr(_session_key(socket.gethostname(), os.getpid()), value)
+
+
 def _fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
     """Mark FAIL the RUNNING trials of this machine whose process is gone (a killed
-    run), or those of ``pid``; returns how many."""
+    run), or those of ``pid``; returns how many. A RUNNING trial without ``host`` /
+    ``pid`` (killed between Optuna's ask and the objective's first line) is failed
+    when no run can still own it: every open run record of the study is of this
+    machine and its process is gone."""
     if storage is None:
         return 0
     host = socket.gethostname()
+    sessions = _sessions(ostudy)
+    nobody = pid is None and all(h == host and not _pid_alive(p) for h, p in sessions)
     n = 0
     for t in ostudy.get_trials(deepcopy=False):
-        if t.state.name != "RUNNING" or t.user_attrs.get("host") != host:
+        if t.state.name != "RUNNING":
             continue
         tpid = t.user_attrs.get("pid")
-        if not isinstance(tpid, int):
+        if "host" not in t.user_attrs and tpid is None:
+            orphan = nobody
+        elif t.user_attrs.get("host") != host or not isinstance(tpid, int):
             continue
-        if (pid is not None and tpid == pid) or (pid is None and not _pid_alive(tpid)):
+        else:
+            orphan = (pid is not None and tpid == pid) or (pid is None and not _pid_alive(tpid))
+        if orphan:
             tid = storage.get_trial_id_from_study_id_trial_number(
                 storage.get_study_id_from_name(ostudy.study_name), t.number
             )
@@ -453,6 +486,7 @@ def run_tuning(
     metric_names = tuple(dict.fromkeys((*(m for m, _ in tune.weights), "collision_free")))
     interrupted: list[int] = []
     objective = _objective(optuna, study, tune, executor, store, metric_names, interrupted)
+    _session(ostudy, storage_obj, open_=True)
     try:
         _optimize(ostudy, objective, n_trials, timeout, name if progress else None)
     except KeyboardInterrupt:  # outside a trial's runs (in Optuna's bookkeeping)
@@ -460,6 +494,7 @@ def run_tuning(
         _fail_orphans(ostudy, storage_obj, pid=os.getpid())
     finally:
         store.close()
+        _session(ostudy, storage_obj, open_=False)
     stats = {"wall_s": time.perf_counter() - t0, "reachable_sets": store.stats()}
     return _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
 
