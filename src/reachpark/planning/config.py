@@ -409,6 +409,16 @@ class HybridAStarConfig:
     set_max_heading_error : float
         Goal sets: largest heading difference between a node and a shot's target
         [rad]. Default 30 deg.
+    set_probe_length : float
+        Goal sets: at every expansion, arcs of the motion primitives' curvatures are
+        driven this far forward and back from the node [m]; on each, the set pose (of
+        the nearest grid point, within ``set_probe_heading_tolerance`` of the arc's
+        heading) of least estimated cost is the target of an analytic Reeds-Shepp
+        shot. It finds end poses where the set is thin in heading (only a degree or
+        two wide) and the node turns towards them. Default 3.0; 0 disables.
+    set_probe_heading_tolerance : float
+        Goal sets: largest heading difference between a probe arc and the set pose it
+        finds [rad], in [0, pi/2]. Default 3 deg.
     set_patience : int
         Goal sets: expansions after the first end pose found before the best one found
         is taken (the search ends earlier when an end pose reaches the top of the open
@@ -457,6 +467,8 @@ class HybridAStarConfig:
     verify_footprint: bool = True
     set_shot_offsets: tuple[float, ...] = (1.0, 2.0, 3.0, -1.0, -2.0)
     set_max_heading_error: float = math.radians(30.0)
+    set_probe_length: float = 3.0
+    set_probe_heading_tolerance: float = math.radians(3.0)
     set_patience: int = 300
     set_direction_change_cost: float = 4.0
     max_rejections: int = 8
@@ -519,6 +531,16 @@ class HybridAStarConfig:
         put(
             "set_max_heading_error",
             check_range(o, "set_max_heading_error", self.set_max_heading_error, 0.0, math.pi),
+        )
+        put(
+            "set_probe_length",
+            check_range(o, "set_probe_length", self.set_probe_length, 0.0, 10.0),
+        )
+        put(
+            "set_probe_heading_tolerance",
+            check_range(
+                o, "set_probe_heading_tolerance", self.set_probe_heading_tolerance, 0.0, math.pi / 2
+            ),
         )
         offs = tuple(float(v) for v in self.set_shot_offsets)
         if not offs or not all(math.isfinite(v) and abs(v) <= 10.0 for v in offs):

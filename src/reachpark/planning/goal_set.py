@@ -112,6 +112,19 @@ class GoalSet:
         return (float(self.x[0]), dx, float(self.y[0]), dy, float(self.psi[0]), dp)
 
     @property
+    def xy_bounds(self) -> tuple[float, float, float, float]:
+        """``(x_lo, x_hi, y_lo, y_hi)`` of the set's poses [m] (``inf`` and ``-inf``
+        when it is empty; cached)."""
+        if "xy_bounds" not in self._cache:
+            i, j, _ = np.nonzero(self.mask)
+            self._cache["xy_bounds"] = (
+                (float(self.x[i.min()]), float(self.x[i.max()]),
+                 float(self.y[j.min()]), float(self.y[j.max()]))
+                if len(i) else (math.inf, -math.inf, math.inf, -math.inf)
+            )  # fmt: skip
+        return self._cache["xy_bounds"]
+
+    @property
     def min_terminal_cost(self) -> float:
         """The smallest terminal cost of the set (``inf`` when it is empty)."""
         return float(self.terminal_cost.min()) if self.mask.any() else math.inf

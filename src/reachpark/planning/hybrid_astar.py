@@ -476,13 +476,77 @@ def _set_target(pose: tuple[float, float, float], offset: float, gset: Any) -> t
 
 
 @njit(cache=True)
+def _probe_targets(
+    pose: tuple[float, float, float], gset: Any, rev_cost: float, steer_cost: float
+) -> NDArray[np.int64]:
+    """Goal-set grid poses on the node's constant-curvature reach.
+
+    Each probe ``(kappa, direction)`` of ``gset[10]`` drives an arc from ``pose``,
+    sampled every ``step`` up to ``length`` (``gset[11] = (length, step, tol, x_lo,
+    x_hi, y_lo, y_hi)``, the last four the set's xy bounds). At each sample the set's
+    grid poses of the nearest xy grid point within ``tol`` of the arc's heading are
+    candidates (the closest heading); per probe the candidate of least estimated cost
+    (length driven, reverse and steering weighted, plus terminal cost) is kept.
+    Returns the kept ``(i, j, k)`` rows, at most one per probe (none when the set's
+    xy bounds are out of reach).
+    """
+    mask, term, axes, probes = gset[0], gset[1], gset[2], gset[10]
+    length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
+    x0, dx, y0, dy, p0, dp = axes
+    ni_, nj_, nk_ = mask.shape
+    out = np.empty((probes.shape[0], 3), np.int64)
+    n = 0
+    gap_x = max(x_lo - pose[0], pose[0] - x_hi, 0.0)
+    gap_y = max(y_lo - pose[1], pose[1] - y_hi, 0.0)
+    if length <= 0.0 or math.hypot(gap_x, gap_y) > length:
+        return out[:0]
+    n_samples = math.ceil(length / step)
+    kt = math.ceil(tol / dp)
+    k_max = probes[0, 0] if probes.shape[0] > 0 else 0.0
+    for q in range(probes.shape[0]):
+        k_max = max(k_max, abs(probes[q, 0]))
+    for q in range(probes.shape[0]):
+        kappa, d = probes[q, 0], probes[q, 1]
+        w = (rev_cost if d < 0 else 1.0) + (steer_cost * abs(kappa) / k_max if k_max else 0.0)
+        best = math.inf
+        bi, bj, bk = -1, -1, -1
+        for t in range(1, n_samples + 1):
+            a = min(t * step, length)
+            c = _arc(pose, kappa, d * a)
+            i = round((c[0] - x0) / dx)
+            j = round((c[1] - y0) / dy)
+            if i < 0 or j < 0 or i >= ni_ or j >= nj_:
+                continue
+            th = (c[2] + math.pi) % _TWO_PI - math.pi
+            kc = round((th - p0) / dp)
+            k_best = -1
+            e_best = tol
+            for k in range(max(0, kc - kt), min(nk_, kc + kt + 1)):
+                if mask[i, j, k]:
+                    e = abs(p0 + k * dp - th)
+                    if e <= e_best:
+                        e_best = e
+                        k_best = k
+            if k_best >= 0 and w * a + term[i, j, k_best] < best:
+                best = w * a + term[i, j, k_best]
+                bi, bj, bk = i, j, k_best
+        if bk >= 0:
+            out[n, 0] = bi
+            out[n, 1] = bj
+            out[n, 2] = bk
+            n += 1
+    return out[:n]
+
+
+@njit(cache=True)
 def _set_records(
     ni: int, pose: tuple[float, float, float], pdir: int, shoot: bool, size: int,
     nodes: Any, heap: Any, problem: Any, gset: Any, recs: Any,
 ) -> int:  # fmt: skip
     """Goal tests of an expanded node: its own pose when it lies in a goal-set cell,
-    Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, and
-    (when ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
+    Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, to the
+    set's poses on its constant-curvature reach (:func:`_probe_targets`) and (when
+    ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
     Each success becomes a goal record on the heap with its total cost; return the new
     heap size."""
     g_a, counters = nodes[1], nodes[7]
@@ -505,24 +569,31 @@ def _set_records(
         rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
         size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
-    pi_, pj, pk = -1, -1, -1
+    probed = _probe_targets(pose, gset, rev_cost, steer_cost)
     n_off = offsets.shape[0]
-    for q in range(n_off + 1):
-        if q < n_off:
-            i, j, k = _set_target(pose, offsets[q], gset)
-        elif shoot:
-            best = _reps_heuristic(pose, gset, r)[1]
-            rep = gset[8][best]
-            i = round((rep[0] - x0) / dx)
-            j = round((rep[1] - y0) / dy)
-            k = round((rep[2] - p0) / dp)
-            if not gset[0][i, j, k]:  # refused before
-                continue
-        else:
-            break
-        if k < 0 or (i == pi_ and j == pj and k == pk):
+    n_t = n_off + probed.shape[0] + 1
+    targets = np.full((n_t, 3), -1, np.int64)
+    for q in range(n_off):
+        targets[q, 0], targets[q, 1], targets[q, 2] = _set_target(pose, offsets[q], gset)
+    targets[n_off : n_t - 1] = probed
+    if shoot:
+        rep = gset[8][_reps_heuristic(pose, gset, r)[1]]
+        i = round((rep[0] - x0) / dx)
+        j = round((rep[1] - y0) / dy)
+        k = round((rep[2] - p0) / dp)
+        if gset[0][i, j, k]:  # else refused before
+            targets[n_t - 1, 0], targets[n_t - 1, 1], targets[n_t - 1, 2] = i, j, k
+    for q in range(n_t):
+        i, j, k = targets[q, 0], targets[q, 1], targets[q, 2]
+        if k < 0:
             continue
-        pi_, pj, pk = i, j, k
+        seen = False
+        for u in range(q):
+            if targets[u, 0] == i and targets[u, 1] == j and targets[u, 2] == k:
+                seen = True
+                break
+        if seen:
+            continue
         target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
         counters[3] += 1
         ok, kap, lens, cost = _try_rs(
@@ -531,9 +602,9 @@ def _set_records(
         if not ok:
             continue
         last = 0
-        for q in range(5):
-            if lens[q] != 0.0:
-                last = 1 if lens[q] > 0 else -1
+        for u in range(5):
+            if lens[u] != 0.0:
+                last = 1 if lens[u] > 0 else -1
         n = counters[5]
         rec_node[n] = ni
         rec_kap[n, :] = kap
@@ -604,7 +675,7 @@ def _search_set_chunk(
     cap = poses.shape[0]
     cap_rec = rec_cost.shape[0]
     m = prims.shape[0]
-    need_rec = gset[4].shape[0] + 1
+    need_rec = gset[4].shape[0] + gset[10].shape[0] + 1
     n_nodes = counters[0]
     size = counters[1]
     status = _RUNNING
@@ -878,6 +949,7 @@ class HybridAStar:
         self._trans = transitions(cfg.direction_change_cost)
         self._trans_set = transitions(cfg.set_direction_change_cost)
         self._dirs = dirs.astype(int)
+        self._probes = np.ascontiguousarray(np.column_stack([self._prims[:, 0], dirs]))
         xmin, ymin, xmax, ymax = lot.bounds
         self._kx0, self._ky0 = float(xmin), float(ymin)
         self._nkx = max(1, math.ceil((xmax - xmin) / cfg.xy_resolution))
@@ -1038,6 +1110,8 @@ class HybridAStar:
             mask, goal.terminal_cost, goal.axes, (*s, a1, a2, a3, a4, psi_pref, jw),
             np.asarray(cfg.set_shot_offsets, dtype=float), cfg.set_patience,
             cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
+            self._probes, (float(cfg.set_probe_length), min(goal.resolution[:2]),
+                          float(cfg.set_probe_heading_tolerance), *goal.xy_bounds),
         )  # fmt: skip
         rejected = 0
         _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 0)  # compile
