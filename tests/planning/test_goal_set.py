@@ -118,3 +118,105 @@ def test_empty_goal_set(planners, goal_set):
     )
     res = planners["7m-free"].hybrid_astar.plan((8.15, -4.5, math.pi / 2), empty)
     assert not res.success and res.status == "no_path" and "empty" in res.message
+
+
+def _probe_reference(pose, gset, rev_cost, steer_cost):
+    """Plain-Python :func:`_probe_targets`: per probe arc, the set pose of least
+    estimated cost among those within the heading tolerance of the arc's samples."""
+    mask, term, (x0, dx, y0, dy, p0, dp), probes = gset[0], gset[1], gset[2], gset[10]
+    length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
+    gap = math.hypot(max(x_lo - pose[0], pose[0] - x_hi, 0), max(y_lo - pose[1], pose[1] - y_hi, 0))
+    if length <= 0 or gap > length:
+        return []
+    k_max = np.abs(probes[:, 0]).max()
+    out = []
+    for kappa, d in probes:
+        w = (rev_cost if d < 0 else 1.0) + steer_cost * abs(kappa) / k_max
+        cands = []
+        for t in range(1, math.ceil(length / step) + 1):
+            a = min(t * step, length)
+            th = pose[2] + kappa * d * a
+            if abs(kappa) < 1e-12:
+                x = pose[0] + d * a * math.cos(pose[2])
+                y = pose[1] + d * a * math.sin(pose[2])
+            else:
+                x = pose[0] + (math.sin(th) - math.sin(pose[2])) / kappa
+                y = pose[1] + (math.cos(pose[2]) - math.cos(th)) / kappa
+            i, j = round((x - x0) / dx), round((y - y0) / dy)
+            if not (0 <= i < mask.shape[0] and 0 <= j < mask.shape[1]):
+                continue
+            th = float(wrap_angle(th))
+            ks = [k for k in np.flatnonzero(mask[i, j]) if abs(p0 + k * dp - th) <= tol + 1e-12]
+            if ks:
+                k = min(ks, key=lambda k: (abs(p0 + k * dp - th), -k))
+                cands.append((w * a + term[i, j, k], t, (i, j, k)))
+        if cands:
+            out.append(min(cands)[2])
+    return out
+
+
+def test_probe_targets_match_a_python_reference(planners, goal_set):
+    from reachpark.planning.hybrid_astar import _probe_targets
+
+    ha = planners["7m-free"].hybrid_astar
+    cfg = ha.config
+    length, tol = cfg.set_probe_length, cfg.set_probe_heading_tolerance
+    gset = (
+        goal_set.mask, goal_set.terminal_cost, goal_set.axes, None, None, None, None, None,
+        None, None, ha._probes,
+        (length, min(goal_set.resolution[:2]), tol, *goal_set.xy_bounds),
+        goal_set.heading_ranges,
+    )  # fmt: skip
+    i, j, k = np.nonzero(goal_set.mask)
+    rng = np.random.default_rng(11)
+    hits = 0
+    for q in rng.choice(len(i), 60, replace=False):
+        # a set pose driven back along a random arc: its probes should find set poses
+        p = np.array([goal_set.x[i[q]], goal_set.y[j[q]], goal_set.psi[k[q]]])
+        p[:2] -= rng.uniform(0.3, 2.5) * np.array([math.cos(p[2]), math.sin(p[2])])
+        p[2] += rng.uniform(-0.2, 0.2)
+        got = _probe_targets(tuple(p), gset, cfg.reverse_cost, cfg.steer_cost)
+        ref = _probe_reference(p, gset, cfg.reverse_cost, cfg.steer_cost)
+        assert [tuple(int(v) for v in r[:3]) for r in got] == ref
+        hits += len(ref)
+        for a, b, c, _ in got.astype(int):
+            assert goal_set.mask[a, b, c]
+    assert hits > 60  # the probes do find set poses
+    far = (goal_set.xy_bounds[1] + length + 0.5, 0.0, 0.0)
+    assert len(_probe_targets(far, gset, cfg.reverse_cost, cfg.steer_cost)) == 0
+
+
+def test_goal_set_plan_of_7m_top_has_one_gear_shift(planners):
+    """The cusp of the one-shift plan lies where S_cfr is one or two degrees wide in
+    heading (no full cell of the set there); the probe arcs find it."""
+    p = planners["7m-top"].plan()
+    assert p.success and not p.fallback, p.message
+    assert p.gear_shifts == 1
+    assert p.path.length < 16.0
+
+
+def test_probes_off_keeps_the_offset_shots(planners, goal_set):
+    """``set_probe_length = 0`` turns the probe arcs off; the search still ends in the
+    set through the fixed-offset shots and the cells of the set."""
+    import dataclasses
+
+    from reachpark.planning.hybrid_astar import HybridAStar
+
+    pl = planners["7m-free"]
+    cfg = dataclasses.replace(pl.hybrid_astar.config, set_probe_length=0.0)
+    on = pl.hybrid_astar.plan(pl.scenario.start_pose, goal_set)
+    off = HybridAStar(pl.lot, pl.vehicle, cfg).plan(pl.scenario.start_pose, goal_set)
+    assert on.success and off.success
+    assert off.stats.rs_attempts < on.stats.rs_attempts
+    assert on.cost <= off.cost + 1e-9
+
+
+def test_heading_ranges_bound_each_column(goal_set):
+    kr = goal_set.heading_ranges
+    for a, b in [(0, 0), (5, 60), (10, 80), (20, 100), (26, 120), (3, 70)]:
+        ks = np.flatnonzero(goal_set.mask[a, b])
+        if len(ks):
+            assert tuple(kr[a, b]) == (ks[0], ks[-1])
+        else:
+            assert kr[a, b, 1] < kr[a, b, 0]
+    assert (kr[..., 1] >= kr[..., 0]).sum() == goal_set.mask.any(axis=2).sum()

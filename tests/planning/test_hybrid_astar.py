@@ -440,6 +440,9 @@ def test_many_random_queries(width: float) -> None:
         ("max_rejections", 0),
         ("set_representatives", 0),
         ("set_direction_change_cost", -1.0),
+        ("set_probe_length", -0.5),
+        ("set_probe_length", 12.0),
+        ("set_probe_heading_tolerance", 2.0),
     ],
 )
 def test_goal_set_config_validation(field: str, value: object) -> None:

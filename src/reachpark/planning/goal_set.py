@@ -125,6 +125,20 @@ class GoalSet:
         return self._cache["xy_bounds"]
 
     @property
+    def heading_ranges(self) -> NDArray[np.int64]:
+        """Per xy grid point, the lowest and highest heading index of the set's poses
+        there, shape ``(len(x), len(y), 2)`` (``(0, -1)``: none; cached)."""
+        if "heading_ranges" not in self._cache:
+            any_k = self.mask.any(axis=2)
+            n = self.mask.shape[2]
+            lo = np.where(any_k, np.argmax(self.mask, axis=2), 0)
+            hi = np.where(any_k, n - 1 - np.argmax(self.mask[:, :, ::-1], axis=2), -1)
+            self._cache["heading_ranges"] = np.ascontiguousarray(
+                np.stack([lo, hi], axis=2).astype(np.int64)
+            )
+        return self._cache["heading_ranges"]
+
+    @property
     def min_terminal_cost(self) -> float:
         """The smallest terminal cost of the set (``inf`` when it is empty)."""
         return float(self.terminal_cost.min()) if self.mask.any() else math.inf

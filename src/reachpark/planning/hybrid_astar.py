@@ -478,50 +478,52 @@ def _set_target(pose: tuple[float, float, float], offset: float, gset: Any) -> t
 @njit(cache=True)
 def _probe_targets(
     pose: tuple[float, float, float], gset: Any, rev_cost: float, steer_cost: float
-) -> NDArray[np.int64]:
+) -> NDArray[np.float64]:
     """Goal-set grid poses on the node's constant-curvature reach.
 
     Each probe ``(kappa, direction)`` of ``gset[10]`` drives an arc from ``pose``,
     sampled every ``step`` up to ``length`` (``gset[11] = (length, step, tol, x_lo,
-    x_hi, y_lo, y_hi)``, the last four the set's xy bounds). At each sample the set's
-    grid poses of the nearest xy grid point within ``tol`` of the arc's heading are
-    candidates (the closest heading); per probe the candidate of least estimated cost
-    (length driven, reverse and steering weighted, plus terminal cost) is kept.
-    Returns the kept ``(i, j, k)`` rows, at most one per probe (none when the set's
-    xy bounds are out of reach).
+    x_hi, y_lo, y_hi)``, the last four the set's xy bounds; ``gset[12]`` the lowest and
+    highest heading index of the set's poses per xy grid point, -1 where there is
+    none). At each sample the set's poses of the nearest xy grid point within ``tol``
+    of the arc's heading are candidates (the closest heading); per probe the candidate
+    of least estimated cost ``w a + terminal cost`` (``a`` the length driven, ``w`` its
+    reverse and steering weight) is kept. Returns rows ``(i, j, k, a)``, at most one
+    per probe (none when the set's xy bounds are farther than ``length``).
     """
-    mask, term, axes, probes = gset[0], gset[1], gset[2], gset[10]
+    mask, term, axes, probes, krange = gset[0], gset[1], gset[2], gset[10], gset[12]
     length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
     x0, dx, y0, dy, p0, dp = axes
-    ni_, nj_, nk_ = mask.shape
-    out = np.empty((probes.shape[0], 3), np.int64)
+    out = np.empty((probes.shape[0], 4))
     n = 0
     gap_x = max(x_lo - pose[0], pose[0] - x_hi, 0.0)
     gap_y = max(y_lo - pose[1], pose[1] - y_hi, 0.0)
     if length <= 0.0 or math.hypot(gap_x, gap_y) > length:
         return out[:0]
-    n_samples = math.ceil(length / step)
+    n_samples = math.ceil(length / step - 1e-9)
     kt = math.ceil(tol / dp)
-    k_max = probes[0, 0] if probes.shape[0] > 0 else 0.0
+    k_max = 0.0
     for q in range(probes.shape[0]):
         k_max = max(k_max, abs(probes[q, 0]))
     for q in range(probes.shape[0]):
         kappa, d = probes[q, 0], probes[q, 1]
         w = (rev_cost if d < 0 else 1.0) + (steer_cost * abs(kappa) / k_max if k_max else 0.0)
         best = math.inf
-        bi, bj, bk = -1, -1, -1
+        hit = -1
         for t in range(1, n_samples + 1):
             a = min(t * step, length)
-            c = _arc(pose, kappa, d * a)
+            c = _probe_pose(pose, kappa, d * a)
             i = round((c[0] - x0) / dx)
             j = round((c[1] - y0) / dy)
-            if i < 0 or j < 0 or i >= ni_ or j >= nj_:
+            if i < 0 or j < 0 or i >= krange.shape[0] or j >= krange.shape[1]:
                 continue
             th = (c[2] + math.pi) % _TWO_PI - math.pi
             kc = round((th - p0) / dp)
+            lo = max(krange[i, j, 0], kc - kt)
+            hi = min(krange[i, j, 1], kc + kt)
             k_best = -1
             e_best = tol
-            for k in range(max(0, kc - kt), min(nk_, kc + kt + 1)):
+            for k in range(lo, hi + 1):
                 if mask[i, j, k]:
                     e = abs(p0 + k * dp - th)
                     if e <= e_best:
@@ -529,13 +531,21 @@ def _probe_targets(
                         k_best = k
             if k_best >= 0 and w * a + term[i, j, k_best] < best:
                 best = w * a + term[i, j, k_best]
-                bi, bj, bk = i, j, k_best
-        if bk >= 0:
-            out[n, 0] = bi
-            out[n, 1] = bj
-            out[n, 2] = bk
+                out[n, 0], out[n, 1], out[n, 2], out[n, 3] = i, j, k_best, a
+                hit = n
+        if hit >= 0:
             n += 1
     return out[:n]
+
+
+@njit(cache=True)
+def _probe_pose(
+    pose: tuple[float, float, float], kappa: float, s: float
+) -> tuple[float, float, float]:
+    """:func:`_arc` for the probes (the straight case without the midpoint rule)."""
+    if kappa == 0.0:
+        return pose[0] + s * math.cos(pose[2]), pose[1] + s * math.sin(pose[2]), pose[2]
+    return _arc(pose, kappa, s)
 
 
 @njit(cache=True)
@@ -575,7 +585,14 @@ def _set_records(
     targets = np.full((n_t, 3), -1, np.int64)
     for q in range(n_off):
         targets[q, 0], targets[q, 1], targets[q, 2] = _set_target(pose, offsets[q], gset)
-    targets[n_off : n_t - 1] = probed
+    best = counters[7]
+    for q in range(probed.shape[0]):
+        i, j, k = int(probed[q, 0]), int(probed[q, 1]), int(probed[q, 2])
+        # the straight-line distance bounds the shot's cost from below: a probe that
+        # cannot beat the best record is not shot
+        lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1]) + term[i, j, k]
+        if best < 0 or lb < rec_cost[best]:
+            targets[n_off + q, 0], targets[n_off + q, 1], targets[n_off + q, 2] = i, j, k
     if shoot:
         rep = gset[8][_reps_heuristic(pose, gset, r)[1]]
         i = round((rep[0] - x0) / dx)
@@ -1112,6 +1129,7 @@ class HybridAStar:
             cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
             self._probes, (float(cfg.set_probe_length), min(goal.resolution[:2]),
                           float(cfg.set_probe_heading_tolerance), *goal.xy_bounds),
+            goal.heading_ranges,
         )  # fmt: skip
         rejected = 0
         _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 0)  # compile
