@@ -133,8 +133,9 @@ def _probe_reference(pose, gset, rev_cost, steer_cost):
     for kappa, d in probes:
         w = (rev_cost if d < 0 else 1.0) + steer_cost * abs(kappa) / k_max
         cands = []
-        for t in range(1, math.ceil(length / step) + 1):
-            a = min(t * step, length)
+        n = math.ceil(length / step - 1e-9)
+        for t in range(1, n + 1):
+            a = t * length / n
             th = pose[2] + kappa * d * a
             if abs(kappa) < 1e-12:
                 x = pose[0] + d * a * math.cos(pose[2])
@@ -177,9 +178,9 @@ def test_probe_targets_match_a_python_reference(planners, goal_set):
         p[2] += rng.uniform(-0.2, 0.2)
         got = _probe_targets(tuple(p), gset, cfg.reverse_cost, cfg.steer_cost)
         ref = _probe_reference(p, gset, cfg.reverse_cost, cfg.steer_cost)
-        assert [tuple(int(v) for v in r[:3]) for r in got] == ref
+        assert [tuple(r) for r in got] == ref
         hits += len(ref)
-        for a, b, c, _ in got.astype(int):
+        for a, b, c in got:
             assert goal_set.mask[a, b, c]
     assert hits > 60  # the probes do find set poses
     far = (goal_set.xy_bounds[1] + length + 0.5, 0.0, 0.0)

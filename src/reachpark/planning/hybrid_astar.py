@@ -478,74 +478,74 @@ def _set_target(pose: tuple[float, float, float], offset: float, gset: Any) -> t
 @njit(cache=True)
 def _probe_targets(
     pose: tuple[float, float, float], gset: Any, rev_cost: float, steer_cost: float
-) -> NDArray[np.float64]:
+) -> NDArray[np.int64]:
     """Goal-set grid poses on the node's constant-curvature reach.
 
-    Each probe ``(kappa, direction)`` of ``gset[10]`` drives an arc from ``pose``,
-    sampled every ``step`` up to ``length`` (``gset[11] = (length, step, tol, x_lo,
-    x_hi, y_lo, y_hi)``, the last four the set's xy bounds; ``gset[12]`` the lowest and
-    highest heading index of the set's poses per xy grid point, -1 where there is
-    none). At each sample the set's poses of the nearest xy grid point within ``tol``
-    of the arc's heading are candidates (the closest heading); per probe the candidate
-    of least estimated cost ``w a + terminal cost`` (``a`` the length driven, ``w`` its
-    reverse and steering weight) is kept. Returns rows ``(i, j, k, a)``, at most one
-    per probe (none when the set's xy bounds are farther than ``length``).
+    Each probe ``(kappa, direction)`` of ``gset[10]`` drives an arc from ``pose`` up
+    to ``length``, sampled evenly at most ``step`` apart (``gset[11] = (length, step,
+    tol, x_lo, x_hi, y_lo, y_hi)``, the last four the set's xy bounds; ``gset[12]``
+    the lowest and highest heading index of the set's poses per xy grid point). At
+    each sample the set's poses at the nearest xy grid point within ``tol`` of the
+    arc's heading are candidates (the closest heading); per probe the candidate of
+    least estimated cost ``w a + terminal cost`` (``a`` the length driven, ``w`` its
+    reverse and steering weight) is kept. Returns rows ``(i, j, k)``, at most one per
+    probe (none when the set's xy bounds are farther than ``length``).
     """
     mask, term, axes, probes, krange = gset[0], gset[1], gset[2], gset[10], gset[12]
     length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
     x0, dx, y0, dy, p0, dp = axes
-    out = np.empty((probes.shape[0], 4))
+    out = np.empty((probes.shape[0], 3), np.int64)
     n = 0
     gap_x = max(x_lo - pose[0], pose[0] - x_hi, 0.0)
     gap_y = max(y_lo - pose[1], pose[1] - y_hi, 0.0)
     if length <= 0.0 or math.hypot(gap_x, gap_y) > length:
         return out[:0]
     n_samples = math.ceil(length / step - 1e-9)
+    h = length / n_samples
     kt = math.ceil(tol / dp)
     k_max = 0.0
     for q in range(probes.shape[0]):
         k_max = max(k_max, abs(probes[q, 0]))
+    c0, s0 = math.cos(pose[2]), math.sin(pose[2])
     for q in range(probes.shape[0]):
         kappa, d = probes[q, 0], probes[q, 1]
         w = (rev_cost if d < 0 else 1.0) + (steer_cost * abs(kappa) / k_max if k_max else 0.0)
+        cd, sd = math.cos(kappa * d * h), math.sin(kappa * d * h)
+        x, y, c, sn = pose[0], pose[1], c0, s0
         best = math.inf
-        hit = -1
+        hit = False
         for t in range(1, n_samples + 1):
-            a = min(t * step, length)
-            c = _probe_pose(pose, kappa, d * a)
-            i = round((c[0] - x0) / dx)
-            j = round((c[1] - y0) / dy)
+            # the arc's samples by rotation (no trigonometry per sample)
+            c, sn, c_old, s_old = c * cd - sn * sd, sn * cd + c * sd, c, sn
+            if kappa == 0.0:
+                x += d * h * c
+                y += d * h * sn
+            else:
+                x += (sn - s_old) / kappa
+                y += (c_old - c) / kappa
+            i = round((x - x0) / dx)
+            j = round((y - y0) / dy)
             if i < 0 or j < 0 or i >= krange.shape[0] or j >= krange.shape[1]:
                 continue
-            th = (c[2] + math.pi) % _TWO_PI - math.pi
+            if krange[i, j, 1] < 0:
+                continue
+            th = (pose[2] + kappa * d * t * h + math.pi) % _TWO_PI - math.pi
             kc = round((th - p0) / dp)
-            lo = max(krange[i, j, 0], kc - kt)
-            hi = min(krange[i, j, 1], kc + kt)
             k_best = -1
             e_best = tol
-            for k in range(lo, hi + 1):
+            for k in range(max(krange[i, j, 0], kc - kt), min(krange[i, j, 1], kc + kt) + 1):
                 if mask[i, j, k]:
                     e = abs(p0 + k * dp - th)
                     if e <= e_best:
                         e_best = e
                         k_best = k
-            if k_best >= 0 and w * a + term[i, j, k_best] < best:
-                best = w * a + term[i, j, k_best]
-                out[n, 0], out[n, 1], out[n, 2], out[n, 3] = i, j, k_best, a
-                hit = n
-        if hit >= 0:
+            if k_best >= 0 and w * t * h + term[i, j, k_best] < best:
+                best = w * t * h + term[i, j, k_best]
+                out[n, 0], out[n, 1], out[n, 2] = i, j, k_best
+                hit = True
+        if hit:
             n += 1
     return out[:n]
-
-
-@njit(cache=True)
-def _probe_pose(
-    pose: tuple[float, float, float], kappa: float, s: float
-) -> tuple[float, float, float]:
-    """:func:`_arc` for the probes (the straight case without the midpoint rule)."""
-    if kappa == 0.0:
-        return pose[0] + s * math.cos(pose[2]), pose[1] + s * math.sin(pose[2]), pose[2]
-    return _arc(pose, kappa, s)
 
 
 @njit(cache=True)
@@ -587,7 +587,7 @@ def _set_records(
         targets[q, 0], targets[q, 1], targets[q, 2] = _set_target(pose, offsets[q], gset)
     best = counters[7]
     for q in range(probed.shape[0]):
-        i, j, k = int(probed[q, 0]), int(probed[q, 1]), int(probed[q, 2])
+        i, j, k = probed[q, 0], probed[q, 1], probed[q, 2]
         # the straight-line distance bounds the shot's cost from below: a probe that
         # cannot beat the best record is not shot
         lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1]) + term[i, j, k]
@@ -677,10 +677,12 @@ def _search_set_chunk(
 
     ``counters = [n_nodes, heap_size, expansions, rs_attempts, found_record, n_records,
     expansion of the first record, best record]``; ``gset = (mask, terminal cost, axes,
-    J data, offsets, patience, max_dpsi)``; ``recs`` are the goal records (node, RS
-    kappas and lengths, end pose, total cost). The search ends when a goal record
-    reaches the top of the heap (no open node promises less), or ``patience``
-    expansions after the first record with the best one found so far.
+    J data, offsets, patience, max_dpsi, min terminal cost, representatives, their
+    terminal costs, probes, probe data, heading ranges)`` (:func:`_probe_targets`);
+    ``recs`` are the goal records (node, RS kappas and lengths, end pose, total cost).
+    The search ends when a goal record reaches the top of the heap (no open node
+    promises less), or ``patience`` expansions after the first record with the best
+    one found so far.
     """
     poses, g_a, _, prim_a, hrs_a, hg_a, key_a, counters, closest, _ = nodes
     hf, hid = heap
@@ -1099,7 +1101,9 @@ class HybridAStar:
         Goal test at every expansion: the node's pose lies in a cell of the set's grid
         whose eight corners are in the set, or an analytic Reeds-Shepp word reaches a
         set pose at one of ``set_shot_offsets`` ahead of or behind the node (the one
-        with the heading closest to the node's). Each success is a goal record with
+        with the heading closest to the node's), or one found on the arcs of the
+        primitives' curvatures driven ``set_probe_length`` from the node (single grid
+        poses where the set is thin in heading). Each success is a goal record with
         cost ``g + word cost + terminal cost (+ a direction change into the reverse
         final stage after a forward move) + tie-break J``. The heuristic is the grid
         distance to the set's cells plus their smallest terminal cost.
