@@ -221,3 +221,48 @@ def test_heading_ranges_bound_each_column(goal_set):
         else:
             assert kr[a, b, 1] < kr[a, b, 0]
     assert (kr[..., 1] >= kr[..., 0]).sum() == goal_set.mask.any(axis=2).sum()
+
+
+def test_shot_targets_match_a_python_reference(planners, goal_set):
+    """Offset targets, then probe targets unless their straight-line bound cannot beat
+    the best record, then the representative; repeats dropped."""
+    from reachpark.planning.hybrid_astar import _probe_targets, _set_target, _shot_targets
+    from reachpark.planning.reeds_shepp import reeds_shepp_distances
+
+    ha = planners["7m-free"].hybrid_astar
+    cfg = ha.config
+    reps, rep_term = goal_set.representatives()
+    gset = (
+        goal_set.mask, goal_set.terminal_cost, goal_set.axes, None,
+        np.asarray(cfg.set_shot_offsets), None, cfg.set_max_heading_error, None, reps,
+        rep_term, ha._probes,
+        (cfg.set_probe_length, 0.1, cfg.set_probe_heading_tolerance, *goal_set.xy_bounds),
+        goal_set.heading_ranges,
+    )  # fmt: skip
+    x0, dx, y0, dy, p0, dp = goal_set.axes
+    costs = (ha.turning_radius, cfg.reverse_cost, cfg.steer_cost)
+    rng = np.random.default_rng(5)
+    n_pruned = 0
+    for _ in range(40):
+        pose = (rng.uniform(7.0, 10.0), rng.uniform(-3.0, 3.0), rng.uniform(0.3, 2.8))
+        g = rng.uniform(0.0, 10.0)
+        rec_cost = np.array([rng.uniform(15.0, 30.0)])
+        for best in (-1, 0):
+            counters = np.array([0, 0, 0, 0, -1, 1, 0, best])
+            got = _shot_targets(pose, g, True, gset, counters, rec_cost, costs)
+            ref = [_set_target(pose, o, gset) for o in cfg.set_shot_offsets]
+            for i, j, k in _probe_targets(pose, gset, cfg.reverse_cost, cfg.steer_cost):
+                lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1])
+                if best < 0 or lb + goal_set.terminal_cost[i, j, k] < rec_cost[0]:
+                    ref.append((i, j, k))
+                else:
+                    n_pruned += 1
+            q = int(np.argmin(reeds_shepp_distances(reps, pose, ha.turning_radius) + rep_term))
+            ref.append(tuple(round(v) for v in ((reps[q] - (x0, y0, p0)) / (dx, dy, dp))))
+            want = []
+            for t in ref:
+                t = tuple(int(v) for v in t)
+                if t[2] >= 0 and t not in want:
+                    want.append(t)
+            assert [tuple(r) for r in got if r[2] >= 0] == want
+    assert n_pruned > 0

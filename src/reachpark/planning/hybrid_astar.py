@@ -549,6 +549,47 @@ def _probe_targets(
 
 
 @njit(cache=True)
+def _shot_targets(
+    pose: tuple[float, float, float], g: float, shoot: bool, gset: Any, counters: Any,
+    rec_cost: Any, costs: tuple[float, float, float],
+) -> NDArray[np.int64]:  # fmt: skip
+    """Goal-set grid poses ``(i, j, k)`` to shoot at from a node of cost ``g``: those at
+    ``offsets`` ahead of and behind it, those its probe arcs find
+    (:func:`_probe_targets`, unless the straight-line distance shows they cannot beat
+    the best record) and, when ``shoot``, the representative of least Reeds-Shepp
+    plus terminal cost. Rows with ``k = -1`` are none (repeats are set so)."""
+    r, rev_cost, steer_cost = costs
+    term, offsets = gset[1], gset[4]
+    x0, dx, y0, dy, p0, dp = gset[2]
+    probed = _probe_targets(pose, gset, rev_cost, steer_cost)
+    n_off = offsets.shape[0]
+    n_t = n_off + probed.shape[0] + 1
+    out = np.full((n_t, 3), -1, np.int64)
+    for q in range(n_off):
+        out[q, 0], out[q, 1], out[q, 2] = _set_target(pose, offsets[q], gset)
+    best = counters[7]
+    for q in range(probed.shape[0]):
+        i, j, k = probed[q, 0], probed[q, 1], probed[q, 2]
+        # a lower bound of the record's cost (a word is no shorter than the straight
+        # line; the direction change and tie-break terms are >= 0)
+        lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1]) + term[i, j, k]
+        if best < 0 or lb < rec_cost[best]:
+            out[n_off + q, 0], out[n_off + q, 1], out[n_off + q, 2] = i, j, k
+    if shoot:
+        rep = gset[8][_reps_heuristic(pose, gset, r)[1]]
+        i = round((rep[0] - x0) / dx)
+        j = round((rep[1] - y0) / dy)
+        k = round((rep[2] - p0) / dp)
+        if gset[0][i, j, k]:  # else refused before
+            out[n_t - 1, 0], out[n_t - 1, 1], out[n_t - 1, 2] = i, j, k
+    for q in range(1, n_t):
+        for u in range(q):
+            if out[q, 2] >= 0 and (out[u] == out[q]).all():
+                out[q, 2] = -1
+    return out
+
+
+@njit(cache=True)
 def _set_records(
     ni: int, pose: tuple[float, float, float], pdir: int, shoot: bool, size: int,
     nodes: Any, heap: Any, problem: Any, gset: Any, recs: Any,
@@ -563,7 +604,7 @@ def _set_records(
     hf, hid = heap
     col, r = problem[0], problem[5]
     step, max_cands, rev_cost, dir_cost, steer_cost = problem[12]
-    term, axes, offsets = gset[1], gset[2], gset[4]
+    term, axes = gset[1], gset[2]
     rec_node, rec_kap, rec_len, rec_end, rec_cost = recs
     x0, dx, y0, dy, p0, dp = axes
     g = g_a[ni]
@@ -579,37 +620,10 @@ def _set_records(
         rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
         size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
-    probed = _probe_targets(pose, gset, rev_cost, steer_cost)
-    n_off = offsets.shape[0]
-    n_t = n_off + probed.shape[0] + 1
-    targets = np.full((n_t, 3), -1, np.int64)
-    for q in range(n_off):
-        targets[q, 0], targets[q, 1], targets[q, 2] = _set_target(pose, offsets[q], gset)
-    best = counters[7]
-    for q in range(probed.shape[0]):
-        i, j, k = probed[q, 0], probed[q, 1], probed[q, 2]
-        # the straight-line distance bounds the shot's cost from below: a probe that
-        # cannot beat the best record is not shot
-        lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1]) + term[i, j, k]
-        if best < 0 or lb < rec_cost[best]:
-            targets[n_off + q, 0], targets[n_off + q, 1], targets[n_off + q, 2] = i, j, k
-    if shoot:
-        rep = gset[8][_reps_heuristic(pose, gset, r)[1]]
-        i = round((rep[0] - x0) / dx)
-        j = round((rep[1] - y0) / dy)
-        k = round((rep[2] - p0) / dp)
-        if gset[0][i, j, k]:  # else refused before
-            targets[n_t - 1, 0], targets[n_t - 1, 1], targets[n_t - 1, 2] = i, j, k
-    for q in range(n_t):
+    targets = _shot_targets(pose, g, shoot, gset, counters, rec_cost, (r, rev_cost, steer_cost))
+    for q in range(targets.shape[0]):
         i, j, k = targets[q, 0], targets[q, 1], targets[q, 2]
         if k < 0:
-            continue
-        seen = False
-        for u in range(q):
-            if targets[u, 0] == i and targets[u, 1] == j and targets[u, 2] == k:
-                seen = True
-                break
-        if seen:
             continue
         target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
         counters[3] += 1
