@@ -266,3 +266,33 @@ def test_shot_targets_match_a_python_reference(planners, goal_set):
                     want.append(t)
             assert [tuple(r) for r in got if r[2] >= 0] == want
     assert n_pruned > 0
+
+
+def _final_run_reference(lens, pdir, min_run):
+    dirs = [1 if v > 0 else -1 for v in lens if v != 0.0]
+    if not dirs:
+        return True, pdir
+    last = dirs[-1]
+    run = 0.0
+    for v in reversed([v for v in lens if v != 0.0]):
+        if (v > 0) != (last > 0):
+            break
+        run += abs(v)
+    cusp = any(d != last for d in dirs) or pdir not in (0, last)
+    return not cusp or run >= min_run, last
+
+
+def test_final_run_refuses_stubs_after_a_cusp():
+    from reachpark.planning.hybrid_astar import _final_run
+
+    assert _final_run(np.array([2.0, 1.0, -0.03, 0.0, 0.0]), 1, 0.5) == (False, -1)  # a stub
+    assert _final_run(np.array([2.0, 1.0, -0.6, 0.0, 0.0]), 1, 0.5) == (True, -1)
+    assert _final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), 1, 0.5) == (False, -1)
+    assert _final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), -1, 0.5) == (True, -1)
+    assert _final_run(np.array([-0.2, 0.0, 0.0, 0.0, 0.0]), 0, 0.5) == (True, -1)  # the start
+    assert _final_run(np.zeros(5), 1, 0.5) == (True, 1)
+    rng = np.random.default_rng(2)
+    for _ in range(500):
+        lens = rng.choice([0.0, 1.0], 5) * rng.uniform(-1.0, 1.0, 5)
+        pdir = int(rng.choice([-1, 0, 1]))
+        assert _final_run(lens, pdir, 0.5) == _final_run_reference(lens, pdir, 0.5)

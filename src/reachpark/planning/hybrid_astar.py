@@ -590,6 +590,27 @@ def _shot_targets(
 
 
 @njit(cache=True)
+def _final_run(lens: NDArray[np.float64], pdir: int, min_run: float) -> tuple[bool, int]:
+    """Whether a Reeds-Shepp word (lengths ``lens``) driven from a node reached in
+    direction ``pdir`` ends at least ``min_run`` after its last change of direction
+    (else the final stage would start on a stub, a few centimetres of driving too
+    short to smooth), and the direction it ends in (``pdir`` for an empty word)."""
+    last = pdir
+    run = 0.0
+    cusp = False
+    for u in range(lens.shape[0]):
+        if lens[u] == 0.0:
+            continue
+        d = 1 if lens[u] > 0 else -1
+        if last != 0 and d != last:  # noqa: PLR1714 - numba
+            cusp = True
+            run = 0.0
+        run += abs(lens[u])
+        last = d
+    return not cusp or run >= min_run, last
+
+
+@njit(cache=True)
 def _set_records(
     ni: int, pose: tuple[float, float, float], pdir: int, shoot: bool, size: int,
     nodes: Any, heap: Any, problem: Any, gset: Any, recs: Any,
@@ -632,10 +653,9 @@ def _set_records(
         )
         if not ok:
             continue
-        last = 0
-        for u in range(5):
-            if lens[u] != 0.0:
-                last = 1 if lens[u] > 0 else -1
+        ok, last = _final_run(lens, pdir, abs(problem[6][0, 1]))
+        if not ok:
+            continue
         n = counters[5]
         rec_node[n] = ni
         rec_kap[n, :] = kap
