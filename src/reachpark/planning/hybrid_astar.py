@@ -557,7 +557,9 @@ def _shot_targets(
     ``offsets`` ahead of and behind it, those its probe arcs find
     (:func:`_probe_targets`, unless the straight-line distance shows they cannot beat
     the best record) and, when ``shoot``, the representative of least Reeds-Shepp
-    plus terminal cost. Rows with ``k = -1`` are none (repeats are set so)."""
+    plus terminal cost, in this order (``len(offsets)`` rows, those of the probes,
+    one).
+    Rows with ``k = -1`` are none (repeats are set so)."""
     r, rev_cost, steer_cost = costs
     term, offsets = gset[1], gset[4]
     x0, dx, y0, dy, p0, dp = gset[2]
@@ -619,8 +621,9 @@ def _set_records(
     Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, to the
     set's poses on its constant-curvature reach (:func:`_probe_targets`) and (when
     ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
-    Each success becomes a goal record on the heap with its total cost; return the new
-    heap size."""
+    Each success becomes a goal record on the heap with its total cost, except a
+    probe's word that ends less than a primitive's length after a cusp
+    (:func:`_final_run`); return the new heap size."""
     g_a, counters = nodes[1], nodes[7]
     hf, hid = heap
     col, r = problem[0], problem[5]
@@ -642,6 +645,7 @@ def _set_records(
         size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
     targets = _shot_targets(pose, g, shoot, gset, counters, rec_cost, (r, rev_cost, steer_cost))
+    n_off = gset[4].shape[0]
     for q in range(targets.shape[0]):
         i, j, k = targets[q, 0], targets[q, 1], targets[q, 2]
         if k < 0:
@@ -654,8 +658,8 @@ def _set_records(
         if not ok:
             continue
         ok, last = _final_run(lens, pdir, abs(problem[6][0, 1]))
-        if not ok:
-            continue
+        if not ok and n_off <= q < targets.shape[0] - 1:
+            continue  # a probe's target just past a cusp
         n = counters[5]
         rec_node[n] = ni
         rec_kap[n, :] = kap
