@@ -414,8 +414,11 @@ class HybridAStarConfig:
         driven this far forward and back from the node [m]; on each, the set pose (of
         the nearest grid point, within ``set_probe_heading_tolerance`` of the arc's
         heading) of least estimated cost is the target of an analytic Reeds-Shepp
-        shot. It finds end poses where the set is thin in heading (only a degree or
-        two wide) and the node turns towards them. Default 3.0; 0 disables.
+        shot (not taken when the word ends less than ``motion_length`` after a cusp).
+        It finds end poses where the set is a degree or two wide in heading and the
+        node turns towards them, which the fixed offsets miss: on 7m-top the plan
+        drives forward to such a pose and reverses into the slot, one gear shift
+        instead of three (``benchmarks/bench_planning.py``). Default 3.0; 0 disables.
     set_probe_heading_tolerance : float
         Goal sets: largest heading difference between a probe arc and the set pose it
         finds [rad], in [0, pi/2]. Default 3 deg.
