@@ -112,6 +112,33 @@ class GoalSet:
         return (float(self.x[0]), dx, float(self.y[0]), dy, float(self.psi[0]), dp)
 
     @property
+    def xy_bounds(self) -> tuple[float, float, float, float]:
+        """``(x_lo, x_hi, y_lo, y_hi)`` of the set's poses [m] (``inf`` and ``-inf``
+        when it is empty; cached)."""
+        if "xy_bounds" not in self._cache:
+            i, j, _ = np.nonzero(self.mask)
+            self._cache["xy_bounds"] = (
+                (float(self.x[i.min()]), float(self.x[i.max()]),
+                 float(self.y[j.min()]), float(self.y[j.max()]))
+                if len(i) else (math.inf, -math.inf, math.inf, -math.inf)
+            )  # fmt: skip
+        return self._cache["xy_bounds"]
+
+    @property
+    def heading_ranges(self) -> NDArray[np.int64]:
+        """Per xy grid point, the lowest and highest heading index of the set's poses
+        there, shape ``(len(x), len(y), 2)`` (``(0, -1)``: none; cached)."""
+        if "heading_ranges" not in self._cache:
+            any_k = self.mask.any(axis=2)
+            n = self.mask.shape[2]
+            lo = np.where(any_k, np.argmax(self.mask, axis=2), 0)
+            hi = np.where(any_k, n - 1 - np.argmax(self.mask[:, :, ::-1], axis=2), -1)
+            self._cache["heading_ranges"] = np.ascontiguousarray(
+                np.stack([lo, hi], axis=2).astype(np.int64)
+            )
+        return self._cache["heading_ranges"]
+
+    @property
     def min_terminal_cost(self) -> float:
         """The smallest terminal cost of the set (``inf`` when it is empty)."""
         return float(self.terminal_cost.min()) if self.mask.any() else math.inf

@@ -476,20 +476,159 @@ def _set_target(pose: tuple[float, float, float], offset: float, gset: Any) -> t
 
 
 @njit(cache=True)
+def _probe_targets(
+    pose: tuple[float, float, float], gset: Any, rev_cost: float, steer_cost: float
+) -> NDArray[np.int64]:
+    """Goal-set grid poses on the node's constant-curvature reach.
+
+    Each probe ``(kappa, direction)`` of ``gset[10]`` drives an arc from ``pose`` up
+    to ``length``, sampled evenly at most ``step`` apart (``gset[11] = (length, step,
+    tol, x_lo, x_hi, y_lo, y_hi)``, the last four the set's xy bounds; ``gset[12]``
+    the lowest and highest heading index of the set's poses per xy grid point). At
+    each sample the set's poses at the nearest xy grid point within ``tol`` of the
+    arc's heading are candidates (the closest heading); per probe the candidate of
+    least estimated cost ``w a + terminal cost`` (``a`` the length driven, ``w`` its
+    reverse and steering weight) is kept. Returns rows ``(i, j, k)``, at most one per
+    probe (none when the set's xy bounds are farther than ``length``).
+    """
+    mask, term, axes, probes, krange = gset[0], gset[1], gset[2], gset[10], gset[12]
+    length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
+    x0, dx, y0, dy, p0, dp = axes
+    out = np.empty((probes.shape[0], 3), np.int64)
+    n = 0
+    gap_x = max(x_lo - pose[0], pose[0] - x_hi, 0.0)
+    gap_y = max(y_lo - pose[1], pose[1] - y_hi, 0.0)
+    if length <= 0.0 or math.hypot(gap_x, gap_y) > length:
+        return out[:0]
+    n_samples = math.ceil(length / step - 1e-9)
+    h = length / n_samples
+    kt = math.ceil(tol / dp)
+    k_max = 0.0
+    for q in range(probes.shape[0]):
+        k_max = max(k_max, abs(probes[q, 0]))
+    c0, s0 = math.cos(pose[2]), math.sin(pose[2])
+    for q in range(probes.shape[0]):
+        kappa, d = probes[q, 0], probes[q, 1]
+        w = (rev_cost if d < 0 else 1.0) + (steer_cost * abs(kappa) / k_max if k_max else 0.0)
+        cd, sd = math.cos(kappa * d * h), math.sin(kappa * d * h)
+        x, y, c, sn = pose[0], pose[1], c0, s0
+        best = math.inf
+        hit = False
+        for t in range(1, n_samples + 1):
+            # the arc's samples by rotation (no trigonometry per sample)
+            c, sn, c_old, s_old = c * cd - sn * sd, sn * cd + c * sd, c, sn
+            if kappa == 0.0:
+                x += d * h * c
+                y += d * h * sn
+            else:
+                x += (sn - s_old) / kappa
+                y += (c_old - c) / kappa
+            i = round((x - x0) / dx)
+            j = round((y - y0) / dy)
+            if i < 0 or j < 0 or i >= krange.shape[0] or j >= krange.shape[1]:
+                continue
+            if krange[i, j, 1] < 0:
+                continue
+            th = (pose[2] + kappa * d * t * h + math.pi) % _TWO_PI - math.pi
+            kc = round((th - p0) / dp)
+            k_best = -1
+            e_best = tol
+            for k in range(max(krange[i, j, 0], kc - kt), min(krange[i, j, 1], kc + kt) + 1):
+                if mask[i, j, k]:
+                    e = abs(p0 + k * dp - th)
+                    if e <= e_best:
+                        e_best = e
+                        k_best = k
+            if k_best >= 0 and w * t * h + term[i, j, k_best] < best:
+                best = w * t * h + term[i, j, k_best]
+                out[n, 0], out[n, 1], out[n, 2] = i, j, k_best
+                hit = True
+        if hit:
+            n += 1
+    return out[:n]
+
+
+@njit(cache=True)
+def _shot_targets(
+    pose: tuple[float, float, float], g: float, shoot: bool, gset: Any, counters: Any,
+    rec_cost: Any, costs: tuple[float, float, float],
+) -> NDArray[np.int64]:  # fmt: skip
+    """Goal-set grid poses ``(i, j, k)`` to shoot at from a node of cost ``g``: those at
+    ``offsets`` ahead of and behind it, those its probe arcs find
+    (:func:`_probe_targets`, unless the straight-line distance shows they cannot beat
+    the best record) and, when ``shoot``, the representative of least Reeds-Shepp
+    plus terminal cost, in this order (``len(offsets)`` rows, those of the probes,
+    one).
+    Rows with ``k = -1`` are none (repeats are set so)."""
+    r, rev_cost, steer_cost = costs
+    term, offsets = gset[1], gset[4]
+    x0, dx, y0, dy, p0, dp = gset[2]
+    probed = _probe_targets(pose, gset, rev_cost, steer_cost)
+    n_off = offsets.shape[0]
+    n_t = n_off + probed.shape[0] + 1
+    out = np.full((n_t, 3), -1, np.int64)
+    for q in range(n_off):
+        out[q, 0], out[q, 1], out[q, 2] = _set_target(pose, offsets[q], gset)
+    best = counters[7]
+    for q in range(probed.shape[0]):
+        i, j, k = probed[q, 0], probed[q, 1], probed[q, 2]
+        # a lower bound of the record's cost (a word is no shorter than the straight
+        # line; the direction change and tie-break terms are >= 0)
+        lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1]) + term[i, j, k]
+        if best < 0 or lb < rec_cost[best]:
+            out[n_off + q, 0], out[n_off + q, 1], out[n_off + q, 2] = i, j, k
+    if shoot:
+        rep = gset[8][_reps_heuristic(pose, gset, r)[1]]
+        i = round((rep[0] - x0) / dx)
+        j = round((rep[1] - y0) / dy)
+        k = round((rep[2] - p0) / dp)
+        if gset[0][i, j, k]:  # else refused before
+            out[n_t - 1, 0], out[n_t - 1, 1], out[n_t - 1, 2] = i, j, k
+    for q in range(1, n_t):
+        for u in range(q):
+            if out[q, 2] >= 0 and (out[u] == out[q]).all():
+                out[q, 2] = -1
+    return out
+
+
+@njit(cache=True)
+def _final_run(lens: NDArray[np.float64], pdir: int, min_run: float) -> tuple[bool, int]:
+    """Whether a Reeds-Shepp word (lengths ``lens``) driven from a node reached in
+    direction ``pdir`` ends at least ``min_run`` after its last change of direction
+    (else the final stage would start on a stub, a few centimetres of driving too
+    short to smooth), and the direction it ends in (``pdir`` for an empty word)."""
+    last = pdir
+    run = 0.0
+    cusp = False
+    for u in range(lens.shape[0]):
+        if lens[u] == 0.0:
+            continue
+        d = 1 if lens[u] > 0 else -1
+        if last != 0 and d != last:  # noqa: PLR1714 - numba
+            cusp = True
+            run = 0.0
+        run += abs(lens[u])
+        last = d
+    return not cusp or run >= min_run, last
+
+
+@njit(cache=True)
 def _set_records(
     ni: int, pose: tuple[float, float, float], pdir: int, shoot: bool, size: int,
     nodes: Any, heap: Any, problem: Any, gset: Any, recs: Any,
 ) -> int:  # fmt: skip
     """Goal tests of an expanded node: its own pose when it lies in a goal-set cell,
-    Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, and
-    (when ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
-    Each success becomes a goal record on the heap with its total cost; return the new
-    heap size."""
+    Reeds-Shepp shots to the set's poses at ``offsets`` ahead of and behind it, to the
+    set's poses on its constant-curvature reach (:func:`_probe_targets`) and (when
+    ``shoot``) to the representative pose of least Reeds-Shepp plus terminal cost.
+    Each success becomes a goal record on the heap with its total cost, except a
+    probe's word that ends less than a primitive's length after a cusp
+    (:func:`_final_run`); return the new heap size."""
     g_a, counters = nodes[1], nodes[7]
     hf, hid = heap
     col, r = problem[0], problem[5]
     step, max_cands, rev_cost, dir_cost, steer_cost = problem[12]
-    term, axes, offsets = gset[1], gset[2], gset[4]
+    term, axes = gset[1], gset[2]
     rec_node, rec_kap, rec_len, rec_end, rec_cost = recs
     x0, dx, y0, dy, p0, dp = axes
     g = g_a[ni]
@@ -505,24 +644,12 @@ def _set_records(
         rec_cost[n] = g + _set_cost(pose, t_here, pdir, gset, dir_cost)
         size = _note_record(n, size, hf, hid, counters, rec_cost, problem[9])
         return size  # a pose inside the set needs no shot
-    pi_, pj, pk = -1, -1, -1
-    n_off = offsets.shape[0]
-    for q in range(n_off + 1):
-        if q < n_off:
-            i, j, k = _set_target(pose, offsets[q], gset)
-        elif shoot:
-            best = _reps_heuristic(pose, gset, r)[1]
-            rep = gset[8][best]
-            i = round((rep[0] - x0) / dx)
-            j = round((rep[1] - y0) / dy)
-            k = round((rep[2] - p0) / dp)
-            if not gset[0][i, j, k]:  # refused before
-                continue
-        else:
-            break
-        if k < 0 or (i == pi_ and j == pj and k == pk):
+    targets = _shot_targets(pose, g, shoot, gset, counters, rec_cost, (r, rev_cost, steer_cost))
+    n_off = gset[4].shape[0]
+    for q in range(targets.shape[0]):
+        i, j, k = targets[q, 0], targets[q, 1], targets[q, 2]
+        if k < 0:
             continue
-        pi_, pj, pk = i, j, k
         target = (x0 + i * dx, y0 + j * dy, p0 + k * dp)
         counters[3] += 1
         ok, kap, lens, cost = _try_rs(
@@ -530,10 +657,9 @@ def _set_records(
         )
         if not ok:
             continue
-        last = 0
-        for q in range(5):
-            if lens[q] != 0.0:
-                last = 1 if lens[q] > 0 else -1
+        ok, last = _final_run(lens, pdir, abs(problem[6][0, 1]))
+        if not ok and n_off <= q < targets.shape[0] - 1:
+            continue  # a probe's target just past a cusp
         n = counters[5]
         rec_node[n] = ni
         rec_kap[n, :] = kap
@@ -589,10 +715,12 @@ def _search_set_chunk(
 
     ``counters = [n_nodes, heap_size, expansions, rs_attempts, found_record, n_records,
     expansion of the first record, best record]``; ``gset = (mask, terminal cost, axes,
-    J data, offsets, patience, max_dpsi)``; ``recs`` are the goal records (node, RS
-    kappas and lengths, end pose, total cost). The search ends when a goal record
-    reaches the top of the heap (no open node promises less), or ``patience``
-    expansions after the first record with the best one found so far.
+    J data, offsets, patience, max_dpsi, min terminal cost, representatives, their
+    terminal costs, probes, probe data, heading ranges)`` (:func:`_probe_targets`);
+    ``recs`` are the goal records (node, RS kappas and lengths, end pose, total cost).
+    The search ends when a goal record reaches the top of the heap (no open node
+    promises less), or ``patience`` expansions after the first record with the best
+    one found so far.
     """
     poses, g_a, _, prim_a, hrs_a, hg_a, key_a, counters, closest, _ = nodes
     hf, hid = heap
@@ -604,7 +732,7 @@ def _search_set_chunk(
     cap = poses.shape[0]
     cap_rec = rec_cost.shape[0]
     m = prims.shape[0]
-    need_rec = gset[4].shape[0] + 1
+    need_rec = gset[4].shape[0] + gset[10].shape[0] + 1
     n_nodes = counters[0]
     size = counters[1]
     status = _RUNNING
@@ -878,6 +1006,7 @@ class HybridAStar:
         self._trans = transitions(cfg.direction_change_cost)
         self._trans_set = transitions(cfg.set_direction_change_cost)
         self._dirs = dirs.astype(int)
+        self._probes = np.ascontiguousarray(np.column_stack([self._prims[:, 0], dirs]))
         xmin, ymin, xmax, ymax = lot.bounds
         self._kx0, self._ky0 = float(xmin), float(ymin)
         self._nkx = max(1, math.ceil((xmax - xmin) / cfg.xy_resolution))
@@ -1010,7 +1139,9 @@ class HybridAStar:
         Goal test at every expansion: the node's pose lies in a cell of the set's grid
         whose eight corners are in the set, or an analytic Reeds-Shepp word reaches a
         set pose at one of ``set_shot_offsets`` ahead of or behind the node (the one
-        with the heading closest to the node's). Each success is a goal record with
+        with the heading closest to the node's), or one found on the arcs of the
+        primitives' curvatures driven ``set_probe_length`` from the node (single grid
+        poses where the set is thin in heading). Each success is a goal record with
         cost ``g + word cost + terminal cost (+ a direction change into the reverse
         final stage after a forward move) + tie-break J``. The heuristic is the grid
         distance to the set's cells plus their smallest terminal cost.
@@ -1038,6 +1169,9 @@ class HybridAStar:
             mask, goal.terminal_cost, goal.axes, (*s, a1, a2, a3, a4, psi_pref, jw),
             np.asarray(cfg.set_shot_offsets, dtype=float), cfg.set_patience,
             cfg.set_max_heading_error, goal.min_terminal_cost, reps, rep_term,
+            self._probes, (float(cfg.set_probe_length), min(goal.resolution[:2]),
+                          float(cfg.set_probe_heading_tolerance), *goal.xy_bounds),
+            goal.heading_ranges,
         )  # fmt: skip
         rejected = 0
         _search_set_chunk(st.nodes, st.heap, st.cells, problem, gset, st.recs, 0)  # compile
