@@ -22,7 +22,7 @@ from reachpark.scenario import load_scenario
 #: Gear shifts of the default (goal_set) plans today.
 GOAL_SET_SHIFTS = {
     "7m-free": 1,
-    "7m-top": 3,
+    "7m-top": 1,
     "7m-bottom": 1,
     "6m-free": 1,
     "6m-top": 3,

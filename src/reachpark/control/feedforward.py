@@ -498,18 +498,23 @@ def _rate_over_time(delta: NDArray[np.float64], dt: NDArray[np.float64]) -> NDAr
 
 
 def _plan_steer_slope(seg: Path, wheelbase: float, s: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``|d delta/ds|`` of the plan's own steering at the nodes ``s``: the larger slope
-    of the two support intervals a node touches (:meth:`Path.steering_support`). The
-    first and last interval count as flat: the part starts and ends at standstill,
-    where the car may steer (a part cut at a steering jump starts with it)."""
+    """``|d delta/ds|`` of the plan's own steering at the nodes ``s``: the steepest
+    support interval (:meth:`Path.steering_support`) within one node spacing of each
+    node, so a short steep interval between two nodes caps both. The first and last
+    interval count as flat: the part starts and ends at standstill, where the car may
+    steer (a part cut at a steering jump starts with it)."""
+    out = np.zeros(len(s))
     sp, d = seg.steering_support(wheelbase)
-    if len(sp) < 2:
-        return np.zeros(len(s))
+    if len(sp) < 4 or len(s) < 2:
+        return out
     slope = np.abs(np.diff(d)) / np.maximum(np.diff(sp), 1e-9)
-    slope[0] = slope[-1] = 0.0
-    i = np.clip(np.searchsorted(sp, s, side="right") - 1, 0, len(slope) - 1)
-    j = np.clip(np.searchsorted(sp, s, side="left") - 1, 0, len(slope) - 1)
-    return np.maximum(slope[i], slope[j])
+    h = float(np.max(np.diff(s)))
+    lo = np.searchsorted(s, sp[1:-2] - h, side="left")
+    hi = np.searchsorted(s, sp[2:-1] + h, side="right")
+    for k, (i, j) in enumerate(zip(lo, hi, strict=True), start=1):
+        if j > i:
+            np.maximum(out[i:j], slope[k], out=out[i:j])
+    return out
 
 
 def _segment_reference(
