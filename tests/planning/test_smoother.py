@@ -170,9 +170,9 @@ def test_paper_plans_are_smoothed_and_continuous(name, tmp_path):
     # reference steering continuous within the smoothed segments of the global stage
     g = plan.path[slice(0, plan.local_start)]
     # (a segment the smoother plans to drive slowly, below junction_min_speed_scale of
-    # the planned speed, may bend more sharply: 7m-top's 0.8 m forward shuffle between
-    # two cusps turns from full lock to full lock at a speed scale of 0.15; that the
-    # car can steer that at the feedforward's speed is
+    # the planned speed, may bend more sharply: a short shuffle between two cusps may
+    # turn from full lock to full lock at a speed scale of 0.15; that the car can steer
+    # that at the feedforward's speed is
     # tests/control/test_feedforward.py::test_plan_steering_rate_within_the_limit...)
     slow = SmootherConfig().junction_min_speed_scale
     infos = plan.stats["smoother"]["segments"]
