@@ -123,98 +123,168 @@ def reach_slice(
             out_c[ny - 1 - j, npsi - 1 - k] = r and free_m
 
 
-@numba.njit(cache=True, parallel=True)
-def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no cover
-    """Geometric rollouts, ``LANES`` independent rollouts per thread in lock-step.
+#: Rollouts a thread advances together (:func:`reach_slice_lanes`).
+LANES = 16
 
-    A single rollout is a chain of dependent floating-point operations (latency bound);
-    interleaving independent rollouts lets the CPU overlap them. Results are identical
-    to :func:`reach_slice`. The grid is assumed symmetric in ``(y, psi)`` (mirror).
+
+@numba.njit(cache=True, parallel=True)
+def reach_slice_lanes(
+    x, yg, pg, law, extra, col, out_r, out_c, mirror, n_share
+):  # pragma: no cover - numba
+    """Geometric rollouts of one x slice, in two passes; results identical to
+    :func:`reach_slice` (same operations in the same order per rollout).
+
+    1. S_r: every rollout, without collision tests.
+    2. S_cfr: only the rollouts of S_r are run again, now with the collision tests,
+       and each stops at its first collision (a rollout that does not reach the goal
+       cannot be in S_cfr, and one that collides is out whatever follows).
+
+    In each pass a thread keeps ``LANES`` rollouts in flight: every step advances all
+    of them in one branch-free loop (compiled to SIMD code), then a scalar pass tests
+    them, and a lane whose rollout has ended is refilled at once with the next pose of
+    the thread's share. The poses are dealt to ``n_share`` interleaved shares (a few per
+    thread). With ``mirror`` (grid symmetric in ``(y, psi)``) one rollout serves a pose
+    and its mirror image.
     """
+    npsi = pg.shape[0]
+    n_items = ((yg.shape[0] + 1) // 2 if mirror else yg.shape[0]) * npsi
+    items = np.arange(n_items)
+    for g in numba.prange(n_share):
+        _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror)
+    out_c[:, :] = False
+    todo = items[out_r.ravel()[:n_items]]
+    for g in numba.prange(n_share):
+        _free_share(x, yg, pg, law, extra, col, todo, n_share, g, out_c, mirror)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: no cover
+    """Pass 1 on ``items[g::n_share]``: whether each rollout reaches the goal."""
     d, kmax, ga, gb, xt, step, x_stop, max_len, eps_y, eps_psi = law
-    LANES = 32
     ny = yg.shape[0]
     npsi = pg.shape[0]
     n_max = int(max_len / step) + 64
-    nj = (ny + 1) // 2
-    nb = (npsi + LANES - 1) // LANES
-    exact = col[0] == 1
-    g0 = extra if exact else 0.0
-    rho = col[7]
-    for item in numba.prange(nj * nb):
-        j = item // nb
-        k0 = (item % nb) * LANES
-        px = np.ones(LANES)
-        py = np.zeros(LANES)
-        pp = np.zeros(LANES)
-        c = np.ones(LANES)
-        s = np.zeros(LANES)
-        mx = np.zeros(LANES)
-        my = np.zeros(LANES)
-        mc = np.zeros(LANES)
-        ms = np.zeros(LANES)
-        grow = np.zeros(LANES)
-        inc = np.zeros(LANES)
-        dist = np.zeros(LANES)
-        # exact body: clearance proven at the last full check, and how far the cover
-        # centres may have moved since (a check is skipped while they stay clear)
-        anc = np.zeros(LANES)
-        anc_m = np.zeros(LANES)
-        dsp = np.zeros(LANES)
-        dsp_m = np.zeros(LANES)
-        act = np.zeros(LANES, dtype=np.bool_)
-        ok = np.zeros(LANES, dtype=np.bool_)
-        fr = np.zeros(LANES, dtype=np.bool_)
-        fm = np.zeros(LANES, dtype=np.bool_)
+    px = np.ones(LANES)
+    py = np.zeros(LANES)
+    pp = np.zeros(LANES)
+    c = np.ones(LANES)
+    s = np.zeros(LANES)
+    dist = np.zeros(LANES)
+    nst = np.zeros(LANES, dtype=np.int64)
+    item = np.full(LANES, -1, dtype=np.int64)
+    nxt = np.int64(g)
+    live = 0
+    while True:
+        for q in range(LANES):  # refill idle lanes
+            while item[q] < 0 and nxt < items.shape[0]:
+                it = items[nxt]
+                nxt += n_share
+                px[q], py[q], pp[q], c[q], s[q] = _start(x, yg, pg, it)
+                dist[q] = 0.0
+                nst[q] = 0
+                if px[q] <= x_stop + 1e-12:  # at the goal already: no step
+                    r = abs(py[q]) <= eps_y and abs(pp[q]) <= eps_psi
+                    _store(it, r, r, r, ny, npsi, out_r, mirror)
+                else:
+                    item[q] = it
+                    live += 1
+        if live == 0:
+            return
+        for q in range(LANES):  # branch-free: vectorised
+            kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb, xt)
+            sig = step_length(px[q], c[q], d, step, x_stop)
+            h, chord, cm, sm, c[q], s[q] = _arc_step(px[q], py[q], c[q], s[q], kap, sig)
+            px[q] -= chord * cm
+            py[q] -= chord * sm
+            pp[q] -= 2.0 * h
+            dist[q] += sig
+            nst[q] += 1
         for q in range(LANES):
-            k = k0 + q
-            if k < npsi:
-                px[q] = x
-                py[q] = yg[j]
-                pp[q] = pg[k]
-                c[q] = math.cos(pp[q])
-                s[q] = math.sin(pp[q])
-                act[q] = True
+            if item[q] >= 0:
+                ok = nst[q] < n_max and px[q] <= x_stop + 1e-12
+                if ok or nst[q] >= n_max or dist[q] > max_len:
+                    r = ok and abs(py[q]) <= eps_y and abs(pp[q]) <= eps_psi
+                    _store(item[q], r, r, r, ny, npsi, out_r, mirror)
+                    item[q] = -1
+                    live -= 1
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _free_share(x, yg, pg, law, extra, col, items, n_share, g, out_c, mirror):  # pragma: no cover
+    """Pass 2 on ``items[g::n_share]`` (poses of S_r): whether the body stays free
+    over every step of the rollout (and of its mirror image); a rollout stops at its
+    first collision (of both images, with ``mirror``)."""
+    d, kmax, ga, gb, xt, step, x_stop, max_len = law[:8]
+    ny = yg.shape[0]
+    npsi = pg.shape[0]
+    n_max = int(max_len / step) + 64
+    exact = col[0] == 1
+    rho = col[7]
+    g0 = extra if exact else 0.0
+    px = np.ones(LANES)
+    py = np.zeros(LANES)
+    pp = np.zeros(LANES)
+    c = np.ones(LANES)
+    s = np.zeros(LANES)
+    dist = np.zeros(LANES)
+    mx = np.zeros(LANES)
+    my = np.zeros(LANES)
+    mc = np.zeros(LANES)
+    ms = np.zeros(LANES)
+    grow = np.zeros(LANES)
+    inc = np.zeros(LANES)
+    nst = np.zeros(LANES, dtype=np.int64)
+    item = np.full(LANES, -1, dtype=np.int64)
+    # exact body: clearance proven at the last full check, and how far the cover
+    # centres may have moved since (a check is skipped while they stay clear)
+    anc = np.zeros(LANES)
+    anc_m = np.zeros(LANES)
+    dsp = np.zeros(LANES)
+    dsp_m = np.zeros(LANES)
+    fr = np.zeros(LANES, dtype=np.bool_)
+    fm = np.zeros(LANES, dtype=np.bool_)
+    nxt = np.int64(g)
+    live = 0
+    while True:
+        for q in range(LANES):  # refill idle lanes
+            while item[q] < 0 and nxt < items.shape[0]:
+                it = items[nxt]
+                nxt += n_share
+                px[q], py[q], pp[q], c[q], s[q] = _start(x, yg, pg, it)
                 fr[q] = not pose_hits(px[q], py[q], c[q], s[q], g0, col)
-                fm[q] = not pose_hits(px[q], -py[q], c[q], -s[q], g0, col)
-        for _ in range(n_max):
-            n_act = 0
-            for q in range(LANES):
-                if act[q]:
-                    if px[q] <= x_stop + 1e-12:
-                        ok[q] = True
-                        act[q] = False
-                    elif dist[q] > max_len:
-                        act[q] = False
-                    else:
-                        n_act += 1
-            if n_act == 0:
-                break
-            for q in range(LANES):
-                if not act[q]:
+                fm[q] = mirror and not pose_hits(px[q], -py[q], c[q], -s[q], g0, col)
+                if px[q] <= x_stop + 1e-12 or not (fr[q] or fm[q]):  # done: no step
+                    _store(it, True, fr[q], fm[q], ny, npsi, out_c, mirror)
                     continue
-                kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb, xt)
-                sig = step_length(px[q], c[q], d, step, x_stop)
-                h, chord, cm, sm, c[q], s[q] = _arc_step(px[q], py[q], c[q], s[q], kap, sig)
-                mx[q] = px[q] - 0.5 * chord * cm
-                my[q] = py[q] - 0.5 * chord * sm
-                mc[q] = cm
-                ms[q] = sm
-                grow[q] = sweep_growth(chord, 2.0 * h, sig, rho) + extra
-                inc[q] = sig * (1.0 + rho * abs(kap)) + abs(h) * sig * 0.5
-                px[q] -= chord * cm
-                py[q] -= chord * sm
-                pp[q] -= 2.0 * h
-                dist[q] += sig
-            for q in range(LANES):
-                if not act[q]:
-                    continue
-                if not exact:
-                    if fr[q] and pose_hits(px[q], py[q], c[q], s[q], 0.0, col):
-                        fr[q] = False
-                    if fm[q] and pose_hits(px[q], -py[q], c[q], -s[q], 0.0, col):
-                        fm[q] = False
-                    continue
+                dist[q] = 0.0
+                nst[q] = 0
+                anc[q] = 0.0
+                anc_m[q] = 0.0
+                dsp[q] = 0.0
+                dsp_m[q] = 0.0
+                item[q] = it
+                live += 1
+        if live == 0:
+            return
+        for q in range(LANES):  # branch-free: vectorised
+            kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb, xt)
+            sig = step_length(px[q], c[q], d, step, x_stop)
+            h, chord, cm, sm, c[q], s[q] = _arc_step(px[q], py[q], c[q], s[q], kap, sig)
+            mx[q] = px[q] - 0.5 * chord * cm
+            my[q] = py[q] - 0.5 * chord * sm
+            mc[q] = cm
+            ms[q] = sm
+            grow[q] = sweep_growth(chord, 2.0 * h, sig, rho) + extra
+            inc[q] = sig * (1.0 + rho * abs(kap)) + abs(h) * sig * 0.5
+            px[q] -= chord * cm
+            py[q] -= chord * sm
+            pp[q] -= 2.0 * h
+            dist[q] += sig
+            nst[q] += 1
+        for q in range(LANES):
+            if item[q] < 0:
+                continue
+            if exact:
                 r_cov = cover_radius(grow[q], col)
                 if fr[q]:
                     dsp[q] += inc[q]
@@ -228,12 +298,32 @@ def reach_slice_lanes(x, yg, pg, law, extra, col, out_r, out_c):  # pragma: no c
                         hit, anc_m[q] = pose_check(mx[q], -my[q], mc[q], -ms[q], grow[q], col)
                         dsp_m[q] = inc[q]
                         fm[q] = not hit
-        for q in range(LANES):
-            k = k0 + q
-            if k >= npsi:
-                continue
-            r = ok[q] and abs(py[q]) <= eps_y and abs(pp[q]) <= eps_psi
-            out_r[j, k] = r
-            out_c[j, k] = r and fr[q]
-            out_r[ny - 1 - j, npsi - 1 - k] = r
-            out_c[ny - 1 - j, npsi - 1 - k] = r and fm[q]
+            else:
+                if fr[q] and pose_hits(px[q], py[q], c[q], s[q], 0.0, col):
+                    fr[q] = False
+                if fm[q] and pose_hits(px[q], -py[q], c[q], -s[q], 0.0, col):
+                    fm[q] = False
+            # the rollout reaches the goal (pass 1): it ends where pass 1 ended it
+            ended = nst[q] >= n_max or px[q] <= x_stop + 1e-12 or dist[q] > max_len
+            if ended or not (fr[q] or fm[q]):
+                _store(item[q], True, fr[q], fm[q], ny, npsi, out_c, mirror)
+                item[q] = -1
+                live -= 1
+
+
+@numba.njit(cache=True, inline="always")
+def _start(x, yg, pg, it):  # pragma: no cover - numba
+    """Start pose ``(x, y, psi, cos psi, sin psi)`` of grid item ``it``."""
+    npsi = pg.shape[0]
+    p = pg[it % npsi]
+    return x, yg[it // npsi], p, math.cos(p), math.sin(p)
+
+
+@numba.njit(cache=True, inline="always")
+def _store(it, r, v, v_m, ny, npsi, out, mirror):  # pragma: no cover - numba
+    """``out`` of grid item ``it``: ``r and v``, and ``r and v_m`` for its mirror."""
+    j = it // npsi
+    k = it % npsi
+    out[j, k] = r and v
+    if mirror:
+        out[ny - 1 - j, npsi - 1 - k] = r and v_m

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -313,7 +314,7 @@ def compute_reachable_set_for_lot(
         mirror = bool(
             np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12)
         )
-        lanes = mirror and mode == "geometric"
+        lanes = mode == "geometric"
         law = (
             clothoid.towing_distance,
             clothoid.max_curvature(vehicle),
@@ -325,9 +326,12 @@ def compute_reachable_set_for_lot(
             clothoid.eps_psi,
         )
         timed = (clothoid.ts, clothoid.nu, vehicle.max_speed)
+        n_share = 4 * numba.get_num_threads()
         for i, x in enumerate(xs):
             if lanes:
-                reach_slice_lanes(float(x), ys, ps, law, extra, cm.arrays, reach[i], free[i])
+                reach_slice_lanes(
+                    float(x), ys, ps, law, extra, cm.arrays, reach[i], free[i], mirror, n_share
+                )
             else:
                 reach_slice(
                     float(x),
