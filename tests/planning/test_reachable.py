@@ -52,7 +52,8 @@ def test_numba_kernel_equals_numpy_reference(free7):
     assert np.array_equal(a.collision_free, b.collision_free)
 
 
-def test_asymmetric_grid_uses_the_plain_kernel(free7):
+def test_asymmetric_grid_equals_numpy_reference(free7):
+    """A grid without (y, psi) symmetry: no mirrored rollouts."""
     lot = free7.build_lot()
     cfg = ReachableConfig(
         resolution_x=0.3,
@@ -93,9 +94,9 @@ def test_cfr_rollouts_are_exactly_collision_free(body):
         assert lot.footprint_free(r.path.resample(0.05).poses, scen.vehicle).all()
 
 
-def test_exact_lanes_kernel_equals_the_plain_kernel(free7):
-    """The lanes kernel skips checks while the cover is provably clear; same sets as
-    the plain kernel, which checks every step (asymmetric grid)."""
+def test_symmetric_grid_equals_asymmetric_grid(free7):
+    """Mirrored rollouts (symmetric grid) give the sets of rolling every pose out
+    (asymmetric grid); the plain kernel is compared in ``test_reach_kernel.py``."""
     scen = reachpark.load_scenario("6m-top")
     lot = scen.build_lot()
     base = dict(resolution_x=0.2, resolution_y=0.3, resolution_psi_deg=3)

@@ -1,0 +1,118 @@
+"""The lane kernel of the reachable set against the plain per-pose kernel.
+
+:func:`reach_slice` rolls every pose out on its own and runs the full collision test at
+every step; :func:`reach_slice_lanes` (the default) advances rollouts in SIMD lanes,
+computes S_r first, then runs the collision tests only for S_r, stops a rollout at its
+first collision and skips checks the cover clearance proves free. The sets must be
+bit-identical.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import reachpark
+from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
+from reachpark.planning.collision import collision_model
+from reachpark.planning.reachable import (
+    ReachableConfig,
+    compute_reachable_set_for_lot,
+    grid_axes,
+)
+
+SUB = dict(resolution_x=0.4, resolution_y=0.3, resolution_psi_deg=3.0)
+
+
+def _law(clothoid, vehicle):
+    return (
+        clothoid.towing_distance,
+        clothoid.max_curvature(vehicle),
+        *clothoid.law_gains,
+        clothoid.step,
+        clothoid.x_stop,
+        clothoid.max_length,
+        clothoid.eps_y,
+        clothoid.eps_psi,
+    )
+
+
+def _plain(scen, cfg):
+    """S_r and S_cfr from the plain kernel, one pose at a time (no mirror)."""
+    lot, veh, cl = scen.build_lot(), scen.vehicle, scen.planner.clothoid
+    xs, ys, ps = grid_axes(lot, veh, cfg)
+    cm = collision_model(lot, veh, cfg.body, cfg.safety_margin, cfg.df_resolution)
+    reach = np.zeros((len(xs), len(ys), len(ps)), dtype=bool)
+    free = np.zeros_like(reach)
+    for i, x in enumerate(xs):
+        reach_slice(
+            float(x),
+            ys,
+            ps,
+            _law(cl, veh),
+            0,
+            veh.wheelbase,
+            cl.ts,
+            cl.nu,
+            veh.max_speed,
+            cfg.rollout_allowance,
+            cm.arrays,
+            reach[i],
+            free[i],
+            False,
+        )
+    return reach, free
+
+
+CASES = [
+    ("7m-bottom", dict(body="exact")),
+    ("7m-bottom", dict(body="circles2")),
+    ("6m-top", dict(body="exact")),
+    ("6m-top", dict(body="exact", safety_margin=0.1, rollout_allowance=0.03)),
+    ("7m-top", dict(body="circles4")),
+    ("6m-bottom", dict(body="exact", y_range=(-5.0, 6.0))),  # no mirror symmetry
+]
+
+
+@pytest.mark.parametrize(("name", "opts"), CASES)
+def test_lanes_kernel_is_identical_to_the_plain_kernel(name, opts):
+    scen = reachpark.load_scenario(name)
+    cfg = ReachableConfig(**SUB, **opts)
+    rs = compute_reachable_set_for_lot(scen.build_lot(), scen.vehicle, config=cfg)
+    reach, free = _plain(scen, cfg)
+    assert rs.n_reachable > 0 and rs.n_collision_free > 0
+    assert np.array_equal(rs.reachable, reach)
+    assert np.array_equal(rs.collision_free, free)
+
+
+@pytest.mark.parametrize("n_share", [1, 3, 64])
+def test_lanes_kernel_does_not_depend_on_the_share_count(n_share):
+    """Shares and lane refills only reorder independent rollouts."""
+    scen = reachpark.load_scenario("7m-bottom")
+    cfg = ReachableConfig(**SUB)
+    lot, veh = scen.build_lot(), scen.vehicle
+    xs, ys, ps = grid_axes(lot, veh, cfg)
+    cm = collision_model(lot, veh, cfg.body)
+    ref = compute_reachable_set_for_lot(lot, veh, config=cfg)
+    reach = np.zeros(ref.shape, dtype=bool)
+    free = np.zeros_like(reach)
+    law = _law(scen.planner.clothoid, veh)
+    for i, x in enumerate(xs):
+        reach_slice_lanes(float(x), ys, ps, law, 0.0, cm.arrays, reach[i], free[i], True, n_share)
+    assert np.array_equal(reach, ref.reachable)
+    assert np.array_equal(free, ref.collision_free)
+
+
+def test_pose_at_the_goal_needs_no_step():
+    """A grid slice at x <= x_stop: the start pose alone decides (no rollout step)."""
+    scen = reachpark.load_scenario("7m-free")
+    cl = dataclasses.replace(scen.planner.clothoid, x_stop=7.0)
+    cfg = ReachableConfig(**SUB, x_range=(6.8, 7.6))
+    lot, veh = scen.build_lot(), scen.vehicle
+    rs = compute_reachable_set_for_lot(lot, veh, cl, cfg)
+    s2 = dataclasses.replace(scen, planner=dataclasses.replace(scen.planner, clothoid=cl))
+    reach, free = _plain(s2, cfg)
+    assert rs.x[0] <= cl.x_stop
+    assert rs.reachable[0].any()
+    assert np.array_equal(rs.reachable, reach)
+    assert np.array_equal(rs.collision_free, free)
