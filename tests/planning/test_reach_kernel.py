@@ -1,7 +1,7 @@
 """The lane kernel of the reachable set against the plain per-pose kernel.
 
 :func:`reach_slice` rolls every pose out on its own and runs the full collision test at
-every step; :func:`reach_slice_lanes` (the default) advances rollouts in SIMD lanes,
+every step; :func:`reach_grid_lanes` (the default) advances rollouts in SIMD lanes,
 computes S_r first, then runs the collision tests only for S_r, stops a rollout at its
 first collision and skips checks the cover clearance proves free. The sets must be
 bit-identical.
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import reachpark
-from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
+from reachpark.planning._reach_kernel import reach_grid_lanes, reach_slice
 from reachpark.planning.collision import collision_model
 from reachpark.planning.reachable import (
     ReachableConfig,
@@ -97,8 +97,7 @@ def test_lanes_kernel_does_not_depend_on_the_share_count(n_share):
     reach = np.zeros(ref.shape, dtype=bool)
     free = np.zeros_like(reach)
     law = _law(scen.planner.clothoid, veh)
-    for i, x in enumerate(xs):
-        reach_slice_lanes(float(x), ys, ps, law, 0.0, cm.arrays, reach[i], free[i], True, n_share)
+    reach_grid_lanes(xs, ys, ps, law, 0.0, cm.arrays, reach, free, True, n_share)
     assert np.array_equal(reach, ref.reachable)
     assert np.array_equal(free, ref.collision_free)
 
@@ -116,3 +115,19 @@ def test_pose_at_the_goal_needs_no_step():
     assert rs.reachable[0].any()
     assert np.array_equal(rs.reachable, reach)
     assert np.array_equal(rs.collision_free, free)
+
+
+def test_progress_reports_blocks_of_slices_and_the_same_sets():
+    scen = reachpark.load_scenario("7m-top")
+    cfg = ReachableConfig(**SUB)
+    lot, veh = scen.build_lot(), scen.vehicle
+    calls = []
+    a = compute_reachable_set_for_lot(
+        lot, veh, config=cfg, progress=lambda d, t: calls.append((d, t))
+    )
+    b = compute_reachable_set_for_lot(lot, veh, config=cfg)
+    n = a.shape[0]
+    assert calls[-1] == (n, n) and 1 < len(calls) <= 8
+    assert [d for d, _ in calls] == sorted({d for d, _ in calls})
+    assert np.array_equal(a.reachable, b.reachable)
+    assert np.array_equal(a.collision_free, b.collision_free)

@@ -16,7 +16,7 @@ import numpy as np
 from reachpark.planning.clothoid import curvature_law, step_length
 from reachpark.planning.collision import cover_radius, pose_check, pose_hits, sweep_growth
 
-__all__ = ["reach_slice", "reach_slice_lanes"]
+__all__ = ["reach_grid_lanes", "reach_slice"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -128,11 +128,11 @@ LANES = 16
 
 
 @numba.njit(cache=True, parallel=True)
-def reach_slice_lanes(
-    x, yg, pg, law, extra, col, out_r, out_c, mirror, n_share
+def reach_grid_lanes(
+    xs, yg, pg, law, extra, col, out_r, out_c, mirror, n_share
 ):  # pragma: no cover - numba
-    """Geometric rollouts of one x slice, in two passes; results identical to
-    :func:`reach_slice` (same operations in the same order per rollout).
+    """Geometric rollouts of the grid ``xs x yg x pg``, in two passes; results
+    identical to :func:`reach_slice` (same operations in the same order per rollout).
 
     1. S_r: every rollout, without collision tests.
     2. S_cfr: only the rollouts of S_r are run again, now with the collision tests,
@@ -142,27 +142,36 @@ def reach_slice_lanes(
     In each pass a thread keeps ``LANES`` rollouts in flight: every step advances all
     of them in one branch-free loop (compiled to SIMD code), then a scalar pass tests
     them, and a lane whose rollout has ended is refilled at once with the next pose of
-    the thread's share. The poses are dealt to ``n_share`` interleaved shares (a few per
-    thread). With ``mirror`` (grid symmetric in ``(y, psi)``) one rollout serves a pose
-    and its mirror image.
+    its share. The poses are dealt to ``n_share`` interleaved shares (a few per
+    thread: each gets a similar mix of short and long rollouts). With ``mirror``
+    (grid symmetric in ``(y, psi)``) one rollout serves a pose and its mirror image.
+    ``out_r``, ``out_c``: shape ``(len(xs), len(yg), len(pg))``.
     """
+    ny = yg.shape[0]
     npsi = pg.shape[0]
-    n_items = ((yg.shape[0] + 1) // 2 if mirror else yg.shape[0]) * npsi
-    items = np.arange(n_items)
+    m = ((ny + 1) // 2 if mirror else ny) * npsi  # items per x slice
+    items = np.arange(xs.shape[0] * m)
     for g in numba.prange(n_share):
-        _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror)
-    out_c[:, :] = False
-    todo = items[out_r.ravel()[:n_items]]
+        _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror)
+    todo = np.empty_like(items)
+    n = 0
+    for it in items:
+        i, j, k = _index(it, m, npsi)
+        if out_r[i, j, k]:
+            todo[n] = it
+            n += 1
+    out_c[:, :, :] = False
     for g in numba.prange(n_share):
-        _free_share(x, yg, pg, law, extra, col, todo, n_share, g, out_c, mirror)
+        _free_share(xs, yg, pg, law, extra, col, todo[:n], n_share, g, out_c, mirror)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: no cover
+def _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: no cover
     """Pass 1 on ``items[g::n_share]``: whether each rollout reaches the goal."""
     d, kmax, ga, gb, xt, step, x_stop, max_len, eps_y, eps_psi = law
     ny = yg.shape[0]
     npsi = pg.shape[0]
+    m = ((ny + 1) // 2 if mirror else ny) * npsi
     n_max = int(max_len / step) + 64
     px = np.ones(LANES)
     py = np.zeros(LANES)
@@ -179,12 +188,12 @@ def _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: n
             while item[q] < 0 and nxt < items.shape[0]:
                 it = items[nxt]
                 nxt += n_share
-                px[q], py[q], pp[q], c[q], s[q] = _start(x, yg, pg, it)
+                px[q], py[q], pp[q], c[q], s[q] = _start(xs, yg, pg, it, m)
                 dist[q] = 0.0
                 nst[q] = 0
                 if px[q] <= x_stop + 1e-12:  # at the goal already: no step
                     r = abs(py[q]) <= eps_y and abs(pp[q]) <= eps_psi
-                    _store(it, r, r, r, ny, npsi, out_r, mirror)
+                    _store(it, r, r, r, m, ny, npsi, out_r, mirror)
                 else:
                     item[q] = it
                     live += 1
@@ -204,19 +213,20 @@ def _reach_share(x, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: n
                 ok = nst[q] < n_max and px[q] <= x_stop + 1e-12
                 if ok or nst[q] >= n_max or dist[q] > max_len:
                     r = ok and abs(py[q]) <= eps_y and abs(pp[q]) <= eps_psi
-                    _store(item[q], r, r, r, ny, npsi, out_r, mirror)
+                    _store(item[q], r, r, r, m, ny, npsi, out_r, mirror)
                     item[q] = -1
                     live -= 1
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _free_share(x, yg, pg, law, extra, col, items, n_share, g, out_c, mirror):  # pragma: no cover
+def _free_share(xs, yg, pg, law, extra, col, items, n_share, g, out_c, mirror):  # pragma: no cover
     """Pass 2 on ``items[g::n_share]`` (poses of S_r): whether the body stays free
     over every step of the rollout (and of its mirror image); a rollout stops at its
     first collision (of both images, with ``mirror``)."""
     d, kmax, ga, gb, xt, step, x_stop, max_len = law[:8]
     ny = yg.shape[0]
     npsi = pg.shape[0]
+    m = ((ny + 1) // 2 if mirror else ny) * npsi
     n_max = int(max_len / step) + 64
     exact = col[0] == 1
     rho = col[7]
@@ -250,11 +260,11 @@ def _free_share(x, yg, pg, law, extra, col, items, n_share, g, out_c, mirror):  
             while item[q] < 0 and nxt < items.shape[0]:
                 it = items[nxt]
                 nxt += n_share
-                px[q], py[q], pp[q], c[q], s[q] = _start(x, yg, pg, it)
+                px[q], py[q], pp[q], c[q], s[q] = _start(xs, yg, pg, it, m)
                 fr[q] = not pose_hits(px[q], py[q], c[q], s[q], g0, col)
                 fm[q] = mirror and not pose_hits(px[q], -py[q], c[q], -s[q], g0, col)
                 if px[q] <= x_stop + 1e-12 or not (fr[q] or fm[q]):  # done: no step
-                    _store(it, True, fr[q], fm[q], ny, npsi, out_c, mirror)
+                    _store(it, True, fr[q], fm[q], m, ny, npsi, out_c, mirror)
                     continue
                 dist[q] = 0.0
                 nst[q] = 0
@@ -306,24 +316,30 @@ def _free_share(x, yg, pg, law, extra, col, items, n_share, g, out_c, mirror):  
             # the rollout reaches the goal (pass 1): it ends where pass 1 ended it
             ended = nst[q] >= n_max or px[q] <= x_stop + 1e-12 or dist[q] > max_len
             if ended or not (fr[q] or fm[q]):
-                _store(item[q], True, fr[q], fm[q], ny, npsi, out_c, mirror)
+                _store(item[q], True, fr[q], fm[q], m, ny, npsi, out_c, mirror)
                 item[q] = -1
                 live -= 1
 
 
 @numba.njit(cache=True, inline="always")
-def _start(x, yg, pg, it):  # pragma: no cover - numba
-    """Start pose ``(x, y, psi, cos psi, sin psi)`` of grid item ``it``."""
-    npsi = pg.shape[0]
-    p = pg[it % npsi]
-    return x, yg[it // npsi], p, math.cos(p), math.sin(p)
+def _index(it, m, npsi):  # pragma: no cover - numba
+    """Grid index ``(i, j, k)`` of item ``it`` (``m`` items per x slice)."""
+    r = it % m
+    return it // m, r // npsi, r % npsi
 
 
 @numba.njit(cache=True, inline="always")
-def _store(it, r, v, v_m, ny, npsi, out, mirror):  # pragma: no cover - numba
+def _start(xs, yg, pg, it, m):  # pragma: no cover - numba
+    """Start pose ``(x, y, psi, cos psi, sin psi)`` of grid item ``it``."""
+    i, j, k = _index(it, m, pg.shape[0])
+    p = pg[k]
+    return xs[i], yg[j], p, math.cos(p), math.sin(p)
+
+
+@numba.njit(cache=True, inline="always")
+def _store(it, r, v, v_m, m, ny, npsi, out, mirror):  # pragma: no cover - numba
     """``out`` of grid item ``it``: ``r and v``, and ``r and v_m`` for its mirror."""
-    j = it // npsi
-    k = it % npsi
-    out[j, k] = r and v
+    i, j, k = _index(it, m, npsi)
+    out[i, j, k] = r and v
     if mirror:
-        out[ny - 1 - j, npsi - 1 - k] = r and v_m
+        out[i, ny - 1 - j, npsi - 1 - k] = r and v_m

@@ -26,7 +26,7 @@ from reachpark._validate import check_in
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.lot import DistanceField, Lot
-from reachpark.planning._reach_kernel import reach_slice, reach_slice_lanes
+from reachpark.planning._reach_kernel import reach_grid_lanes, reach_slice
 from reachpark.planning.clothoid import ClothoidConfig, max_steps
 from reachpark.planning.collision import BodyModel, CollisionModel, collision_model
 from reachpark.planning.config import ReachableConfig
@@ -311,44 +311,7 @@ def compute_reachable_set_for_lot(
     free = np.zeros(shape, dtype=np.bool_)
     t1 = time.perf_counter()
     if backend == "numba":
-        mirror = bool(
-            np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12)
-        )
-        lanes = mode == "geometric"
-        law = (
-            clothoid.towing_distance,
-            clothoid.max_curvature(vehicle),
-            *clothoid.law_gains,
-            clothoid.step,
-            clothoid.x_stop,
-            clothoid.max_length,
-            clothoid.eps_y,
-            clothoid.eps_psi,
-        )
-        timed = (clothoid.ts, clothoid.nu, vehicle.max_speed)
-        n_share = 4 * numba.get_num_threads()
-        for i, x in enumerate(xs):
-            if lanes:
-                reach_slice_lanes(
-                    float(x), ys, ps, law, extra, cm.arrays, reach[i], free[i], mirror, n_share
-                )
-            else:
-                reach_slice(
-                    float(x),
-                    ys,
-                    ps,
-                    law,
-                    0 if mode == "geometric" else 1,
-                    vehicle.wheelbase,
-                    *timed,
-                    extra,
-                    cm.arrays,
-                    reach[i],
-                    free[i],
-                    mirror,
-                )
-            if progress is not None:
-                progress(i + 1, len(xs))
+        _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free, progress)
     else:
         if mode != "geometric" or cm.body is BodyModel.EXACT:
             raise ConfigError(
@@ -374,6 +337,54 @@ def compute_reachable_set_for_lot(
         seconds,
     )
     return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
+
+
+def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free, progress):
+    """Fill ``reach`` / ``free`` with the numba kernels: the lane kernel for geometric
+    rollouts (the whole grid in one call, or in eight blocks of x slices to report
+    progress), the plain per-pose kernel for the time-stepped ones."""
+    mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12))
+    law = (
+        clothoid.towing_distance,
+        clothoid.max_curvature(vehicle),
+        *clothoid.law_gains,
+        clothoid.step,
+        clothoid.x_stop,
+        clothoid.max_length,
+        clothoid.eps_y,
+        clothoid.eps_psi,
+    )
+    n = len(xs)
+    if mode == "geometric":
+        # a few interleaved shares per thread: each gets a similar mix of poses
+        n_share = 4 * numba.get_num_threads()
+        step = -(-n // 8) if progress is not None else n
+        for i in range(0, n, step):
+            sl = slice(i, i + step)
+            reach_grid_lanes(
+                xs[sl], ys, ps, law, extra, cm.arrays, reach[sl], free[sl], mirror, n_share
+            )
+            if progress is not None:
+                progress(min(i + step, n), n)
+        return
+    timed = (clothoid.ts, clothoid.nu, vehicle.max_speed)
+    for i, x in enumerate(xs):
+        reach_slice(
+            float(x),
+            ys,
+            ps,
+            law,
+            1,
+            vehicle.wheelbase,
+            *timed,
+            extra,
+            cm.arrays,
+            reach[i],
+            free[i],
+            mirror,
+        )
+        if progress is not None:
+            progress(i + 1, n)
 
 
 def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
