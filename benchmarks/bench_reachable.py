@@ -5,7 +5,9 @@ exact footprint (the default body, swept steps) and with the paper's two circles
 the same run the plain numpy-vectorised implementation of Algorithm 1 (two circles, all
 poses stepped together, same curvature law and step) for the ratio; peak memory; and
 the wall time of two successive ``reachpark reachable-set`` commands (the second must
-not JIT-compile again). Target: the exact body at most 0.5 s on 7m-bottom.
+not JIT-compile again). Target: the exact body at most 0.5 s on 7m-bottom. On a shared
+machine compare the ratios to the numpy reference (``np/ex``, ``np/c2``), measured in
+the same run, rather than the seconds.
 Run: ``python benchmarks/bench_reachable.py [--numpy-runs N]``.
 """
 
@@ -71,13 +73,14 @@ def main() -> None:
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(
         f"{'scenario':10s} {'grid':>8s} {'|S_r|':>8s} {'|S_cfr| ex':>10s} {'exact s':>8s} "
-        f"{'|S_cfr| c2':>10s} {'circ2 s':>8s} {'numpy s':>8s} {'np/c2':>6s} same"
+        f"{'|S_cfr| c2':>10s} {'circ2 s':>8s} {'numpy s':>8s} {'np/c2':>6s} {'np/ex':>6s} same"
     )
     for name, n, nr, sets, times, tp, same in rows:
         te, tc = times["exact"], times["circles2"]
         print(
             f"{name:10s} {n:8d} {nr:8d} {sets['exact'].n_collision_free:10d} {te:8.3f} "
-            f"{sets['circles2'].n_collision_free:10d} {tc:8.3f} {tp:8.2f} {tp / tc:6.1f} {same}"
+            f"{sets['circles2'].n_collision_free:10d} {tc:8.3f} {tp:8.2f} {tp / tc:6.1f} "
+            f"{tp / te:6.1f} {same}"
         )
     print(f"peak memory (this process, numpy baseline included): {peak_mb:.0f} MiB")
     # whole-command wall times: first call may compile, second must hit the JIT cache

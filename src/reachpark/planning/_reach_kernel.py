@@ -4,6 +4,11 @@ Exact body: every rollout step is checked once, at its midpoint, with the body g
 by what the step can sweep (:func:`reachpark.planning.collision.sweep_growth`) plus
 ``extra``, so that the whole continuous motion is covered, not only the samples.
 Circle covers: the paper's Algorithm 1, the circles at every sample.
+
+:func:`reach_grid_lanes` (geometric rollouts, the default) and :func:`reach_slice` (one
+pose at a time; also the time-stepped rollouts) give identical sets; the first is about
+twice as fast: SIMD lanes, collision tests only for S_r, each rollout stopped at its
+first collision (``benchmarks/bench_reachable.py``).
 """
 
 from __future__ import annotations
