@@ -188,8 +188,9 @@ def _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: 
     item = np.full(LANES, -1, dtype=np.int64)
     nxt = np.int64(g)
     live = 0
+    idle = True
     while True:
-        for q in range(LANES):  # refill idle lanes
+        for q in range(LANES if idle else 0):  # refill idle lanes
             while item[q] < 0 and nxt < items.shape[0]:
                 it = items[nxt]
                 nxt += n_share
@@ -204,6 +205,8 @@ def _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: 
                     live += 1
         if live == 0:
             return
+        idle = False
+        n_end = 0
         for q in range(LANES):  # branch-free: vectorised
             kap = curvature_law(px[q], py[q], pp[q], d, kmax, ga, gb, xt)
             sig = step_length(px[q], c[q], d, step, x_stop)
@@ -213,7 +216,8 @@ def _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: 
             pp[q] -= 2.0 * h
             dist[q] += sig
             nst[q] += 1
-        for q in range(LANES):
+            n_end += (px[q] <= x_stop + 1e-12) | (nst[q] >= n_max) | (dist[q] > max_len)
+        for q in range(LANES if n_end > 0 else 0):  # some rollout may have ended
             if item[q] >= 0:
                 ok = nst[q] < n_max and px[q] <= x_stop + 1e-12
                 if ok or nst[q] >= n_max or dist[q] > max_len:
@@ -221,6 +225,7 @@ def _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror):  # pragma: 
                     _store(item[q], r, r, r, m, ny, npsi, out_r, mirror)
                     item[q] = -1
                     live -= 1
+                    idle = True
 
 
 @numba.njit(cache=True, error_model="numpy")
