@@ -63,7 +63,7 @@ def page(browser):
     browser.get(REPORT.as_uri())
     for img in browser.find_elements("tag name", "img"):  # lazy images load when in view
         browser.execute_script("arguments[0].scrollIntoView();", img)
-    WebDriverWait(browser, 30).until(
+    WebDriverWait(browser, 120).until(  # generous: a loaded machine starves the browser
         lambda d: d.execute_script("return Array.from(document.images).every(i => i.complete)")
     )
     browser.execute_script("window.scrollTo(0, 0);")
