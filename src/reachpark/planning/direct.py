@@ -36,7 +36,7 @@ from reachpark.planning.pipeline import (
     with_start,
 )
 from reachpark.planning.smoother import smooth_global_stage
-from reachpark.planning.verify import Verification, verify_path
+from reachpark.planning.verify import Verification, verify_plan
 from reachpark.scenario import Scenario
 
 __all__ = ["DirectPlanner", "plan_direct", "plan_metrics", "steering_smoothness"]
@@ -152,18 +152,8 @@ class DirectPlanner:
         return result(True, PlanStatus.PLANNED, msg, path, ga, ver)
 
     def _verify(self, path: Path, timing: dict[str, float]) -> Verification:
-        cfg = self.scenario.planner
         t0 = time.perf_counter()
-        ver = verify_path(
-            path,
-            self.lot,
-            self.vehicle,
-            step=cfg.verify_step,
-            margin=cfg.safety_margin,
-            goal=(0.0, 0.0, 0.0),
-            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
-            eps_psi=cfg.clothoid.eps_psi,
-        )
+        ver = verify_plan(path, self.lot, self.vehicle, self.scenario.planner)
         timing["verification"] += time.perf_counter() - t0
         return ver
 

@@ -67,7 +67,7 @@ from reachpark.planning.reachable import (
 )
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
-from reachpark.planning.verify import Verification, verify_path
+from reachpark.planning.verify import Verification, verify_path, verify_plan
 from reachpark.scenario import Scenario
 
 __all__ = [
@@ -917,17 +917,7 @@ class Planner:
         path = Path.concatenate([gpath, lpath] if gpath is not None else [lpath])
         n_global = len(path) - len(lpath)
         t0 = time.perf_counter()
-        ver = verify_path(
-            path,
-            self.lot,
-            self.vehicle,
-            step=cfg.verify_step,
-            margin=cfg.safety_margin,
-            goal=(0.0, 0.0, 0.0),
-            eps_xy=math.hypot(cfg.clothoid.eps_y, cfg.clothoid.x_stop),
-            eps_psi=cfg.clothoid.eps_psi,
-            local_start=n_global,
-        )
+        ver = verify_plan(path, self.lot, self.vehicle, cfg, local_start=n_global)
         ctx.timing["verification"] += time.perf_counter() - t0
         return path, n_global, ver
 

@@ -9,7 +9,9 @@ stage a single reverse maneuver.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,7 +20,10 @@ from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["Verification", "verify_path"]
+if TYPE_CHECKING:
+    from reachpark.scenario import PlannerConfig
+
+__all__ = ["Verification", "verify_path", "verify_plan"]
 
 
 @dataclass(frozen=True)
@@ -115,4 +120,28 @@ def verify_path(
         min_clearance_m=float(clearance.min()) if len(clearance) else float("nan"),
         n_checked=len(poses),
         details={"max_abs_curvature": kmax},
+    )
+
+
+def verify_plan(
+    path: Path,
+    lot: Lot,
+    vehicle: VehicleParams,
+    planner: PlannerConfig,
+    *,
+    local_start: int | None = None,
+) -> Verification:
+    """:func:`verify_path` of a start-to-goal plan with the planner's settings: the
+    footprint grown by ``planner.safety_margin``, resampled at ``planner.verify_step``,
+    ending at the goal within the local planner's tolerances."""
+    return verify_path(
+        path,
+        lot,
+        vehicle,
+        step=planner.verify_step,
+        margin=planner.safety_margin,
+        goal=(0.0, 0.0, 0.0),
+        eps_xy=math.hypot(planner.clothoid.eps_y, planner.clothoid.x_stop),
+        eps_psi=planner.clothoid.eps_psi,
+        local_start=local_start,
     )
