@@ -15,7 +15,9 @@ collisions (exact footprint) and the largest disagreement between the recomputed
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
 
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
-the planner's curvature reserve against a car that is not the model.
+the planner's curvature reserve against a car that is not the model; ``--zero
+lateral_rate,heading_rate`` switches disturbance fields of the profile off (an
+ablation: which disturbance sets the error).
 
 Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
 and speed scale (no sensor, no estimator: what an ideal estimator would give), and
@@ -166,9 +168,21 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
 
 
 def run_case(
-    name, plan, sc, profile, estimator, seeds, out: FsPath, scale=1.0, dead_time=True, pool=None
+    name,
+    plan,
+    sc,
+    profile,
+    estimator,
+    seeds,
+    out: FsPath,
+    scale=1.0,
+    dead_time=True,
+    pool=None,
+    zero=(),
 ):
     dist = DisturbanceConfig.profile(profile, scale=scale)
+    if zero:
+        dist = dataclasses.replace(dist, **dict.fromkeys(zero, 0.0))
     cfg = controller_for(sc, dist, estimator, dead_time)
     args = [(name, plan, sc, cfg, dist, seed, out, estimator == "truth") for seed in seeds]
     if pool is None:
@@ -216,12 +230,22 @@ def main(argv: list[str] | None = None) -> int:
         help="scenario override (TOML value), e.g. planner.clothoid.steer_fraction=0.85",
     )
     ap.add_argument(
+        "--zero",
+        default="",
+        metavar="FIELDS",
+        help="switch these disturbance fields off (comma-separated), e.g. lateral_rate",
+    )
+    ap.add_argument(
         "--no-dead-time",
         action="store_true",
         help="do not tell the controller the profile's steering dead time",
     )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
+    known = {f.name for f in dataclasses.fields(DisturbanceConfig)}
+    for f in (f for f in args.zero.split(",") if f):
+        if f not in known:
+            ap.error(f"--zero {f!r}: not a disturbance field ({', '.join(sorted(known))})")
     overrides = {}
     for item in args.set:
         key, sep, value = item.partition("=")
@@ -259,7 +283,17 @@ def main(argv: list[str] | None = None) -> int:
         for prof in args.profiles.split(","):
             for est in args.estimators.split(","):
                 rows = run_case(
-                    name, plan, sc, prof, est, seeds, out, args.scale, not args.no_dead_time, pool
+                    name,
+                    plan,
+                    sc,
+                    prof,
+                    est,
+                    seeds,
+                    out,
+                    args.scale,
+                    not args.no_dead_time,
+                    pool,
+                    tuple(f for f in args.zero.split(",") if f),
                 )
                 s = summarise(rows)
                 summary[f"{name}/{prof}/{est}"] = s

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from reachpark.cli.main import main
@@ -104,6 +104,7 @@ def test_perpendicular_case_plans_and_outputs_world_frame():
 
 @settings(max_examples=4, deadline=None)
 @given(st.integers(0, 2**31 - 1))
+@example(41804)  # both slots beside the target were empty: no slot to classify
 def test_generated_lots_plan_or_fail_with_reason(seed):
     case = perpendicular_case(seed)
     s = load_tpcap_text(case["text"])

@@ -357,10 +357,13 @@ def _rect(cx: float, cy: float, length: float, width: float, angle: float) -> ND
 def _neighbours(rng: np.random.Generator, sw: float, both: bool) -> list[NDArray[np.float64]]:
     """Vehicles in the three slots on each side of the target (slot width ``sw``):
     shifted, set back and turned at random, kept out of the target slot; a slot
-    beside the target is empty with probability 0.1 unless ``both``."""
+    beside the target is empty with probability 0.1 unless ``both``, but never both
+    (with neither neighbour the goal is no slot: nothing bounds it at the sides)."""
     out: list[NDArray[np.float64]] = []
+    empty_beside = False
     for k in (-3, -2, -1, 1, 2, 3):
-        if abs(k) == 1 and rng.random() < 0.1 and not both:
+        if abs(k) == 1 and rng.random() < 0.1 and not both and not empty_beside:
+            empty_beside = True
             continue  # an empty slot beside the target
         pl, pw = rng.uniform(4.5, 4.9), rng.uniform(1.8, 1.95)
         spare = sw - pw
@@ -450,7 +453,7 @@ def perpendicular_case(
     closed by a wall or a row of parked vehicles. Neighbour vehicles (4.5-4.9 m x
     1.8-1.95 m) stand in the slots beside the target, each shifted laterally within
     its slot (up to a third of the spare width), set back 0-0.4 m and turned by up to
-    +-6 deg; a slot beside may be empty. A curb lies behind the row. Optionally a pillar
+    +-6 deg; one slot beside may be empty. A curb lies behind the row. Optionally a pillar
     (0.6 m square) stands at the far side of the aisle near the slot. The start is in
     the aisle, 4-9 m along it from the slot, heading along the aisle towards the
     slot. With ``transform`` the whole case is turned and moved at random.

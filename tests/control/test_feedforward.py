@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 from synthetic_paths import arc_path, parking_path, straight_path
 
 from reachpark.control import ControllerConfig, FeedforwardConfig, compute_feedforward
+from reachpark.path import Path
 from reachpark.simulation.metrics import max_ref_steer_rate
 from reachpark.vehicle import VehicleParams
 
@@ -127,3 +129,30 @@ def test_plan_steering_rate_within_the_limit_at_the_feedforward_speed(planners, 
         # and the feedforward itself keeps its margin
         margin = planner.scenario.controller.feedforward.rate_margin
         assert np.abs(part.steer_rate).max() <= margin * veh.max_steer_rate + 1e-6
+
+
+def test_jumps_of_a_raw_path_are_driven_at_the_heading_budget_not_crawled():
+    """The plan-rate cap of the speed profile applies where the plan's steering is
+    continuous; at a jump between two arcs (a raw Hybrid A* path) no speed makes the
+    plan drivable, and the heading-error budget sets the speed as before the cap."""
+    path, ls = parking_path(1)
+    ff = compute_feedforward(path, VEH, ControllerConfig(), local_start=ls)
+    fwd = ff.segments[0]  # straight, arc, straight: two jumps of atan(0.8 kappa_max l)
+    jump = math.atan(0.8 * VEH.max_curvature * VEH.wheelbase)
+    budget = 4 * VEH.wheelbase * 0.5 * VEH.max_steer_rate * 0.01 / jump**2
+    inner = (fwd.s > 0.5) & (fwd.s < fwd.s[-1] - 0.5)
+    assert fwd.v[inner].min() >= 0.5 * budget > 2 * FeedforwardConfig().min_speed
+    # a steep but continuous change of the same size (over 0.15 m) is capped by the
+    # plan's rate, below what the window and the heading budget alone allow (0.2 m/s)
+    kk = 0.8 * VEH.max_curvature
+    s = np.linspace(0.0, 4.0, 201)
+    k = np.interp(s, [0.0, 1.9, 2.05, 4.0], [0.0, 0.0, kk, kk])
+    psi = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * np.diff(s))])
+    x = np.concatenate([[0.0], np.cumsum(np.cos(psi[:-1]) * np.diff(s))])
+    y = np.concatenate([[0.0], np.cumsum(np.sin(psi[:-1]) * np.diff(s))])
+    ramp = Path(s, x, y, psi, k, np.ones(len(s), dtype=np.int8))
+    seg = compute_feedforward(ramp, VEH, ControllerConfig()).segments[0]
+    slope = jump / 0.15  # mean slope of the plan's steering over the ramp [rad/m]
+    cap = FeedforwardConfig().plan_rate_margin * VEH.max_steer_rate / slope
+    mid = (seg.s > 1.92) & (seg.s < 2.03)
+    assert seg.v[mid].max() <= 1.05 * cap < 0.15

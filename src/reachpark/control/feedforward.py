@@ -502,12 +502,19 @@ def _plan_steer_slope(seg: Path, wheelbase: float, s: NDArray[np.float64]) -> ND
     support interval (:meth:`Path.steering_support`) within one node spacing of each
     node, so a short steep interval between two nodes caps both. The first and last
     interval count as flat: the part starts and ends at standstill, where the car may
-    steer (a part cut at a steering jump starts with it)."""
+    steer (a part cut at a steering jump starts with it). So does a jump: an interval
+    at least 4x as steep as both its neighbours and changing the steering by more than
+    0.05 rad (the joint of two arcs of a raw Hybrid A* path, or of such a path and the
+    clothoid), which no speed makes drivable; the heading-error budget of
+    ``jump_heading_error`` sets the speed there."""
     out = np.zeros(len(s))
     sp, d = seg.steering_support(wheelbase)
     if len(sp) < 4 or len(s) < 2:
         return out
     slope = np.abs(np.diff(d)) / np.maximum(np.diff(sp), 1e-9)
+    around = np.maximum(slope[:-2], slope[2:])
+    jump = (slope[1:-1] > 4.0 * around) & (np.abs(np.diff(d))[1:-1] > 0.05)
+    slope[1:-1][jump] = 0.0
     h = float(np.max(np.diff(s)))
     lo = np.searchsorted(s, sp[1:-2] - h, side="left")
     hi = np.searchsorted(s, sp[2:-1] + h, side="right")
