@@ -85,11 +85,12 @@ class MPCConfig:
     eps_abs, eps_rel : float
         OSQP tolerances.
     max_iter : int
-        OSQP iteration limit (default 4000). With 400, 4.5 % ("harsh") and 9 %
-        ("mismatch") of the steps of 7m-bottom, seed 3, with the EKF ended at the
-        limit or "solved inaccurate" and fell back to the last solved sequence (with
-        4000: 0 and 1 step); the limit costs time only on those steps (p99 solve
-        time 1.2 -> 5.4 ms there, median unchanged).
+        OSQP iteration limit (default 4000). With 400, 27 ("harsh") and 46
+        ("mismatch") of the about 470 MPC steps of ``reachpark simulate 7m-bottom
+        --seed 3 --disturbance harsh --estimator ekf`` ended at the limit or "solved
+        inaccurate" and fell back to the last solved sequence; with 4000, none. A
+        converged step needs far fewer iterations, so the limit costs time only on the
+        steps that need it.
     polishing : bool
         OSQP solution polishing (the 1.x name of ``polish``).
     check_termination : int
