@@ -67,7 +67,7 @@ def test_default_vehicle_and_model():
     assert (v.wheelbase, v.rear_overhang, v.width) == (2.8, 0.929, 1.942)
     assert v.length == pytest.approx(4.689) and v.front_overhang == pytest.approx(0.96)
     assert v.max_steer == 0.75  # the benchmark's steering limit [rad], not 35 deg
-    assert s.planner.reachable.body == "circles4" and s.frame == "world"
+    assert s.planner.reachable.body == "exact" and s.frame == "world"
     other = load_tpcap("perp-basic", vehicle=TPCAP_VEHICLE.__class__())
     assert other.vehicle.wheelbase == 2.63
 

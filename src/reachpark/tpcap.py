@@ -17,9 +17,10 @@ the number of obstacles ``m``, their vertex counts, then each obstacle's vertice
 * the vehicle is the benchmark's (:data:`TPCAP_VEHICLE`: its geometry and its
   0.75 rad steering limit) unless one is given; ``--config`` overrides any of it
   (``vehicle.max_steer``, ...);
-* the reachable-set body model is ``circles4`` (the cover of the exact rectangle; the
-  paper's two circles overhang the sides by half a metre, too much for the benchmark's
-  narrow slots) and ``psi_pref`` leans towards the start's driving direction.
+* every planner parameter keeps its default (the exact footprint in every stage, no
+  margin, the grid derived from the lot), except ``planner.selection.psi_pref_deg``,
+  which leans towards the start's driving direction (+45 deg for a start driving
+  towards +y of the parking frame, -45 deg for -y); ``--config`` overrides any of it.
 
 The numbers may be separated by commas, whitespace or line breaks (one row or one
 column both work). :func:`classify_scenario` tells whether the goal is a reverse
@@ -318,7 +319,6 @@ def _scenario(
     psi_pref = 45.0 if math.sin(float(sp[2])) >= 0 else -45.0
     planner = dataclasses.replace(
         base.planner,
-        reachable=dataclasses.replace(base.planner.reachable, body="circles4"),
         selection=dataclasses.replace(base.planner.selection, psi_pref_deg=psi_pref),
     )
     scen = dataclasses.replace(scen, planner=planner)

@@ -62,6 +62,13 @@ def test_plan_writes_json(capsys, tmp_path):
     doc = json.loads(f.read_text())
     assert doc["format"] == "reachpark.plan/1" and doc["success"]
     assert doc["gear_shifts"] >= 1 and len(doc["path"]["x"]) == len(doc["path"]["stage"])
+    assert out.splitlines()[0].endswith("[method reachable, fallback no]")
+    assert doc["body_models"] == {
+        "reachable_set": "exact",
+        "global": "exact",
+        "local": "exact",
+        "verification": "exact",
+    }
 
 
 @pytest.mark.parametrize(

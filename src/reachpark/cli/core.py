@@ -318,7 +318,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name}: {plan.message}")
+    fb = "yes" if plan.fallback else "no"
+    print(f"{scen.name}: {plan.message} [method {plan.method}, fallback {fb}]")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
