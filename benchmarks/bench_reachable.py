@@ -8,7 +8,13 @@ the wall time of two successive ``reachpark reachable-set`` commands (the second
 not JIT-compile again). Target: the exact body at most 0.5 s on 7m-bottom. On a shared
 machine compare the ratios to the numpy reference (``np/ex``, ``np/c2``), measured in
 the same run, rather than the seconds.
-Run: ``python benchmarks/bench_reachable.py [--numpy-runs N]``.
+
+New lots (``--lots``): on public-format lots (the built-in TPCAP cases) S_r comes from the
+vehicle's set (computed once, :func:`~reachpark.planning.reachable.compute_vehicle_reachable_set`)
+and only the collision pass runs; median of ``--runs`` against the same lot computing its
+own S_r in the same run (the previous per-lot cost), with a check that both sets agree
+bit for bit. Target: at most 0.5 s per public-format lot with the exact body (idle).
+Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4]``.
 """
 
 from __future__ import annotations
@@ -25,7 +31,11 @@ import time
 from dataclasses import replace
 
 import reachpark
-from reachpark.planning.reachable import compute_reachable_set_for_lot
+from reachpark.planning.reachable import (
+    compute_reachable_set_for_lot,
+    compute_vehicle_reachable_set,
+)
+from reachpark.tpcap import builtin_cases, classify_scenario, load_tpcap
 
 
 def timed(fn, n):
@@ -38,11 +48,50 @@ def timed(fn, n):
     return statistics.median(out), res
 
 
+def new_lots(n_lots: int, runs: int) -> None:
+    """S_cfr of public-format lots: collision pass on the vehicle's S_r against the
+    lot's own S_r + S_cfr."""
+    cases = builtin_cases()
+    names = [n for n in cases if classify_scenario(load_tpcap(n)).perpendicular_reverse]
+    vs = None
+    print(
+        f"{'lot':28s} {'grid':>8s} {'|S_cfr|':>8s} {'own s':>8s} {'new lot s':>9s} "
+        f"{'ratio':>6s} same"
+    )
+    for name in names[:n_lots]:
+        s = load_tpcap(name)
+        lot, v, c, r = s.build_lot(), s.vehicle, s.planner.clothoid, s.planner.reachable
+        if vs is None:
+            t = time.perf_counter()
+            vs = compute_vehicle_reachable_set(v, c, r)
+            print(f"vehicle S_r {vs.shape}: {time.perf_counter() - t:.2f} s (once per vehicle)")
+        compute_reachable_set_for_lot(lot, v, c, r, vehicle_set=vs)  # warm-up
+        args = (lot, v, c, r)
+        t_own, own = timed(lambda a=args: compute_reachable_set_for_lot(*a), runs)
+        t_new, new = timed(
+            lambda a=args, w=vs: compute_reachable_set_for_lot(*a, vehicle_set=w), runs
+        )
+        same = bool(
+            (own.reachable == new.reachable).all()
+            and (own.collision_free == new.collision_free).all()
+        )
+        print(
+            f"{name:28s} {new.grid_points:8d} {new.n_collision_free:8d} {t_own:8.3f} "
+            f"{t_new:9.3f} {t_own / t_new:6.2f} {same}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--numpy-runs", type=int, default=1)
+    ap.add_argument("--lots", type=int, default=4, help="public-format lots (0: none)")
+    ap.add_argument("--lots-only", action="store_true", help="only the new-lot section")
     args = ap.parse_args()
+    if args.lots:
+        new_lots(args.lots, args.runs)
+    if args.lots_only:
+        return
     rows = []
     for name in ("7m-free", "7m-bottom"):
         s = reachpark.load_scenario(name)

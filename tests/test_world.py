@@ -102,7 +102,12 @@ def test_world_scenario_from_toml(tmp_path):
     assert lot.params is None and lot.grid_region is not None
     assert abs(lot.slot.bounds[2] - (5.5 - s.vehicle.rear_overhang)) < 1e-9
     xs, _, _ = grid_axes(lot, s.vehicle, s.planner.reachable)
-    assert xs[0] == pytest.approx(5.5 - s.vehicle.rear_overhang + s.vehicle.length / 2)
+    # down to the heading-dependent approach bound, on the lattice of the resolution
+    mouth = 5.5 - s.vehicle.rear_overhang
+    low = mouth + min(s.vehicle.rear_overhang, s.vehicle.width / 2)
+    res = s.planner.reachable.resolution_x
+    assert xs[0] == pytest.approx(math.floor(low / res + 1e-9) * res)
+    assert np.allclose(xs / res, np.round(xs / res), atol=1e-9)
     assert classify_slot(lot, s.vehicle).perpendicular_reverse
     # a copy via to_dict (what plan.json / metrics.json carry) rebuilds the same lot
     from reachpark.scenario import scenario_from_mapping
@@ -140,14 +145,21 @@ def test_world_scenario_errors_name_key_and_value(tmp_path, edit, match):
 @pytest.fixture(scope="module")
 def rotated(planners):
     base = planners["7m-bottom"]
-    world = scenario_in_world(base.scenario, 25.0, -10.0, 130.0)
+    # the paper's grid, given: a derived grid reaches closer to the mouth
+    xs, ys, _ = grid_axes(base.lot, base.vehicle, base.scenario.planner.reachable)
+    world = scenario_in_world(base.scenario, 25.0, -10.0, 130.0).with_overrides(
+        {
+            "planner.reachable.x_range": [float(xs[0]), float(xs[-1])],
+            "planner.reachable.y_range": [float(ys[0]), float(ys[-1])],
+        }
+    )
     return base, Planner(world)
 
 
 def test_rotated_paper_scenario_gives_the_same_plan(rotated):
     base, wpl = rotated
     assert wpl.scenario.frame == "world"
-    # same grid (the derived bounds are the paper's) and the same sets
+    # same grid (the paper's bounds, given) and the same sets
     gw = grid_axes(wpl.lot, wpl.vehicle, wpl.scenario.planner.reachable)
     gb = grid_axes(base.lot, base.vehicle, base.scenario.planner.reachable)
     for a, b in zip(gw, gb, strict=True):

@@ -16,7 +16,14 @@ import reachpark
 from reachpark.errors import ConfigError
 from reachpark.lot import CorridorLotParams, Lot
 from reachpark.planning.clothoid import rollout
-from reachpark.planning.collision import BodyModel, arc_hits, collision_model
+from reachpark.planning.collision import (
+    BodyModel,
+    arc_hits,
+    collision_model,
+    rect_hits_bucketed,
+    rect_hits_triangles,
+)
+from reachpark.tpcap import load_tpcap
 from reachpark.vehicle import VehicleParams, footprint
 
 VEH = VehicleParams()
@@ -237,3 +244,39 @@ def test_every_6m_top_cfr_pose_passes_the_exact_verification():
     rs = reachpark.compute_reachable_set(scen)
     poses = rs.poses()
     assert _failures(scen, poses[::3]) == []
+
+
+@SETTINGS
+@given(
+    st.floats(-8.0, 8.0),
+    st.floats(-8.0, 8.0),
+    st.floats(-math.pi, math.pi),
+    st.floats(0.0, 0.6),
+    st.sampled_from(["perp-basic", "perp-pillar", "perp-bay240-aisle55-left"]),
+)
+def test_bucketed_rectangle_test_equals_all_triangles_and_shapely(x, y, psi, grow, case):
+    """The bucket grid only skips triangles that cannot meet the rectangle: the answer
+    is the test against every triangle, and shapely's."""
+    scen = load_tpcap(case)
+    lot, veh = scen.build_lot(), scen.vehicle
+    cm = collision_model(lot, veh)
+    tris, bk = cm.arrays[8], cm.arrays[14:]
+    xr, xf, hw = -veh.rear_overhang - grow, veh.length - veh.rear_overhang + grow, veh.width / 2
+    hw += grow
+    c, s = math.cos(psi), math.sin(psi)
+    fast = rect_hits_bucketed(x, y, c, s, xr, xf, hw, tris, *bk)
+    assert fast == rect_hits_triangles(x, y, c, s, xr, xf, hw, tris)
+    rect = Polygon(
+        [
+            (x + c * a - s * b, y + s * a + c * b)
+            for a, b in ((xr, -hw), (xf, -hw), (xf, hw), (xr, hw))
+        ]
+    )
+    blocked = shapely.union_all(
+        [*lot.restricted_areas, box(-60, -60, 60, 60).difference(lot.workspace)]
+    )
+    d = rect.distance(blocked)
+    if d > 1e-9:
+        assert not fast
+    elif rect.intersection(blocked).area > 1e-9:
+        assert fast

@@ -13,13 +13,19 @@ import numpy as np
 import pytest
 
 import reachpark
+from reachpark.errors import CacheMismatchError
 from reachpark.planning._reach_kernel import reach_grid_lanes, reach_slice
 from reachpark.planning.collision import collision_model
 from reachpark.planning.reachable import (
     ReachableConfig,
+    approach_mask,
     compute_reachable_set_for_lot,
+    compute_vehicle_reachable_set,
     grid_axes,
+    on_vehicle_grid,
 )
+from reachpark.tpcap import load_tpcap
+from reachpark.vehicle import VehicleParams
 
 SUB = dict(resolution_x=0.4, resolution_y=0.3, resolution_psi_deg=3.0)
 
@@ -131,3 +137,49 @@ def test_progress_reports_blocks_of_slices_and_the_same_sets():
     assert [d for d, _ in calls] == sorted({d for d, _ in calls})
     assert np.array_equal(a.reachable, b.reachable)
     assert np.array_equal(a.collision_free, b.collision_free)
+
+
+# ------------------------------------------------- the vehicle's S_r, lot by lot
+WORLD = ReachableConfig(resolution_x=0.3, resolution_y=0.3, resolution_psi_deg=4.0)
+
+
+@pytest.mark.parametrize("case", ["perp-basic", "perp-pillar", "perp-bay240-aisle55-left"])
+def test_collision_pass_on_the_vehicle_set_is_identical_to_the_plain_kernel(case):
+    """A new lot of a known vehicle: S_r cut from the vehicle's set, only the collision
+    pass runs; bit-identical to the plain kernel limited to the approach bound."""
+    scen = load_tpcap(case)
+    lot, veh, cl = scen.build_lot(), scen.vehicle, scen.planner.clothoid
+    assert on_vehicle_grid(lot, veh, WORLD)
+    vs = compute_vehicle_reachable_set(veh, cl, WORLD)
+    rs = compute_reachable_set_for_lot(lot, veh, cl, WORLD, vehicle_set=vs)
+    own = compute_reachable_set_for_lot(lot, veh, cl, WORLD)
+    assert rs.stats["reachable_from"] == "vehicle" and own.stats["reachable_from"] == "computed"
+    reach, free = _plain(scen, WORLD)
+    mask = approach_mask(lot, veh, WORLD, rs.x, rs.psi)
+    assert mask is not None and not mask.all()
+    assert rs.n_collision_free > 0
+    for r in (rs, own):
+        assert np.array_equal(r.reachable, reach & mask)
+        assert np.array_equal(r.collision_free, free & mask)
+
+
+def test_vehicle_set_of_another_vehicle_is_refused():
+    scen = load_tpcap("perp-basic")
+    vs = compute_vehicle_reachable_set(VehicleParams(), scen.planner.clothoid, WORLD)
+    with pytest.raises(CacheMismatchError, match="vehicle_set"):
+        compute_reachable_set_for_lot(
+            scen.build_lot(), scen.vehicle, scen.planner.clothoid, WORLD, vehicle_set=vs
+        )
+
+
+def test_corridor_lots_keep_the_papers_grid_and_compute_their_own_set():
+    scen = reachpark.load_scenario("7m-bottom")
+    lot, veh = scen.build_lot(), scen.vehicle
+    assert not on_vehicle_grid(lot, veh, ReachableConfig())  # the paper's 6.8175 offset
+    assert approach_mask(lot, veh, ReachableConfig(), np.zeros(1), np.zeros(1)) is None
+    vs = compute_vehicle_reachable_set(veh, scen.planner.clothoid, SUBCFG)
+    rs = compute_reachable_set_for_lot(lot, veh, config=SUBCFG, vehicle_set=vs)
+    assert rs.stats["reachable_from"] == "computed"
+
+
+SUBCFG = ReachableConfig(**SUB)

@@ -21,7 +21,7 @@ import numpy as np
 from reachpark.planning.clothoid import curvature_law, step_length
 from reachpark.planning.collision import cover_radius, pose_check, pose_hits, sweep_growth
 
-__all__ = ["reach_grid_lanes", "reach_slice"]
+__all__ = ["free_grid_lanes", "reach_grid_lanes", "reach_lanes", "reach_slice"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -132,7 +132,7 @@ def reach_slice(
 LANES = 16
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True)
 def reach_grid_lanes(
     xs, yg, pg, law, extra, col, out_r, out_c, mirror, n_share
 ):  # pragma: no cover - numba
@@ -152,22 +152,51 @@ def reach_grid_lanes(
     (grid symmetric in ``(y, psi)``) one rollout serves a pose and its mirror image.
     ``out_r``, ``out_c``: shape ``(len(xs), len(yg), len(pg))``.
     """
+    reach_lanes(xs, yg, pg, law, out_r, mirror, n_share)
+    free_grid_lanes(xs, yg, pg, law, extra, col, out_r, out_c, mirror, n_share)
+
+
+@numba.njit(cache=True, parallel=True)
+def reach_lanes(xs, yg, pg, law, out_r, mirror, n_share):  # pragma: no cover - numba
+    """Pass 1 of :func:`reach_grid_lanes` alone: S_r of the grid (no collision test;
+    it depends on the vehicle, the local planner and the grid only)."""
     ny = yg.shape[0]
     npsi = pg.shape[0]
     m = ((ny + 1) // 2 if mirror else ny) * npsi  # items per x slice
     items = np.arange(xs.shape[0] * m)
     for g in numba.prange(n_share):
         _reach_share(xs, yg, pg, law, items, n_share, g, out_r, mirror)
-    todo = np.empty_like(items)
+
+
+@numba.njit(cache=True, parallel=True)
+def free_grid_lanes(
+    xs, yg, pg, law, extra, col, reach, out_c, mirror, n_share
+):  # pragma: no cover - numba
+    """Pass 2 of :func:`reach_grid_lanes` alone: S_cfr from a given S_r ``reach``
+    (shape ``(len(xs), len(yg), len(pg))``, symmetric under the mirror when
+    ``mirror``). S_r depends on the vehicle and the grid only, so it is computed once
+    and every new lot runs only this pass; the result is the one
+    :func:`reach_grid_lanes` gives (the same function runs)."""
+    ny = yg.shape[0]
+    npsi = pg.shape[0]
+    m = ((ny + 1) // 2 if mirror else ny) * npsi  # items per x slice
+    n_all = xs.shape[0] * m
+    todo = np.empty(n_all, dtype=np.int64)
     n = 0
-    for it in items:
+    for it in range(n_all):
         i, j, k = _index(it, m, npsi)
-        if out_r[i, j, k]:
+        # with the mirror an item stands for (j, k) and its image: both may be needed
+        if reach[i, j, k] or (mirror and reach[i, ny - 1 - j, npsi - 1 - k]):
             todo[n] = it
             n += 1
     out_c[:, :, :] = False
     for g in numba.prange(n_share):
         _free_share(xs, yg, pg, law, extra, col, todo[:n], n_share, g, out_c, mirror)
+    for i in range(xs.shape[0]):  # an image outside S_r is outside S_cfr
+        for j in range(ny):
+            for k in range(npsi):
+                if not reach[i, j, k]:
+                    out_c[i, j, k] = False
 
 
 @numba.njit(cache=True, error_model="numpy")

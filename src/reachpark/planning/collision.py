@@ -17,7 +17,11 @@ true clearance is at most ``lb + 5.66 res``, :func:`df_upper_slack`):
    bound there is below that half-width, an obstacle point lies inside the body;
 3. otherwise, the exact separating-axis test of the rectangle against the lot's
    obstacle triangles (restricted areas and the outside of the workspace, triangulated
-   once), each first tested by its bounding box.
+   once), each first tested by its bounding box. Only the triangles registered in the
+   cells of a uniform bucket grid (:data:`BUCKET_SIZE`) that the rectangle's bounding
+   box overlaps are visited, each once: every triangle whose bounding box meets the
+   rectangle's is among them (cell ranges clamped to the grid stay overlapping), so
+   the answer is the one of the test against all triangles.
 
 Tiers 1 and 2 only short-cut what tier 3 would answer, so the exact test is exactly the
 rectangle against the polygons (touching counts as collision, as in
@@ -69,10 +73,16 @@ __all__ = [
     "parse_body",
     "pose_check",
     "pose_hits",
+    "rect_hits_bucketed",
     "step_hits",
     "sweep_growth",
+    "triangle_buckets",
 ]
 
+
+#: Cell size of the bucket grid of the obstacle triangles [m] (about half a car
+#: width: a body's bounding box overlaps a few cells, a cell holds a few triangles).
+BUCKET_SIZE = 1.0
 
 #: Circles of the free-tier cover of the exact test (more circles: a tighter cover,
 #: fewer separating-axis tests, one more field look-up per check).
@@ -96,7 +106,7 @@ class CollisionModel:
         Largest distance of a (grown) body corner from the rear axle [m].
     arrays : tuple
         ``(kind, offsets, half, hw, radius, inner, rect, rho, tris, df_values, x0, y0,
-        res, slack)``.
+        res, slack, *buckets)``; ``buckets`` as :func:`triangle_buckets` returns it.
     """
 
     body: BodyModel
@@ -193,8 +203,51 @@ def _build(
         float(df.y0),
         float(df.resolution),
         df_upper_slack(float(df.resolution)),
+        *triangle_buckets(tris, lot.bounds),  # flat: parallel kernels take no nesting
     )
     return CollisionModel(body=body, margin=margin, rho=float(rho), arrays=arrays)
+
+
+def triangle_buckets(
+    tris: NDArray[np.float64], bounds: tuple[float, float, float, float], size: float = BUCKET_SIZE
+) -> tuple[Any, ...]:
+    """A uniform bucket grid of triangles ``(T, 6)`` over ``bounds`` (grown by a cell).
+
+    Returns ``(gx0, gy0, size, nx, ny, start, index, cells)``: the triangles of cell
+    ``(i, j)`` are ``index[start[i * ny + j] : start[i * ny + j + 1]]``; ``cells[t]`` is
+    the cell range ``(i0, j0, i1, j1)`` of triangle ``t``'s bounding box, clamped to the
+    grid (a triangle beyond the grid sits in its border cells).
+
+    Examples
+    --------
+    >>> t = np.array([[0.0, 0.0, 1.0, 0.0, 0.0, 1.0], [5.0, 5.0, 6.0, 5.0, 5.0, 6.0]])
+    >>> b = triangle_buckets(t, (0.0, 0.0, 6.0, 6.0))
+    >>> b[3], b[4], [int(v) for v in b[7][1]]
+    (9, 9, [6, 6, 7, 7])
+    """
+    size = float(size)
+    gx0, gy0 = float(bounds[0]) - size, float(bounds[1]) - size
+    nx = max(1, math.ceil((float(bounds[2]) + size - gx0) / size))
+    ny = max(1, math.ceil((float(bounds[3]) + size - gy0) / size))
+    t = np.asarray(tris, dtype=float).reshape(-1, 6)
+    xs, ys = t[:, 0::2], t[:, 1::2]
+    cells = np.column_stack(
+        [
+            np.clip(np.floor((xs.min(axis=1) - gx0) / size), 0, nx - 1),
+            np.clip(np.floor((ys.min(axis=1) - gy0) / size), 0, ny - 1),
+            np.clip(np.floor((xs.max(axis=1) - gx0) / size), 0, nx - 1),
+            np.clip(np.floor((ys.max(axis=1) - gy0) / size), 0, ny - 1),
+        ]
+    ).astype(np.int64)
+    members: list[list[int]] = [[] for _ in range(nx * ny)]
+    for k, (i0, j0, i1, j1) in enumerate(cells):
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                members[i * ny + j].append(k)
+    start = np.zeros(nx * ny + 1, dtype=np.int64)
+    start[1:] = np.cumsum([len(m) for m in members])
+    index = np.array([k for m in members for k in m], dtype=np.int64)
+    return (gx0, gy0, size, int(nx), int(ny), start, index, np.ascontiguousarray(cells))
 
 
 def df_upper_slack(res: float) -> float:
@@ -274,12 +327,78 @@ def rect_hits_triangles(x, y, c, s, xr, xf, hw, tris):  # pragma: no cover - num
 
 
 @numba.njit(cache=True, inline="always")
+def _triangle_hit(c, s, px, py, tris, t):  # pragma: no cover - numba
+    """Separating-axis test of the rectangle corners ``px, py`` (axes ``(c, s)``)
+    against triangle ``t`` (its bounding box already overlaps the rectangle's)."""
+    tx0, ty0, tx1, ty1, tx2, ty2 = (
+        tris[t, 0],
+        tris[t, 1],
+        tris[t, 2],
+        tris[t, 3],
+        tris[t, 4],
+        tris[t, 5],
+    )
+    if _separated(c, s, px, py, tx0, ty0, tx1, ty1, tx2, ty2) or _separated(
+        -s, c, px, py, tx0, ty0, tx1, ty1, tx2, ty2
+    ):
+        return False
+    ex = (tx1 - tx0, tx2 - tx1, tx0 - tx2)
+    ey = (ty1 - ty0, ty2 - ty1, ty0 - ty2)
+    for k in range(3):
+        if _separated(-ey[k], ex[k], px, py, tx0, ty0, tx1, ty1, tx2, ty2):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def rect_hits_bucketed(
+    x, y, c, s, xr, xf, hw, tris, gx0, gy0, size, nx, ny, start, index, cells
+):  # pragma: no cover - numba
+    """:func:`rect_hits_triangles` visiting only the triangles of the bucket cells the
+    rectangle's bounding box overlaps (``gx0 ... cells`` from :func:`triangle_buckets`),
+    each once: a triangle is tested in the first cell of the overlap of its cell range
+    and the rectangle's."""
+    px = np.empty(4)
+    py = np.empty(4)
+    lx = (xr, xf, xf, xr)
+    ly = (-hw, -hw, hw, hw)
+    for i in range(4):
+        px[i] = x + c * lx[i] - s * ly[i]
+        py[i] = y + s * lx[i] + c * ly[i]
+    rminx = px.min()
+    rmaxx = px.max()
+    rminy = py.min()
+    rmaxy = py.max()
+    i0 = min(max(int(math.floor((rminx - gx0) / size)), 0), nx - 1)
+    i1 = min(max(int(math.floor((rmaxx - gx0) / size)), 0), nx - 1)
+    j0 = min(max(int(math.floor((rminy - gy0) / size)), 0), ny - 1)
+    j1 = min(max(int(math.floor((rmaxy - gy0) / size)), 0), ny - 1)
+    for ci in range(i0, i1 + 1):
+        for cj in range(j0, j1 + 1):
+            cell = ci * ny + cj
+            for q in range(start[cell], start[cell + 1]):
+                t = index[q]
+                if max(cells[t, 0], i0) != ci or max(cells[t, 1], j0) != cj:
+                    continue  # tested in another cell
+                if (
+                    max(tris[t, 0], tris[t, 2], tris[t, 4]) < rminx
+                    or min(tris[t, 0], tris[t, 2], tris[t, 4]) > rmaxx
+                    or max(tris[t, 1], tris[t, 3], tris[t, 5]) < rminy
+                    or min(tris[t, 1], tris[t, 3], tris[t, 5]) > rmaxy
+                ):
+                    continue
+                if _triangle_hit(c, s, px, py, tris, t):
+                    return True
+    return False
+
+
+@numba.njit(cache=True, inline="always")
 def pose_check(x, y, c, s, growth, col):  # pragma: no cover - numba
     """:func:`pose_hits`, and the smallest clearance lower bound at the cover circles'
     centres when the cover alone proves the pose free (else 0): a later pose whose
     centres moved by ``D`` with cover radius ``r`` is free too if ``D + r`` is below it.
     """
-    kind, offsets, half, hw, radius, inner, rect, _rho, tris, dfv, x0, y0, res, slack = col
+    kind, offsets, half, hw, radius, inner, rect, _rho, tris, dfv, x0, y0, res, slack = col[:14]
     if kind == 0:
         r = radius + growth
         for o in offsets:
@@ -297,8 +416,8 @@ def pose_check(x, y, c, s, growth, col):  # pragma: no cover - numba
         clear = min(clear, lb)
     if clear > r_cover:
         return False, clear
-    hit = rect_hits_triangles(
-        x, y, c, s, rect[0] - growth, rect[1] + growth, rect[2] + growth, tris
+    hit = rect_hits_bucketed(
+        x, y, c, s, rect[0] - growth, rect[1] + growth, rect[2] + growth, tris, *col[14:]
     )
     return hit, 0.0
 

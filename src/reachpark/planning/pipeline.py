@@ -62,8 +62,11 @@ from reachpark.planning.reachable import (
     ReachableConfig,
     ReachableSet,
     compute_reachable_set_for_lot,
+    compute_vehicle_reachable_set,
     grid_axes,
+    on_vehicle_grid,
     reachable_params,
+    vehicle_reachable_params,
 )
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
@@ -80,6 +83,7 @@ __all__ = [
     "lot_context",
     "new_timing",
     "plan",
+    "vehicle_reachable_set",
     "with_start",
 ]
 
@@ -207,6 +211,21 @@ class Plan:
         return self.scenario.planner.reachable.body
 
     @property
+    def body_models(self) -> dict[str, str]:
+        """Body model of every stage: ``reachable_set`` (S_cfr's collision test; None
+        for a direct plan), ``global`` (the Hybrid A* search), ``local`` (the clothoid
+        stage: the rollout S_cfr tested) and ``verification`` (always the exact
+        footprint, :mod:`reachpark.planning.verify`)."""
+        cfg = self.scenario.planner
+        rs = None if self.method == "direct" else str(cfg.reachable.body)
+        return {
+            "reachable_set": rs,
+            "global": str(cfg.hybrid_astar.body),
+            "local": rs,
+            "verification": "exact",
+        }
+
+    @property
     def selection_mode(self) -> str | None:
         """How the end of the global stage was chosen (None for a direct plan)."""
         if self.method == "direct":
@@ -262,6 +281,7 @@ class Plan:
             "vehicle": self.scenario.vehicle.to_dict(),
             "body_model": self.body_model,
             "global_body_model": self.scenario.planner.hybrid_astar.body,
+            "body_models": self.body_models,
             "restricted_areas": self.lot.to_dict()["restricted_areas"],
             "lot": self.lot.to_dict(),
             "start": [float(v) for v in self.start],
@@ -384,6 +404,40 @@ def clear_lot_cache() -> None:
     memory); later plans read the on-disk cache or compute again."""
     with _CONTEXTS_LOCK:
         _CONTEXTS.clear()
+        _VEHICLE_SETS.clear()
+
+
+#: Vehicles whose S_r (:func:`vehicle_reachable_set`) is kept in memory.
+VEHICLE_CACHE_SIZE = 4
+_VEHICLE_SETS: OrderedDict[str, ReachableSet] = OrderedDict()
+
+
+def vehicle_reachable_set(
+    vehicle: Any, clothoid: Any, config: ReachableConfig, cache_dir: FsPath | None
+) -> ReachableSet | None:
+    """The vehicle's S_r (:func:`~reachpark.planning.reachable.compute_vehicle_reachable_set`),
+    from memory, the cache directory, or computed (and then stored in both): every
+    new lot of this vehicle runs only the collision pass. None without a cache
+    directory when it is not in memory (a single lot computes its own, smaller S_r)."""
+    from reachpark.cache import load_cached, store_cached
+
+    key = config_hash(vehicle_reachable_params(vehicle, clothoid, config))
+    with _CONTEXTS_LOCK:
+        vs = _VEHICLE_SETS.get(key)
+    if vs is None and cache_dir is not None:
+        vs = load_cached(cache_dir, key)
+    if vs is None and cache_dir is None:
+        return None  # one lot, nowhere to keep the vehicle's set: the lot's own S_r
+    if vs is None:
+        vs = compute_vehicle_reachable_set(vehicle, clothoid, config)
+        if cache_dir is not None:
+            store_cached(cache_dir, vs)
+    with _CONTEXTS_LOCK:
+        _VEHICLE_SETS[key] = vs
+        _VEHICLE_SETS.move_to_end(key)
+        while len(_VEHICLE_SETS) > VEHICLE_CACHE_SIZE:
+            _VEHICLE_SETS.popitem(last=False)
+    return vs
 
 
 def _extended_config(lot: Lot, vehicle: Any, cfg: ReachableConfig, depth: float):
@@ -490,8 +544,11 @@ class Planner:
         if rs is None:
             cl = self.scenario.planner.clothoid
             limits.check_reachable(self.lot, self.vehicle, config)  # size preflight
+            vs = None
+            if on_vehicle_grid(self.lot, self.vehicle, config):  # S_r: once per vehicle
+                vs = vehicle_reachable_set(self.vehicle, cl, config, self.cache_dir)
             rs = compute_reachable_set_for_lot(
-                self.lot, self.vehicle, cl, config, progress=self._progress
+                self.lot, self.vehicle, cl, config, progress=self._progress, vehicle_set=vs
             )
             self.rs_source = "computed"
             if self.cache_dir is not None:

@@ -20,24 +20,34 @@ from typing import Any
 
 import numba
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_in
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.lot import DistanceField, Lot
-from reachpark.planning._reach_kernel import reach_grid_lanes, reach_slice
+from reachpark.planning._reach_kernel import free_grid_lanes, reach_lanes, reach_slice
 from reachpark.planning.clothoid import ClothoidConfig, max_steps
 from reachpark.planning.collision import BodyModel, CollisionModel, collision_model
 from reachpark.planning.config import ReachableConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
+    "VEHICLE_GRID_X",
+    "VEHICLE_GRID_Y",
     "BodyModel",
     "ReachableConfig",
     "ReachableSet",
+    "approach_bound",
+    "approach_mask",
+    "approach_x_min",
     "compute_reachable_set_for_lot",
+    "compute_vehicle_reachable_set",
     "grid_axes",
+    "on_vehicle_grid",
+    "reachable_slice",
+    "vehicle_grid_axes",
+    "vehicle_reachable_params",
 ]
 
 logger = logging.getLogger(__name__)
@@ -63,6 +73,70 @@ def _axis(lo: float, hi: float, res: float) -> NDArray[np.float64]:
     return lo + res * np.arange(n)
 
 
+def _snap(r: tuple[float, float], res: float) -> tuple[float, float]:
+    """``r`` widened to multiples of ``res`` (the lattice of the vehicle's S_r)."""
+    lo = math.floor(r[0] / res + 1e-9) * res
+    hi = max(lo, math.ceil(r[1] / res - 1e-9) * res)
+    return float(lo), float(hi)
+
+
+def _lattice(r: tuple[float, float], res: float) -> NDArray[np.float64]:
+    """The multiples of ``res`` in ``r`` (bounds from :func:`_snap`), as ``res * k``:
+    the very values of the vehicle's grid (:func:`vehicle_grid_axes`)."""
+    return res * np.arange(round(r[0] / res), round(r[1] / res) + 1)
+
+
+def approach_x_min(region: tuple[float, float, float, float], vehicle: VehicleParams) -> float:
+    """Lower x bound [m] of the grid of a lot with a derived region: the slot mouth
+    plus the smallest :func:`approach_bound` over the headings.
+
+    The derived region (:func:`reachpark.lot.derive_grid_region`) starts at the mouth
+    plus half a vehicle length, the paper's bound; a car that stops across the aisle
+    before its last reverse has its rear axle only about half a width beyond the
+    mouth, so the grid reaches down to where :func:`approach_bound` allows.
+    """
+    mouth = region[0] - vehicle.length / 2
+    return mouth + min(vehicle.rear_overhang, vehicle.width / 2)
+
+
+def approach_bound(psi: ArrayLike, vehicle: VehicleParams) -> NDArray[np.float64]:
+    """Heading-dependent lower bound of x beyond the slot mouth [m].
+
+    ``min(l_vl / 2, l_r cos psi + (l_vw / 2) |sin psi|)``: the rear axle at least as
+    far out as the paper's half length, or as far as puts the whole body in front of
+    the mouth at heading ``psi`` (rear corners at ``x - l_r cos psi -+ (l_vw / 2) sin
+    psi``), whichever is closer. At ``psi = 0`` that is ``l_r``, at +-90 deg half the
+    width.
+
+    Examples
+    --------
+    >>> v = VehicleParams()
+    >>> [round(float(b), 3) for b in approach_bound([0.0, math.pi / 2], v)]
+    [0.845, 0.945]
+    """
+    p = np.asarray(psi, dtype=float)
+    body = vehicle.rear_overhang * np.cos(p) + vehicle.width / 2 * np.abs(np.sin(p))
+    return np.minimum(vehicle.length / 2, body)
+
+
+def approach_mask(
+    lot: Lot,
+    vehicle: VehicleParams,
+    config: ReachableConfig,
+    xs: NDArray[np.float64],
+    ps: NDArray[np.float64],
+) -> NDArray[np.bool_] | None:
+    """Grid poses ``(len(xs), 1, len(ps))`` at or beyond :func:`approach_bound` from
+    the mouth, for a lot whose grid is derived (None otherwise: the paper's bounds for
+    a corridor lot, the user's ``x_range``)."""
+    region = _default_region(lot, vehicle)
+    if region is None or config.x_range is not None:
+        return None
+    mouth = region[0] - vehicle.length / 2
+    lo = mouth + approach_bound(ps, vehicle)
+    return (xs[:, None] >= lo[None, :] - 1e-9)[:, None, :]
+
+
 def grid_axes(
     lot: Lot, vehicle: VehicleParams, config: ReachableConfig
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -81,7 +155,7 @@ def grid_axes(
         x_front = -vehicle.rear_overhang + p.slot_length
         xr = (x_front + vehicle.length / 2, x_front + p.corridor_width - vehicle.length / 2)
     elif region is not None:
-        xr = (region[0], region[2])
+        xr = _snap((approach_x_min(region, vehicle), region[2]), config.resolution_x)
     else:
         raise ConfigError(
             "planner.reachable.x_range: required for a lot without corridor parameters"
@@ -91,7 +165,7 @@ def grid_axes(
     elif lot.params is not None:
         yr = (-lot.params.corridor_length / 2, lot.params.corridor_length / 2)
     elif region is not None:
-        yr = (region[1], region[3])
+        yr = _snap((region[1], region[3]), config.resolution_y)
     else:
         raise ConfigError(
             "planner.reachable.y_range: required for a lot without corridor parameters"
@@ -104,7 +178,11 @@ def grid_axes(
     d = config.resolution_psi_deg
     lo, hi = config.psi_range_deg
     psi = np.deg2rad(_axis(lo, hi, d))
-    return _axis(*xr, config.resolution_x), _axis(*yr, config.resolution_y), psi
+    derived = region is not None and lot.params is None
+    rx, ry = config.resolution_x, config.resolution_y
+    xs = _lattice(xr, rx) if derived and config.x_range is None else _axis(*xr, rx)
+    ys = _lattice(yr, ry) if derived and config.y_range is None else _axis(*yr, ry)
+    return xs, ys, psi
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,7 +332,111 @@ def reachable_params(
     if region is not None:
         # Lots without corridor parameters: the derived grid bounds belong to the key.
         out["grid_region"] = [float(v) for v in region]
+        if config.x_range is None:
+            out["grid_rule"] = "approach/1"  # approach_bound, bounds on the lattice
     return out
+
+
+#: Extent of the vehicle's own S_r grid (parking frame) [m]: ``0 <= x <=
+#: VEHICLE_GRID_X``, ``|y| <= VEHICLE_GRID_Y``, on the lattice of the resolution. The
+#: grid of every lot with a derived region inside it is a sub-grid.
+VEHICLE_GRID_X = 12.0
+VEHICLE_GRID_Y = 7.5
+
+
+def vehicle_grid_axes(
+    config: ReachableConfig,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Axes of the vehicle's S_r grid (:data:`VEHICLE_GRID_X`, :data:`VEHICLE_GRID_Y`;
+    the headings of ``config``)."""
+    rx, ry = config.resolution_x, config.resolution_y
+    ny = int(math.floor(VEHICLE_GRID_Y / ry + 1e-9))
+    xs = rx * np.arange(int(math.floor(VEHICLE_GRID_X / rx + 1e-9)) + 1)
+    lo, hi = config.psi_range_deg
+    return xs, ry * np.arange(-ny, ny + 1), np.deg2rad(_axis(lo, hi, config.resolution_psi_deg))
+
+
+def vehicle_reachable_params(
+    vehicle: VehicleParams, clothoid: ClothoidConfig, config: ReachableConfig
+) -> dict[str, Any]:
+    """Everything that determines the vehicle's S_r (no lot, no body model)."""
+    grid = {
+        "body": "none",
+        "resolution_x": config.resolution_x,
+        "resolution_y": config.resolution_y,
+        "resolution_psi_deg": config.resolution_psi_deg,
+        "psi_range_deg": list(config.psi_range_deg),
+        "extent": [VEHICLE_GRID_X, VEHICLE_GRID_Y],
+    }
+    return {
+        "format": "reachpark.vehicle-reachable/1",
+        "vehicle": vehicle.to_dict(),
+        "clothoid": to_mapping(clothoid),
+        "reachable": grid,
+    }
+
+
+def compute_vehicle_reachable_set(
+    vehicle: VehicleParams,
+    clothoid: ClothoidConfig | None = None,
+    config: ReachableConfig | None = None,
+) -> ReachableSet:
+    """S_r of the vehicle on :func:`vehicle_grid_axes` (``collision_free`` = S_r: no
+    lot). Computed once per vehicle, local planner and resolution, it serves every lot
+    whose grid is a sub-grid (:func:`reachable_slice`): a new lot runs only the
+    collision pass.
+
+    Examples
+    --------
+    >>> cfg = ReachableConfig(resolution_x=0.5, resolution_y=0.5, resolution_psi_deg=10)
+    >>> vrs = compute_vehicle_reachable_set(VehicleParams(), config=cfg)
+    >>> vrs.shape, vrs.n_reachable > 0
+    ((25, 31, 19), True)
+    """
+    clothoid = clothoid or ClothoidConfig()
+    config = config or ReachableConfig()
+    xs, ys, ps = vehicle_grid_axes(config)
+    params = vehicle_reachable_params(vehicle, clothoid, config)
+    t0 = time.perf_counter()
+    reach = np.zeros((len(xs), len(ys), len(ps)), dtype=np.bool_)
+    reach_lanes(xs, ys, ps, _law(vehicle, clothoid), reach, True, 4 * numba.get_num_threads())
+    seconds = time.perf_counter() - t0
+    stats = {"seconds": seconds, "grid_points": int(reach.size), "backend": "numba"}
+    logger.info("vehicle S_r %s: %d poses in %.3f s", reach.shape, int(reach.sum()), seconds)
+    return ReachableSet(xs, ys, ps, reach, reach.copy(), params, config_hash(params), stats)
+
+
+def _indices(sub: NDArray[np.float64], axis: NDArray[np.float64]) -> NDArray[np.intp] | None:
+    """Indices of the values ``sub`` in the uniform ``axis`` (None if not all on it)."""
+    if len(axis) < 2:
+        return None
+    idx = np.rint((sub - axis[0]) / (axis[1] - axis[0])).astype(np.intp)
+    if idx.min() < 0 or idx.max() >= len(axis) or not np.allclose(axis[idx], sub, atol=1e-9):
+        return None
+    return idx
+
+
+def reachable_slice(
+    vehicle_set: ReachableSet,
+    xs: NDArray[np.float64],
+    ys: NDArray[np.float64],
+    ps: NDArray[np.float64],
+) -> NDArray[np.bool_] | None:
+    """S_r on the grid ``xs x ys x ps`` cut from the vehicle's S_r, or None when the
+    grid is no sub-grid of it (then the lot computes its own S_r)."""
+    ix = _indices(xs, vehicle_set.x)
+    iy = _indices(ys, vehicle_set.y)
+    ip = _indices(ps, vehicle_set.psi)
+    if ix is None or iy is None or ip is None:
+        return None
+    return np.ascontiguousarray(vehicle_set.reachable[np.ix_(ix, iy, ip)])
+
+
+def on_vehicle_grid(lot: Lot, vehicle: VehicleParams, config: ReachableConfig) -> bool:
+    """Whether the lot's grid is a sub-grid of :func:`vehicle_grid_axes`."""
+    xs, ys, ps = grid_axes(lot, vehicle, config)
+    vx, vy, vp = vehicle_grid_axes(config)
+    return all(_indices(a, b) is not None for a, b in ((xs, vx), (ys, vy), (ps, vp)))
 
 
 def _collision_model(lot: Lot, vehicle: VehicleParams, config: ReachableConfig) -> CollisionModel:
@@ -270,6 +452,7 @@ def compute_reachable_set_for_lot(
     mode: str = "geometric",
     backend: str = "numba",
     progress: ProgressFn | None = None,
+    vehicle_set: ReachableSet | None = None,
 ) -> ReachableSet:
     """Compute S_r and S_cfr of a lot.
 
@@ -289,11 +472,17 @@ def compute_reachable_set_for_lot(
     backend : {"numba", "numpy"}
         The parallel kernel, or the plain numpy-vectorised reference implementation.
     progress : callable, optional
-        Called as ``progress(done, total)`` after each x slice.
+        Called as ``progress(done, total)`` after each block of x slices.
+    vehicle_set : ReachableSet, optional
+        The vehicle's S_r (:func:`compute_vehicle_reachable_set`, same vehicle, local
+        planner and resolution): when the lot's grid is a sub-grid of it, S_r is cut
+        from it and only the collision pass runs (geometric mode, numba backend).
 
     Returns
     -------
     ReachableSet
+        ``stats["reachable_from"]`` says whether S_r was ``"computed"`` or cut from
+        the ``"vehicle"`` set.
     """
     clothoid = clothoid or ClothoidConfig()
     config = config or ReachableConfig()
@@ -310,14 +499,23 @@ def compute_reachable_set_for_lot(
     reach = np.zeros(shape, dtype=np.bool_)
     free = np.zeros(shape, dtype=np.bool_)
     t1 = time.perf_counter()
+    given = None
+    if vehicle_set is not None and mode == "geometric" and backend == "numba":
+        given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps))
+    mask = approach_mask(lot, vehicle, config, xs, ps)
     if backend == "numba":
-        _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free, progress)
+        _numba_reachable(
+            xs, ys, ps, vehicle, clothoid, cm, extra, mode, (reach, free, given, mask), progress
+        )
     else:
         if mode != "geometric" or cm.body is BodyModel.EXACT:
             raise ConfigError(
                 "backend = 'numpy': supports only mode 'geometric' with a circle body model"
             )
         reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm)
+        if mask is not None:
+            reach &= mask
+            free &= mask
     seconds = time.perf_counter() - t1
     n = int(np.prod(shape))
     stats = {
@@ -327,6 +525,7 @@ def compute_reachable_set_for_lot(
         "rollouts_per_s": n / seconds if seconds > 0 else float("inf"),
         "backend": backend,
         "mode": mode,
+        "reachable_from": "computed" if given is None else "vehicle",
     }
     logger.info(
         "reachable set %s: |S_r| = %d, |S_cfr| = %d of %d in %.3f s",
@@ -339,12 +538,18 @@ def compute_reachable_set_for_lot(
     return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
 
 
-def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free, progress):
-    """Fill ``reach`` / ``free`` with the numba kernels: the lane kernel for geometric
-    rollouts (the whole grid in one call, or in eight blocks of x slices to report
-    progress), the plain per-pose kernel for the time-stepped ones."""
-    mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12))
-    law = (
+def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes):
+    """S_r of the grid ``axes`` cut from ``vehicle_set`` (None: no sub-grid)."""
+    if vehicle_set.params != vehicle_reachable_params(vehicle, clothoid, config):
+        raise CacheMismatchError(
+            "vehicle_set: computed for another vehicle, local planner or resolution"
+        )
+    return reachable_slice(vehicle_set, *axes)
+
+
+def _law(vehicle: VehicleParams, clothoid: ClothoidConfig) -> tuple[float, ...]:
+    """The curvature law and rollout settings as the kernels take them."""
+    return (
         clothoid.towing_distance,
         clothoid.max_curvature(vehicle),
         *clothoid.law_gains,
@@ -354,6 +559,17 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free
         clothoid.eps_y,
         clothoid.eps_psi,
     )
+
+
+def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, out, progress):
+    """Fill ``reach`` / ``free`` (``out = (reach, free, given, mask)``) with the numba
+    kernels. Geometric rollouts: S_r with the lane kernel (or ``given``, cut from the
+    vehicle's S_r), limited to ``mask``, then the collision pass over S_r only; the whole
+    grid in one call, or in eight blocks of x slices to report progress. Time-stepped
+    rollouts: the plain per-pose kernel."""
+    reach, free, given, mask = out
+    mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12))
+    law = _law(vehicle, clothoid)
     n = len(xs)
     if mode == "geometric":
         # a few interleaved shares per thread: each gets a similar mix of poses
@@ -361,7 +577,13 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free
         step = -(-n // 8) if progress is not None else n
         for i in range(0, n, step):
             sl = slice(i, i + step)
-            reach_grid_lanes(
+            if given is None:
+                reach_lanes(xs[sl], ys, ps, law, reach[sl], mirror, n_share)
+            else:
+                reach[sl] = given[sl]
+            if mask is not None:
+                reach[sl] &= mask[sl]
+            free_grid_lanes(
                 xs[sl], ys, ps, law, extra, cm.arrays, reach[sl], free[sl], mirror, n_share
             )
             if progress is not None:
@@ -383,6 +605,9 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, reach, free
             free[i],
             mirror,
         )
+        if mask is not None:
+            reach[i] &= mask[i]
+            free[i] &= mask[i]
         if progress is not None:
             progress(i + 1, n)
 
