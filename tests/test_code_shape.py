@@ -103,3 +103,29 @@ def test_no_private_name_imported_across_modules():
     extra = {k: v - PRIVATE_IMPORTS.get(k, set()) for k, v in found.items()}
     extra = {k: v for k, v in extra.items() if v}
     assert not extra, f"private names imported from another module: {extra}"
+
+
+#: Longest module in src/reachpark [lines], and the modules still over it (this set only
+#: shrinks).
+MAX_MODULE_LINES = 800
+LONG_MODULES = {
+    "planning/hybrid_astar.py",
+    "planning/pipeline.py",
+    "reports/plots.py",
+    "simulation/tracking.py",
+    "studies/study.py",
+    "studies/sweep.py",
+    "studies/tune.py",
+}
+
+
+def test_no_module_over_the_limit():
+    lines = {
+        p.relative_to(ROOT).as_posix(): len(p.read_text(encoding="utf-8").splitlines())
+        for p in ROOT.rglob("*.py")
+    }
+    over = {k for k, n in lines.items() if n > MAX_MODULE_LINES}
+    assert over <= LONG_MODULES, (
+        f"modules over {MAX_MODULE_LINES} lines: {sorted(over - LONG_MODULES)}"
+    )
+    assert over >= LONG_MODULES, f"no longer over the limit: {sorted(LONG_MODULES - over)}"
