@@ -34,8 +34,11 @@ ROOT = Path(reachpark.__file__).parent
 #: Layers from the bottom up, each with the dotted prefixes (below ``reachpark``) of its
 #: modules. The package root (``reachpark/__init__.py``, the lazy public API) is ``api``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "config", "geometry")),
-    ("configs", ("vehicle", "planning.config", "control.config", "simulation.config")),
+    ("base", ("errors", "_validate", "config", "geometry", "registry", "plugins")),
+    (
+        "configs",
+        ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
+    ),
     ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
     ("planning", ("planning", "cache")),
     ("control", ("control",)),
@@ -51,7 +54,6 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
         ("_validate", "scenario"),
         ("cache", "io"),
-        ("control.config", "control.registry"),
         ("io", "reports.plots"),
         ("limits", "planning.reachable"),
         ("lot", "planning.df_kernels"),

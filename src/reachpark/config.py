@@ -32,6 +32,7 @@ from typing import Any, TypeVar
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "ParamTable",
     "anchor",
     "apply_overrides",
     "check_names",
@@ -46,6 +47,85 @@ __all__ = [
 ]
 
 T = TypeVar("T")
+
+#: Value types of a free-form parameter table (what TOML can hold, tables excepted).
+_SCALARS = (bool, int, float, str)
+
+
+class ParamTable(Mapping[str, Any]):
+    """A read-only, hashable, picklable table of free-form parameters.
+
+    The type of fields such as ``controller.params``: parameters that reachpark does
+    not know by name (the gains of a user's controller), addressed like every other
+    parameter (``controller.params.k_lat``) in scenario files, overrides, sweeps and
+    tuning studies. Keys are identifiers; values are numbers, booleans, strings or
+    lists of them.
+
+    Examples
+    --------
+    >>> p = ParamTable({"k_lat": 0.5, "k_psi": 1.5})
+    >>> p["k_lat"], dict(p)
+    (0.5, {'k_lat': 0.5, 'k_psi': 1.5})
+    >>> ParamTable({"k lat": 1.0})
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: 'k lat' = 1.0: expected an identifier as the name of a parameter
+    """
+
+    __slots__ = ("_items",)
+
+    def __init__(self, data: Mapping[str, Any] | None = None) -> None:
+        items: list[tuple[str, Any]] = []
+        for key, value in (data or {}).items():
+            if not isinstance(key, str) or not key.isidentifier():
+                raise ConfigError(
+                    f"{key!r} = {value!r}: expected an identifier as the name of a parameter"
+                )
+            items.append((key, _param_value(key, value)))
+        self._items = tuple(items)
+
+    def __getitem__(self, key: str) -> Any:
+        for k, v in self._items:
+            if k == key:
+                return v
+        raise KeyError(key)
+
+    def __iter__(self) -> typing.Iterator[str]:
+        return (k for k, _ in self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(self._items)))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Mapping) and dict(self) == dict(other)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (ParamTable, (dict(self._items),))
+
+    def __repr__(self) -> str:
+        return f"ParamTable({dict(self._items)!r})"
+
+
+def _param_value(key: str, value: Any) -> Any:
+    """A free-form parameter's value, checked (lists become tuples)."""
+    if isinstance(value, list | tuple):
+        if all(isinstance(v, _SCALARS) for v in value):
+            return tuple(value)
+    elif isinstance(value, _SCALARS):
+        return value
+    elif hasattr(value, "item") and callable(value.item):  # a numpy scalar (a study's value)
+        return _param_value(key, value.item())
+    raise ConfigError(
+        param=key, detail=f" = {value!r}: expected a number, boolean, string or a list of them"
+    )
+
+
+def _is_table_type(tp: Any) -> bool:
+    """True for the annotation of a free-form table field (``ParamTable``)."""
+    return tp is ParamTable or typing.get_origin(tp) is Mapping
 
 
 @functools.cache
@@ -193,6 +273,13 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
     args = typing.get_args(tp)
     if tp is Any:
         return value
+    if _is_table_type(tp):
+        if not isinstance(value, Mapping):
+            raise _bad(where, value, "a table of parameters")
+        try:
+            return ParamTable(value)
+        except ConfigError as exc:
+            raise anchor(exc, where) from None
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
@@ -359,6 +446,12 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
                 rest = ".".join(parts[i:])
                 error = unknown_name(rest, fields + dotted_fields(node), listed=fields)
                 raise anchor(error, where)
+            if _is_table_type(_hints(cls)[part]):
+                if len(parts) > i + 2 or not all(p.isidentifier() for p in parts[i + 1 :]):
+                    raise ConfigError(
+                        param=name, detail=": expected a table's name and one key after it"
+                    )
+                break
             value = getattr(node, part, None) if not isinstance(node, type) else None
             node = value if dataclasses.is_dataclass(value) else _tree_type(_hints(cls)[part])
 
@@ -389,6 +482,8 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
                 changes[head] = apply_overrides(current, value)
             except ConfigError as exc:
                 raise anchor(exc, head, type(current)) from None
+        elif isinstance(value, dict) and isinstance(current, ParamTable):
+            changes[head] = _convert(hints[head], {**current, **value}, head)  # merged
         else:
             changes[head] = _convert(hints[head], value, head)
     try:

@@ -11,6 +11,7 @@ __all__ = [
     "CacheMismatchError",
     "ConfigError",
     "OutputError",
+    "PluginError",
     "ReachparkError",
     "ScenarioError",
 ]
@@ -67,6 +68,10 @@ class ConfigError(ReachparkError, ValueError):
 
 class ScenarioError(ConfigError):
     """A scenario file (or built-in scenario name) is invalid or unknown."""
+
+
+class PluginError(ConfigError):
+    """A plugin (a module or file that registers extensions) cannot be loaded."""
 
 
 class CacheMismatchError(ReachparkError, ValueError):

@@ -31,6 +31,7 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
+from reachpark.plugins import load_plugins
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
@@ -44,6 +45,7 @@ __all__ = [
     "check_geometry",
     "load_scenario",
     "scenario_from_mapping",
+    "with_plugins",
 ]
 
 
@@ -132,6 +134,10 @@ class Scenario:
     a world frame); the start pose is given in the same frame as the lot (for a world
     lot relative to its ``origin``). Planning always runs in the parking frame
     (:attr:`start_pose`, :meth:`build_lot`); :attr:`world_transform` maps outputs back.
+
+    ``plugins`` are the modules and files (:mod:`reachpark.plugins`) whose
+    registrations the scenario needs (a controller of one's own); they are loaded
+    before the scenario is built and again by :func:`reachpark.simulate` in any process.
     """
 
     name: str = "custom"
@@ -147,6 +153,7 @@ class Scenario:
     )
     seed: int = 0
     source: str = ""
+    plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "seed", check_int("", "seed", self.seed))
@@ -218,15 +225,28 @@ _SCHEMA_TOP = (
     "plant",
     "disturbance",
     "seed",
+    "plugins",
 )
 
 
-def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario:
-    """Build a :class:`Scenario` from a parsed TOML mapping (strict)."""
+def scenario_from_mapping(
+    data: dict[str, Any], *, source: str = "", base_dir: str | FsPath | None = None
+) -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML mapping (strict).
+
+    ``plugins`` are loaded first (relative file paths against ``base_dir``, default the
+    working directory), so that the names they register are valid in the rest.
+    """
     data = dict(data)
     unknown = [k for k in data if k not in _SCHEMA_TOP]
     if unknown:
         raise unknown_name(unknown[0], _SCHEMA_TOP, "key")
+    plugins = data.pop("plugins", [])
+    if isinstance(plugins, str):
+        plugins = [plugins]
+    if not isinstance(plugins, list):
+        raise ConfigError(f"plugins = {plugins!r}: expected a list of module names or .py files")
+    data["plugins"] = load_plugins(plugins, base_dir)
     dist = data.pop("disturbance", None)
     lot = data.pop("lot", None)
     kwargs: dict[str, Any] = {}
@@ -276,6 +296,13 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
     scen = dataclasses.replace(scen, source=source)
     check_geometry(scen)
     return scen
+
+
+def with_plugins(scen: Scenario, plugins: tuple[str, ...]) -> Scenario:
+    """``scen`` recording ``plugins`` too (normalised specs of
+    :func:`reachpark.plugins.load_plugins`), after its own."""
+    merged = tuple(dict.fromkeys((*scen.plugins, *plugins)))
+    return scen if merged == scen.plugins else dataclasses.replace(scen, plugins=merged)
 
 
 def check_geometry(scen: Scenario) -> None:
@@ -332,6 +359,7 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
     if isinstance(name_or_path, FsPath) or name.endswith(".toml") or "/" in name:
         path = FsPath(name)
         label = str(path)
+        base_dir: FsPath | None = path.parent
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
@@ -346,13 +374,14 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
                 f"{', '.join(builtin_scenarios())}"
             )
         label = f"{name}.toml"
+        base_dir = None
         text = res.read_text(encoding="utf-8")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{label}: invalid TOML ({exc})") from None
     try:
-        scen = scenario_from_mapping(data, source=label)
+        scen = scenario_from_mapping(data, source=label, base_dir=base_dir)
         if overrides:
             scen = scen.with_overrides(overrides)
             check_geometry(scen)

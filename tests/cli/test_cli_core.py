@@ -91,11 +91,27 @@ def test_config_overrides(capsys, tmp_path):
     assert code == 2 and "corridor_width" in err
 
 
-def test_simulate_disturbance_choices_are_the_profiles():
-    from reachpark.cli.core import DISTURBANCE_PROFILES
-    from reachpark.simulation.disturbance import DisturbanceConfig
+def _choices(command: str, option: str) -> tuple[str, ...]:
+    from reachpark.cli.main import build_parser
 
-    assert set(DISTURBANCE_PROFILES) == set(DisturbanceConfig.PROFILES)
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    action = next(a for a in sub.choices[command]._actions if option in a.option_strings)
+    return tuple(action.choices)
+
+
+def test_option_choices_are_the_registries():
+    from reachpark.control.registry import CONTROLLERS, ESTIMATORS
+    from reachpark.planning.config import BODY_MODELS
+    from reachpark.planning.registry import METHODS
+    from reachpark.simulation.disturbance import DISTURBANCE_PROFILES, DisturbanceConfig
+
+    assert set(DisturbanceConfig.PROFILES) <= set(_choices("simulate", "--disturbance"))
+    assert _choices("simulate", "--disturbance") == DISTURBANCE_PROFILES.names()
+    assert _choices("simulate", "--controller") == CONTROLLERS.names()
+    assert _choices("simulate", "--estimator") == ESTIMATORS.names()
+    assert set(_choices("simulate", "--method")) == set(METHODS.names())
+    assert _choices("reachable-set", "--body") == BODY_MODELS.names()
+    assert "circles8" in _choices("reachable-set", "--body")
 
 
 def test_simulate_controller_and_estimator_options(tmp_path):

@@ -64,6 +64,12 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 
 
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
+    from reachpark.scenario import with_plugins
+
+    return with_plugins(_load(args, overrides), tuple(getattr(args, "plugins", ()) or ()))
+
+
+def _load(args: argparse.Namespace, overrides: dict[str, Any] | None):
     from reachpark.scenario import load_scenario
 
     ov = dict(overrides or {})
@@ -348,9 +354,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 METRIC_ROWS = (
     ("rmse_lat_m", "lateral RMSE", "m"),
-    ("rmse_psi_rad", "orientation RMSE", "rad"),
+    ("rmse_psi_rad", "heading RMSE", "rad"),
     ("max_lat_m", "lateral max", "m"),
-    ("max_psi_rad", "orientation max", "rad"),
+    ("max_psi_rad", "heading max", "rad"),
     ("final_long_m", "final longitudinal", "m"),
     ("final_lat_m", "final lateral", "m"),
     ("final_psi_rad", "final heading", "rad"),
@@ -375,11 +381,6 @@ def print_metrics(metrics: dict[str, Any], file: Any = None) -> None:
         else:
             txt = str(v)
         print(f"  {label:20s} {txt:>10s} {unit}", file=f)
-
-
-#: The named disturbance profiles (:attr:`reachpark.simulation.disturbance.
-#: DisturbanceConfig.PROFILES`; listed here so that building the parser stays light).
-DISTURBANCE_PROFILES = ("paper", "noisy", "harsh", "mismatch", "none")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -469,7 +470,11 @@ def _scenario_arguments(q: argparse.ArgumentParser, tpcap: bool | str = False) -
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the core subcommands."""
+    """Add the core subcommands (the choices of their options from the registries)."""
+    from reachpark.control.registry import CONTROLLERS, ESTIMATORS
+    from reachpark.planning.config import BODY_MODELS
+    from reachpark.simulation.disturbance import DISTURBANCE_PROFILES
+
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
     p.set_defaults(func=_cmd_scenarios)
@@ -477,7 +482,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reachable-set", help="compute S_r and S_cfr of a scenario's lot")
     _scenario_arguments(p, tpcap="only")
     p.add_argument("--resolution", metavar="DX,DY,DPSI_DEG")
-    p.add_argument("--body", choices=("circles2", "circles3", "circles4", "exact"))
+    p.add_argument("--body", choices=BODY_MODELS.names(), help=f"body model ({BODY_MODELS.param})")
     p.add_argument("--out", metavar="FILE.npz")
     p.add_argument("--plot", metavar="FILE.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -507,16 +512,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES, help="named profile")
+    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES.names(), help="named profile")
     p.add_argument(
         "--controller",
-        metavar="NAME",
-        help="lateral controller, a name of reachpark.control.registry.CONTROLLERS "
-        "(mpc, lqr, stanley, pure_pursuit; controller.type, default the scenario's)",
+        choices=CONTROLLERS.names(),
+        help="lateral controller (controller.type, default the scenario's; a controller of "
+        "one's own once registered by an installed package or --plugin)",
     )
     p.add_argument(
         "--estimator",
-        choices=("none", "ekf"),
+        choices=ESTIMATORS.names(),
         help="state estimator (controller.estimator; default the scenario's, none)",
     )
     p.add_argument(

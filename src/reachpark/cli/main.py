@@ -18,6 +18,7 @@ from importlib import resources
 
 from reachpark import __version__
 from reachpark.errors import ReachparkError
+from reachpark.plugins import load_plugins
 
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
@@ -34,6 +35,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"reachpark {__version__}")
     parser.add_argument(
         "-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)"
+    )
+    parser.add_argument(
+        "--plugin",
+        action="append",
+        metavar="MODULE|FILE.py",
+        help="import a module or file that registers a controller, estimator, disturbance "
+        "profile or planner of one's own before anything else (repeatable; also accepted "
+        "after the subcommand; see reachpark.plugins)",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in _COMMAND_MODULES:
@@ -91,10 +100,41 @@ def _light_scenarios_listing(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=listing)
 
 
+def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """``argv`` without its ``--plugin X`` / ``--plugin=X`` options, and the X's (taken
+    out before parsing, so that the plugins' names are valid choices of every option).
+
+    Examples
+    --------
+    >>> _take_plugins(["simulate", "a", "--plugin", "m.py", "--plugin=n"])
+    (['simulate', 'a'], ['m.py', 'n'])
+    """
+    rest: list[str] = []
+    found: list[str] = []
+    it = iter(argv)
+    for arg in it:
+        if arg == "--":
+            rest += [arg, *it]
+        elif arg == "--plugin":
+            found.append(next(it, ""))
+        elif arg.startswith("--plugin="):
+            found.append(arg.split("=", 1)[1])
+        else:
+            rest.append(arg)
+    return rest, found
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 failed result, 2 bad input)."""
+    argv, specs = _take_plugins(sys.argv[1:] if argv is None else argv)
+    try:
+        plugins = load_plugins(specs)
+    except ReachparkError as exc:
+        print(f"reachpark: error: --plugin: {exc}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.plugins = plugins
     logging.basicConfig(
         level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
         format="%(levelname)s %(name)s: %(message)s",

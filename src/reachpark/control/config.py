@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from reachpark._validate import check_bool, check_in, check_int, check_positive, check_range, fail
-from reachpark.config import from_mapping
+from reachpark.config import ParamTable, from_mapping
+from reachpark.control.registry import CONTROLLERS, ESTIMATORS
 
 __all__ = [
     "ControllerConfig",
@@ -547,9 +548,15 @@ class ControllerConfig:
     ----------
     type : str
         The lateral controller, a name registered in
-        :data:`reachpark.control.registry.CONTROLLERS` (default ``"mpc"``).
+        :data:`reachpark.control.registry.CONTROLLERS` (default ``"mpc"``; a
+        controller of one's own once its plugin is loaded, :mod:`reachpark.plugins`).
+    params : table
+        Free-form parameters of a registered controller of one's own, passed to its
+        factory as keyword arguments (``controller.params.k_lat = 0.5``); empty for the
+        built-in controllers, whose parameters are the tables below.
     mpc, lqr, stanley, pure_pursuit
-        The lateral controllers' parameters (only the one named by ``type`` is used).
+        The built-in lateral controllers' parameters (only the one named by ``type`` is
+        used).
     feedforward, longitudinal
         Sub-configurations.
     standstill_steering : bool
@@ -563,13 +570,24 @@ class ControllerConfig:
         ... or after this long [s] at standstill.
     max_deviation : float
         Abort the run (status ``"diverged"``) when the lateral error exceeds this [m].
-    estimator : {"none", "ekf"}
-        Pose the controller acts on: ``"none"`` the latest raw pose fix (held between
-        fixes), ``"ekf"`` the pose EKF of :mod:`reachpark.simulation.estimator` (tuned
-        by ``plant.ekf``).
+    estimator : str
+        Pose the controller acts on, a name of
+        :data:`reachpark.control.registry.ESTIMATORS`: ``"none"`` the latest raw pose
+        fix (held between fixes), ``"ekf"`` the pose EKF of
+        :mod:`reachpark.simulation.estimator` (tuned by ``plant.ekf``).
+
+    Examples
+    --------
+    >>> ControllerConfig(type="lqr").type
+    'lqr'
+    >>> ControllerConfig(type="mpc", params={"k": 1.0})
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: ControllerConfig.params = {'k': 1.0}: expected an empty table ...
     """
 
     type: str = "mpc"
+    params: ParamTable = field(default_factory=ParamTable)
     mpc: MPCConfig = field(default_factory=MPCConfig)
     lqr: LQRConfig = field(default_factory=LQRConfig)
     stanley: StanleyConfig = field(default_factory=StanleyConfig)
@@ -584,10 +602,20 @@ class ControllerConfig:
 
     def __post_init__(self) -> None:
         o = "ControllerConfig"
-        check_in(o, "estimator", self.estimator, ("none", "ekf"))
-        from reachpark.control.registry import CONTROLLERS
-
-        check_in(o, "type", self.type, tuple(CONTROLLERS))
+        check_in(o, "estimator", self.estimator, ESTIMATORS.names())
+        check_in(o, "type", self.type, CONTROLLERS.names())
+        if not isinstance(self.params, ParamTable):
+            if not isinstance(self.params, Mapping):
+                raise fail(o, "params", repr(self.params), "a table of parameters")
+            object.__setattr__(self, "params", ParamTable(self.params))
+        if self.params and self.type in CONTROLLERS.builtins:
+            raise fail(
+                o,
+                "params",
+                repr(dict(self.params)),
+                f"an empty table for the built-in controller {self.type!r} (its parameters "
+                f"are controller.{self.type}.*)",
+            )
         for n, t in (
             ("mpc", MPCConfig),
             ("lqr", LQRConfig),

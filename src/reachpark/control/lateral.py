@@ -8,9 +8,38 @@ steering); a controller only steers. Every controller (the OSQP MPC, the baselin
 user's own) implements the small :class:`LateralController` protocol and is created by
 name through :mod:`reachpark.control.registry`.
 
-Sign conventions are those of the MPC's error model: ``e_lat`` is positive left of
-the plan's heading, ``e_psi = psi - psi_plan``, the speed ``v`` is signed (negative in
-reverse), curvature is the plan's geometric curvature ``dpsi/ds``.
+Sign conventions (those of the MPC's error model; angles counter-clockwise positive,
+in the parking frame):
+
+* ``e_lat`` is the signed distance of the rear-axle centre from the plan, positive
+  *left of the plan's heading* (the direction the car's nose points on the plan, in
+  reverse too);
+* ``e_psi = psi - psi_plan`` (wrapped to (-pi, pi]): positive when the car is turned
+  counter-clockwise from the plan;
+* ``direction`` is +1 driving forward, -1 in reverse; the speed ``v`` is signed
+  (negative in reverse);
+* the steering angle (``steer``, :attr:`LateralCommand.steer`, ``delta_ff``) is
+  positive to the left: driving forward it turns the heading counter-clockwise
+  (``dpsi/dt = v tan(steer) / l``), in reverse clockwise;
+* curvature is the plan's geometric curvature ``dpsi/ds``.
+
+::
+
+         plan heading (nose) ->  +x
+                 ^ +y (left)
+                 |      car, e_lat > 0, e_psi > 0
+                 |        __/
+     ------------+-------/--/----------  plan
+                 |
+    forward (direction = +1): both errors call for steering right (steer < 0)
+    reverse (direction = -1): e_lat still calls for steer < 0, e_psi for steer > 0
+
+So a proportional law is ``steer = delta_ff - k_lat e_lat - direction k_psi e_psi``
+(``k_lat, k_psi > 0``): per metre travelled the lateral error then obeys
+``e'' + (k_psi / l) e' + (k_lat / l) e = 0`` in both directions. Flipping the lateral
+term with ``direction`` as well (``-direction (k_lat e_lat + k_psi e_psi)``) is stable
+forward but unstable in reverse. ``examples/proportional_controller`` is this law as a
+plugin, tested on the six scenarios (``tests/control/test_proportional_example.py``).
 """
 
 from __future__ import annotations
@@ -86,8 +115,11 @@ class LateralRequest:
         +1 forward, -1 reverse (the driving part's gear).
     s : float
         Arc length of the projection on the driving part [m].
-    e_lat, e_psi : float
-        Lateral and heading errors from the plan [m, rad].
+    e_lat : float
+        Lateral error from the plan [m], positive left of the plan's heading (see the
+        module's sign conventions).
+    e_psi : float
+        Heading error ``psi - psi_plan`` [rad], positive counter-clockwise.
     reference : SegmentReference
         The whole driving part (plan and feedforward on its arc-length grid), for
         controllers that look ahead geometrically (pure pursuit).
@@ -119,7 +151,9 @@ class LateralCommand:
     Attributes
     ----------
     steer : float
-        Front-wheel angle command [rad]; the loop applies it through the actuator.
+        Front-wheel angle command [rad], positive to the left (turns the heading
+        counter-clockwise forward, clockwise in reverse); the loop applies it through
+        the actuator's lag and limits.
     source : str
         Where the command came from (``"mpc"``, ``"shifted"``, ``"feedforward"``,
         ``"lqr"``, ...); the loop counts them.

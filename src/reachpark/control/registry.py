@@ -1,92 +1,110 @@
 """Lateral controllers by name, in the style of SciPy's ``METHODS`` tables.
 
-``controller.type`` in a scenario names an entry of :data:`CONTROLLERS`; the tracking
-loop builds it with :func:`make_controller`. The built-in factories import their
-numerics only when called, so this module is light enough for configuration code.
+``controller.type`` in a scenario names an entry of :data:`CONTROLLERS` (a
+:class:`reachpark.registry.Registry`); the tracking loop builds it with
+:func:`make_controller`. The built-in factories are imported only when used, so this
+module is light enough for configuration code.
 
 A controller of one's own is any object with the small
 :class:`~reachpark.control.lateral.LateralController` interface (``dt``, ``horizon``,
-``reset()``, ``command(request)``), registered under a new name:
+``reset()``, ``command(request)``), registered under a new name, or declared as an
+entry point of the group ``reachpark.controllers`` by an installed package. Its
+factory is called as ``factory(vehicle, controller_config, **controller.params)``:
+the free-form table ``controller.params`` of a scenario (``controller.params.k_lat =
+0.5``) is how its gains are set, overridden, swept and tuned.
 
+>>> from reachpark.control.config import ControllerConfig
 >>> from reachpark.control.lateral import LateralCommand
+>>> from reachpark.vehicle import VehicleParams
 >>> class Straight:
-...     '''Always steers straight ahead (a test double).'''
-...     def __init__(self, vehicle, config):
-...         self.dt, self.horizon = config.mpc.dt, 0
+...     '''Steers a constant angle (a test double).'''
+...     def __init__(self, vehicle, config, angle=0.0):
+...         self.dt, self.horizon, self.angle = 0.05, 0, angle
 ...     def reset(self):
 ...         pass
 ...     def command(self, request):
-...         return LateralCommand(steer=0.0, source="straight")
+...         return LateralCommand(steer=self.angle, source="straight")
 >>> register_controller("straight", Straight)
 >>> "straight" in controller_names()
 True
+>>> cfg = ControllerConfig(type="straight", params={"angle": 0.1})
+>>> make_controller("straight", VehicleParams(), cfg).angle
+0.1
+>>> make_controller("straight", VehicleParams(), ControllerConfig(type="straight",
+...                 params={"angel": 0.1}))
+Traceback (most recent call last):
+...
+reachpark.errors.ConfigError: controller.params.angel = 0.1: not a parameter of ... (it takes angle)
 >>> unregister_controller("straight")
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from reachpark.errors import ConfigError
+from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 
 if TYPE_CHECKING:
     from reachpark.control.config import ControllerConfig
-    from reachpark.control.lateral import LateralController
     from reachpark.vehicle import VehicleParams
 
 __all__ = [
     "BUILTIN_CONTROLLERS",
     "CONTROLLERS",
+    "ESTIMATORS",
     "ControllerFactory",
+    "EstimatorFactory",
     "controller_names",
     "make_controller",
     "register_controller",
     "unregister_controller",
 ]
 
-ControllerFactory = Callable[["VehicleParams", "ControllerConfig"], "LateralController"]
+#: ``(vehicle, controller_config, **params)`` -> a
+#: :class:`~reachpark.control.lateral.LateralController` (typed ``Any`` here: this
+#: module is configuration, it imports no controller).
+ControllerFactory = Callable[..., Any]
 
+#: Name -> factory ``(vehicle, controller_config, **params) -> LateralController``.
+CONTROLLERS: Registry[ControllerFactory] = Registry(
+    "controller",
+    "controller.type",
+    builtins={
+        "mpc": "reachpark.control.mpc:MPCController",
+        "lqr": "reachpark.control.lqr:LQRController",
+        "stanley": "reachpark.control.stanley:StanleyController",
+        "pure_pursuit": "reachpark.control.pure_pursuit:PurePursuitController",
+    },
+    group=ENTRY_POINT_GROUPS["controllers"],
+    lazy_strings=True,
+)
 
-def _mpc(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
-    from reachpark.control.mpc import MPCController
+EstimatorFactory = Callable[..., Any]
 
-    return MPCController(vehicle, config)
-
-
-def _lqr(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
-    from reachpark.control.lqr import LQRController
-
-    return LQRController(vehicle, config)
-
-
-def _stanley(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
-    from reachpark.control.stanley import StanleyController
-
-    return StanleyController(vehicle, config)
-
-
-def _pure_pursuit(vehicle: VehicleParams, config: ControllerConfig) -> LateralController:
-    from reachpark.control.pure_pursuit import PurePursuitController
-
-    return PurePursuitController(vehicle, config)
-
-
-#: Name -> factory ``(vehicle, controller_config) -> LateralController``.
-CONTROLLERS: dict[str, ControllerFactory] = {
-    "mpc": _mpc,
-    "lqr": _lqr,
-    "stanley": _stanley,
-    "pure_pursuit": _pure_pursuit,
-}
+#: ``controller.estimator`` name -> factory ``(vehicle, ekf_config, ts) ->
+#: PoseEstimator`` (:mod:`reachpark.simulation.estimator`; entry-point group
+#: ``reachpark.estimators``).
+ESTIMATORS: Registry[EstimatorFactory] = Registry(
+    "estimator",
+    "controller.estimator",
+    builtins={
+        "none": "reachpark.simulation.estimator:held_fix",
+        "ekf": "reachpark.simulation.estimator:PoseEKF",
+    },
+    group=ENTRY_POINT_GROUPS["estimators"],
+    lazy_strings=True,
+)
 
 #: The names that come with reachpark (they cannot be unregistered).
-BUILTIN_CONTROLLERS: tuple[str, ...] = tuple(CONTROLLERS)
+BUILTIN_CONTROLLERS: tuple[str, ...] = CONTROLLERS.builtins
 
 
 def controller_names() -> tuple[str, ...]:
-    """The registered controller names, in registration order."""
-    return tuple(CONTROLLERS)
+    """The registered controller names (built-ins, then entry points and registrations)."""
+    return CONTROLLERS.names()
 
 
 def register_controller(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
@@ -95,43 +113,59 @@ def register_controller(name: str, factory: ControllerFactory, *, replace: bool 
     Parameters
     ----------
     name : str
-        A new name (an existing one only with ``replace=True``).
+        A new name (an existing one only with ``replace=True``; never a built-in one).
     factory : callable
-        ``factory(vehicle, controller_config)`` returning a
-        :class:`~reachpark.control.lateral.LateralController`.
+        ``factory(vehicle, controller_config, **params)`` returning a
+        :class:`~reachpark.control.lateral.LateralController` (a class with that
+        constructor will do); ``params`` are ``controller.params``.
     replace : bool
         Allow replacing a registered name.
     """
-    if not isinstance(name, str) or not name.isidentifier():
-        raise ConfigError(f"controller name {name!r}: expected an identifier string")
     if not callable(factory):
         raise ConfigError(f"controller factory {factory!r}: expected a callable")
-    if name in CONTROLLERS and not replace:
-        raise ConfigError(f"controller {name!r}: already registered (pass replace=True)")
-    CONTROLLERS[name] = factory
+    CONTROLLERS.register(name, factory, replace=replace)
 
 
 def unregister_controller(name: str) -> None:
     """Remove a registered controller (the built-in ones cannot be removed)."""
-    if name in BUILTIN_CONTROLLERS:
-        raise ConfigError(f"controller {name!r}: a built-in controller cannot be unregistered")
-    CONTROLLERS.pop(name, None)
+    CONTROLLERS.unregister(name)
+
+
+def _check_params(name: str, factory: ControllerFactory, params: dict[str, Any]) -> None:
+    """``controller.params`` must fit the factory's keyword arguments."""
+    try:
+        sig = inspect.signature(factory)
+    except (TypeError, ValueError):  # a builtin or C callable: let the call decide
+        return
+    try:
+        sig.bind(None, None, **params)
+    except TypeError:
+        takes = [
+            p.name
+            for p in list(sig.parameters.values())[2:]
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        ]
+        bad = next((k for k in params if k not in takes), next(iter(params), ""))
+        what = f"it takes {', '.join(takes)}" if takes else "it takes no parameters"
+        raise ConfigError(
+            param=f"controller.params.{bad}",
+            detail=f" = {params.get(bad)!r}: not a parameter of the controller {name!r} ({what})",
+        ) from None
 
 
 def make_controller(
     name: str, vehicle: VehicleParams, config: ControllerConfig
-) -> LateralController:
-    """Build the registered controller ``name``.
+) -> Any:
+    """Build the registered controller ``name`` with ``config.params`` as keyword
+    arguments.
 
     Raises
     ------
     ConfigError
-        ``name`` is not registered.
+        ``name`` is not registered, or ``controller.params`` names an argument the
+        factory does not take.
     """
-    try:
-        factory = CONTROLLERS[name]
-    except KeyError:
-        raise ConfigError(
-            f"controller.type = {name!r}: expected one of {', '.join(map(repr, CONTROLLERS))}"
-        ) from None
-    return factory(vehicle, config)
+    factory = CONTROLLERS.get_entry(name)
+    params = dict(getattr(config, "params", {}) or {})
+    _check_params(name, factory, params)
+    return factory(vehicle, config, **params)

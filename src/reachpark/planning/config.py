@@ -22,11 +22,13 @@ from typing import TYPE_CHECKING, Any
 
 from reachpark._validate import check_finite, check_in, check_int, check_positive, check_range
 from reachpark.errors import ConfigError
+from reachpark.registry import Registry
 
 if TYPE_CHECKING:
     from reachpark.vehicle import VehicleParams
 
 __all__ = [
+    "BODY_MODELS",
     "CURVATURE_LAWS",
     "FALLBACKS",
     "SELECTION_MODES",
@@ -54,6 +56,13 @@ class BodyModel(StrEnum):
     def n_circles(self) -> int:
         """Number of circles of a circle cover (0 for the exact footprint)."""
         return 0 if self is BodyModel.EXACT else int(self.value.removeprefix("circles"))
+
+
+#: The body models by name (``planner.reachable.body``, ``planner.hybrid_astar.body``,
+#: the CLI's ``--body``); built in only.
+BODY_MODELS: Registry[BodyModel] = Registry(
+    "body model", "planner.reachable.body", builtins={m.value: m for m in BodyModel}
+)
 
 
 def parse_body(owner: str, value: Any) -> BodyModel:

@@ -13,7 +13,9 @@ built-in methods:
   (:class:`~reachpark.planning.direct.DirectPlanner`).
 
 :func:`plan` is the one entry point; :func:`make_planner` returns the planner for many
-queries; :func:`register_method` adds a method.
+queries; :func:`register_method` adds a method, and so does an installed package that
+declares an entry point of the group ``reachpark.planners`` (a :class:`Method` or a
+factory; :mod:`reachpark.registry`).
 
 Examples
 --------
@@ -34,6 +36,7 @@ if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
 from reachpark.errors import ConfigError
+from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 
 __all__ = ["METHODS", "Method", "make_planner", "plan", "register_method"]
 
@@ -73,7 +76,10 @@ class Method:
         return getattr(importlib.import_module(module), attr)
 
 
-METHODS: dict[str, Method] = {}
+#: Name -> :class:`Method` (a :class:`reachpark.registry.Registry`).
+METHODS: Registry[Method] = Registry(
+    "planning method", "method", group=ENTRY_POINT_GROUPS["planners"]
+)
 
 
 def register_method(
@@ -85,7 +91,8 @@ def register_method(
     options: tuple[str, ...] = (),
     defaults: dict[str, Any] | None = None,
 ) -> Method:
-    """Register (or replace) a planning method under ``name``.
+    """Register (or replace) a planning method under ``name`` (a built-in one cannot
+    be replaced).
 
     ``defaults`` are keyword arguments always passed to the factory (e.g. the stage a
     shared planner class starts with).
@@ -98,18 +105,20 @@ def register_method(
         tuple(options),
         tuple((defaults or {}).items()),
     )
-    METHODS[name] = m
+    METHODS.register(name, m, replace=True)
     return m
 
 
 def _method(method: str | Method) -> Method:
     if isinstance(method, Method):
         return method
-    if method not in METHODS:
-        raise ConfigError(
-            f"method = {method!r}: expected one of {', '.join(repr(k) for k in sorted(METHODS))}"
-        )
-    return METHODS[method]
+    entry: Any = METHODS.get_entry(method)
+    if isinstance(entry, Method):
+        return entry
+    if not callable(entry):
+        raise ConfigError(f"method = {method!r}: its entry point is neither a Method nor callable")
+    doc = (getattr(entry, "__doc__", None) or "").strip().splitlines()
+    return Method(method, entry, doc[0] if doc else method)
 
 
 def make_planner(scenario: Any, method: str | Method = "reachable", **options: Any) -> Any:
@@ -155,7 +164,7 @@ def plan(
 
 def _register_builtins() -> None:
     opts = ("reachable_set", "cache_dir", "progress", "fallbacks")
-    register_method(
+    _builtin(
         "reachable",
         "reachpark.planning.pipeline:Planner",
         description="reachable-set pipeline (S_cfr, Hybrid A*, one reverse clothoid), "
@@ -163,7 +172,7 @@ def _register_builtins() -> None:
         perpendicular_only=True,
         options=opts,
     )
-    register_method(
+    _builtin(
         "extended",
         "reachpark.planning.pipeline:Planner",
         description="two-maneuver final approach: S_cfr on a grid reaching into the slot",
@@ -171,12 +180,17 @@ def _register_builtins() -> None:
         options=opts,
         defaults={"method": "extended"},
     )
-    register_method(
+    _builtin(
         "direct",
         "reachpark.planning.direct:DirectPlanner",
         description="Hybrid A* straight to the goal",
         options=("time_limit_s", "config"),
     )
+
+
+def _builtin(name: str, factory: str, **kw: Any) -> None:
+    register_method(name, factory, **kw)
+    METHODS.builtins = (*METHODS.builtins, name)
 
 
 _register_builtins()

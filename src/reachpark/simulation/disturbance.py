@@ -46,16 +46,20 @@ name        content
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, fields, replace
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from reachpark._validate import check_finite, check_positive, check_range
+from reachpark.config import from_mapping
 from reachpark.errors import ConfigError
+from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 
 __all__ = [
+    "DISTURBANCE_PROFILES",
     "PLANT_ERRORS",
     "RANDOM_BOUNDS",
     "DisturbanceConfig",
@@ -230,11 +234,9 @@ class DisturbanceConfig:
         >>> DisturbanceConfig.profile("harsh", scale=2.0).scale
         2.0
         """
+        entry = DISTURBANCE_PROFILES.get_entry(name)
         if name not in cls.PROFILES:
-            raise ConfigError(
-                f"disturbance profile = {name!r}: expected one of "
-                f"{', '.join(map(repr, cls.PROFILES))}"
-            )
+            return _registered_profile(cls, name, entry, scale)
         if name == "none":
             return cls(name="none", scale=scale)
         paper = dict(
@@ -279,6 +281,35 @@ class DisturbanceConfig:
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+#: ``disturbance.profile`` names: the built-in profiles of
+#: :meth:`DisturbanceConfig.profile`, then registered ones, each a
+#: :class:`DisturbanceConfig`, a mapping of its fields, or a callable returning either
+#: (entry-point group ``reachpark.disturbances``).
+DISTURBANCE_PROFILES: Registry[Any] = Registry(
+    "disturbance profile",
+    "disturbance.profile",
+    builtins={n: n for n in DisturbanceConfig.PROFILES},
+    group=ENTRY_POINT_GROUPS["disturbances"],
+)
+
+
+def _registered_profile(
+    cls: type[DisturbanceConfig], name: str, entry: Any, scale: float
+) -> DisturbanceConfig:
+    """A registered profile's config, named ``name``, at ``scale``."""
+    if callable(entry) and not isinstance(entry, DisturbanceConfig | Mapping):
+        entry = entry()
+    if isinstance(entry, DisturbanceConfig):
+        return replace(entry, scale=scale, name=name)
+    if isinstance(entry, Mapping):
+        fields_ = {k: v for k, v in entry.items() if k not in ("name", "scale")}
+        return from_mapping(cls, {**fields_, "scale": scale, "name": name}, "disturbance")
+    raise ConfigError(
+        f"disturbance.profile = {name!r}: its registered entry {entry!r} is not a "
+        "DisturbanceConfig, a mapping of its fields or a callable returning one"
+    )
 
 
 @dataclass(frozen=True, eq=False)

@@ -39,12 +39,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from reachpark._validate import check_positive
+from reachpark.control.registry import ESTIMATORS
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["ESTIMATORS", "EKFConfig", "HeldFix", "PoseEKF", "PoseEstimator", "make_estimator"]
-
-#: ``controller.estimator`` values.
-ESTIMATORS: tuple[str, ...] = ("none", "ekf")
+__all__ = [
+    "EKFConfig",
+    "HeldFix",
+    "PoseEKF",
+    "PoseEstimator",
+    "held_fix",
+    "make_estimator",
+]
 
 Fix = tuple[int, float, float, float]
 
@@ -316,10 +321,15 @@ class PoseEKF:
         P[:] = IK @ P @ IK.T + K @ R @ K.T  # Joseph form
 
 
+def held_fix(vehicle: VehicleParams, config: EKFConfig, ts: float) -> HeldFix:
+    """The factory of ``controller.estimator = "none"`` (its arguments are unused)."""
+    return HeldFix()
+
+
 def make_estimator(
     name: str, vehicle: VehicleParams, config: EKFConfig, ts: float
 ) -> PoseEstimator:
-    """The estimator ``controller.estimator`` names (``"none"`` or ``"ekf"``)."""
-    if name == "ekf":
-        return PoseEKF(vehicle, config, ts)
-    return HeldFix()
+    """The estimator ``controller.estimator`` names, a key of
+    :data:`reachpark.control.registry.ESTIMATORS` (``"none"``, ``"ekf"`` or a
+    registered one): ``factory(vehicle, plant.ekf, plant_step)``."""
+    return ESTIMATORS.get_entry(name)(vehicle, config, ts)

@@ -10,9 +10,11 @@ from typing import Any
 
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_scenario, check_type
+from reachpark.control.lateral import LateralController
 from reachpark.errors import ConfigError
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
+from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
@@ -108,6 +110,26 @@ def _check_arguments(
     limits.check_mpc_horizon(scenario.controller.mpc.horizon)
 
 
+def _with_controller(
+    scenario: Scenario, controller: str | LateralController | None
+) -> tuple[Scenario, LateralController | None, str]:
+    """The scenario, the controller object (None: built from the scenario) and the
+    controller's label for ``simulate(controller=...)``."""
+    if controller is None:
+        return scenario, None, scenario.controller.type
+    if isinstance(controller, str):
+        scen = scenario.with_overrides({"controller.type": controller})
+        return scen, None, controller
+    if not isinstance(controller, LateralController):
+        raise ConfigError(
+            f"controller = {controller!r}: expected a registered controller name or an object "
+            "with dt, horizon, reset() and command(request) (reachpark.control.lateral."
+            "LateralController)"
+        )
+    label = getattr(controller, "name", None)
+    return scenario, controller, str(label) if label else type(controller).__name__
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -118,6 +140,7 @@ def simulate(
     reachable_set: ReachableSet | None = None,
     cache_dir: str | FsPath | None = None,
     planner: Planner | None = None,
+    controller: str | LateralController | None = None,
 ) -> SimulationResult:
     """Plan a scenario (or take a plan) and run the closed loop to the goal.
 
@@ -135,6 +158,14 @@ def simulate(
         Override ``controller.standstill_steering``.
     reachable_set, cache_dir, planner
         Reuse of planning work (see :class:`reachpark.planning.pipeline.Planner`).
+    controller : str or LateralController, optional
+        The lateral controller: a registered name (sets ``controller.type``) or an
+        object with the :class:`~reachpark.control.lateral.LateralController`
+        interface (its ``name`` attribute, else its class name, labels the run in
+        ``metrics["controller"]``). Default the scenario's ``controller.type``.
+
+    The scenario's ``plugins`` are loaded first (:mod:`reachpark.plugins`), so a
+    controller of one's own is known in any process that runs it.
 
     Examples
     --------
@@ -145,7 +176,8 @@ def simulate(
     """
     t0 = time.perf_counter()
     _check_arguments(scenario, seed, disturbance, plan, standstill_steering, planner)
-    scen = scenario
+    load_plugins(scenario.plugins)
+    scen, lateral, label = _with_controller(scenario, controller)
     if seed is not None:
         scen = dataclasses.replace(scen, seed=seed)
     if disturbance is not None:
@@ -164,6 +196,7 @@ def simulate(
         pl = planner or Planner(scen, reachable_set=reachable_set, cache_dir=cache_dir)
         plan = pl.plan()
     base = {
+        "controller": label,
         "plan_success": plan.success,
         "plan_gear_shifts": plan.gear_shifts,
         "candidates_tried": plan.candidates_tried,
@@ -192,8 +225,9 @@ def simulate(
         seed=scen.seed,
         local_start=plan.local_start,
         collision_check=collision_check,
+        lateral=lateral,
     )
-    metrics = {**base, **tr.metrics}
+    metrics = {**base, **tr.metrics, "controller": label}
     metrics["wall_s"] = time.perf_counter() - t0
     metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
     status = "completed" if tr.success else tr.status

@@ -4,6 +4,10 @@ A study file is TOML. Its top-level keys:
 
 ``name``, ``description``
     Labels (``name`` defaults to the file's stem).
+``plugins``
+    Modules or ``.py`` files (relative to the study file) that register a controller,
+    estimator, disturbance profile or planner of one's own (:mod:`reachpark.plugins`);
+    loaded before anything else, and by every worker process.
 ``scenarios``
     Built-in scenario names (``"7m-bottom"``) or scenario TOML paths (relative to the
     study file), at least one.
@@ -62,8 +66,9 @@ import numpy as np
 
 from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
-from reachpark.scenario import Scenario, load_scenario
-from reachpark.simulation.disturbance import DisturbanceConfig
+from reachpark.plugins import load_plugins
+from reachpark.scenario import Scenario, load_scenario, with_plugins
+from reachpark.simulation.disturbance import DISTURBANCE_PROFILES
 from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
@@ -118,6 +123,7 @@ KNOWN_METRICS: tuple[str, ...] = tuple(
 
 _TOP_KEYS = (
     "name",
+    "plugins",
     "description",
     "scenarios",
     "seeds",
@@ -158,7 +164,9 @@ def parameter_names(scenario: Scenario) -> list[str]:
     Every leaf of the scenario tree (:func:`reachpark.config.dotted_fields`) except
     ``seed``, ``source`` and ``name`` plus ``disturbance.profile`` (a profile name).
     """
-    names = [n for n in dotted_fields(scenario) if n not in ("seed", "source", "name")]
+    names = [
+        n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")
+    ]
     return names + [n for n in _EXTRA_PARAMETERS if n not in names]
 
 
@@ -169,6 +177,8 @@ def parameter_value(scenario: Scenario, name: str) -> Any:
         return scenario.disturbance.name
     obj: Any = scenario
     for part in name.split("."):
+        if isinstance(obj, Mapping):  # a free-form table (controller.params): None if unset
+            return obj.get(part)
         obj = getattr(obj, part)
     return obj
 
@@ -505,6 +515,8 @@ def _check_name(label: str, section: str, name: str, valid: list[str], scenario:
             check_names(scenario, [name])
         except ConfigError as exc:
             raise ConfigError(f"{label}: {section}: {exc}") from None
+        if isinstance(parameter_value(scenario, name.rsplit(".", 1)[0]), Mapping):
+            return  # a key of a free-form table (controller.params.k_lat)
         raise ConfigError(f"{label}: {section}.{name}: not a parameter of the run")
 
 
@@ -795,10 +807,9 @@ def _parameters_section(
         values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
         if key == "disturbance.profile":
             for v in values:
-                if v not in DisturbanceConfig.PROFILES:
+                if v not in DISTURBANCE_PROFILES:
                     raise ConfigError(
-                        f"{label}: parameters.{key} = {v!r}: expected one of "
-                        f"{', '.join(map(repr, DisturbanceConfig.PROFILES))}"
+                        f"{label}: parameters.{key} = {v!r}: {DISTURBANCE_PROFILES.expected()}"
                     )
         params.append(ParameterSpec(key, values, kind))
     return tuple(params)
@@ -837,8 +848,26 @@ def _metrics(label: str, metrics: Any) -> tuple[str, ...] | None:
     return tuple(dict.fromkeys(metrics))
 
 
+def _plugins(label: str, specs: Any, base: FsPath, extra: Sequence[str]) -> tuple[str, ...]:
+    """Load the study's ``plugins`` (and ``extra`` ones, e.g. the CLI's ``--plugin``)."""
+    if isinstance(specs, str):
+        specs = [specs]
+    if not isinstance(specs, list):
+        raise ConfigError(
+            f"{label}: plugins = {specs!r}: expected a list of module names or .py files"
+        )
+    try:
+        return load_plugins([*extra, *specs], base)
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+
+
 def study_from_mapping(
-    data: Mapping[str, Any], *, source: str = "", base_dir: str | FsPath | None = None
+    data: Mapping[str, Any],
+    *,
+    source: str = "",
+    base_dir: str | FsPath | None = None,
+    plugins: Sequence[str] = (),
 ) -> Study:
     """Build and validate a :class:`Study` from a parsed study file.
 
@@ -849,7 +878,10 @@ def study_from_mapping(
     source : str
         Label used in error messages (the file name).
     base_dir : path, optional
-        Directory that relative scenario paths are resolved against.
+        Directory that relative scenario and plugin paths are resolved against.
+    plugins : sequence of str
+        Plugins to load besides the file's ``plugins`` (:mod:`reachpark.plugins`);
+        every scenario of the study records both, so that worker processes load them.
 
     Raises
     ------
@@ -859,7 +891,9 @@ def study_from_mapping(
     label = source or "<study>"
     name, desc = _labels(label, data, source)
     base = FsPath(base_dir) if base_dir is not None else FsPath(".")
+    loaded = _plugins(label, data.get("plugins", []), base, plugins)
     labels, raw = _load_scenarios(label, data.get("scenarios"), base)
+    raw = [with_plugins(s, loaded) for s in raw]
     valid = parameter_names(raw[0])
     ov_tbl = data.get("overrides", {})
     if not isinstance(ov_tbl, Mapping):
@@ -900,13 +934,15 @@ def study_from_mapping(
     )
 
 
-def load_study(path: str | FsPath) -> Study:
+def load_study(path: str | FsPath, *, plugins: Sequence[str] = ()) -> Study:
     """Read and validate a study file.
 
     Parameters
     ----------
     path : path
         A TOML study file (see the module documentation for the schema).
+    plugins : sequence of str
+        Plugins to load besides the file's own ``plugins`` (:mod:`reachpark.plugins`).
 
     Returns
     -------
@@ -935,4 +971,4 @@ def load_study(path: str | FsPath) -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML ({exc})") from None
-    return study_from_mapping(data, source=str(p), base_dir=p.parent)
+    return study_from_mapping(data, source=str(p), base_dir=p.parent, plugins=plugins)
