@@ -32,6 +32,7 @@ from reachpark.planning.config import (
     SmootherConfig,
 )
 from reachpark.simulation.disturbance import DisturbanceConfig
+from reachpark.simulation.outcome import SimulationConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle
@@ -145,6 +146,7 @@ class Scenario:
     disturbance: DisturbanceConfig = field(
         default_factory=lambda: DisturbanceConfig.profile("paper")
     )
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     seed: int = 0
     source: str = ""
 
@@ -217,6 +219,7 @@ _SCHEMA_TOP = (
     "controller",
     "plant",
     "disturbance",
+    "simulation",
     "seed",
 )
 

@@ -27,13 +27,18 @@ def test_straight_reverse_without_disturbance_tracks_exactly():
 
 @pytest.mark.parametrize("direction", [1, -1])
 def test_arc_without_disturbance_tracks_closely(direction):
+    path = arc_path(radius=6.0, angle=1.0, direction=direction)
+    # the arc does not end at x = 0: no final (nu x) stage, or the reverse run would
+    # stop at once at x <= x_stop, 6 m from the arc's end (off the goal)
     r = track(
-        arc_path(radius=6.0, angle=1.0, direction=direction),
+        path,
         vehicle=VEH,
         disturbance=NONE,
         initial_steer=math.atan(VEH.wheelbase / 6.0),
+        local_start=len(path) - 1,
     )
-    assert r.status == "parked"
+    assert r.status == "parked", r.message
+    assert r.metrics["duration_s"] > 5.0  # it drove the arc
     # the MPC weighs heading above lateral error (MPCConfig.q_psi), so the small
     # feedforward mismatch on the arc shows as lateral rather than heading error
     assert r.metrics["rmse_lat_m"] < 1.5e-3 and r.metrics["rmse_psi_rad"] < 1e-3

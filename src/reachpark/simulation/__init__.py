@@ -6,6 +6,7 @@ from __future__ import annotations
 from reachpark.simulation.disturbance import DisturbanceConfig, DisturbanceRealisation, realise
 from reachpark.simulation.estimator import EKFConfig, HeldFix, PoseEKF, PoseEstimator
 from reachpark.simulation.metrics import summarize, tracking_errors
+from reachpark.simulation.outcome import GoalTolerance, SimulationConfig, TrackingStatus
 from reachpark.simulation.plant import Plant, PlantConfig
 from reachpark.simulation.sensors import Sensors
 from reachpark.simulation.tracking import (
@@ -13,7 +14,6 @@ from reachpark.simulation.tracking import (
     Phase,
     TrackingLoop,
     TrackingResult,
-    TrackingStatus,
     track,
 )
 
@@ -22,6 +22,7 @@ __all__ = [
     "DisturbanceConfig",
     "DisturbanceRealisation",
     "EKFConfig",
+    "GoalTolerance",
     "HeldFix",
     "Phase",
     "Plant",
@@ -29,6 +30,7 @@ __all__ = [
     "PoseEKF",
     "PoseEstimator",
     "Sensors",
+    "SimulationConfig",
     "TrackingLoop",
     "TrackingResult",
     "TrackingStatus",

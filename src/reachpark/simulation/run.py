@@ -52,8 +52,11 @@ class SimulationResult:
     Attributes
     ----------
     success, status, message
-        Outcome: planning failed (``status`` from the plan), or tracking failed, or
-        ``"completed"``.
+        Outcome: planning failed (``status`` from the plan), or tracking failed (the
+        :class:`~reachpark.simulation.outcome.TrackingStatus`: off the goal, collision,
+        timeout, ...), or ``"completed"``: the car is parked (at rest within
+        ``simulation.goal_tolerance`` of the goal, no collision). ``success`` is True
+        only then.
     scenario : Scenario
         Every parameter of the run.
     plan : Plan
@@ -192,6 +195,8 @@ def simulate(
         seed=scen.seed,
         local_start=plan.local_start,
         collision_check=collision_check,
+        goal=tuple(float(g) for g in plan.goal),
+        goal_tolerance=scen.simulation.goal_tolerance,
     )
     metrics = {**base, **tr.metrics}
     metrics["wall_s"] = time.perf_counter() - t0

@@ -27,12 +27,16 @@ in, logs, and steps the plant (:class:`~reachpark.simulation.plant.Plant`):
 * STOP: the car brakes when the distance to go equals its braking distance through the
   powertrain lag (plus ``stop_tolerance``); on the final maneuver when ``x <= x_stop``.
 
-A run ends with a :class:`TrackingStatus`: ``"parked"`` (final maneuver completed),
-``"timeout"`` (the simulated duration reached ``PlantConfig.max_duration``),
-``"diverged"`` (lateral error above ``ControllerConfig.max_deviation``) or
-``"no_feedforward"``; with a collision check, a completed run whose trajectory is not
-free has status ``"collision"``. Failures are data: :func:`track` raises only on
-invalid arguments.
+A run ends with a :class:`~reachpark.simulation.outcome.TrackingStatus`. Only
+``"parked"`` is a success: the final maneuver completed and the car stands, at rest,
+within ``goal_tolerance`` (:class:`~reachpark.simulation.outcome.GoalTolerance`,
+``simulation.goal_tolerance`` of a scenario) of the plan's last pose, and (with a
+collision check) the trajectory is free. Otherwise: ``"off_goal"`` / ``"not_at_rest"``
+(completed, but not there or not standing; the message has the errors),
+``"collision"``, ``"timeout"`` (the simulated duration reached
+``PlantConfig.max_duration``), ``"diverged"`` (lateral error above
+``ControllerConfig.max_deviation``) or ``"no_feedforward"``. Failures are data:
+:func:`track` raises only on invalid arguments.
 
 Plugging in a controller
 ------------------------
@@ -80,15 +84,13 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from enum import IntEnum, StrEnum
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig
-from reachpark.control.feedforward import Feedforward, SegmentReference, compute_feedforward
+from reachpark.control.feedforward import compute_feedforward
 from reachpark.control.lateral import LateralCommand, LateralController, LateralRequest, Preview
 from reachpark.control.longitudinal import SpeedController
 from reachpark.control.mpc import OffsetEstimator
@@ -98,7 +100,16 @@ from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
 from reachpark.simulation.estimator import PoseEstimator, make_estimator
+from reachpark.simulation.outcome import GoalTolerance, TrackingStatus, judge_stop
 from reachpark.simulation.plant import Plant, PlantConfig
+from reachpark.simulation.progress import SegmentTrack, demand_accel, speed_demand
+from reachpark.simulation.result import (
+    EXTRA_COLUMNS,
+    LOG_COLUMNS,
+    Phase,
+    TrackingResult,
+    loop_metrics,
+)
 from reachpark.simulation.sensors import Sensors
 from reachpark.vehicle import VehicleParams
 
@@ -106,198 +117,7 @@ __all__ = ["LOG_COLUMNS", "Phase", "TrackingLoop", "TrackingResult", "TrackingSt
 
 log = logging.getLogger(__name__)
 
-LOG_COLUMNS: tuple[str, ...] = (
-    "t",
-    "x",
-    "y",
-    "psi",
-    "v",
-    "steer",
-    "steer_cmd",
-    "direction",
-    "x_ref",
-    "y_ref",
-    "psi_ref",
-    "e_lat",
-    "e_psi",
-)
-
-_EXTRA_COLUMNS: tuple[str, ...] = (
-    "stage",
-    "segment",
-    "phase",
-    "v_des",
-    "accel_cmd",
-    "x_est",
-    "y_est",
-    "psi_est",
-)
-
-
-class TrackingStatus(StrEnum):
-    """Outcome of a closed-loop run (a ``str``: JSON stays readable)."""
-
-    PARKED = "parked"
-    TIMEOUT = "timeout"
-    DIVERGED = "diverged"
-    COLLISION = "collision"
-    NO_FEEDFORWARD = "no_feedforward"
-
-
-class Phase(IntEnum):
-    """Phase of the loop (logged as ``phase``)."""
-
-    DRIVE = 0
-    STOP = 1
-    ALIGN = 2
-    DONE = 3
-
-
 _DRIVE, _STOP, _ALIGN, _DONE = (int(p) for p in Phase)
-
-
-@dataclass(frozen=True, eq=False)
-class TrackingResult:
-    """Outcome of one closed-loop run.
-
-    Attributes
-    ----------
-    success : bool
-        True if the car completed the final maneuver (status ``"parked"``).
-    status : TrackingStatus
-    message : str
-    log : dict of ndarray
-        Per plant step: the :data:`LOG_COLUMNS` (true car state, commands, plan
-        errors) plus ``stage`` (0 global / Hybrid-A* stage, 1 local / clothoid stage),
-        ``segment`` (index into ``path.segment_slices()``), ``phase`` (:class:`Phase`),
-        ``v_des``, ``accel_cmd`` and ``x_est, y_est, psi_est`` (the pose the controller
-        acted on: the estimate, or the held raw fix without estimator).
-    metrics : dict
-        See :func:`reachpark.simulation.metrics.summarize`, plus
-        ``steer_rate_rms_rad_s`` (RMS of the actuator's steering rate while driving)
-        and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the acted-on pose
-        against the true one).
-    stats : dict
-        Feedforward solve time and status, lateral-controller solve times
-        (``mpc_solve_ms``: every command's wall time; median, p99; thread CPU time),
-        failures and the source of each applied command, true and estimated steering
-        offset and speed scale, estimator and sensor counts, wall time.
-    feedforward : Feedforward or None
-    """
-
-    success: bool
-    status: TrackingStatus
-    message: str
-    log: dict[str, NDArray[np.float64]]
-    metrics: dict[str, Any]
-    stats: dict[str, Any] = field(default_factory=dict)
-    feedforward: Feedforward | None = None
-
-    def log_table(self) -> dict[str, NDArray[np.float64]]:
-        """The log's :data:`LOG_COLUMNS`, in exactly that order."""
-        return {k: self.log[k] for k in LOG_COLUMNS}
-
-    def to_csv_rows(self) -> list[list[Any]]:
-        """Header row (:data:`LOG_COLUMNS`) then one row of floats per plant step."""
-        cols = [self.log[k] for k in LOG_COLUMNS]
-        rows: list[list[Any]] = [list(LOG_COLUMNS)]
-        rows.extend([float(v) for v in r] for r in zip(*cols, strict=True))
-        return rows
-
-
-class _SegTrack:
-    """Per-segment reference with a running-index projection (scalar math)."""
-
-    def __init__(self, ref: SegmentReference, v_start: float) -> None:
-        self.ref = ref
-        self.d = ref.direction
-        self.s = ref.s
-        self.xs = ref.x.tolist()
-        self.ys = ref.y.tolist()
-        self.ps = ref.psi.tolist()
-        self.sl = ref.s.tolist()
-        self.n = len(self.xs)
-        self.length = ref.length
-        self.local_from = ref.local_from
-        self.i = 0
-        self.v_prof = np.maximum(ref.v, v_start)
-        self.v_cap = ref.v_cap
-        self.x_path = ref.x
-
-    def project(self, px: float, py: float) -> tuple[float, float, float]:
-        """(arc length, lateral error, plan heading) of a point; moves the index."""
-        xs, ys, n = self.xs, self.ys, self.n
-        i = self.i
-        t = 0.0
-        dx = dy = 0.0
-        for _ in range(64):
-            dx = xs[i + 1] - xs[i]
-            dy = ys[i + 1] - ys[i]
-            l2 = dx * dx + dy * dy or 1e-18
-            t = ((px - xs[i]) * dx + (py - ys[i]) * dy) / l2
-            if t > 1.0 and i < n - 2:
-                i += 1
-            elif t < 0.0 and i > 0:
-                # step back only if the previous piece is really closer
-                i -= 1
-                dx2 = xs[i + 1] - xs[i]
-                dy2 = ys[i + 1] - ys[i]
-                l22 = dx2 * dx2 + dy2 * dy2 or 1e-18
-                t2 = ((px - xs[i]) * dx2 + (py - ys[i]) * dy2) / l22
-                if t2 > 1.0:
-                    i += 1
-                    t = 0.0
-                    break
-            else:
-                break
-        self.i = i
-        tp = min(max(t, 0.0), 1.0)
-        pp = self.ps[i] + tp * (self.ps[i + 1] - self.ps[i])
-        xr = xs[i] + t * dx
-        yr = ys[i] + t * dy
-        e_lat = -(px - xr) * math.sin(pp) + (py - yr) * math.cos(pp)
-        s = self.sl[i] + t * math.sqrt(dx * dx + dy * dy)
-        return s, e_lat, pp
-
-
-def _speed_demand(
-    seg: _SegTrack,
-    s: float,
-    x_meas: float,
-    final: bool,
-    cfg: ControllerConfig,
-    vehicle: VehicleParams,
-) -> tuple[float, bool]:
-    """Magnitude of the speed demand and whether the local (nu x) law applies."""
-    lon = cfg.longitudinal
-    sg = seg.s
-    vmag = min(float(np.interp(s, sg, seg.v_cap)), float(np.interp(s, sg, seg.v_prof)))
-    local = seg.local_from is not None and s >= seg.local_from
-    if local:
-        vmag = min(vmag, lon.nu * max(x_meas, 0.0), vehicle.max_speed)
-    if not (final and local):
-        vmag = min(vmag, lon.k_stop * max(seg.length - s, 0.0))
-    return vmag, local
-
-
-def _demand_accel(
-    seg: _SegTrack,
-    s: float,
-    v_car: float,
-    v_here: float,
-    x_meas: float,
-    final: bool,
-    cfg: ControllerConfig,
-    vehicle: VehicleParams,
-    h: float = 0.05,
-) -> float:
-    """Acceleration magnitude ``d(v^2 / 2) / ds`` of the speed demand at ``s`` (braking
-    scaled by ``v_car / v_here`` when the car is slower than the demand)."""
-    v2, _ = _speed_demand(seg, s + h, x_meas, final, cfg, vehicle)
-    a = (v2 * v2 - v_here * v_here) / (2.0 * h)
-    if a < 0.0 and v_here > 0.0:
-        a *= min(1.0, v_car / v_here)
-    return a
 
 
 class TrackingLoop:
@@ -317,6 +137,11 @@ class TrackingLoop:
         The simulated car (anything with ``x, y, psi, v, steer, odo`` and
         ``step(steer_cmd, accel_cmd, gear)``); default: a :class:`Plant` of the true car
         ``plant.vehicle`` (None: ``vehicle``) with the seeded disturbances.
+    goal : tuple of float, optional
+        The pose to park at ``(x, y, psi)`` (default: the plan's last pose); the final
+        errors are measured from it.
+    goal_tolerance : GoalTolerance, optional
+        When the stopped car counts as parked (default :class:`GoalTolerance()`).
 
     Attributes
     ----------
@@ -343,6 +168,8 @@ class TrackingLoop:
         lateral: LateralController | None = None,
         estimator: PoseEstimator | None = None,
         car: Plant | None = None,
+        goal: tuple[float, float, float] | None = None,
+        goal_tolerance: GoalTolerance | None = None,
     ) -> None:
         self._wall0 = time.perf_counter()
         self.cfg = cfg = controller or ControllerConfig()
@@ -355,6 +182,15 @@ class TrackingLoop:
                 f"local_start = {local_start!r}: expected an index in [0, {len(path)})"
             )
         self.path, self.vehicle, self.seed = path, vehicle, seed
+        if goal_tolerance is not None and not isinstance(goal_tolerance, GoalTolerance):
+            raise ConfigError(
+                f"goal_tolerance = {goal_tolerance!r}: expected a GoalTolerance or None"
+            )
+        self.goal_tolerance = goal_tolerance or GoalTolerance()
+        g = np.asarray(path.end if goal is None else goal, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ConfigError(f"goal = {goal!r}: expected a finite pose (x, y, psi)")
+        self.goal: tuple[float, float, float] = (float(g[0]), float(g[1]), float(g[2]))
         self.ts = ts = pcfg.ts
         self.lateral = lateral if lateral is not None else make_controller(cfg.type, vehicle, cfg)
         ratio = self.lateral.dt / ts
@@ -391,7 +227,7 @@ class TrackingLoop:
     ) -> None:
         cfg, pcfg, vehicle, ts = self.cfg, self.pcfg, self.vehicle, self.ts
         lon = cfg.longitudinal
-        self.segs = [_SegTrack(r, lon.start_speed) for r in self.ff.segments]
+        self.segs = [SegmentTrack(r, lon.start_speed) for r in self.ff.segments]
         self._n_max = math.ceil(pcfg.max_duration / ts)
         self.dist = dist = realise(self.dcfg, self.seed, self._n_max + 1, ts)
         pose0 = initial_pose if initial_pose is not None else tuple(self.path.start)
@@ -414,7 +250,7 @@ class TrackingLoop:
         self._du_max = T * rate if T > 1e-9 else rate * ts
         self._a_pred = cfg.feedforward.accel_margin * vehicle.max_accel
         self._kk = np.arange(self.lateral.horizon)
-        self._log: dict[str, list[float]] = {k: [] for k in (*LOG_COLUMNS[:8], *_EXTRA_COLUMNS)}
+        self._log: dict[str, list[float]] = {k: [] for k in (*LOG_COLUMNS[:8], *EXTRA_COLUMNS)}
         # with standstill steering the car first steers (standing) to the first part's
         # initial feedforward steering: j = -1 is that alignment phase
         self.j = -1 if cfg.standstill_steering else 0
@@ -476,6 +312,12 @@ class TrackingLoop:
     def _finish(self, status: TrackingStatus, message: str) -> None:
         self.status, self.message, self.running = status, message, False
 
+    def _arrive(self, message: str) -> None:
+        """The final maneuver is done: parked, or off the goal, or still moving."""
+        car = self.car
+        status, where = judge_stop((car.x, car.y, car.psi), self.goal, car.v, self.goal_tolerance)
+        self._finish(status, f"{message}: {where}")
+
     # ------------------------------------------------------------------ phases
     def _drive(
         self, k: int, t: float, mx: float, my: float, mp: float, v_meas: float, d_meas: float
@@ -489,7 +331,7 @@ class TrackingLoop:
             msg = f"lateral error {e_lat:.3f} m above max_deviation at t = {t:.2f} s"
             self._finish(TrackingStatus.DIVERGED, msg)
             return True
-        vmag, local = _speed_demand(seg, s_p, mx, final, cfg, vehicle)
+        vmag, local = speed_demand(seg, s_p, mx, final, cfg, vehicle)
         self.stage = 1 if local else 0
         self.v_des = seg.d * vmag
         tau = vehicle.powertrain_tau
@@ -503,10 +345,10 @@ class TrackingLoop:
             # forward); braking is scaled by the car's speed over the demand's, so a
             # car below the profile is not braked by it
             va = abs(v_meas)
-            a_ref = seg.d * _demand_accel(seg, s_p, va, vmag, mx, final, cfg, vehicle)
+            a_ref = seg.d * demand_accel(seg, s_p, va, vmag, mx, final, cfg, vehicle)
             s1 = s_p + va * tau
-            v1, _ = _speed_demand(seg, s1, mx, final, cfg, vehicle)
-            a_ff = seg.d * _demand_accel(seg, s1, va, v1, mx, final, cfg, vehicle)
+            v1, _ = speed_demand(seg, s1, mx, final, cfg, vehicle)
+            a_ff = seg.d * demand_accel(seg, s1, va, v1, mx, final, cfg, vehicle)
         self.a_cmd = self.speed.command(self.v_des, v_meas, a_ff, a_ref)
         # brake when the distance to go is what braking through the powertrain lag
         # needs (about v tau / 2 + v^2 / (2 a_max) from a steady speed)
@@ -597,7 +439,7 @@ class TrackingLoop:
                 self._align_t0 = t
             elif self.j == self._final_j:
                 self.phase = _DONE
-                self._finish(TrackingStatus.PARKED, f"final maneuver completed at t = {t:.2f} s")
+                self._arrive(f"final maneuver completed at t = {t:.2f} s")
             else:
                 self.next_part(mp)
 
@@ -614,10 +456,7 @@ class TrackingLoop:
         if abs(d_meas - target) <= cfg.align_tolerance or t - self._align_t0 > cfg.align_timeout:
             if final:
                 self.phase = _DONE
-                self._finish(
-                    TrackingStatus.PARKED,
-                    f"final maneuver completed, wheels straight at t = {t:.2f} s",
-                )
+                self._arrive(f"final maneuver completed, wheels straight at t = {t:.2f} s")
             else:
                 self.next_part(mp)
 
@@ -677,9 +516,16 @@ class TrackingLoop:
             poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
             free = np.asarray(collision_check(poses), dtype=bool)
             coll_free = bool(np.all(free))
-            if status == TrackingStatus.PARKED and not coll_free:
+            if not coll_free and status in (
+                TrackingStatus.PARKED,
+                TrackingStatus.OFF_GOAL,
+                TrackingStatus.NOT_AT_REST,
+            ):
                 status = TrackingStatus.COLLISION
-                message = f"trajectory not collision-free at {int(np.count_nonzero(~free))} samples"
+                message = (
+                    f"trajectory not collision-free at {int(np.count_nonzero(~free))} "
+                    f"samples; {message}"
+                )
         wall = time.perf_counter() - self._wall0
         mets = _metrics.summarize(
             t=logs["t"],
@@ -695,6 +541,7 @@ class TrackingLoop:
             solve_ms=self.solve_ms,
             mpc_failures=self.failures,
             wall_s=wall,
+            goal=self.goal,
             path=self.path,
             wheelbase=self.vehicle.wheelbase,
         )
@@ -755,22 +602,6 @@ class TrackingLoop:
         return stats
 
 
-def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, float]:
-    """Metrics of the loop itself: ``steer_rate_rms_rad_s`` (RMS of the actuator's
-    steering rate over the driving phase; standstill steering, at the rate limit on
-    purpose, excluded) and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the
-    pose the controller acted on against the true pose)."""
-    rate = np.diff(log["steer"]) / ts
-    drive = log["phase"][:-1] == _DRIVE
-    ex, ey = log["x_est"] - log["x"], log["y_est"] - log["y"]
-    epsi = np.remainder(log["psi_est"] - log["psi"] + math.pi, 2 * math.pi) - math.pi
-    return {
-        "steer_rate_rms_rad_s": _metrics.rmse(rate[drive]),
-        "pose_error_rms_xy_m": float(np.sqrt(np.mean(ex * ex + ey * ey))),
-        "pose_error_rms_psi_rad": _metrics.rmse(epsi),
-    }
-
-
 def track(
     path: Path,
     *,
@@ -785,6 +616,8 @@ def track(
     initial_steer: float = 0.0,
     lateral: LateralController | None = None,
     estimator: PoseEstimator | None = None,
+    goal: tuple[float, float, float] | None = None,
+    goal_tolerance: GoalTolerance | None = None,
 ) -> TrackingResult:
     """Simulate the closed loop on ``path`` (runs a :class:`TrackingLoop` to its end).
 
@@ -814,6 +647,11 @@ def track(
         A steering controller object (default: built from ``controller.type``).
     estimator : PoseEstimator, optional
         A pose estimator object (default: the one ``controller.estimator`` names).
+    goal : tuple of float, optional
+        The pose to park at ``(x, y, psi)`` (default: the plan's last pose); the final
+        errors are measured from it.
+    goal_tolerance : GoalTolerance, optional
+        When the stopped car counts as parked (default :class:`GoalTolerance()`).
 
     Returns
     -------
@@ -831,5 +669,7 @@ def track(
         initial_steer=initial_steer,
         lateral=lateral,
         estimator=estimator,
+        goal=goal,
+        goal_tolerance=goal_tolerance,
     )
     return loop.run().result(collision_check)

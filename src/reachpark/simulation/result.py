@@ -1,0 +1,119 @@
+"""The record of a closed-loop run: its log columns, phases and result object."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from reachpark.control.feedforward import Feedforward
+from reachpark.simulation import metrics as _metrics
+from reachpark.simulation.outcome import TrackingStatus
+
+__all__ = ["EXTRA_COLUMNS", "LOG_COLUMNS", "Phase", "TrackingResult", "loop_metrics"]
+
+LOG_COLUMNS: tuple[str, ...] = (
+    "t",
+    "x",
+    "y",
+    "psi",
+    "v",
+    "steer",
+    "steer_cmd",
+    "direction",
+    "x_ref",
+    "y_ref",
+    "psi_ref",
+    "e_lat",
+    "e_psi",
+)
+
+EXTRA_COLUMNS: tuple[str, ...] = (
+    "stage",
+    "segment",
+    "phase",
+    "v_des",
+    "accel_cmd",
+    "x_est",
+    "y_est",
+    "psi_est",
+)
+
+
+class Phase(IntEnum):
+    """Phase of the loop (logged as ``phase``)."""
+
+    DRIVE = 0
+    STOP = 1
+    ALIGN = 2
+    DONE = 3
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingResult:
+    """Outcome of one closed-loop run.
+
+    Attributes
+    ----------
+    success : bool
+        True only if the car is parked: at rest within the goal tolerance, with no
+        collision (status ``"parked"``, see :mod:`reachpark.simulation.outcome`).
+    status : TrackingStatus
+    message : str
+    log : dict of ndarray
+        Per plant step: the :data:`LOG_COLUMNS` (true car state, commands, plan
+        errors) plus ``stage`` (0 global / Hybrid-A* stage, 1 local / clothoid stage),
+        ``segment`` (index into ``path.segment_slices()``), ``phase`` (:class:`Phase`),
+        ``v_des``, ``accel_cmd`` and ``x_est, y_est, psi_est`` (the pose the controller
+        acted on: the estimate, or the held raw fix without estimator).
+    metrics : dict
+        See :func:`reachpark.simulation.metrics.summarize`, plus
+        ``steer_rate_rms_rad_s`` (RMS of the actuator's steering rate while driving)
+        and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the acted-on pose
+        against the true one).
+    stats : dict
+        Feedforward solve time and status, lateral-controller solve times
+        (``mpc_solve_ms``: every command's wall time; median, p99; thread CPU time),
+        failures and the source of each applied command, true and estimated steering
+        offset and speed scale, estimator and sensor counts, wall time.
+    feedforward : Feedforward or None
+    """
+
+    success: bool
+    status: TrackingStatus
+    message: str
+    log: dict[str, NDArray[np.float64]]
+    metrics: dict[str, Any]
+    stats: dict[str, Any] = field(default_factory=dict)
+    feedforward: Feedforward | None = None
+
+    def log_table(self) -> dict[str, NDArray[np.float64]]:
+        """The log's :data:`LOG_COLUMNS`, in exactly that order."""
+        return {k: self.log[k] for k in LOG_COLUMNS}
+
+    def to_csv_rows(self) -> list[list[Any]]:
+        """Header row (:data:`LOG_COLUMNS`) then one row of floats per plant step."""
+        cols = [self.log[k] for k in LOG_COLUMNS]
+        rows: list[list[Any]] = [list(LOG_COLUMNS)]
+        rows.extend([float(v) for v in r] for r in zip(*cols, strict=True))
+        return rows
+
+
+def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, float]:
+    """Metrics of the loop itself: ``steer_rate_rms_rad_s`` (RMS of the actuator's
+    steering rate over the driving phase; standstill steering, at the rate limit on
+    purpose, excluded) and ``pose_error_rms_xy_m`` / ``pose_error_rms_psi_rad`` (the
+    pose the controller acted on against the true pose)."""
+    rate = np.diff(log["steer"]) / ts
+    drive = log["phase"][:-1] == int(Phase.DRIVE)
+    ex, ey = log["x_est"] - log["x"], log["y_est"] - log["y"]
+    epsi = np.remainder(log["psi_est"] - log["psi"] + math.pi, 2 * math.pi) - math.pi
+    return {
+        "steer_rate_rms_rad_s": _metrics.rmse(rate[drive]),
+        "pose_error_rms_xy_m": float(np.sqrt(np.mean(ex * ex + ey * ey))),
+        "pose_error_rms_psi_rad": _metrics.rmse(epsi),
+    }
