@@ -1,0 +1,181 @@
+"""Where the time goes: cProfile summaries of a plan, a closed loop and a reproduce.
+
+Run ``python benchmarks/bench_profile.py [--what plan loop reproduce] [--runs 5]
+[--top 12]``. Each part is profiled with :mod:`cProfile` after one warm-up call (JIT,
+reachable set, caches), and summarised twice:
+
+* by component: the profile's own time (``tottime``) of every function summed over
+  the module it is defined in (``reachpark.planning.smoother``, ``osqp``,
+  ``casadi``, ``numpy``, ...), with its share of the total;
+* the ``--top`` functions by cumulative time.
+
+Parts:
+
+``plan``
+    ``reachpark.plan(scenario, reachable_set=rs)`` on 7m-bottom and 6m-top, the set
+    computed before (``--runs`` calls each).
+``loop``
+    One closed loop on 7m-bottom, plan given: feedforward, MPC with the nominal 60 ms
+    steering dead time, EKF, the "mismatch" plant (``--runs`` seeds).
+``reproduce``
+    ``reachpark.reproduce`` of the six scenarios with one job, without the comparison
+    studies, into a temporary directory (slow: about a minute; off by default).
+
+The profiler's clock is the process CPU time (a loaded machine preempts the process;
+CPU time is what the code costs). Profiling inflates the time of many small Python
+calls, so the shares, not the absolute times, are the result; the median wall and CPU
+times of the unprofiled calls are printed first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import dataclasses
+import os
+import pstats
+import statistics
+import tempfile
+import time
+from collections import defaultdict
+from collections.abc import Callable
+from typing import Any
+
+import reachpark
+from reachpark.reports.reproduce import reproduce
+from reachpark.simulation import DisturbanceConfig, track
+
+
+def _component(filename: str) -> str:
+    """The dotted module (or package) a profiled function belongs to."""
+    if filename.startswith("~") or filename.startswith("<"):
+        return "builtins"
+    parts = filename.replace("\\", "/").split("/")
+    for anchor in ("site-packages", "src"):
+        if anchor in parts:
+            rest = parts[parts.index(anchor) + 1 :]
+            if rest and rest[0] == "reachpark":
+                mod = ".".join(rest)
+                return mod.removesuffix(".py").removesuffix(".__init__")
+            if rest:
+                return rest[0].removesuffix(".py")
+    if "python3" in filename or "lib/python" in filename:
+        return "stdlib"
+    return parts[-1].removesuffix(".py")
+
+
+def summarise(prof: cProfile.Profile, top: int) -> None:
+    """Print the time by component and the top functions by cumulative time."""
+    st = pstats.Stats(prof)
+    by: dict[str, float] = defaultdict(float)
+    total = 0.0
+    for (fname, _line, _func), (_cc, _nc, tt, _ct, callers) in st.stats.items():  # type: ignore[attr-defined]
+        total += tt
+        comp = _component(fname)
+        if comp != "builtins" or not callers:
+            by[comp] += tt
+            continue
+        # a C function's own time goes to the modules that call it, by their share
+        calls = sum(c[1] for c in callers.values()) or 1.0
+        for (cfile, _l, _f), c in callers.items():
+            by[_component(cfile)] += tt * c[1] / calls
+    print(f"  by component (own time, C calls charged to their callers; {total:.3f} s):")
+    for comp, tt in sorted(by.items(), key=lambda kv: -kv[1])[:top]:
+        print(f"    {comp:44s} {tt:8.3f} s {100 * tt / total:5.1f} %")
+    print(f"  top {top} functions by cumulative time:")
+    rows = sorted(st.stats.items(), key=lambda kv: -kv[1][3])  # type: ignore[attr-defined]
+    shown = 0
+    for (fname, line, func), (_cc, nc, _tt, ct, _callers) in rows:
+        comp = _component(fname)
+        if comp in ("builtins", "stdlib") and func.startswith("<"):
+            continue
+        print(f"    {ct:8.3f} s {nc:8d} calls  {comp}:{func}:{line}")
+        shown += 1
+        if shown >= top:
+            break
+
+
+def profile(label: str, fn: Callable[[], Any], runs: int, top: int) -> None:
+    """Time ``fn`` unprofiled ``runs`` times (median, CPU and wall), then profile it."""
+    fn()  # warm-up
+    wall, cpu = [], []
+    for _ in range(runs):
+        c, w = time.process_time(), time.perf_counter()
+        fn()
+        wall.append(time.perf_counter() - w)
+        cpu.append(time.process_time() - c)
+    print(
+        f"{label}: median wall {1e3 * statistics.median(wall):.1f} ms, CPU "
+        f"{1e3 * statistics.median(cpu):.1f} ms over {runs} calls (load average "
+        f"{os.getloadavg()[0]:.1f})"
+    )
+    prof = cProfile.Profile(time.process_time)
+    prof.enable()
+    for _ in range(runs):
+        fn()
+    prof.disable()
+    summarise(prof, top)
+
+
+def plan_part(runs: int, top: int) -> None:
+    for name in ("7m-bottom", "6m-top"):
+        scen = reachpark.load_scenario(name)
+        rs = reachpark.Planner(scen).reachable_set
+        profile(f"plan {name}", lambda s=scen, r=rs: reachpark.plan(s, reachable_set=r), runs, top)
+
+
+def loop_part(runs: int, top: int) -> None:
+    scen = reachpark.load_scenario("7m-bottom")
+    pl = reachpark.plan(scen)
+    dist = DisturbanceConfig.profile("mismatch")
+    cfg = dataclasses.replace(scen.controller, estimator="ekf")
+    cfg = dataclasses.replace(
+        cfg, mpc=dataclasses.replace(cfg.mpc, steer_dead_time=dist.steer_dead_time)
+    )
+    seeds = iter(range(10**6))
+
+    def one() -> Any:
+        return track(
+            pl.path,
+            vehicle=scen.vehicle,
+            controller=cfg,
+            plant=scen.plant,
+            disturbance=dist,
+            seed=next(seeds),
+            local_start=pl.local_start,
+        )
+
+    profile("closed loop 7m-bottom (mismatch, EKF)", one, runs, top)
+
+
+def reproduce_part(top: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = os.path.join(tmp, "cache")
+        prof = cProfile.Profile(time.process_time)
+        w = time.perf_counter()
+        prof.enable()
+        reproduce(os.path.join(tmp, "out"), jobs=1, cache_dir=cache, studies=False)
+        prof.disable()
+        print(f"reproduce (six scenarios, no studies, cold cache): {time.perf_counter() - w:.1f} s")
+        summarise(prof, top)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--what", nargs="+", default=["plan", "loop"], choices=["plan", "loop", "reproduce"]
+    )
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--top", type=int, default=12)
+    args = ap.parse_args(argv)
+    if "plan" in args.what:
+        plan_part(args.runs, args.top)
+    if "loop" in args.what:
+        loop_part(args.runs, args.top)
+    if "reproduce" in args.what:
+        reproduce_part(args.top)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
