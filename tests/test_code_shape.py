@@ -112,7 +112,6 @@ LONG_MODULES = {
     "planning/hybrid_astar.py",
     "planning/pipeline.py",
     "reports/plots.py",
-    "simulation/tracking.py",
     "studies/study.py",
     "studies/sweep.py",
     "studies/tune.py",

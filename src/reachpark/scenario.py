@@ -31,8 +31,8 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
+from reachpark.simulation.config import SimulationConfig
 from reachpark.simulation.disturbance import DisturbanceConfig
-from reachpark.simulation.outcome import SimulationConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle

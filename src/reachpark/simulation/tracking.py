@@ -98,9 +98,10 @@ from reachpark.control.registry import make_controller
 from reachpark.errors import ConfigError
 from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
+from reachpark.simulation.config import GoalTolerance
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
 from reachpark.simulation.estimator import PoseEstimator, make_estimator
-from reachpark.simulation.outcome import GoalTolerance, TrackingStatus, judge_stop
+from reachpark.simulation.outcome import TrackingStatus, judge_stop
 from reachpark.simulation.plant import Plant, PlantConfig
 from reachpark.simulation.progress import SegmentTrack, demand_accel, speed_demand
 from reachpark.simulation.result import (
