@@ -32,6 +32,7 @@ from reachpark.planning.config import (
     SmootherConfig,
 )
 from reachpark.plugins import load_plugins
+from reachpark.simulation.config import SimulationConfig
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
@@ -151,6 +152,7 @@ class Scenario:
     disturbance: DisturbanceConfig = field(
         default_factory=lambda: DisturbanceConfig.profile("paper")
     )
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     seed: int = 0
     source: str = ""
     plugins: tuple[str, ...] = ()
@@ -224,6 +226,7 @@ _SCHEMA_TOP = (
     "controller",
     "plant",
     "disturbance",
+    "simulation",
     "seed",
     "plugins",
 )
