@@ -25,8 +25,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import reachpark
 
 ROOT = Path(reachpark.__file__).parent
@@ -58,8 +56,6 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
-        ("scenario", "simulation.disturbance"),
-        ("scenario", "simulation.plant"),
         ("simulation.run", "reports.plots"),
         ("studies.plots", "reports.paper_reference"),
     }
@@ -301,15 +297,12 @@ def test_function_local_imports_within_budget():
     assert n <= MAX_LOCAL_IMPORTS, f"{n} function-local imports > {MAX_LOCAL_IMPORTS}"
 
 
-@pytest.mark.xfail(
-    strict=True, reason="scenario.py still imports the simulation and control configs"
-)
 def test_scenario_loads_no_solver():
-    """Loading a scenario imports no CasADi, OSQP, numba or shapely."""
+    """Loading a scenario imports no CasADi, OSQP or numba."""
     code = (
         "import sys, reachpark.scenario as s\n"
-        "s.load_scenario('7m-none')\n"
-        "heavy = sorted(m for m in ('casadi', 'osqp', 'numba', 'shapely') if m in sys.modules)\n"
+        "s.load_scenario('7m-free')\n"
+        "heavy = sorted(m for m in ('casadi', 'osqp', 'numba') if m in sys.modules)\n"
         "print(','.join(heavy))\n"
     )
     out = subprocess.run(

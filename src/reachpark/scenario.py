@@ -31,8 +31,7 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
-from reachpark.simulation.disturbance import DisturbanceConfig
-from reachpark.simulation.plant import PlantConfig
+from reachpark.simulation.config import DisturbanceConfig, PlantConfig
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle
 

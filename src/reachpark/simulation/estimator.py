@@ -32,13 +32,12 @@ only chooses whether it acts on the filtered or the raw pose.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from reachpark._validate import check_positive
+from reachpark.simulation.config import EKFConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["ESTIMATORS", "EKFConfig", "HeldFix", "PoseEKF", "PoseEstimator", "make_estimator"]
@@ -47,64 +46,6 @@ __all__ = ["ESTIMATORS", "EKFConfig", "HeldFix", "PoseEKF", "PoseEstimator", "ma
 ESTIMATORS: tuple[str, ...] = ("none", "ekf")
 
 Fix = tuple[int, float, float, float]
-
-
-@dataclass(frozen=True)
-class EKFConfig:
-    """Tuning of the pose EKF (``plant.ekf``). Defaults match the ``"harsh"`` profile.
-
-    Parameters
-    ----------
-    pose_std_xy, pose_std_psi : float
-        Assumed standard deviation of a pose fix [m, rad] (the measurement noise R).
-    lateral_rate_psd : float
-        Power spectral density [m^2/s] of the white noise on the lateral position rate
-        (a drift held ``T`` seconds with variance ``s^2`` has ``s^2 T``; the "harsh"
-        U(+-0.05 m/s) held 0.2 s: 1.7e-4). Applied only while the car moves.
-    heading_rate_psd : float
-        Likewise for the heading rate [rad^2/s] ("harsh": 0.03 rad/s held 0.2 s: 6e-5).
-    distance_std : float
-        Relative standard deviation of the odometry distance per step (residual speed
-        scale error, quantisation).
-    steer_std : float
-        Standard deviation [rad] of the effective wheel angle about the compensated
-        measurement (offset residual, backlash, gain error).
-    offset_walk, scale_walk : float
-        Random walk of the steering offset [rad/sqrt(m)] and the speed scale error
-        [1/sqrt(m)] per metre driven (how fast the filter forgets old evidence).
-    offset_max, scale_max : float
-        Bounds of the offset and scale estimates (their prior standard deviation is
-        half of it).
-    buffer_time : float
-        Length [s] of the state buffer for latency compensation; older fixes are
-        dropped.
-    """
-
-    pose_std_xy: float = 0.02
-    pose_std_psi: float = math.radians(0.5)
-    lateral_rate_psd: float = 1.7e-4
-    heading_rate_psd: float = 6e-5
-    distance_std: float = 0.02
-    steer_std: float = math.radians(0.3)
-    offset_walk: float = 1e-3
-    scale_walk: float = 2e-3
-    offset_max: float = math.radians(3.0)
-    scale_max: float = 0.2
-    buffer_time: float = 0.5
-
-    def __post_init__(self) -> None:
-        o = "EKFConfig"
-        for n in ("pose_std_xy", "pose_std_psi", "buffer_time", "offset_max", "scale_max"):
-            object.__setattr__(self, n, check_positive(o, n, getattr(self, n)))
-        for n in (
-            "lateral_rate_psd",
-            "heading_rate_psd",
-            "distance_std",
-            "steer_std",
-            "offset_walk",
-            "scale_walk",
-        ):
-            object.__setattr__(self, n, check_positive(o, n, getattr(self, n), allow_zero=True))
 
 
 @runtime_checkable

@@ -24,56 +24,12 @@ Per plant step ``Ts`` (scalar math, no numpy: the loop runs thousands of times):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
-from reachpark._validate import check_positive
-from reachpark.errors import ConfigError
+from reachpark.simulation.config import PlantConfig
 from reachpark.simulation.disturbance import DisturbanceRealisation
-from reachpark.simulation.estimator import EKFConfig
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["Plant", "PlantConfig"]
-
-
-@dataclass(frozen=True)
-class PlantConfig:
-    """The simulated vehicle platform: step, duration, the true car, its pose filter.
-
-    Parameters
-    ----------
-    ts : float
-        Plant step [s] (default 0.01 s), also the odometry rate.
-    max_duration : float
-        Limit of the simulated duration [s]; a run that has not parked by then ends
-        with status ``"timeout"``.
-    vehicle : VehicleParams or None
-        The true car (its wheelbase, steering limit, rate limit and lag, powertrain
-        lag, ...) when it differs from the controller's nominal vehicle; None (default):
-        the scenario's vehicle. In a scenario file give the whole table
-        (``[plant.vehicle]``; unset fields take the :class:`VehicleParams` defaults, not
-        the scenario's); small calibration errors are easier as the relative
-        ``disturbance.wheelbase_error`` / ``steer_gain_error``.
-    ekf : EKFConfig
-        Tuning of the localisation filter used when ``controller.estimator = "ekf"``
-        (the filter belongs to the vehicle platform, like its sensors).
-    """
-
-    ts: float = 0.01
-    max_duration: float = 120.0
-    vehicle: VehicleParams | None = None
-    ekf: EKFConfig = field(default_factory=EKFConfig)
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "ts", check_positive("PlantConfig", "ts", self.ts))
-        object.__setattr__(
-            self, "max_duration", check_positive("PlantConfig", "max_duration", self.max_duration)
-        )
-        if self.vehicle is not None and not isinstance(self.vehicle, VehicleParams):
-            raise ConfigError(
-                f"PlantConfig.vehicle = {self.vehicle!r}: expected a VehicleParams or None"
-            )
-        if not isinstance(self.ekf, EKFConfig):
-            raise ConfigError(f"PlantConfig.ekf = {self.ekf!r}: expected an EKFConfig")
 
 
 class Plant:

@@ -1,0 +1,341 @@
+"""Configurations of the simulated world: disturbances, the plant and its pose filter.
+
+Plain data, validated on construction, loaded through :mod:`reachpark.config` (the
+``disturbance``, ``plant`` and ``plant.ekf`` tables of a scenario). This module imports
+no numerics, so a scenario can be loaded without the tracking loop and its solvers;
+:mod:`reachpark.simulation.disturbance`, :mod:`~reachpark.simulation.plant` and
+:mod:`~reachpark.simulation.estimator` use these classes and re-export them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, ClassVar
+
+from reachpark._validate import check_finite, check_positive, check_range
+from reachpark.errors import ConfigError
+from reachpark.vehicle import VehicleParams
+
+__all__ = [
+    "PLANT_ERRORS",
+    "RANDOM_BOUNDS",
+    "DisturbanceConfig",
+    "EKFConfig",
+    "PlantConfig",
+]
+
+#: Fields that are random bounds (multiplied by ``scale``).
+RANDOM_BOUNDS: tuple[str, ...] = (
+    "steer_offset",
+    "speed_scale",
+    "lateral_rate",
+    "heading_rate",
+    "meas_xy",
+    "meas_psi",
+    "pose_std_xy",
+    "pose_std_psi",
+    "pose_bias_xy",
+    "pose_bias_psi",
+)
+
+#: Fields that are deterministic errors of the true car or its actuators.
+PLANT_ERRORS: tuple[str, ...] = (
+    "wheelbase_error",
+    "steer_gain_error",
+    "steer_gain_speed",
+    "steer_dead_time",
+    "backlash",
+    "odometry_resolution",
+)
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """Everything in which the simulated world differs from the controller's model.
+
+    Parameters
+    ----------
+    steer_offset : float
+        Constant front-wheel angle offset [rad], U(+-bound), drawn once per run.
+    speed_scale : float
+        Relative error of the true speed over the wheel speed [-], once per run.
+    lateral_rate : float
+        Additive disturbance of the lateral position rate (perpendicular to the
+        heading) [m/s], piecewise constant over ``hold_time``.
+    heading_rate : float
+        Additive disturbance of the heading rate [rad/s], held like ``lateral_rate``.
+    hold_time : float
+        Hold time [s] of the process disturbances.
+    meas_xy : float
+        Uniform noise bound on x and y of every pose fix [m] (white).
+    meas_psi : float
+        Uniform noise bound on psi of every pose fix [rad].
+    moving_only : bool
+        Process disturbances act only while the vehicle moves (default True).
+    speed_scaled : bool
+        Scale the process disturbances by ``|v| / vehicle.max_speed`` (a sideslip /
+        curvature error rather than a drift: the bounds are reached at the speed limit).
+        Default False: the bounds hold at any speed, the harder case at low speed.
+    scale : float
+        Factor on every random bound (see :data:`RANDOM_BOUNDS`; default 1).
+    pose_rate : float
+        Rate of the pose fixes [Hz], rounded to a whole number of plant steps; 0: one
+        fix per plant step (default).
+    pose_latency : float
+        Age of a pose fix when it reaches the controller [s], rounded to plant steps.
+    pose_std_xy, pose_std_psi : float
+        Standard deviation of the Gaussian white noise of a fix [m, rad].
+    pose_bias_xy, pose_bias_psi : float
+        Stationary standard deviation of a slowly varying pose bias [m, rad]: a
+        first-order Gauss-Markov process per axis (a map misalignment, a drifting
+        localisation), common to consecutive fixes.
+    pose_bias_time : float
+        Correlation time of the bias [s] (default 30 s: a random walk over a maneuver).
+    odometry_resolution : float
+        Distance per wheel-encoder tick [m]; 0: exact wheel speed (default).
+    odometry_window : float
+        Window [s] over which the wheel speed is computed from the ticks.
+    wheelbase_error : float
+        Relative error of the true wheelbase over the nominal one (+0.03: 3 % longer).
+    steer_gain_error : float
+        Relative error of the road-wheel angle over the actuator angle.
+    steer_gain_speed : float
+        Speed-dependent part of the steering gain error [1/(m/s)]: the gain is
+        ``1 + steer_gain_error + steer_gain_speed * |v|``.
+    steer_dead_time : float
+        Transport delay of the steering command [s], rounded to plant steps.
+    backlash : float
+        Total play between the steering actuator and the road wheels [rad]: the
+        wheels follow the actuator only once the play is taken up (a dead band on
+        reversal of the steering direction).
+    name : str
+        Label (set by :meth:`profile`).
+    """
+
+    steer_offset: float = 0.0
+    speed_scale: float = 0.0
+    lateral_rate: float = 0.0
+    heading_rate: float = 0.0
+    hold_time: float = 0.1
+    meas_xy: float = 0.0
+    meas_psi: float = 0.0
+    moving_only: bool = True
+    speed_scaled: bool = False
+    scale: float = 1.0
+    pose_rate: float = 0.0
+    pose_latency: float = 0.0
+    pose_std_xy: float = 0.0
+    pose_std_psi: float = 0.0
+    pose_bias_xy: float = 0.0
+    pose_bias_psi: float = 0.0
+    pose_bias_time: float = 30.0
+    odometry_resolution: float = 0.0
+    odometry_window: float = 0.05
+    wheelbase_error: float = 0.0
+    steer_gain_error: float = 0.0
+    steer_gain_speed: float = 0.0
+    steer_dead_time: float = 0.0
+    backlash: float = 0.0
+    name: str = "custom"
+
+    PROFILES: ClassVar[tuple[str, ...]] = ("paper", "noisy", "none", "harsh", "mismatch")
+
+    def __post_init__(self) -> None:
+        o = "DisturbanceConfig"
+        for f in (
+            *RANDOM_BOUNDS,
+            "scale",
+            "pose_rate",
+            "pose_latency",
+            "odometry_resolution",
+            "steer_dead_time",
+            "backlash",
+        ):
+            object.__setattr__(self, f, check_positive(o, f, getattr(self, f), allow_zero=True))
+        for f in ("hold_time", "pose_bias_time", "odometry_window"):
+            object.__setattr__(self, f, check_positive(o, f, getattr(self, f)))
+        if self.speed_scale >= 0.5:
+            raise ConfigError(
+                f"{o}.speed_scale = {self.speed_scale!r}: expected a number in [0, 0.5)"
+            )
+        if self.speed_scale * self.scale >= 1.0:
+            raise ConfigError(
+                f"{o}.scale = {self.scale!r}: expected speed_scale * scale < 1 "
+                f"(speed_scale = {self.speed_scale!r})"
+            )
+        for f in ("wheelbase_error", "steer_gain_error"):
+            object.__setattr__(
+                self, f, check_range(o, f, getattr(self, f), -0.5, 0.5, lo_open=True, hi_open=True)
+            )
+        object.__setattr__(
+            self, "steer_gain_speed", check_finite(o, "steer_gain_speed", self.steer_gain_speed)
+        )
+        for f in ("moving_only", "speed_scaled"):
+            if not isinstance(getattr(self, f), bool):
+                raise ConfigError(f"{o}.{f} = {getattr(self, f)!r}: expected True or False")
+
+    @classmethod
+    def profile(cls, name: str, *, scale: float = 1.0) -> DisturbanceConfig:
+        """The named profile (see module docs), its random bounds times ``scale``.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown name; the message lists the valid ones.
+
+        Examples
+        --------
+        >>> DisturbanceConfig.profile("mismatch").steer_dead_time
+        0.06
+        >>> DisturbanceConfig.profile("harsh", scale=2.0).scale
+        2.0
+        """
+        if name not in cls.PROFILES:
+            raise ConfigError(
+                f"disturbance profile = {name!r}: expected one of "
+                f"{', '.join(map(repr, cls.PROFILES))}"
+            )
+        if name == "none":
+            return cls(name="none", scale=scale)
+        paper = dict(
+            steer_offset=math.radians(0.5),
+            speed_scale=0.03,
+            lateral_rate=0.02,
+            heading_rate=0.01,
+            hold_time=0.1,
+        )
+        harsh = dict(
+            steer_offset=math.radians(1.5),
+            speed_scale=0.10,
+            lateral_rate=0.05,
+            heading_rate=0.03,
+            hold_time=0.2,
+            pose_rate=20.0,
+            pose_latency=0.05,
+            pose_std_xy=0.02,
+            pose_std_psi=math.radians(0.5),
+        )
+        mismatch = dict(
+            wheelbase_error=0.03,
+            steer_gain_error=-0.05,
+            steer_dead_time=0.06,
+            backlash=math.radians(0.5),
+        )
+        table: dict[str, dict[str, Any]] = {
+            "paper": paper,
+            "noisy": {**paper, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
+            "harsh": harsh,
+            "mismatch": {**harsh, **mismatch},
+        }
+        return cls(**table[name], scale=scale, name=name)
+
+    @property
+    def is_zero(self) -> bool:
+        """True if the simulated world is the controller's model, exactly."""
+        return all(getattr(self, f) == 0.0 for f in (*RANDOM_BOUNDS, *PLANT_ERRORS)) and (
+            self.pose_rate == 0.0 and self.pose_latency == 0.0
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a plain dict."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True)
+class EKFConfig:
+    """Tuning of the pose EKF (``plant.ekf``). Defaults match the ``"harsh"`` profile.
+
+    Parameters
+    ----------
+    pose_std_xy, pose_std_psi : float
+        Assumed standard deviation of a pose fix [m, rad] (the measurement noise R).
+    lateral_rate_psd : float
+        Power spectral density [m^2/s] of the white noise on the lateral position rate
+        (a drift held ``T`` seconds with variance ``s^2`` has ``s^2 T``; the "harsh"
+        U(+-0.05 m/s) held 0.2 s: 1.7e-4). Applied only while the car moves.
+    heading_rate_psd : float
+        Likewise for the heading rate [rad^2/s] ("harsh": 0.03 rad/s held 0.2 s: 6e-5).
+    distance_std : float
+        Relative standard deviation of the odometry distance per step (residual speed
+        scale error, quantisation).
+    steer_std : float
+        Standard deviation [rad] of the effective wheel angle about the compensated
+        measurement (offset residual, backlash, gain error).
+    offset_walk, scale_walk : float
+        Random walk of the steering offset [rad/sqrt(m)] and the speed scale error
+        [1/sqrt(m)] per metre driven (how fast the filter forgets old evidence).
+    offset_max, scale_max : float
+        Bounds of the offset and scale estimates (their prior standard deviation is
+        half of it).
+    buffer_time : float
+        Length [s] of the state buffer for latency compensation; older fixes are
+        dropped.
+    """
+
+    pose_std_xy: float = 0.02
+    pose_std_psi: float = math.radians(0.5)
+    lateral_rate_psd: float = 1.7e-4
+    heading_rate_psd: float = 6e-5
+    distance_std: float = 0.02
+    steer_std: float = math.radians(0.3)
+    offset_walk: float = 1e-3
+    scale_walk: float = 2e-3
+    offset_max: float = math.radians(3.0)
+    scale_max: float = 0.2
+    buffer_time: float = 0.5
+
+    def __post_init__(self) -> None:
+        o = "EKFConfig"
+        for n in ("pose_std_xy", "pose_std_psi", "buffer_time", "offset_max", "scale_max"):
+            object.__setattr__(self, n, check_positive(o, n, getattr(self, n)))
+        for n in (
+            "lateral_rate_psd",
+            "heading_rate_psd",
+            "distance_std",
+            "steer_std",
+            "offset_walk",
+            "scale_walk",
+        ):
+            object.__setattr__(self, n, check_positive(o, n, getattr(self, n), allow_zero=True))
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The simulated vehicle platform: step, duration, the true car, its pose filter.
+
+    Parameters
+    ----------
+    ts : float
+        Plant step [s] (default 0.01 s), also the odometry rate.
+    max_duration : float
+        Limit of the simulated duration [s]; a run that has not parked by then ends
+        with status ``"timeout"``.
+    vehicle : VehicleParams or None
+        The true car (its wheelbase, steering limit, rate limit and lag, powertrain
+        lag, ...) when it differs from the controller's nominal vehicle; None (default):
+        the scenario's vehicle. In a scenario file give the whole table
+        (``[plant.vehicle]``; unset fields take the :class:`VehicleParams` defaults, not
+        the scenario's); small calibration errors are easier as the relative
+        ``disturbance.wheelbase_error`` / ``steer_gain_error``.
+    ekf : EKFConfig
+        Tuning of the localisation filter used when ``controller.estimator = "ekf"``
+        (the filter belongs to the vehicle platform, like its sensors).
+    """
+
+    ts: float = 0.01
+    max_duration: float = 120.0
+    vehicle: VehicleParams | None = None
+    ekf: EKFConfig = field(default_factory=EKFConfig)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ts", check_positive("PlantConfig", "ts", self.ts))
+        object.__setattr__(
+            self, "max_duration", check_positive("PlantConfig", "max_duration", self.max_duration)
+        )
+        if self.vehicle is not None and not isinstance(self.vehicle, VehicleParams):
+            raise ConfigError(
+                f"PlantConfig.vehicle = {self.vehicle!r}: expected a VehicleParams or None"
+            )
+        if not isinstance(self.ekf, EKFConfig):
+            raise ConfigError(f"PlantConfig.ekf = {self.ekf!r}: expected an EKFConfig")
