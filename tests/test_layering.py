@@ -47,11 +47,9 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("_validate", "scenario"),
         ("cache", "io"),
         ("control.config", "control.registry"),
         ("io", "reports.plots"),
-        ("limits", "planning.reachable"),
         ("lot", "planning.df_kernels"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),

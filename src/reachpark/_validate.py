@@ -8,7 +8,6 @@ whatever ``owner`` the class shows when it is built directly.
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 from reachpark.errors import ConfigError
@@ -20,9 +19,9 @@ __all__ = [
     "check_int",
     "check_positive",
     "check_range",
-    "check_scenario",
     "check_type",
     "fail",
+    "short_repr",
 ]
 
 
@@ -88,7 +87,7 @@ def check_in(owner: str, name: str, value: Any, choices: tuple[str, ...]) -> str
     return value
 
 
-def _short(value: Any) -> str:
+def short_repr(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
@@ -98,27 +97,12 @@ def check_type(name: str, value: Any, types: type | tuple[type, ...], expected: 
     number), else raise :class:`ConfigError` naming ``expected``."""
     number = isinstance(types, type) and types in (int, float)
     if not isinstance(value, types) or (number and isinstance(value, bool)):
-        raise fail("", name, _short(value), expected)
+        raise fail("", name, short_repr(value), expected)
     return value
 
 
 def check_bool(owner: str, name: str, value: Any) -> bool:
     """Return ``value`` if it is a bool (``"no"``, ``0``, ``None`` are refused)."""
     if not isinstance(value, bool):
-        raise fail(owner, name, _short(value), "True or False")
+        raise fail(owner, name, short_repr(value), "True or False")
     return value
-
-
-def check_scenario(value: Any, name: str = "scenario") -> Any:
-    """Return ``value`` if it is a :class:`reachpark.Scenario`, else raise (a name or a
-    path gets a hint to load it first)."""
-    from reachpark.scenario import Scenario
-
-    if isinstance(value, Scenario):
-        return value
-    hint = (
-        f" (load it first: reachpark.load_scenario({str(value)!r}))"
-        if isinstance(value, str | os.PathLike)
-        else ""
-    )
-    raise fail("", name, _short(value), f"a reachpark.Scenario{hint}")

@@ -26,7 +26,6 @@ __all__ = [
     "check_lot_extent",
     "check_memory",
     "check_mpc_horizon",
-    "check_reachable",
     "check_reachable_grid",
     "check_runs",
     "format_bytes",
@@ -88,35 +87,6 @@ def check_reachable_grid(shape: tuple[int, int, int], what: str, *, force: bool 
         _BYTES_PER_POSE * n,
         force=force,
     )
-
-
-def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False) -> None:
-    """Refuse a reachable-set job on ``lot`` with ``config`` (a ReachableConfig) whose
-    grid does not fit in memory; the axes are only built once their lengths are known
-    to be sane."""
-    from reachpark.planning.reachable import grid_axes
-
-    xmin, ymin, xmax, ymax = (float(b) for b in lot.bounds)
-    steps = (config.resolution_x, config.resolution_y, config.resolution_psi_deg)
-    rough = (
-        (xmax - xmin) / steps[0] + 1,
-        (ymax - ymin) / steps[1] + 1,
-        360.0 / steps[2] + 1,
-    )
-    what = f"planner.reachable.resolution = {steps}"
-    if max(rough) > 1e7:
-        check_reachable_grid(tuple(int(r) for r in rough), what, force=force)
-    df_cells = ((xmax - xmin) / config.df_resolution + 1) * (
-        (ymax - ymin) / config.df_resolution + 1
-    )
-    check_memory(
-        f"planner.reachable.df_resolution = {config.df_resolution!r}: a distance field of "
-        f"{df_cells:.3g} cells",
-        8.0 * df_cells,
-        force=force,
-    )
-    xs, ys, ps = grid_axes(lot, vehicle, config)
-    check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
 def check_mpc_horizon(horizon: int, *, force: bool = False) -> None:

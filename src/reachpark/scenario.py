@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from reachpark._validate import check_finite, check_int, check_positive, fail
+from reachpark._validate import check_finite, check_int, check_positive, fail, short_repr
 from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
@@ -41,6 +42,7 @@ __all__ = [
     "StartPose",
     "builtin_scenarios",
     "check_geometry",
+    "check_scenario",
     "load_scenario",
     "scenario_from_mapping",
 ]
@@ -358,3 +360,41 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
     except ConfigError as exc:
         raise ScenarioError(f"{label}: {exc}") from None
     return scen
+
+
+def check_scenario(value: Any, name: str = "scenario") -> Scenario:
+    """Return ``value`` if it is a :class:`Scenario`, else raise.
+
+    Parameters
+    ----------
+    value : object
+        What a caller passed as a scenario.
+    name : str
+        The parameter's name in the message.
+
+    Returns
+    -------
+    Scenario
+        ``value`` itself.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not a :class:`Scenario` (a name or a path gets a hint to load
+        it first).
+
+    Examples
+    --------
+    >>> check_scenario("7m-free")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: scenario = '7m-free': expected a reachpark.Scenario (load it...
+    """
+    if isinstance(value, Scenario):
+        return value
+    hint = (
+        f" (load it first: reachpark.load_scenario({str(value)!r}))"
+        if isinstance(value, str | os.PathLike)
+        else ""
+    )
+    raise fail("", name, short_repr(value), f"a reachpark.Scenario{hint}")

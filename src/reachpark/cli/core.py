@@ -165,7 +165,7 @@ def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None,
     """Refuse a grid that does not fit in memory before computing it (``--force``)."""
     import dataclasses
 
-    from reachpark.limits import check_reachable
+    from reachpark.planning.reachable import check_reachable
 
     cfg = scen.planner.reachable
     if res is not None:

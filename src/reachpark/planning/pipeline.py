@@ -48,8 +48,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark import limits
-from reachpark._validate import check_finite, check_scenario, check_type
+from reachpark._validate import check_finite, check_type
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
@@ -61,6 +60,7 @@ from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, Hybr
 from reachpark.planning.reachable import (
     ReachableConfig,
     ReachableSet,
+    check_reachable,
     compute_reachable_set_for_lot,
     grid_axes,
     reachable_params,
@@ -68,7 +68,7 @@ from reachpark.planning.reachable import (
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
 from reachpark.planning.verify import Verification, verify_path, verify_plan
-from reachpark.scenario import Scenario
+from reachpark.scenario import Scenario, check_scenario
 
 __all__ = [
     "LotContext",
@@ -489,7 +489,7 @@ class Planner:
                 self.rs_source = "cache"
         if rs is None:
             cl = self.scenario.planner.clothoid
-            limits.check_reachable(self.lot, self.vehicle, config)  # size preflight
+            check_reachable(self.lot, self.vehicle, config)  # size preflight
             rs = compute_reachable_set_for_lot(
                 self.lot, self.vehicle, cl, config, progress=self._progress
             )

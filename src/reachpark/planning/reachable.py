@@ -22,6 +22,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from reachpark import limits
 from reachpark._validate import check_in
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
@@ -36,6 +37,7 @@ __all__ = [
     "BodyModel",
     "ReachableConfig",
     "ReachableSet",
+    "check_reachable",
     "compute_reachable_set_for_lot",
     "grid_axes",
 ]
@@ -235,6 +237,35 @@ class ReachableSet:
         from reachpark.reports import plots
 
         return plots.plot_reachable_set(self, lot=lot, kind=kind, ax=ax, **kwargs)
+
+
+def check_reachable(
+    lot: Lot, vehicle: VehicleParams, config: ReachableConfig, *, force: bool = False
+) -> None:
+    """Refuse a reachable-set job on ``lot`` with ``config`` whose grid does not fit in
+    memory (size preflight, :mod:`reachpark.limits`); the axes are only built once their
+    lengths are known to be sane."""
+    xmin, ymin, xmax, ymax = (float(b) for b in lot.bounds)
+    steps = (config.resolution_x, config.resolution_y, config.resolution_psi_deg)
+    rough = (
+        (xmax - xmin) / steps[0] + 1,
+        (ymax - ymin) / steps[1] + 1,
+        360.0 / steps[2] + 1,
+    )
+    what = f"planner.reachable.resolution = {steps}"
+    if max(rough) > 1e7:
+        limits.check_reachable_grid(tuple(int(r) for r in rough), what, force=force)
+    df_cells = ((xmax - xmin) / config.df_resolution + 1) * (
+        (ymax - ymin) / config.df_resolution + 1
+    )
+    limits.check_memory(
+        f"planner.reachable.df_resolution = {config.df_resolution!r}: a distance field of "
+        f"{df_cells:.3g} cells",
+        8.0 * df_cells,
+        force=force,
+    )
+    xs, ys, ps = grid_axes(lot, vehicle, config)
+    limits.check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
 def reachable_params(

@@ -9,11 +9,11 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark import limits
-from reachpark._validate import check_bool, check_int, check_scenario, check_type
+from reachpark._validate import check_bool, check_int, check_type
 from reachpark.errors import ConfigError
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
-from reachpark.scenario import Scenario
+from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
 
