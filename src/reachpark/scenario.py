@@ -32,7 +32,7 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
-from reachpark.simulation.config import DisturbanceConfig, PlantConfig
+from reachpark.simulation.config import DisturbanceConfig, PlantConfig, SimulationConfig
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle
 
@@ -146,6 +146,7 @@ class Scenario:
     disturbance: DisturbanceConfig = field(
         default_factory=lambda: DisturbanceConfig.profile("paper")
     )
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     seed: int = 0
     source: str = ""
 
@@ -218,6 +219,7 @@ _SCHEMA_TOP = (
     "controller",
     "plant",
     "disturbance",
+    "simulation",
     "seed",
 )
 

@@ -11,12 +11,19 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from reachpark.simulation.config import DisturbanceConfig, EKFConfig, PlantConfig
+from reachpark.simulation.config import (
+    DisturbanceConfig,
+    EKFConfig,
+    GoalTolerance,
+    PlantConfig,
+    SimulationConfig,
+)
 
 if TYPE_CHECKING:
     from reachpark.simulation.disturbance import DisturbanceRealisation, realise
     from reachpark.simulation.estimator import HeldFix, PoseEKF, PoseEstimator
     from reachpark.simulation.metrics import summarize, tracking_errors
+    from reachpark.simulation.outcome import TrackingStatus
     from reachpark.simulation.plant import Plant
     from reachpark.simulation.sensors import Sensors
     from reachpark.simulation.tracking import (
@@ -24,7 +31,6 @@ if TYPE_CHECKING:
         Phase,
         TrackingLoop,
         TrackingResult,
-        TrackingStatus,
         track,
     )
 
@@ -43,7 +49,7 @@ _LAZY = {
     "Phase": "tracking",
     "TrackingLoop": "tracking",
     "TrackingResult": "tracking",
-    "TrackingStatus": "tracking",
+    "TrackingStatus": "outcome",
     "track": "tracking",
 }
 
@@ -52,6 +58,7 @@ __all__ = [
     "DisturbanceConfig",
     "DisturbanceRealisation",
     "EKFConfig",
+    "GoalTolerance",
     "HeldFix",
     "Phase",
     "Plant",
@@ -59,6 +66,7 @@ __all__ = [
     "PoseEKF",
     "PoseEstimator",
     "Sensors",
+    "SimulationConfig",
     "TrackingLoop",
     "TrackingResult",
     "TrackingStatus",
