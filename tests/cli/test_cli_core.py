@@ -103,7 +103,7 @@ def test_option_choices_are_the_registries():
     from reachpark.control.registry import CONTROLLERS, ESTIMATORS
     from reachpark.planning.config import BODY_MODELS
     from reachpark.planning.registry import METHODS
-    from reachpark.simulation.disturbance import DISTURBANCE_PROFILES, DisturbanceConfig
+    from reachpark.simulation.config import DISTURBANCE_PROFILES, DisturbanceConfig
 
     assert set(DisturbanceConfig.PROFILES) <= set(_choices("simulate", "--disturbance"))
     assert _choices("simulate", "--disturbance") == DISTURBANCE_PROFILES.names()

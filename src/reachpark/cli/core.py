@@ -171,7 +171,7 @@ def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None,
     """Refuse a grid that does not fit in memory before computing it (``--force``)."""
     import dataclasses
 
-    from reachpark.limits import check_reachable
+    from reachpark.planning.reachable import check_reachable
 
     cfg = scen.planner.reachable
     if res is not None:
@@ -473,7 +473,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the core subcommands (the choices of their options from the registries)."""
     from reachpark.control.registry import CONTROLLERS, ESTIMATORS
     from reachpark.planning.config import BODY_MODELS
-    from reachpark.simulation.disturbance import DISTURBANCE_PROFILES
+    from reachpark.simulation.config import DISTURBANCE_PROFILES
 
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")

@@ -68,7 +68,7 @@ from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, load_scenario, with_plugins
-from reachpark.simulation.disturbance import DISTURBANCE_PROFILES
+from reachpark.simulation.config import DISTURBANCE_PROFILES
 from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
