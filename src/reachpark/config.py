@@ -14,6 +14,11 @@ about their own field (``param``), and :func:`anchor` prefixes it with the field
 path as the error leaves each level of the tree. Unknown names get the closest valid
 ones (:func:`suggest`); :func:`flatten` and :func:`unflatten` convert between dotted
 names and nested tables.
+
+A dataclass may keep a renamed parameter readable: its class attribute
+``RENAMED_FIELDS`` maps the old name to the new one (:func:`renamed_fields`); an old
+name given in a mapping or an override is read as the new one with a
+:class:`FutureWarning` (both names at once are an error).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import json
 import math
 import types
 import typing
+import warnings
 from collections.abc import Container, Iterable, Mapping
 from typing import Any, TypeVar
 
@@ -39,6 +45,7 @@ __all__ = [
     "dotted_fields",
     "flatten",
     "from_mapping",
+    "renamed_fields",
     "suggest",
     "to_mapping",
     "unflatten",
@@ -55,6 +62,37 @@ def _hints(cls: type) -> dict[str, Any]:
 
 def _public_fields(cls: type) -> list[dataclasses.Field[Any]]:
     return [f for f in dataclasses.fields(cls) if not f.name.startswith("_") and f.init]
+
+
+def renamed_fields(cls: type) -> Mapping[str, str]:
+    """Old parameter names of the dataclass ``cls`` that are still read, each mapped to
+    its new name (the class attribute ``RENAMED_FIELDS``; empty if it has none).
+
+    Examples
+    --------
+    >>> from reachpark.planning.config import HybridAStarConfig
+    >>> renamed_fields(HybridAStarConfig)["time_limit_s"]
+    'wall_time_limit_s'
+    """
+    return getattr(cls, "RENAMED_FIELDS", None) or {}
+
+
+def _current_name(cls: type, name: str, given: Iterable[str] = ()) -> str:
+    """``name``, or the new name of the renamed parameter ``name`` of ``cls`` (with a
+    :class:`FutureWarning`); ``given`` are the other names of the same table."""
+    new = renamed_fields(cls).get(name)
+    if new is None:
+        return name
+    if new in given:
+        raise ConfigError(
+            param=name, detail=f": renamed {new!r}; expected one of the two names, not both"
+        )
+    warnings.warn(
+        f"{cls.__name__}: parameter {name!r} is deprecated, read as {new!r}",
+        FutureWarning,
+        stacklevel=4,
+    )
+    return new
 
 
 def suggest(name: str, choices: Iterable[str], n: int = 3) -> tuple[str, ...]:
@@ -265,6 +303,7 @@ def _build(cls: type[T], data: Mapping[str, Any]) -> T:
     names = [f.name for f in _public_fields(cls)]
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
+        key = _current_name(cls, key, data)
         if key not in names:
             raise unknown_name(key, names + dotted_fields(cls), listed=names)
         kwargs[key] = _convert(hints[key], value, key)
@@ -352,6 +391,7 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
         for i, part in enumerate(parts):
             cls = node if isinstance(node, type) else type(node)
             fields = [f.name for f in _public_fields(cls)] if _is_dataclass_type(cls) else []
+            part = renamed_fields(cls).get(part, part)
             if part not in fields:
                 where = ".".join(parts[:i])
                 if not fields:
@@ -379,6 +419,11 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
     reachpark.errors.ConfigError: max_speed = 'fast': expected a number
     """
     dotted = flatten(overrides)
+    heads = {k.split(".", 1)[0] for k in dotted}
+    dotted = {
+        ".".join((_current_name(type(obj), k.split(".", 1)[0], heads), *k.split(".")[1:])): v
+        for k, v in dotted.items()
+    }
     check_names(obj, dotted)
     hints = _hints(type(obj))
     changes: dict[str, Any] = {}

@@ -79,9 +79,24 @@ def test_direct_failures_have_reasons(planners):
     dp.lot = blocked
     p = dp.plan()
     assert not p.success and p.status == "goal_in_collision"
-    dp2 = DirectPlanner(pl.scenario, time_limit_s=1e-4)
+    dp2 = DirectPlanner(pl.scenario, max_expansions=5)
     p = dp2.plan()
-    assert p.success or (p.status == "no_path" and "Hybrid A*" in p.message)
+    assert not p.success and p.status == "no_path" and "expansion limit of 5" in p.message
+    assert p.stats["hybrid_astar"][0]["status"] == "expansion_limit"
+    dp3 = DirectPlanner(pl.scenario, wall_time_limit_s=1e-9)
+    p = dp3.plan()
+    assert not p.success and p.status == "time_limit" and "wall_time_limit_s" in p.message
+    with pytest.warns(FutureWarning, match="time_limit_s"):
+        dp4 = DirectPlanner(pl.scenario, time_limit_s=2.0)
+    assert dp4.config.wall_time_limit_s == 2.0
+
+
+def test_direct_budget_is_counted_work(planners):
+    scen = planners["7m-free"].scenario
+    cfg = scen.planner.hybrid_astar
+    dp = DirectPlanner(scen)
+    assert dp.config.wall_time_limit_s is None
+    assert dp.config.max_expansions == cfg.max_expansions
 
 
 def test_cli_method_direct(capsys, tmp_path, monkeypatch):
@@ -113,3 +128,22 @@ def test_cli_simulate_direct_world_frame(capsys, tmp_path, monkeypatch):
         tf = load_tpcap("perp-basic").world_transform
         end = np.array([run.trajectory["x"][-1], run.trajectory["y"][-1]])
         assert np.hypot(*(tf.points_to_parking(end))) < 0.1  # parked, in world coordinates
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "param"),
+    [("--max-expansions", "0", "max_expansions"), ("--time-limit", "-1", "wall_time_limit_s")],
+)
+def test_cli_direct_budget_errors(capsys, tmp_path, monkeypatch, flag, value, param):
+    monkeypatch.setenv("REACHPARK_CACHE_DIR", str(tmp_path / "cache"))
+    code = main(["plan", "7m-free", "--method", "direct", flag, value])
+    _, err = capsys.readouterr()
+    assert code != 0
+    assert param in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_direct_expansion_budget(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("REACHPARK_CACHE_DIR", str(tmp_path / "cache"))
+    code = main(["plan", "7m-free", "--method", "direct", "--max-expansions", "3"])
+    out, _ = capsys.readouterr()
+    assert code != 0 and "expansion limit of 3" in out

@@ -10,6 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from reachpark.config import from_mapping
 from reachpark.errors import ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
@@ -20,8 +21,10 @@ from reachpark.planning.hybrid_astar import (
     HybridAStarConfig,
     HybridAStarResult,
     HybridAStarStats,
+    SearchStatus,
     plan_hybrid_astar,
 )
+from reachpark.scenario import load_scenario
 from reachpark.vehicle import VehicleParams, body_circles
 
 VEH = VehicleParams()
@@ -201,16 +204,49 @@ def _check_failed(res: HybridAStarResult, status: str) -> None:
     assert not math.isfinite(res.cost)
 
 
-def test_time_limit_honoured(lot: Lot) -> None:
-    cfg = HybridAStarConfig(time_limit_s=1e-4)
+def test_wall_clock_guard_fires_and_says_so(lot: Lot) -> None:
+    cfg = HybridAStarConfig(wall_time_limit_s=1e-9)
     ha = HybridAStar(lot, VEH, cfg)
     res = ha.plan(START_DOWN, INTERMEDIATE)
     _check_failed(res, "time_limit")
-    assert "time limit" in res.message
-    assert res.stats.expansions > 0
+    assert res.status is SearchStatus.TIME_LIMIT
+    assert "wall_time_limit_s" in res.message and "machine load" in res.message
+    # the guard is read between chunks of 64 expansions: the first chunk ran
+    assert 0 < res.stats.expansions <= 64
     assert res.stats.n_nodes > 1
-    assert res.stats.time_s < 0.2  # one chunk of expansions past the limit at most
     assert math.isfinite(res.stats.closest_approach_m)
+
+
+def test_default_stop_is_counted_work_not_the_clock(lot: Lot) -> None:
+    assert HybridAStarConfig().wall_time_limit_s is None
+    cfg = HybridAStarConfig(max_expansions=50)
+    res = HybridAStar(lot, VEH, cfg).plan(START_DOWN, INTERMEDIATE)
+    _check_failed(res, "expansion_limit")
+    assert res.status is SearchStatus.EXPANSION_LIMIT
+    assert res.stats.expansions == 50
+    assert "expansion limit of 50" in res.message
+
+
+def test_same_budget_same_result(lot: Lot) -> None:
+    """Two queries with the same budget expand the same nodes and find the same path."""
+    runs = [HybridAStar(lot, VEH).plan(START_DOWN, INTERMEDIATE) for _ in range(2)]
+    a, b = runs
+    assert a.success and b.success
+    assert a.stats.expansions == b.stats.expansions and a.stats.n_nodes == b.stats.n_nodes
+    assert np.array_equal(a.path.poses, b.path.poses) and a.cost == b.cost
+
+
+def test_time_limit_s_is_a_deprecated_name_of_the_guard() -> None:
+    with pytest.warns(FutureWarning, match="time_limit_s"):
+        cfg = from_mapping(HybridAStarConfig, {"time_limit_s": 2.0})
+    assert cfg.wall_time_limit_s == 2.0
+    with pytest.raises(ConfigError, match=r"time_limit_s.*not both"):
+        from_mapping(HybridAStarConfig, {"time_limit_s": 2.0, "wall_time_limit_s": 1.0})
+    with pytest.warns(FutureWarning, match="time_limit_s"):
+        scen = load_scenario("7m-free", {"planner.hybrid_astar.time_limit_s": 3.0})
+    assert scen.planner.hybrid_astar.wall_time_limit_s == 3.0
+    with pytest.raises(ConfigError, match=r"planner\.hybrid_astar\.wall_time_limit_s = -1"):
+        load_scenario("7m-free", {"planner.hybrid_astar.wall_time_limit_s": -1})
 
 
 def test_expansion_limit_honoured(lot: Lot) -> None:
@@ -287,7 +323,8 @@ def test_other_body_models_plan(lot: Lot, model: str) -> None:
         ("reverse_cost", 0.5),
         ("heuristic_weight", 0.9),
         ("rs_interval", 0),
-        ("time_limit_s", 0.0),
+        ("wall_time_limit_s", 0.0),
+        ("wall_time_limit_s", float("nan")),
         ("max_expansions", 0),
         ("collision_step", 0.2),
         ("path_step", 0.1),

@@ -95,6 +95,36 @@ def test_fallback_to_next_candidate(planners, monkeypatch):
     # candidates whose local path fails are tried too (without a global search)
     assert p.success and len(calls) == 3 and p.candidates_tried >= 3
     assert np.allclose(p.intermediate, calls[-1])
+    # a plan made after the wall-clock guard fired says so
+    assert "wall-clock guard" in p.message and "machine load" in p.message
+    assert [q["status"] for q in p.stats["hybrid_astar"]] == ["time_limit"] * 2 + ["solved"]
+
+
+def test_wall_clock_guard_is_reported_by_status_and_fallback_reasons(planners):
+    pl = planners["7m-free"]
+    scen = pl.scenario.with_overrides({"planner.hybrid_astar.wall_time_limit_s": 1e-9})
+    p = Planner(scen, reachable_set=pl.reachable_set, fallbacks=("direct",)).plan()
+    assert not p.success and p.status == PlanStatus.TIME_LIMIT
+    assert "wall_time_limit_s" in p.message
+    assert [(r["method"], r["status"]) for r in p.fallback_reasons] == [
+        ("reachable", "time_limit"),
+        ("direct", "time_limit"),
+    ]
+    assert json.loads(json.dumps(p.to_dict()))["status"] == "time_limit"
+
+
+def test_default_planning_reads_no_clock(planners, monkeypatch):
+    """With the defaults the plan cannot depend on the clock: the search never reads it
+    (``perf_counter`` is made to jump an hour per call)."""
+    from reachpark.planning import hybrid_astar
+
+    pl = planners["6m-top"]
+    ref = Planner(pl.scenario, reachable_set=pl.reachable_set).plan()
+    ticks = iter(range(10**9))
+    monkeypatch.setattr(hybrid_astar.time, "perf_counter", lambda: 3600.0 * next(ticks))
+    p = Planner(pl.scenario, reachable_set=pl.reachable_set).plan()
+    assert p.success and p.status == ref.status and p.method == ref.method
+    assert np.array_equal(p.path.poses, ref.path.poses)
 
 
 def test_all_candidates_fail(planners, monkeypatch):

@@ -17,12 +17,13 @@ def test_builtin_methods():
 
 def test_make_planner_types_and_options(planners):
     scen = planners["7m-free"].scenario
-    pl = make_planner(scen, "reachable", time_limit_s=1.0, cache_dir=None)
+    pl = make_planner(scen, "reachable", max_expansions=10, cache_dir=None)
     assert isinstance(pl, Planner) and pl.method == "reachable"
     ext = make_planner(scen, "extended")
     assert isinstance(ext, Planner) and ext.method == "extended"
-    d = make_planner(scen, "direct", time_limit_s=0.5, cache_dir="ignored")
-    assert isinstance(d, DirectPlanner) and d.config.time_limit_s == 0.5
+    d = make_planner(scen, "direct", max_expansions=10, wall_time_limit_s=0.5, cache_dir="ignored")
+    assert isinstance(d, DirectPlanner) and d.config.wall_time_limit_s == 0.5
+    assert d.config.max_expansions == 10
 
 
 def test_unknown_method_names_the_choices(planners):

@@ -273,7 +273,8 @@ def _planner(scen: Scenario, args: argparse.Namespace, method: str = "reachable"
         method,
         cache_dir=None if args.no_cache else default_cache_dir(),
         progress=progress_bar(f"reachable set {scen.name}"),
-        time_limit_s=getattr(args, "time_limit", None),
+        max_expansions=getattr(args, "max_expansions", None),
+        wall_time_limit_s=getattr(args, "time_limit", None),
     )
 
 
@@ -461,10 +462,18 @@ def _scenario_arguments(q: argparse.ArgumentParser, tpcap: bool | str = False) -
         help="frame of the outputs (and of --start); default the frame the scenario is given in",
     )
     q.add_argument(
+        "--max-expansions",
+        type=int,
+        metavar="N",
+        help="node-expansion budget of the direct Hybrid A* query (default "
+        "planner.hybrid_astar.max_expansions)",
+    )
+    q.add_argument(
         "--time-limit",
         type=float,
         metavar="S",
-        help="time budget of the direct Hybrid A* query [s]",
+        help="optional wall-clock guard of the direct Hybrid A* query [s] (off by default; "
+        "a plan it stops depends on machine load)",
     )
 
 

@@ -16,9 +16,11 @@ True
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from reachpark._validate import check_finite, check_in, check_int, check_positive, check_range
 from reachpark.errors import ConfigError
@@ -379,11 +381,23 @@ class HybridAStarConfig:
         goal [m]. Default 5.0.
     rs_max_candidates : int
         Reeds-Shepp words tried (cheapest first) per analytic expansion. Default 10.
-    time_limit_s : float
-        Wall-clock budget of the search of one query [s] (the first call's JIT
-        compilation of the search kernel excluded). Default 1.0.
     max_expansions : int
-        Budget of node expansions per query. Default 20000.
+        Budget of node expansions per query: the search's stopping rule, counted work,
+        so that a query gives the same result at any machine load (status
+        ``"expansion_limit"`` when it is spent). Default 20000, which replaced the
+        former 1.0 s wall-clock limit with the same plans as before on an idle machine:
+        on the paper's six scenarios the solved queries use at most 6126 expansions
+        (goal set 5961 and ``cost_j`` 6126 on 6m-top, ``PAPER_METHOD`` 4962, direct
+        2031), and the one failing query exhausts its search space after 19714
+        (``cost_j``'s first candidate on 6m-top) (``benchmarks/bench_budgets.py``).
+        The direct method has the same budget.
+    wall_time_limit_s : float or None
+        Optional outer guard on the wall-clock time of one query's search [s] (the
+        first call's JIT compilation excluded); None (default) is off. When it fires,
+        the query fails with status ``"time_limit"`` and the plan says so (status
+        ``"time_limit"``, its message and ``fallback_reasons``); results then depend
+        on the machine and its load. The former ``time_limit_s`` is read as this
+        parameter (deprecated; it was the default stopping rule, 1.0 s).
     collision_step : float
         Spacing of the collision samples along primitives and Reeds-Shepp pieces [m],
         in (0, 0.1]. Default 0.05.
@@ -460,8 +474,8 @@ class HybridAStarConfig:
     rs_interval: int = 5
     rs_near_distance: float = 5.0
     rs_max_candidates: int = 10
-    time_limit_s: float = 1.0
     max_expansions: int = 20000
+    wall_time_limit_s: float | None = None
     collision_step: float = 0.05
     path_step: float = 0.05
     body: BodyModel = BodyModel.EXACT
@@ -478,14 +492,23 @@ class HybridAStarConfig:
     set_representatives: int = 12
     goal_patience: int = 0
 
+    RENAMED_FIELDS: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {"time_limit_s": "wall_time_limit_s"}
+    )
+
     def __post_init__(self) -> None:
         o = "hybrid_astar"
 
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
 
-        for name in ("xy_resolution", "motion_length", "time_limit_s", "distance_field_resolution"):
+        for name in ("xy_resolution", "motion_length", "distance_field_resolution"):
             put(name, check_positive(o, name, getattr(self, name)))
+        if self.wall_time_limit_s is not None:
+            put(
+                "wall_time_limit_s",
+                check_positive(o, "wall_time_limit_s", self.wall_time_limit_s),
+            )
         put(
             "yaw_resolution",
             check_range(o, "yaw_resolution", self.yaw_resolution, 0.0, math.pi / 2, lo_open=True),

@@ -8,10 +8,12 @@ stage ``"global"``), verified the same way (exact footprint at ``planner.verify_
 curvature limit, final pose within the local planner's tolerances), so that a report
 can set the two methods side by side (:func:`plan_metrics`).
 
-The search uses the scenario's ``planner.hybrid_astar`` parameters, except its time
-budget: the paper's pipeline may spend ``time_limit_s`` on each of up to
-``selection.max_candidates`` intermediate poses, so the direct query gets that total
-(``time_limit_s * max_candidates``, 8 s with the defaults) unless one is given.
+The search uses the scenario's ``planner.hybrid_astar`` parameters, its budget
+included: ``max_expansions`` node expansions (20000 by default), counted work, so that a
+plan does not depend on machine load. (The former budget, ``time_limit_s *
+max_candidates`` = 8 s, did not bind on an idle machine: ``max_expansions`` stopped a
+query long before, so the plans are those of before.) A wall-clock guard
+(``wall_time_limit_s``) is off unless the scenario or the caller sets one.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import dataclasses
 import logging
 import math
 import time
+import warnings
 from typing import Any
 
 import numpy as np
@@ -52,10 +55,14 @@ class DirectPlanner:
     scenario : Scenario
         Lot, vehicle and planner parameters.
     config : HybridAStarConfig, optional
-        Search parameters; default the scenario's ``planner.hybrid_astar`` with the time
-        budget described in the module docstring.
+        Search parameters; default the scenario's ``planner.hybrid_astar``.
+    max_expansions : int, optional
+        Overrides the expansion budget of the query.
+    wall_time_limit_s : float, optional
+        An outer wall-clock guard of the query [s] (default: the configuration's,
+        off unless set); a query it stops fails with status ``"time_limit"``.
     time_limit_s : float, optional
-        Overrides the time budget of the query [s].
+        Deprecated name of ``wall_time_limit_s`` (a :class:`FutureWarning`).
     """
 
     def __init__(
@@ -63,6 +70,8 @@ class DirectPlanner:
         scenario: Scenario,
         *,
         config: HybridAStarConfig | None = None,
+        max_expansions: int | None = None,
+        wall_time_limit_s: float | None = None,
         time_limit_s: float | None = None,
     ) -> None:
         self.scenario = scenario
@@ -70,12 +79,20 @@ class DirectPlanner:
         self.lot = self.context.lot
         self.vehicle = scenario.vehicle
         cfg = config or scenario.planner.hybrid_astar
-        if config is None:
-            budget = cfg.time_limit_s * scenario.planner.selection.max_candidates
-            cfg = dataclasses.replace(cfg, time_limit_s=budget)
         if time_limit_s is not None:
-            cfg = dataclasses.replace(cfg, time_limit_s=float(time_limit_s))
-        self.config = cfg
+            warnings.warn(
+                "DirectPlanner(time_limit_s=...) is deprecated: it is the optional "
+                "wall-clock guard wall_time_limit_s",
+                FutureWarning,
+                stacklevel=2,
+            )
+            wall_time_limit_s = time_limit_s if wall_time_limit_s is None else wall_time_limit_s
+        changes: dict[str, Any] = {}
+        if max_expansions is not None:
+            changes["max_expansions"] = max_expansions
+        if wall_time_limit_s is not None:
+            changes["wall_time_limit_s"] = wall_time_limit_s
+        self.config = dataclasses.replace(cfg, **changes) if changes else cfg
 
     @property
     def hybrid_astar(self) -> HybridAStar:
@@ -130,9 +147,10 @@ class DirectPlanner:
         t0 = time.perf_counter()
         ga = self.hybrid_astar.plan(start_pose, goal)
         timing["global"] = time.perf_counter() - t0
-        stats["hybrid_astar"].append(ga.stats.to_dict())
+        stats["hybrid_astar"].append({**ga.stats.to_dict(), "status": str(ga.status)})
         if not ga.success or ga.path is None:
-            return result(False, PlanStatus.NO_PATH, f"Hybrid A*: {ga.status}: {ga.message}", ga=ga)
+            failed = PlanStatus.TIME_LIMIT if ga.status == "time_limit" else PlanStatus.NO_PATH
+            return result(False, failed, f"Hybrid A*: {ga.status}: {ga.message}", ga=ga)
         raw = ga.path
         ver = self._verify(raw, timing)
         if not ver.ok:
@@ -184,9 +202,14 @@ class DirectPlanner:
 
 
 def plan_direct(
-    scenario: Scenario, *, start: ArrayLike | None = None, time_limit_s: float | None = None
+    scenario: Scenario,
+    *,
+    start: ArrayLike | None = None,
+    max_expansions: int | None = None,
+    wall_time_limit_s: float | None = None,
 ) -> Plan:
-    """Plan a scenario with Hybrid A* straight to the goal (:class:`DirectPlanner`).
+    """Plan a scenario with Hybrid A* straight to the goal (:class:`DirectPlanner`;
+    ``max_expansions`` and ``wall_time_limit_s`` as there).
 
     Examples
     --------
@@ -195,7 +218,9 @@ def plan_direct(
     >>> p.method, set(p.stage.tolist())  # doctest: +SKIP
     ('direct', {'global'})
     """
-    return DirectPlanner(scenario, time_limit_s=time_limit_s).plan(start)
+    return DirectPlanner(
+        scenario, max_expansions=max_expansions, wall_time_limit_s=wall_time_limit_s
+    ).plan(start)
 
 
 def steering_smoothness(path: Path, jump: float = 0.05) -> dict[str, float]:

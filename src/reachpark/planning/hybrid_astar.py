@@ -20,6 +20,11 @@ motion is collision-free, not only the samples. The output is sampled exactly (a
 ``path_step``. Every returned path is finally checked with the exact rectangular
 footprint (:meth:`Lot.footprint_free`, shapely).
 
+The search stops on counted work: a solution, an exhausted search space, or
+``max_expansions`` node expansions, so that the same query gives the same result at any
+machine load. ``wall_time_limit_s`` adds an optional wall-clock guard (off by default);
+a query it stops says so (status ``"time_limit"``).
+
 Examples
 --------
 >>> from reachpark.lot import CorridorLotParams, Lot
@@ -38,6 +43,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -74,6 +80,7 @@ __all__ = [
     "HybridAStarConfig",
     "HybridAStarResult",
     "HybridAStarStats",
+    "SearchStatus",
     "plan_hybrid_astar",
 ]
 
@@ -83,6 +90,18 @@ _TWO_PI = 2.0 * math.pi
 
 
 # --------------------------------------------------------------------------- results
+class SearchStatus(StrEnum):
+    """Outcome of one Hybrid A* query (a ``str``: JSON and comparisons see the value)."""
+
+    SOLVED = "solved"
+    EXPANSION_LIMIT = "expansion_limit"
+    TIME_LIMIT = "time_limit"
+    NO_PATH = "no_path"
+    START_IN_COLLISION = "start_in_collision"
+    GOAL_IN_COLLISION = "goal_in_collision"
+    VERIFICATION_FAILED = "verification_failed"
+
+
 @dataclass(frozen=True)
 class HybridAStarStats:
     """Search statistics of one query.
@@ -127,8 +146,9 @@ class HybridAStarResult:
     ----------
     success : bool
         A collision-free path reaching the goal exactly was found.
-    status : str
-        ``"solved"``, ``"time_limit"``, ``"expansion_limit"``, ``"no_path"``,
+    status : SearchStatus
+        ``"solved"``, ``"expansion_limit"`` (``max_expansions`` spent), ``"no_path"``,
+        ``"time_limit"`` (only with the optional ``wall_time_limit_s`` guard),
         ``"start_in_collision"``, ``"goal_in_collision"`` or ``"verification_failed"``.
     message : str
         Human-readable explanation.
@@ -143,7 +163,7 @@ class HybridAStarResult:
     """
 
     success: bool
-    status: str
+    status: SearchStatus
     message: str
     path: Path | None
     stats: HybridAStarStats
@@ -1025,7 +1045,7 @@ class HybridAStar:
     def _fail(self, status: str, message: str, t0: float, **stats: Any) -> HybridAStarResult:
         st = HybridAStarStats(time_s=time.perf_counter() - t0, **stats)
         logger.info("hybrid A*: %s (%s)", status, message)
-        return HybridAStarResult(False, status, message, None, st, self.config.body)
+        return HybridAStarResult(False, SearchStatus(status), message, None, st, self.config.body)
 
     # ----------------------------------------------------------------- query
     def plan(
@@ -1107,7 +1127,7 @@ class HybridAStar:
             raise ConfigError(f"final_direction = {final_direction!r}: expected -1, 0 or 1")
         problem = self._problem(hgrid, g, to_set=False, final_direction=final_direction)
         # a zero-length chunk compiles (or loads) the kernel before the clock of the
-        # time limit starts: a limit on search time, not on JIT compilation
+        # optional wall-clock guard starts: a guard on search time, not on JIT compilation
         _search_chunk(st.nodes, st.heap, st.cells, problem, 0)
         t_search = time.perf_counter()
         while True:
@@ -1254,7 +1274,10 @@ class HybridAStar:
         )  # fmt: skip
 
     def _status(self, code: int, st: _SearchState, t0: float) -> str | None:
-        """The outcome of a search chunk, or None to go on (after growing storage)."""
+        """The outcome of a search chunk, or None to go on (after growing storage).
+
+        The search stops on counted work (the kernel's codes); the wall clock is read
+        only when the optional guard ``wall_time_limit_s`` is set."""
         if code == _SOLVED:
             return "solved"
         if code == _EXHAUSTED:
@@ -1264,14 +1287,18 @@ class HybridAStar:
         if code == _GROW:
             st.grow()
             return None
-        if time.perf_counter() - t0 > self.config.time_limit_s:
+        guard = self.config.wall_time_limit_s
+        if guard is not None and time.perf_counter() - t0 > guard:
             return "time_limit"
         return None
 
     def _why(self, status: str, stats: dict[str, Any], extra: str, target: str = "goal") -> str:
         cfg = self.config
         messages = {
-            "time_limit": f"time limit of {cfg.time_limit_s} s reached",
+            "time_limit": (
+                f"wall-clock guard wall_time_limit_s = {cfg.wall_time_limit_s} s fired "
+                "(a result that depends on machine load)"
+            ),
             "expansion_limit": f"expansion limit of {cfg.max_expansions} reached",
             "no_path": "the search space reachable from the start is exhausted",
         }
@@ -1340,7 +1367,7 @@ class HybridAStar:
             f"changes (body model {model})"
         )
         logger.debug("hybrid A*: %s in %.1f ms", msg, 1e3 * st.time_s)
-        return HybridAStarResult(True, "solved", msg, path, st, model, cost)
+        return HybridAStarResult(True, SearchStatus.SOLVED, msg, path, st, model, cost)
 
     def _cells(self) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Fresh per-cell tables (best cost so far, closed flag)."""

@@ -105,6 +105,21 @@ class PlanStatus(StrEnum):
     NO_CANDIDATE_REACHABLE = "no_candidate_reachable"
     NO_PATH = "no_path"
     VERIFICATION_FAILED = "verification_failed"
+    #: the optional wall-clock guard ``planner.hybrid_astar.wall_time_limit_s`` stopped
+    #: a Hybrid A* query of the stage (off by default: searches stop on counted work)
+    TIME_LIMIT = "time_limit"
+
+
+def _query_stats(ga: HybridAStarResult) -> dict[str, Any]:
+    """One Hybrid A* query's entry of ``Plan.stats["hybrid_astar"]``."""
+    return {**to_mapping(ga.stats), "status": str(ga.status)}
+
+
+def _failed_status(ctx: _StageContext) -> PlanStatus:
+    """A failed reachable stage's status: ``TIME_LIMIT`` if the wall-clock guard stopped
+    one of its Hybrid A* queries, else ``NO_CANDIDATE_REACHABLE``."""
+    hit = any(q.get("status") == "time_limit" for q in ctx.stats.get("hybrid_astar", ()))
+    return PlanStatus.TIME_LIMIT if hit else PlanStatus.NO_CANDIDATE_REACHABLE
 
 
 def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
@@ -614,9 +629,17 @@ class Planner:
             if p.success:
                 timing = dict(p.timing_s)
                 timing["total"] = time.perf_counter() - t_all
+                guarded = [r["method"] for r in reasons if r["status"] == PlanStatus.TIME_LIMIT]
+                msg = p.message
+                if guarded:
+                    msg += (
+                        f"; fallback after the wall-clock guard stopped {', '.join(guarded)} "
+                        "(a result that depends on machine load)"
+                    )
                 return replace(
-                    p, timing_s=timing, fallback=bool(reasons), fallback_reasons=tuple(reasons)
-                )
+                    p, message=msg, timing_s=timing, fallback=bool(reasons),
+                    fallback_reasons=tuple(reasons),
+                )  # fmt: skip
             reasons.append({"method": name, "status": str(p.status), "message": p.message})
             first = first or p
         assert first is not None  # the method itself always runs
@@ -782,7 +805,7 @@ class Planner:
         ga = self._global(scen.start_pose, gs, accept=accept, tie_break=tie)
         inner = ctx.timing["local"] + ctx.timing["verification"] - t_inner0
         ctx.timing["global"] += time.perf_counter() - t0 - inner
-        ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
+        ctx.stats["hybrid_astar"].append(_query_stats(ga))
         tried = 1 + ga.stats.rejected
         if ga.success and ga.path is not None:
             p = found.get(id(ga.path))
@@ -798,7 +821,7 @@ class Planner:
         if reasons:
             detail += "; " + "; ".join(reasons[:2])
         return self._result(
-            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+            scen, _failed_status(ctx),
             f"no pose of {label} (|S_cfr| = {rs.n_collision_free}) could be reached: {detail}",
             timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
             global_result=ga, stats=ctx.stats, candidates_tried=tried,
@@ -836,7 +859,7 @@ class Planner:
             ga = None
             if not np.allclose(start_pose, inter, atol=1e-9):
                 ga = self._global(start_pose, inter, final_direction=-1)
-                ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
+                ctx.stats["hybrid_astar"].append(_query_stats(ga))
                 last_ga = ga
             timing["global"] += time.perf_counter() - t0
             if ga is not None and not ga.success:
@@ -857,7 +880,7 @@ class Planner:
             reasons.append(f"candidate {tried}: verification: {out}")
             failed.append(inter)
         return self._result(
-            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+            scen, _failed_status(ctx),
             f"none of the {tried} best intermediate poses of S_cfr "
             f"(|S_cfr| = {rs.n_collision_free}) could be reached: {'; '.join(reasons[:3])}",
             timing=timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
@@ -902,6 +925,11 @@ class Planner:
             f"shift(s), {path.length:.2f} m, intermediate pose ({inter[0]:.2f}, "
             f"{inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg){which}"
         )
+        if _failed_status(ctx) == PlanStatus.TIME_LIMIT:
+            msg += (
+                "; the wall-clock guard stopped an earlier Hybrid A* query (a result that "
+                "depends on machine load)"
+            )
         return self._result(
             scen, PlanStatus.PLANNED, msg, success=True, path=path, stage=stage,
             intermediate=np.asarray(inter, dtype=float), candidates_tried=tried,

@@ -115,7 +115,7 @@ def _method(method: str | Method) -> Method:
 def make_planner(scenario: Any, method: str | Method = "reachable", **options: Any) -> Any:
     """The planner of ``method`` bound to ``scenario``.
 
-    Options the method does not take (e.g. ``time_limit_s`` for ``"reachable"``,
+    Options the method does not take (e.g. ``max_expansions`` for ``"reachable"``,
     ``cache_dir`` for ``"direct"``) are ignored, so that one set of options serves
     every method; options that are None are dropped.
     """
@@ -146,7 +146,7 @@ def plan(
         Overrides ``planner.selection.psi_pref_deg``.
     **options
         Passed to the method's factory (``reachable_set``, ``cache_dir``, ``progress``,
-        ``time_limit_s``, ...).
+        ``max_expansions``, ``wall_time_limit_s``, ...).
     """
     if psi_pref_deg is not None:
         scenario = scenario.with_overrides({"planner.selection.psi_pref_deg": psi_pref_deg})
@@ -175,7 +175,7 @@ def _register_builtins() -> None:
         "direct",
         "reachpark.planning.direct:DirectPlanner",
         description="Hybrid A* straight to the goal",
-        options=("time_limit_s", "config"),
+        options=("max_expansions", "wall_time_limit_s", "time_limit_s", "config"),
     )
 
 
