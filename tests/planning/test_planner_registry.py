@@ -47,7 +47,7 @@ def test_registered_method_plans_through_the_entry_point(planners):
         out = plan(planners["7m-free"].scenario, method="echo", start=(1, 2, 3), flag=1, other=2)
         assert out == "a plan" and calls == [((1, 2, 3), {"flag": 1})]
     finally:
-        METHODS.pop("echo")
+        METHODS.unregister("echo")
 
 
 def test_plan_by_method(planners):
