@@ -44,8 +44,29 @@ def _read_config(cfg: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
     from reachpark.config import flatten
+    from reachpark.plugins import load_plugins
 
+    plugins = data.pop("plugins", [])
+    if plugins:  # loaded here, before the names they register are used
+        try:
+            load_plugins(plugins, FsPath(cfg).parent)
+        except ConfigError as exc:
+            raise CliError(f"--config {cfg}: {exc}") from None
     return flatten(data)
+
+
+def _config_plugins(cfg: str | None) -> tuple[str, ...]:
+    """The plugins a ``--config`` file names (normalised; loaded by ``_read_config``)."""
+    if not cfg:
+        return ()
+    from reachpark.plugins import resolve_plugin
+
+    try:
+        specs = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8")).get("plugins", [])
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return ()  # reported by _read_config
+    specs = [specs] if isinstance(specs, str) else specs
+    return tuple(resolve_plugin(p, FsPath(cfg).parent) for p in specs)
 
 
 def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
@@ -66,7 +87,12 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
     from reachpark.scenario import with_plugins
 
-    return with_plugins(_load(args, overrides), tuple(getattr(args, "plugins", ()) or ()))
+    scen = _load(args, overrides)
+    plugins = (
+        *(getattr(args, "plugins", ()) or ()),
+        *_config_plugins(getattr(args, "config", None)),
+    )
+    return with_plugins(scen, plugins)
 
 
 def _load(args: argparse.Namespace, overrides: dict[str, Any] | None):

@@ -54,7 +54,19 @@ def register(subparsers: Any) -> None:
         "again continues it; an RDB URL lets several processes share one study.",
     )
     t.add_argument("study", metavar="STUDY.toml", help="study file with a [tune] section")
-    t.add_argument("--trials", type=int, required=True, metavar="N", help="trials to run now")
+    t.add_argument(
+        "--trials",
+        type=int,
+        metavar="N",
+        help="trials to run now (0: none, export the stored best trial; required unless "
+        "--show-best)",
+    )
+    t.add_argument(
+        "--show-best",
+        action="store_true",
+        help="run nothing: print (or with --out write) the stored best trial's complete "
+        "configuration, same as --trials 0",
+    )
     t.add_argument(
         "--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<study>.optuna.db)"
     )
@@ -64,8 +76,9 @@ def register(subparsers: Any) -> None:
     t.add_argument(
         "--out",
         metavar="FILE.toml",
-        help="write the best parameters as a TOML fragment for "
-        "'reachpark simulate --config' (default: print it)",
+        help="write the best trial's complete configuration (the study's plugins and fixed "
+        "overrides, then the best parameters) for 'reachpark simulate SCENARIO --config "
+        "FILE' (default: print it)",
     )
     t.add_argument("--timeout", type=float, metavar="S", help="stop starting trials after S s")
     t.add_argument(
@@ -209,7 +222,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from reachpark.studies import load_study, run_sweep
     from reachpark.studies.sweep import check_results_file
 
-    study = load_study(args.study)
+    study = load_study(args.study, plugins=args.plugins or ())
     if not args.force:
         check_runs(study.n_runs, f"study {study.name!r}")
     if args.out:
@@ -268,11 +281,17 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         import optuna
     except ImportError:
         raise CliError(f"tuning needs optuna, which is not installed; {_EXTRA}") from None
-    if args.trials < 1:
-        raise CliError(f"--trials {args.trials}: expected a number >= 1")
-    study = load_study(args.study)
+    if args.show_best and args.trials not in (None, 0):
+        raise CliError(f"--show-best and --trials {args.trials}: expected one of them")
+    if args.trials is None and not args.show_best:
+        raise CliError("--trials N: required (or --show-best to export the stored best trial)")
+    if args.trials is not None and args.trials < 0:
+        raise CliError(f"--trials {args.trials}: expected a number >= 0")
+    study = load_study(args.study, plugins=args.plugins or ())
     if study.tune is None:
         raise CliError(f"{args.study}: no [tune] section")
+    if args.show_best or args.trials == 0:
+        return _show_best(args, study)
     if args.verbose < 1:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
     with _executor(args) as (ex, where):
@@ -317,7 +336,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         print("  " + ", ".join(f"{k} {_fmt(v)}" for k, v in extra.items()))
     if args.out:
         res.write_toml(args.out)
-        print(f"best parameters: {args.out} (reachpark simulate --config {args.out})")
+        print(f"best configuration: {args.out} (reachpark simulate SCENARIO --config {args.out})")
     else:
         print(res.to_toml(), end="")
     if args.plot:
@@ -328,6 +347,23 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if res.status == "interrupted":
         print(f"reachpark tune: interrupted; {res.message}", file=sys.stderr)
         return 130
+    return 0
+
+
+def _show_best(args: argparse.Namespace, study: Any) -> int:
+    """``tune --show-best`` / ``--trials 0``: the stored best trial, nothing run."""
+    from reachpark.studies.tune import best_config_toml, stored_best
+
+    best = stored_best(study, args.storage, args.study_name)
+    text = best_config_toml(study, best)
+    print(f"best trial {best.best_trial} of {best.n_trials}: objective {best.best_value:.6g}")
+    if args.out:
+        from reachpark.io import write_text
+
+        write_text(args.out, text)
+        print(f"best configuration: {args.out} (reachpark simulate SCENARIO --config {args.out})")
+    else:
+        print(text, end="")
     return 0
 
 
@@ -346,7 +382,7 @@ def _holdout_inputs(args: argparse.Namespace) -> list[tuple[Any, Any, tuple[int,
         )
     out = []
     for i, path in enumerate(args.studies):
-        study = load_study(path)
+        study = load_study(path, plugins=args.plugins or ())
         if study.tune is None:
             raise CliError(f"{path}: no [tune] section")
         if args.seeds is not None:

@@ -314,7 +314,11 @@ def best_from_toml(study: Study, path: str | FsPath) -> StoredBest:
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"{p}: invalid TOML ({exc})") from None
     names = [q.name for q in study.tune.parameters] if study.tune is not None else []
+    data.pop("plugins", None)  # the study's own (tune --out writes them)
     params = flatten(data)
+    for k, v in list(params.items()):
+        if k not in names and k in study.overrides and study.overrides[k] == v:
+            del params[k]  # a fixed override of the study, as tune --out writes it
     for k in params:
         if k not in names:
             raise ConfigError(

@@ -502,6 +502,25 @@ class Study:
 
 
 # --------------------------------------------------------------------- loading
+def _is_table(scenario: Scenario, name: str) -> bool:
+    try:
+        return isinstance(parameter_value(scenario, name), Mapping)
+    except AttributeError:  # below an optional section that is not set
+        return False
+
+
+class _Leaves:
+    """The dotted names that are values, not tables, in a study's sections: the
+    parameters, and the keys of free-form tables (``controller.params.k_lat``)."""
+
+    def __init__(self, valid: list[str], scenario: Scenario) -> None:
+        self.valid = set(valid)
+        self.tables = {n for n in valid if _is_table(scenario, n)}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.valid or str(name).rpartition(".")[0] in self.tables
+
+
 def _check_name(label: str, section: str, name: str, valid: list[str], scenario: Scenario) -> None:
     if name in ("seed", "source", "name"):
         raise ConfigError(
@@ -714,7 +733,7 @@ def _tune_section(
     if not isinstance(params_tbl, Mapping) or not params_tbl:
         raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
     params: list[TuneParameter] = []
-    for name, spec in flatten(params_tbl, set(valid)).items():
+    for name, spec in flatten(params_tbl, _Leaves(valid, base)).items():
         _check_name(label, "tune.parameters", name, valid, base)
         params.append(_tune_parameter(label, name, spec, base))
     objective = _objective_section(label, data.get("objective", {}))
@@ -800,7 +819,7 @@ def _parameters_section(
     if not isinstance(par_tbl, Mapping):
         raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
     params: list[ParameterSpec] = []
-    for key, spec in flatten(par_tbl, set(valid)).items():
+    for key, spec in flatten(par_tbl, _Leaves(valid, base)).items():
         _check_name(label, "parameters", key, valid, base)
         if key in overrides:
             raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
@@ -898,7 +917,7 @@ def study_from_mapping(
     ov_tbl = data.get("overrides", {})
     if not isinstance(ov_tbl, Mapping):
         raise ConfigError(f"{label}: overrides = {ov_tbl!r}: expected a table")
-    overrides = flatten(ov_tbl, set(valid))
+    overrides = flatten(ov_tbl, _Leaves(valid, raw[0]))
     for key in overrides:
         _check_name(label, "overrides", key, valid, raw[0])
     scenarios: list[Scenario] = []

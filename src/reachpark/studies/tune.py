@@ -43,7 +43,10 @@ __all__ = [
     "MissingDependencyError",
     "StoredBest",
     "TuningResult",
+    "best_config_toml",
+    "config_toml",
     "default_storage",
+    "fixed_config",
     "overrides_to_toml",
     "run_cost",
     "run_tuning",
@@ -142,6 +145,10 @@ class TuningResult:
         ``wall_s``, ``reachable_sets``.
     optuna_study : optuna.Study
         The study object (for plots).
+    fixed : dict
+        What every trial shares besides the tuned parameters (:func:`fixed_config`:
+        the study's ``plugins`` and fixed overrides); :meth:`to_toml` writes it with
+        the best parameters, so that the file reproduces the best trial.
     """
 
     success: bool
@@ -158,6 +165,7 @@ class TuningResult:
     trials: tuple[dict[str, Any], ...] = ()
     stats: dict[str, Any] = field(default_factory=dict)
     optuna_study: Any = None
+    fixed: dict[str, Any] = field(default_factory=dict)
 
     @property
     def improvement(self) -> float:
@@ -167,7 +175,11 @@ class TuningResult:
         return 1.0 - self.best_value / self.baseline_value
 
     def to_toml(self) -> str:
-        """The best parameters as a TOML fragment (nested tables by dotted name)."""
+        """The complete configuration of the best trial as TOML (nested tables by dotted
+        name): the study's plugins and fixed overrides, then the best parameters.
+
+        ``reachpark simulate SCENARIO --config FILE`` with one of the study's scenarios
+        and seeds runs exactly that trial's run (the same run key)."""
         head = [
             f"best trial {self.best_trial} of study {self.study_name!r}: "
             f"objective {self.best_value:.6g}",
@@ -177,7 +189,7 @@ class TuningResult:
                 f"baseline (scenario values) objective {self.baseline_value:.6g}, "
                 f"improvement {100 * self.improvement:.1f} %"
             )
-        return overrides_to_toml(self.best_params, comment="\n".join(head))
+        return config_toml({**self.fixed, **self.best_params}, comment="\n".join(head))
 
     def write_toml(self, path: str | FsPath) -> None:
         """Write :meth:`to_toml` to ``path`` (atomically)."""
@@ -204,6 +216,29 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise ConfigError(f"{v!r}: cannot be written as a TOML value")
+
+
+def fixed_config(study: Study) -> dict[str, Any]:
+    """What every trial of ``study`` shares besides its tuned parameters: ``plugins``
+    (normalised, :mod:`reachpark.plugins`; only when there are any) and the fixed
+    ``[overrides]``, by dotted name."""
+    plugins = list(dict.fromkeys(p for s in study.scenarios for p in s.plugins))
+    return {**({"plugins": plugins} if plugins else {}), **study.overrides}
+
+
+def config_toml(config: Mapping[str, Any], *, comment: str = "") -> str:
+    """A complete configuration (dotted names, ``plugins``) as a ``--config`` file.
+
+    Examples
+    --------
+    >>> print(config_toml({"controller.type": "lqr", "controller.lqr.q_lat": 30.0}), end="")
+    [controller]
+    type = "lqr"
+    <BLANKLINE>
+    [controller.lqr]
+    q_lat = 30.0
+    """
+    return overrides_to_toml(config, comment=comment)
 
 
 def overrides_to_toml(overrides: Mapping[str, Any], *, comment: str = "") -> str:
@@ -496,7 +531,8 @@ def run_tuning(
         store.close()
         _session(ostudy, storage_obj, open_=False)
     stats = {"wall_s": time.perf_counter() - t0, "reachable_sets": store.stats()}
-    return _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
+    res = _tuning_result(ostudy, name, url, n_before, bool(interrupted), stats)
+    return dataclasses.replace(res, fixed=fixed_config(study))
 
 
 def _sampler(optuna: Any, tune: TuneConfig, seed: int | None) -> Any:
@@ -741,6 +777,13 @@ class StoredBest:
     best_trial: int | None = None
     best_value: float = math.nan
     baseline_value: float = math.nan
+
+
+def best_config_toml(study: Study, best: StoredBest) -> str:
+    """The complete configuration of a stored best trial (:func:`fixed_config` and its
+    parameters) as a ``--config`` file, as ``reachpark tune --out`` writes it."""
+    head = f"best trial {best.best_trial} of study {study.name!r}: objective {best.best_value:.6g}"
+    return config_toml({**fixed_config(study), **best.params}, comment=head)
 
 
 def _sqlite_file(url: str) -> FsPath | None:
