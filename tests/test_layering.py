@@ -32,7 +32,7 @@ ROOT = Path(reachpark.__file__).parent
 #: Layers from the bottom up, each with the dotted prefixes (below ``reachpark``) of its
 #: modules. The package root (``reachpark/__init__.py``, the lazy public API) is ``api``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "config", "geometry", "registry", "plugins")),
+    ("base", ("errors", "_validate", "config", "geometry", "registry", "plugins", "dataframe")),
     (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),

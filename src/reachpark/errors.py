@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = [
     "CacheMismatchError",
     "ConfigError",
+    "MissingDependencyError",
     "OutputError",
     "PluginError",
     "ReachparkError",
@@ -68,6 +69,11 @@ class ConfigError(ReachparkError, ValueError):
 
 class ScenarioError(ConfigError):
     """A scenario file (or built-in scenario name) is invalid or unknown."""
+
+
+class MissingDependencyError(ReachparkError, ImportError):
+    """An optional dependency (an extra such as ``study`` or ``dataframe``) is not
+    installed; the message says how to install it."""
 
 
 class PluginError(ConfigError):

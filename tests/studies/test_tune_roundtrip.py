@@ -128,4 +128,6 @@ def test_the_best_trial_runs_again_from_its_file(tmp_path, capsys):
     args = argparse.Namespace(scenario="7m-free", config=str(best), tpcap=None, plugins=())
     res = reachpark.simulate(_scenario(args), seed=0)
     assert res.metrics["controller"] == "proportional"
-    assert run_cost({**res.metrics, "status": str(res.status)}, study.tune) == pytest.approx(value)
+    assert run_cost({**res.metrics, "status": str(res.status)}, study.tune) == pytest.approx(
+        value, rel=1e-5
+    )

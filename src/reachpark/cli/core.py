@@ -26,6 +26,7 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+from reachpark.plugins import load_plugins, resolve_plugin
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -44,7 +45,6 @@ def _read_config(cfg: str) -> dict[str, Any]:
     except tomllib.TOMLDecodeError as exc:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
     from reachpark.config import flatten
-    from reachpark.plugins import load_plugins
 
     plugins = data.pop("plugins", [])
     if plugins:  # loaded here, before the names they register are used
@@ -59,8 +59,6 @@ def _config_plugins(cfg: str | None) -> tuple[str, ...]:
     """The plugins a ``--config`` file names (normalised; loaded by ``_read_config``)."""
     if not cfg:
         return ()
-    from reachpark.plugins import resolve_plugin
-
     try:
         specs = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8")).get("plugins", [])
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):

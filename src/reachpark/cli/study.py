@@ -263,6 +263,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             ]
         )
     print(_table(table))
+    left_out = sum(e["runs"] - e["completed"] for e in res.summary(metrics))
+    if left_out and metrics:
+        print(f"medians over the completed runs only ({left_out} failed or raised runs left out)")
     print(res.message)
     if args.out:
         print(f"results: {args.out}")

@@ -200,6 +200,14 @@ class Plan:
     fallback: bool = False
     fallback_reasons: tuple[dict[str, str], ...] = ()
 
+    def __repr__(self) -> str:
+        """One line: status, method, scenario, path length and gear shifts."""
+        length = f", {self.path.length:.2f} m" if self.path is not None else ""
+        return (
+            f"<Plan {self.status}: {self.scenario.name}, method {self.method}{length}, "
+            f"{self.gear_shifts} gear shifts>"
+        )
+
     @property
     def vehicle(self):
         """The vehicle of the plan's scenario."""

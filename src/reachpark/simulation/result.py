@@ -91,6 +91,13 @@ class TrackingResult:
     stats: dict[str, Any] = field(default_factory=dict)
     feedforward: Feedforward | None = None
 
+    def __repr__(self) -> str:
+        """One line: status, steps logged and the lateral RMSE."""
+        n = len(next(iter(self.log.values()))) if self.log else 0
+        rmse = self.metrics.get("rmse_lat_m")
+        tail = f", rmse_lat_m {rmse:.4g}" if isinstance(rmse, int | float) else ""
+        return f"<TrackingResult {self.status}: {n} steps{tail}>"
+
     def log_table(self) -> dict[str, NDArray[np.float64]]:
         """The log's :data:`LOG_COLUMNS`, in exactly that order."""
         return {k: self.log[k] for k in LOG_COLUMNS}

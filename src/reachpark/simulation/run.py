@@ -11,6 +11,7 @@ from typing import Any
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
@@ -47,6 +48,10 @@ METRIC_KEYS = (
 )
 
 
+#: Metrics shown by ``repr(SimulationResult)``.
+_REPR_METRICS = ("rmse_lat_m", "rmse_psi_rad", "final_lat_m", "final_psi_rad", "wall_s")
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """A planned and tracked parking maneuver.
@@ -77,6 +82,35 @@ class SimulationResult:
     plan: Plan
     tracking: TrackingResult | None
     metrics: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: outcome, scenario, controller, seed and the headline metrics.
+
+        Examples
+        --------
+        >>> r = SimulationResult(True, "completed", "ok", Scenario(name="7m-free"), None,
+        ...                      None, {"controller": "mpc", "rmse_lat_m": 0.0046})
+        >>> r
+        <SimulationResult completed: 7m-free, controller mpc, seed 0, rmse_lat_m 0.0046>
+        """
+        m = self.metrics
+        shown = [f"{k} {m[k]:.4g}" for k in _REPR_METRICS if isinstance(m.get(k), int | float)]
+        head = (
+            f"{self.status}: {self.scenario.name}, controller "
+            f"{m.get('controller', self.scenario.controller.type)}, seed {self.scenario.seed}"
+        )
+        return f"<SimulationResult {', '.join([head, *shown])}>"
+
+    __str__ = __repr__
+
+    def to_pandas(self):
+        """The closed-loop log as a :class:`pandas.DataFrame`, one row per plant step
+        (columns :data:`reachpark.simulation.tracking.LOG_COLUMNS`; needs pandas, the
+        ``dataframe`` extra). A run whose planning failed has no log (an empty frame).
+        """
+        return dataframe(self.tracking.log_table() if self.tracking is not None else {})
+
+    to_dataframe = to_pandas
 
     def plot(self, kind: str = "tracking", **kwargs: Any):
         """Figures of the run (delegates to :mod:`reachpark.reports.plots`)."""

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from reachpark.config import config_hash
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError, OutputError
 from reachpark.limits import MAX_RUNS, check_runs
 from reachpark.planning.pipeline import Planner
@@ -635,18 +636,21 @@ class SweepResult:
         return _arrow_table(self.rows, self.columns)
 
     def to_pandas(self):
-        """The rows as a :class:`pandas.DataFrame` (needs pandas)."""
-        import pandas as pd
+        """The rows as a :class:`pandas.DataFrame` (needs pandas: the ``dataframe``
+        extra), in run order: scenario, point, seed."""
+        return dataframe(list(self.rows), columns=list(self.columns))
 
-        return pd.DataFrame(list(self.rows), columns=list(self.columns))
+    to_dataframe = to_pandas
 
     def write(self, path: str | FsPath) -> None:
         """Write the rows to a ``.csv`` or ``.parquet`` file."""
         write_results(self.rows, path)
 
     def summary(self, metrics: Sequence[str] | None = None) -> list[dict[str, Any]]:
-        """Per scenario and point: the parameters, run counts and the median and
-        interquartile range over seeds of each metric (runs that raised excluded)."""
+        """Per scenario and point: the parameters, run counts (``runs``, ``completed``,
+        ``failed``, ``errors``) and the median and interquartile range over seeds of
+        each metric, over the completed runs only (a run that failed, collided or
+        raised would otherwise pull the medians)."""
         ms = (
             list(metrics)
             if metrics is not None
@@ -662,8 +666,9 @@ class SweepResult:
             entry["runs"] = len(rows)
             entry["completed"] = sum(r.get("status") == "completed" for r in rows)
             entry["errors"] = sum(r.get("status") == "error" for r in rows)
+            entry["failed"] = entry["runs"] - entry["completed"] - entry["errors"]
             for m in ms:
-                vals = [as_float(r.get(m)) for r in rows if r.get("status") != "error"]
+                vals = [as_float(r.get(m)) for r in rows if r.get("status") == "completed"]
                 vals = [v for v in vals if v is not None and math.isfinite(v)]
                 if vals:
                     q1, med, q3 = np.percentile(vals, [25, 50, 75])

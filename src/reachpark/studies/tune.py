@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
-from reachpark.errors import ConfigError, ReachparkError
+from reachpark.errors import ConfigError, MissingDependencyError
 from reachpark.studies.study import Study, TuneConfig, TuneParameter, parameter_value
 from reachpark.studies.sweep import SetStore, as_float, iter_rows
 
@@ -55,10 +55,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-
-class MissingDependencyError(ReachparkError, ImportError):
-    """An optional dependency (the ``study`` extra) is not installed."""
 
 
 def _import_optuna():
