@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
 
-__all__ = ["PAPER_METHOD", "PRESETS", "paper_method"]
+__all__ = ["PAPER_METHOD", "PAPER_WAY", "PAPER_WAY_UNSTATED", "PRESETS", "paper_method"]
 
 #: Overrides (dotted keys) that turn a scenario's planner into the paper's method.
 PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
@@ -49,8 +49,38 @@ PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
     }
 )
 
+#: The paper's method with the paper's tracking behaviour: :data:`PAPER_METHOD` and no
+#: steering at standstill at the cusps (the paper's car did not re-align its wheels).
+PAPER_WAY: Mapping[str, Any] = MappingProxyType(
+    {**PAPER_METHOD, "controller.standstill_steering": False}
+)
+
+#: What :data:`PAPER_WAY` (and :data:`PAPER_METHOD`) set, or keep of the defaults,
+#: that the paper does not state, with the effect of each (measured with
+#: ``python benchmarks/bench_paper_method.py``).
+PAPER_WAY_UNSTATED: Mapping[str, str] = MappingProxyType(
+    {
+        "planner.hybrid_astar.goal_patience": "2000 (TODO)",
+        "planner.hybrid_astar.body": (
+            '"exact" (the paper does not say how its search checks collisions; with its two '
+            "circles every primitive from the 6m-top start collides)"
+        ),
+        "planner.selection.fallbacks": (
+            '["extended", "direct"] kept (the paper has none; the planning column shows '
+            "whether one planned)"
+        ),
+        "controller.type": (
+            '"mpc" with this project\'s weights (the paper gives feedforward plus feedback, '
+            "no controller design)"
+        ),
+        "disturbance.profile": '"mild" (this project\'s bounds; the paper gives none)',
+    }
+)
+
 #: The presets by name.
-PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType({"paper": PAPER_METHOD})
+PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {"paper": PAPER_METHOD, "paper_way": PAPER_WAY}
+)
 
 
 def paper_method(scenario: Scenario) -> Scenario:

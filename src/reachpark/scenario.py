@@ -143,7 +143,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     disturbance: DisturbanceConfig = field(
-        default_factory=lambda: DisturbanceConfig.profile("paper")
+        default_factory=lambda: DisturbanceConfig.profile("mild")
     )
     seed: int = 0
     source: str = ""
@@ -266,7 +266,7 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
         if not isinstance(dist, dict):
             raise ConfigError(f"disturbance = {dist!r}: expected a table or a profile name")
         dist = dict(dist)
-        base = _profile(dist.pop("profile", "paper"))
+        base = _profile(dist.pop("profile", "mild"))
         try:
             scen = dataclasses.replace(
                 scen, disturbance=apply_overrides(base, dist) if dist else base

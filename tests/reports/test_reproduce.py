@@ -19,7 +19,7 @@ def test_reproduce_two_scenarios(tmp_path):
     )
     assert len(lines) == 2 and lines[0].startswith("[1/2] 7m-free")
     names = [e.name for e in res.entries]
-    assert names == ["7m-free", "7m-bottom", "7m-bottom-no-standstill"]
+    assert names == ["7m-free", "7m-bottom", "7m-bottom-no-standstill", "7m-bottom-paper-way"]
     for n in names:
         assert (tmp_path / "rep" / "runs" / n / "plan.json").is_file()
     fig = res.entries[1].figures
@@ -30,11 +30,15 @@ def test_reproduce_two_scenarios(tmp_path):
     assert not re.search(r"https?://", text)
     with res.metrics_csv.open(encoding="utf-8") as f:
         assert [r["run"] for r in csv.DictReader(f)] == names
-    assert [(r["scenario"], r["standstill"]) for r in res.table] == [
-        ("7m-free", "yes (ours)"),
-        ("7m-bottom", "yes (ours)"),
-        ("7m-bottom", "no (paper)"),
+    assert [(r["scenario"], r["standstill"], r["variant"]) for r in res.table] == [
+        ("7m-free", "yes (ours)", ""),
+        ("7m-bottom", "yes (ours)", ""),
+        ("7m-bottom", "no (paper)", "no standstill steering"),
+        ("7m-bottom", "no (paper)", "paper's method, paper's way"),
     ]
+    way = res.table[-1]
+    assert way["deviations"] == [] and way["rmse_lat_m_paper"] == 0.02
+    assert "selection goal_set" in res.table[1]["deviations"]
     assert "7m-bottom" in res.table_text()
     # the comparison runs: the paper's method per scenario, the status check in both,
     # controllers x profiles x seeds and the estimator study in the paper's case

@@ -42,7 +42,7 @@ def _row(study, scenario, k=0, **labels):
         "study": study,
         "scenario": scenario,
         "controller": "mpc",
-        "profile": "paper",
+        "profile": "mild",
         "estimator": "none",
         "seed": 0,
         "success": True,
@@ -59,7 +59,7 @@ def _rows():
         rows.append(_row("controllers", s, controller=c))
     for s in ("7m-bottom", "6m-bottom"):
         for p, c, seed in itertools.product(CONTROLLER_PROFILES, CONTROLLERS, (0, 1)):
-            if p == "paper" and seed == 0:
+            if p == "mild" and seed == 0:
                 continue  # already there (the status check's runs)
             rows.append(_row("controllers", s, seed, controller=c, profile=p, seed=seed))
         for p, e, seed in itertools.product(ESTIMATOR_PROFILES, ("none", "ekf"), (0, 1)):
@@ -130,7 +130,7 @@ def test_estimator_section_rows_and_columns():
     (table,) = sec.tables
     assert len(table.body) == 2 * len(ESTIMATOR_PROFILES) * 2
     keys = [(r[0].text, r[1].text, r[2].text) for r in table.body]
-    assert keys[:2] == [("7m-bottom", "paper", "none"), ("7m-bottom", "paper", "ekf")]
+    assert keys[:2] == [("7m-bottom", "mild", "none"), ("7m-bottom", "mild", "ekf")]
     assert {k[1] for k in keys} == set(ESTIMATOR_PROFILES)
     header = [c.text for c in table.header]
     for h in ("lateral RMSE [m]", "heading max [rad]", "steering-rate RMS [rad/s]"):
@@ -173,7 +173,7 @@ def test_results_table_has_the_papers_behaviour_row():
     header = [c.text for c in table.header]
     for _, label, unit in EXTRA_METRICS:
         assert f"{label}{f' [{unit}]' if unit else ''}" in header
-    assert header[1] == "standstill steering"
+    assert header[1] == "vs the paper's method"  # no parameter tells these rows apart
     assert list(table.row_classes) == ["", "", "variant", "", "variant"]
     assert rows[2]["rmse_lat_m_paper"] == 0.02  # the paper's values on its behaviour's row
     _finite_numbers(table)

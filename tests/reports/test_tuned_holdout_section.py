@@ -95,7 +95,7 @@ def test_section_tables_text_and_figure(tmp_path):
     for text in (
         "ran 30 Optuna trials",
         "7m-bottom and 6m-bottom",
-        '"paper" disturbance profile',  # Markup escapes the quotes
+        '"mild" disturbance profile',  # Markup escapes the quotes; "paper" was renamed
         "tuning seeds 0 to 9",
         "held-out seeds 1000 to 1024",
         "tuned_holdout.csv",

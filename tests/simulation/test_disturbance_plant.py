@@ -15,18 +15,31 @@ VEH = VehicleParams()
 
 
 def test_named_profiles_and_bounds():
-    paper = DisturbanceConfig.profile("paper")
-    assert paper.steer_offset == pytest.approx(math.radians(0.5))
-    assert paper.speed_scale == 0.03
-    assert paper.lateral_rate == 0.02 and paper.heading_rate == 0.01
-    assert paper.hold_time == 0.1 and paper.meas_xy == 0.0
+    mild = DisturbanceConfig.profile("mild")
+    assert mild.steer_offset == pytest.approx(math.radians(0.5))
+    assert mild.speed_scale == 0.03
+    assert mild.lateral_rate == 0.02 and mild.heading_rate == 0.01
+    assert mild.hold_time == 0.1 and mild.meas_xy == 0.0
     noisy = DisturbanceConfig.profile("noisy")
     assert noisy.meas_xy == 0.01 and noisy.meas_psi == pytest.approx(math.radians(0.2))
     assert DisturbanceConfig.profile("none").is_zero
-    with pytest.raises(ConfigError, match="'paper', 'noisy', 'none'"):
+    with pytest.raises(ConfigError, match="'mild', 'noisy', 'none'"):
         DisturbanceConfig.profile("storm")
     with pytest.raises(ConfigError, match="lateral_rate"):
         DisturbanceConfig(lateral_rate=-1.0)
+
+
+def test_paper_is_a_deprecated_alias_of_mild(caplog):
+    from reachpark.scenario import load_scenario
+
+    with caplog.at_level("WARNING", logger="reachpark.simulation.disturbance"):
+        old = DisturbanceConfig.profile("paper")
+    assert old == DisturbanceConfig.profile("mild") and old.name == "mild"
+    assert "deprecated" in caplog.text and "'mild'" in caplog.text
+    scen = load_scenario("7m-free", {"disturbance.profile": "paper"})
+    assert scen.disturbance.name == "mild"  # outputs say the new name
+    assert scen.to_dict()["disturbance"]["name"] == "mild"
+    assert load_scenario("7m-free").disturbance.name == "mild"
 
 
 @pytest.mark.parametrize("seed", [0, 1, 7])

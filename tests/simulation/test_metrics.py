@@ -172,3 +172,38 @@ def test_summarize_reports_the_reference_metrics():
     assert out["steer_rate_rms_rad_s"] == pytest.approx(0.1)
     assert out["time_to_park_s"] == pytest.approx(1.0)
     assert out["max_ref_steer_jump_rad"] == 0.0
+
+
+def test_nearest_point_rmse_of_a_constant_offset_is_the_offset():
+    ref = Path.from_poses(np.column_stack([np.linspace(0, 10, 21), np.zeros(21), np.zeros(21)]), 1)
+    x = np.linspace(0.5, 9.5, 40)
+    lat, hdg = M.nearest_point_rmse(x, np.full(40, -0.05), np.full(40, 0.03), ref)
+    assert lat == pytest.approx(0.05, abs=1e-12)
+    assert hdg == pytest.approx(0.03, abs=1e-12)
+
+
+def test_nearest_point_rmse_differs_from_segment_matching_at_a_cusp():
+    # forward along +x to the cusp (5, 0), then reverse along a line turned by a: a car
+    # that drives the reverse segment's first metre along the forward line (heading a)
+    # is (5 - x) sin a from the segment it drives, but on the forward segment
+    a = 0.3
+    fwd = np.column_stack([np.linspace(0, 5, 51), np.zeros(51), np.zeros(51)])
+    r = np.linspace(0, 5, 51)[1:]
+    rev = np.column_stack([5 - r * math.cos(a), -r * math.sin(a), np.full(50, a)])
+    poses = np.vstack([fwd, rev])
+    ref = Path(
+        np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))]),
+        poses[:, 0],
+        poses[:, 1],
+        poses[:, 2],
+        np.zeros(len(poses)),
+        np.array([1] * 51 + [-1] * 50, dtype=np.int8),
+    )
+    px = np.linspace(4.0, 4.9, 10)
+    py, pp = np.zeros(10), np.full(10, a)
+    seg = M.tracking_errors(px, py, pp, ref, np.ones(10, dtype=int))
+    assert M.rmse(seg["e_lat"]) == pytest.approx(M.rmse((5 - px) * math.sin(a)), rel=1e-9)
+    assert M.rmse(seg["e_psi"]) == pytest.approx(0.0, abs=1e-12)
+    lat, hdg = M.nearest_point_rmse(px, py, pp, ref)
+    assert lat == pytest.approx(0.0, abs=1e-12)
+    assert hdg == pytest.approx(a, rel=1e-12)

@@ -26,6 +26,7 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+from reachpark.reports.labels import method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -318,7 +319,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name}: {plan.message}")
+    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -378,8 +379,9 @@ def print_metrics(metrics: dict[str, Any], file: Any = None) -> None:
 
 
 #: The named disturbance profiles (:attr:`reachpark.simulation.disturbance.
-#: DisturbanceConfig.PROFILES`; listed here so that building the parser stays light).
-DISTURBANCE_PROFILES = ("paper", "noisy", "harsh", "mismatch", "none")
+#: DisturbanceConfig.PROFILES`; listed here so that building the parser stays light),
+#: then the deprecated alias "paper" (of "mild").
+DISTURBANCE_PROFILES = ("mild", "noisy", "harsh", "mismatch", "none", "paper")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -410,9 +412,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
-        f"{scen.name} (seed {res.scenario.seed}, disturbance "
-        f"{res.scenario.disturbance.name}): {res.status}: {res.message}"
+        f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
+        f"controller {res.scenario.controller.type}, estimator "
+        f"{res.scenario.controller.estimator}, planned by {planned}): "
+        f"{res.status}: {res.message}"
     )
     print_metrics(res.metrics)
     if args.out:
@@ -507,7 +512,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES, help="named profile")
+    p.add_argument(
+        "--disturbance",
+        choices=DISTURBANCE_PROFILES,
+        help="named profile (bounds chosen by this project; 'paper' is a deprecated alias "
+        "of 'mild')",
+    )
     p.add_argument(
         "--controller",
         metavar="NAME",

@@ -239,13 +239,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     metrics = [
         m for m in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad") if m in res.columns
     ]
-    table = [["scenario", *res.parameters, "ok", *(f"{m} (median)" for m in metrics)]]
+    table = [["scenario", *res.parameters, "ok", "fallback", *(f"{m} (median)" for m in metrics)]]
     for e in res.summary(metrics):
         table.append(
             [
                 e["scenario"],
                 *(_fmt(e[p]) for p in res.parameters),
                 f"{e['completed']}/{e['runs']}",
+                str(e["fallbacks"]) + (" (!)" if e["fallbacks"] else ""),
                 *(_fmt(e[m]) for m in metrics),
             ]
         )

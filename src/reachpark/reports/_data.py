@@ -99,6 +99,8 @@ class PlanView:
     parameters: dict[str, Any]
     reachable_set: Any = None
     scenario_obj: Any = None
+    method: str = ""
+    fallback: bool = False
 
     @property
     def cusps(self) -> NDArray[np.intp]:
@@ -155,6 +157,8 @@ def plan_view(plan: Any) -> PlanView:
         parameters=plan.scenario.to_dict(),
         reachable_set=plan.reachable_set,
         scenario_obj=plan.scenario,
+        method=str(getattr(plan, "method", "")),
+        fallback=bool(getattr(plan, "fallback", False)),
     )
 
 
@@ -196,6 +200,8 @@ def _plan_view_from_dict(d: dict[str, Any]) -> PlanView:
         timing_s={k: float(v) for k, v in (d.get("timing_s") or {}).items() if v is not None},
         parameters=params,
         scenario_obj=scen,
+        method=str(d.get("method") or ""),
+        fallback=bool(d.get("fallback", False)),
     )
 
 

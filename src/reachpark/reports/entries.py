@@ -12,9 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark.presets import PAPER_WAY
+from reachpark.reports.labels import flatten
+
 __all__ = [
     "FIGURE_CAPTIONS",
     "VARIANT_NO_STANDSTILL",
+    "VARIANT_PAPER_WAY",
     "ReportEntry",
     "cached_reachable_set",
     "default_name",
@@ -38,6 +42,9 @@ FIGURE_CAPTIONS: dict[str, str] = {
 
 #: ``ReportEntry.variant`` of a run tracked without standstill steering at the cusps.
 VARIANT_NO_STANDSTILL = "no standstill steering"
+#: ``ReportEntry.variant`` of a run of the paper's method the paper's way
+#: (:data:`reachpark.presets.PAPER_WAY`).
+VARIANT_PAPER_WAY = "paper's method, paper's way"
 
 
 @dataclass
@@ -64,6 +71,11 @@ class ReportEntry:
         Figure kind -> path relative to the report directory (see ``FIGURE_CAPTIONS``).
     run_dir : str or None
         The run directory, relative to the report directory where possible.
+    method : str
+        The planning stage that planned the run (``plan.json``'s ``method``: e.g.
+        ``"reachable"``, ``"extended"``, ``"direct"``; ``""`` if unknown).
+    fallback : bool
+        ``method`` is a fallback stage, not the one asked for.
     """
 
     name: str
@@ -76,6 +88,8 @@ class ReportEntry:
     parameters: dict[str, Any] = field(default_factory=dict)
     figures: dict[str, str] = field(default_factory=dict)
     run_dir: str | None = None
+    method: str = ""
+    fallback: bool = False
 
     @property
     def plan_gear_shifts(self) -> Any:
@@ -84,10 +98,16 @@ class ReportEntry:
 
 
 def _variant_of(parameters: Mapping[str, Any]) -> str:
-    ctrl = parameters.get("controller") if parameters else None
-    if isinstance(ctrl, Mapping) and ctrl.get("standstill_steering") is False:
+    flat = flatten(parameters or {})
+    if all(flat.get(k) == v for k, v in PAPER_WAY.items()):
+        return VARIANT_PAPER_WAY
+    if flat.get("controller.standstill_steering") is False:
         return VARIANT_NO_STANDSTILL
     return ""
+
+
+#: Run-name suffix of each variant.
+_NAME_SUFFIX = {VARIANT_NO_STANDSTILL: "-no-standstill", VARIANT_PAPER_WAY: "-paper-way"}
 
 
 def slug(text: str) -> str:
@@ -154,6 +174,8 @@ def make_entry(
         parameters=rv.parameters,
         figures=figs,
         run_dir=_rel(rd, out) if rd is not None else None,
+        method=str(rv.plan.method or rv.metrics.get("plan_method") or ""),
+        fallback=bool(rv.plan.fallback or rv.metrics.get("plan_fallback") is True),
     )
 
 
@@ -163,7 +185,7 @@ def default_name(run: Any, variant: str | None = None) -> str:
 
     rv = run_view(run)
     var = _variant_of(rv.parameters) if variant is None else variant
-    return rv.name + ("-no-standstill" if var == VARIANT_NO_STANDSTILL else "")
+    return rv.name + _NAME_SUFFIX.get(var, "")
 
 
 def cached_reachable_set(scenario: Any, cache_dir: str | os.PathLike[str]) -> Any:

@@ -10,7 +10,6 @@ import json
 import math
 import os
 import subprocess
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path as FsPath
 from typing import Any
@@ -18,7 +17,9 @@ from typing import Any
 from markupsafe import Markup
 
 from reachpark.errors import ConfigError
+from reachpark.io import atomic_path
 from reachpark.reports.entries import ReportEntry
+from reachpark.reports.labels import flatten
 from reachpark.reports.sections import Figure, Section
 from reachpark.reports.table import Cell, Table
 
@@ -33,22 +34,24 @@ __all__ = [
     "write_text",
 ]
 
+#: Parameters that label a run in ``metrics.csv``: dotted name -> column.
+_CSV_LABELS = {
+    "controller.type": "controller",
+    "controller.estimator": "estimator",
+    "disturbance.name": "disturbance_profile",
+}
+
 #: File name of the report's state in the report directory.
 REPORT_STATE = "report.json"
 
 
 def write_text(path: str | os.PathLike[str], text: str) -> FsPath:
-    """Write ``text`` (UTF-8) atomically: a temporary file beside ``path``, renamed."""
+    """Write ``text`` (UTF-8) atomically: a temporary file beside ``path``, renamed
+    (:func:`reachpark.io.atomic_path`), with the mode of a new file under the umask
+    (0644 under the usual 022), not the temporary file's 0600."""
     p = FsPath(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", dir=p.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-        os.replace(tmp, p)
-    except BaseException:
-        FsPath(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(p) as tmp, tmp.open("w", encoding="utf-8", newline="") as f:
+        f.write(text)
     return p
 
 
@@ -64,23 +67,35 @@ def _metric_columns(entries: Sequence[ReportEntry]) -> list[str]:
     return cols
 
 
+def _csv_value(v: Any) -> Any:
+    return "" if v is None else v
+
+
 def write_metrics_csv(entries: Sequence[ReportEntry], path: str | os.PathLike[str]) -> FsPath:
-    """One row per run: ``run, scenario, variant, success, status``, then every metric
-    (the union over the runs, in first-seen order; planning time per stage
-    ``plan_time_*_s``, ``n_reachable`` = |S_r|, ``n_collision_free`` = |S_cfr|,
-    ``plan_gear_shifts``, ``gear_shifts`` included)."""
+    """One row per run: ``run, scenario, variant``, the labelling parameters (``controller,
+    estimator, disturbance_profile``), the planning stage (``method``), whether it is a
+    fallback (``fallback``), ``success, status``, then every metric (the union over the
+    runs, in first-seen order; planning time per stage ``plan_time_*_s``,
+    ``n_reachable`` = |S_r|, ``n_collision_free`` = |S_cfr|, ``plan_gear_shifts``,
+    ``gear_shifts`` included)."""
     cols = _metric_columns(entries)
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["run", "scenario", "variant", "success", "status", *cols])
+    labels = list(_CSV_LABELS)
+    w.writerow(
+        ["run", "scenario", "variant", *_CSV_LABELS.values(), "method", "fallback"]
+        + ["success", "status", *cols]
+    )
     for e in entries:
+        flat = flatten(e.parameters or {})
         vals = []
         for c in cols:
             v = e.metrics.get(c)
             if isinstance(v, float) and not math.isfinite(v):
                 v = None
             vals.append("" if v is None else v)
-        w.writerow([e.name, e.scenario, e.variant, e.success, e.status, *vals])
+        head = [e.name, e.scenario, e.variant, *(_csv_value(flat.get(k)) for k in labels)]
+        w.writerow([*head, e.method, e.fallback, e.success, e.status, *vals])
     return write_text(path, buf.getvalue())
 
 

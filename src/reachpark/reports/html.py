@@ -65,7 +65,7 @@ from reachpark.reports.files import (
 from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports.render import prose, render_html, render_markdown
 from reachpark.reports.results import TABLE_METRICS, paper_comparison, ratio, results_text
-from reachpark.reports.sections import Figure, Section, builtin_sections
+from reachpark.reports.sections import Figure, Section, builtin_sections, report_facts
 from reachpark.reports.table import Cell, Table
 
 __all__ = [
@@ -378,7 +378,8 @@ def build_report(
     rows = paper_comparison(entries)
     sections = _ordered(builtin_sections(entries, rows, info, METRIC_KEYS), report.sections)
     html_path = write_text(
-        out / "index.html", render_html(title, intro or prose("intro"), sections, info)
+        out / "index.html",
+        render_html(title, intro or prose("intro", report_facts(entries)), sections, info),
     )
     md_path = write_text(out / "summary.md", render_markdown(title, sections, info))
     csv_path = write_metrics_csv(entries, out / "metrics.csv")

@@ -4,13 +4,14 @@ For each built-in scenario (the paper's six): the reachable set, the plan, the
 closed-loop simulation (:func:`reachpark.simulate`) and its run directory
 (:func:`reachpark.io.save_simulation`); for the paper's two tracking cases (7m-bottom,
 6m-bottom) also the same plan tracked without standstill steering (the paper's
-behaviour); then the figures and the report (:func:`reachpark.reports.html.
-build_report`).
+behaviour) and the paper's method the paper's way (:data:`reachpark.presets.PAPER_WAY`:
+planned and tracked as the paper describes it); then the figures and the report
+(:func:`reachpark.reports.html.build_report`).
 
 The comparison runs (``studies=True``, the default; :mod:`reachpark.reports.studies`)
 add, per scenario, the paper's method planned and tracked, and on the main run's plan
 the four lateral controllers (the status check); for the two tracking cases also the
-controllers on the "paper" and "harsh" profiles and the pose estimator off and on over
+controllers on the "mild" and "harsh" profiles and the pose estimator off and on over
 four profiles, two seeds each. A robustness sweep is not run here: given its results
 file (``sweep=``), its curves are drawn.
 
@@ -169,15 +170,15 @@ def run_scenario(
     cache_dir : path, optional
         Reachable-set cache.
     variants : bool, optional
-        Also track without standstill steering (default: for :data:`PAPER_CASES`).
+        Also track without standstill steering, and plan and track the paper's method
+        the paper's way (default: for :data:`PAPER_CASES`).
     animation : bool, optional
         Write a GIF (default: for the animation scenario, 6m-bottom).
     reachable_figures : sequence of {"reachable", "collision_free"}, optional
         Reachable-set figures (2-D and 3-D) to draw; default S_r for 7m-free and
         S_cfr for 7m-bottom.
     studies : bool
-        Also the comparison runs (:func:`study_runs`): the paper's method, and the
-        estimator and controller comparisons on the same plan.
+        Also the comparison runs (:func:`study_runs`).
 
     Returns
     -------
@@ -192,8 +193,7 @@ def run_scenario(
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
-    scen = reachpark.load_scenario(name)
-    scen = dataclasses.replace(scen, seed=int(seed))
+    scen = dataclasses.replace(reachpark.load_scenario(name), seed=int(seed))
     sname = scen.name
     planner = Planner(scen, cache_dir=cache_dir)
     res = reachpark.simulate(scen, planner=planner)
@@ -202,7 +202,6 @@ def run_scenario(
     paper_case = sname in PAPER_CASES
     kinds = ("plan", "tracking", "steering", "errors") if paper_case else ("plan", "tracking")
     entry = make_entry(res, out, name=sname, variant="", kinds=kinds, run_dir=run_dir)
-    fig_dir = out / "figures"
     which = reachable_figures
     if which is None:
         which = {_FIG5_SCENARIO: ("reachable",), _FIG6_SCENARIO: ("collision_free",)}.get(sname, ())
@@ -210,12 +209,13 @@ def run_scenario(
     entries = [entry]
     if (variants if variants is not None else paper_case) and res.plan.success:
         entries.append(_no_standstill_variant(scen, res, entry, out))
+        entries.append(_paper_way_variant(scen, out, cache_dir))
     if (animation if animation is not None else sname == _ANIMATION_SCENARIO) and (
         res.tracking is not None
     ):
         from reachpark.reports.animation import animate_run
 
-        p = animate_run(res, fig_dir / f"{sname}-maneuver.gif")
+        p = animate_run(res, out / "figures" / f"{sname}-maneuver.gif")
         entry.figures["animation"] = p.relative_to(out).as_posix()
     rows: list[dict[str, Any]] = []
     if studies:
@@ -280,6 +280,23 @@ def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath)
     p = plots.save_figure(fig, out / "figures" / f"{sname}-comparison.png")
     entry.figures["comparison"] = p.relative_to(out).as_posix()
     return e_off
+
+
+def _paper_way_variant(
+    scen: Any, out: FsPath, cache_dir: str | os.PathLike[str] | None
+) -> ReportEntry:
+    """The paper's method the paper's way (:data:`reachpark.presets.PAPER_WAY`),
+    planned and tracked: its run directory and its entry."""
+    import reachpark
+    from reachpark.io import save_simulation
+    from reachpark.presets import PAPER_WAY
+    from reachpark.reports.entries import VARIANT_PAPER_WAY, make_entry
+
+    name = f"{scen.name}-paper-way"
+    res = reachpark.simulate(scen.with_overrides(dict(PAPER_WAY)), cache_dir=cache_dir)
+    run_dir = out / "runs" / name
+    save_simulation(res, run_dir, figures=False)
+    return make_entry(res, out, name=name, variant=VARIANT_PAPER_WAY, kinds=(), run_dir=run_dir)
 
 
 def study_runs(

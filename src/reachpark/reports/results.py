@@ -3,19 +3,29 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from reachpark.reports.entries import VARIANT_NO_STANDSTILL, ReportEntry
+from reachpark.presets import PAPER_WAY
+from reachpark.reports.entries import VARIANT_NO_STANDSTILL, VARIANT_PAPER_WAY, ReportEntry
+from reachpark.reports.labels import (
+    differing_parameters,
+    flatten,
+    method_label,
+    parameter_label,
+    parameter_value,
+)
 from reachpark.reports.paper_reference import paper_values
 from reachpark.reports.table import Cell, Table, format_ratio, format_value
 
 __all__ = [
     "EXTRA_METRICS",
+    "ROW_VARIANTS",
     "STANDSTILL_LABELS",
     "TABLE_METRICS",
     "final_position_error",
     "paper_comparison",
+    "paper_deviations",
     "ratio",
     "results_table",
     "results_text",
@@ -40,6 +50,26 @@ EXTRA_METRICS: tuple[tuple[str, str, str], ...] = (
 
 #: ``standstill`` label of a results row: the main run, the paper's behaviour.
 STANDSTILL_LABELS = {"": "yes (ours)", VARIANT_NO_STANDSTILL: "no (paper)"}
+
+#: Variants that get a row of the results table, in their order after the main run.
+ROW_VARIANTS = ("", VARIANT_NO_STANDSTILL, VARIANT_PAPER_WAY)
+
+
+def paper_deviations(parameters: Mapping[str, Any]) -> list[str]:
+    """What a run's configuration does differently from the paper's method the paper's
+    way (:data:`reachpark.presets.PAPER_WAY`), as ``"label value"`` items.
+
+    Examples
+    --------
+    >>> paper_deviations({"planner": {"selection": {"mode": "goal_set"}}})[:1]
+    ['selection goal_set']
+    """
+    flat = flatten(parameters or {})
+    return [
+        f"{parameter_label(k)} {parameter_value(flat.get(k))}"
+        for k, v in PAPER_WAY.items()
+        if flat.get(k) != v
+    ]
 
 
 def ratio(ours: Any, paper: Any) -> float | None:
@@ -70,22 +100,29 @@ def final_position_error(metrics: dict[str, Any]) -> float | None:
 
 
 def paper_comparison(entries: Iterable[ReportEntry]) -> list[dict[str, Any]]:
-    """The results table beside the paper's: one row per main run, and one per run of
-    the paper's behaviour (no standstill steering), after its main run.
+    """The results table beside the paper's: one row per main run, then one per run of
+    the paper's behaviour (no standstill steering) and one per run of the paper's
+    method the paper's way, after its main run.
 
-    Each row has ``scenario``, ``name``, ``standstill`` (``"yes (ours)"`` or ``"no
-    (paper)"``), ``status``, and for every key of
-    :data:`TABLE_METRICS` the keys ``<key>``, ``<key>_paper``, ``<key>_ratio``
-    (ours / paper, None where the paper gives no value), plus ``final_pos_m`` (distance
-    of the final rear-axle position from the goal), ``final_psi_rad`` and the keys of
-    :data:`EXTRA_METRICS`. The
+    Each row has ``scenario``, ``name``, ``variant``, ``standstill`` (``"yes (ours)"``
+    or ``"no (paper)"``), ``method`` (the planning stage, marked when it is a
+    fallback), ``fallback``, ``deviations`` (:func:`paper_deviations`), ``status``,
+    ``parameters``, and for every key of :data:`TABLE_METRICS` the keys ``<key>``,
+    ``<key>_paper``, ``<key>_ratio`` (ours / paper, None where the paper gives no
+    value), plus ``final_pos_m`` (distance of the final rear-axle position from the
+    goal), ``final_psi_rad`` and the keys of :data:`EXTRA_METRICS`. The
     ``gear_shifts`` column is the plan's (the paper's Fig. 7 caption counts the plan's);
     ``gear_shifts_driven`` is the closed loop's.
     """
     entries = list(entries)
     main = [e for e in entries if not e.variant]
-    off = {e.scenario: e for e in entries if e.variant == VARIANT_NO_STANDSTILL}
-    ordered = [x for e in main for x in (e, off.get(e.scenario)) if x is not None]
+    by_variant = {v: {e.scenario: e for e in entries if e.variant == v} for v in ROW_VARIANTS[1:]}
+    ordered = [
+        x
+        for e in main
+        for x in (e, *(by_variant[v].get(e.scenario) for v in ROW_VARIANTS[1:]))
+        if x is not None
+    ]
     rows = []
     for e in ordered:
         m = e.metrics
@@ -93,8 +130,13 @@ def paper_comparison(entries: Iterable[ReportEntry]) -> list[dict[str, Any]]:
         row: dict[str, Any] = {
             "scenario": e.scenario,
             "name": e.name,
-            "standstill": STANDSTILL_LABELS[e.variant],
+            "variant": e.variant,
+            "standstill": STANDSTILL_LABELS[VARIANT_NO_STANDSTILL if e.variant else ""],
+            "method": method_label(e.method, e.fallback),
+            "fallback": e.fallback,
+            "deviations": paper_deviations(e.parameters),
             "status": e.status,
+            "parameters": e.parameters,
         }
         for key, _, _ in TABLE_METRICS:
             ours = e.plan_gear_shifts if key == "gear_shifts" else m.get(key)
@@ -110,50 +152,94 @@ def paper_comparison(entries: Iterable[ReportEntry]) -> list[dict[str, Any]]:
     return rows
 
 
+def _label_columns(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Parameters that tell the rows apart, besides those of the paper's method (which
+    the ``vs the paper's method`` column says)."""
+    keys = differing_parameters([r.get("parameters") or {} for r in rows])
+    return [k for k in keys if k not in PAPER_WAY]
+
+
+def _differs_cell(r: dict[str, Any]) -> str:
+    if r.get("variant") == VARIANT_PAPER_WAY:
+        return "none: the paper's method, the paper's way"
+    return ", ".join(r.get("deviations") or ()) or "none"
+
+
 def results_table(rows: Sequence[dict[str, Any]], notes: Sequence[str] = ()) -> Table:
-    """The rows of :func:`paper_comparison` as a :class:`Table` (ours, paper, ratio per
-    metric)."""
-    columns = ["scenario", "standstill steering", "status"]
-    for _, label, unit in TABLE_METRICS:
-        columns += [f"{label}{f' [{unit}]' if unit else ''}", "paper", "ours/paper"]
+    """The rows of :func:`paper_comparison` as a :class:`Table`.
+
+    First the scenario and the parameters that differ between the runs (controller,
+    estimator, disturbance profile, ...; see
+    :func:`reachpark.reports.labels.differing_parameters`); where a row is of a paper
+    case, what its configuration does differently from the paper's method the paper's
+    way; the planning stage (marked ``⚠ fallback`` when a fallback planned the run) and
+    the status; then each metric, with the paper's value and the ratio only for the
+    metrics the paper gives a value for in some row.
+    """
+    labels = _label_columns(rows)
+    has_paper = {
+        key: any(r.get(f"{key}_paper") is not None for r in rows) for key, _, _ in TABLE_METRICS
+    }
+    paper_case = any(has_paper.values())
+    columns: list[Cell | str] = ["scenario", *(parameter_label(k) for k in labels)]
+    if paper_case:
+        columns.append("vs the paper's method")
+    columns += ["planning", "status"]
+    left = len(columns)
+    for key, label, unit in TABLE_METRICS:
+        columns.append(f"{label}{f' [{unit}]' if unit else ''}")
+        if has_paper[key]:
+            columns += ["paper", "ours/paper"]
     columns += ["final position error [m]", "final heading error [rad]"]
     columns += [f"{label}{f' [{unit}]' if unit else ''}" for _, label, unit in EXTRA_METRICS]
     body = []
     classes = []
     for r in rows:
-        cells: list[Cell | str] = [
-            Cell(r["scenario"], strong=True),
-            r.get("standstill", STANDSTILL_LABELS[""]),
-            r["status"],
-        ]
+        flat = flatten(r.get("parameters") or {})
+        cells: list[Cell | str] = [Cell(r["scenario"], strong=True)]
+        cells += [parameter_value(flat.get(k)) for k in labels]
+        if paper_case:
+            cells.append(_differs_cell(r))
+        cells.append(Cell(r.get("method") or "–", cls="fail" if r.get("fallback") else ""))
+        cells.append(r["status"])
         for key, _, _ in TABLE_METRICS:
-            cells += [
-                format_value(r[key]),
-                format_value(r[f"{key}_paper"]),
-                format_ratio(r[f"{key}_ratio"]),
-            ]
+            cells.append(format_value(r[key]))
+            if has_paper[key]:
+                cells += [format_value(r[f"{key}_paper"]), format_ratio(r[f"{key}_ratio"])]
         cells += [format_value(r["final_pos_m"]), format_value(r["final_psi_rad"])]
         cells += [format_value(r.get(k)) for k, _, _ in EXTRA_METRICS]
         body.append(cells)
-        classes.append(
-            "variant" if r.get("standstill") == STANDSTILL_LABELS[VARIANT_NO_STANDSTILL] else ""
-        )
-    return Table(columns, body, left=3, notes=notes, row_classes=classes, css_class="results")
+        cls = "variant" if r.get("variant") else ""
+        classes.append(f"{cls} fallback".strip() if r.get("fallback") else cls)
+    return Table(columns, body, left=left, notes=notes, row_classes=classes, css_class="results")
 
 
 def results_text(entries: Sequence[ReportEntry]) -> str:
-    """The results table beside the paper's as plain text (for the terminal)."""
+    """The results table beside the paper's as plain text (for the terminal): per row
+    the scenario, what distinguishes the run (its variant or the parameters that
+    differ), the planning stage (``⚠ fallback`` marked), the status and the metrics with
+    the paper's values (``–`` where it gives none)."""
     f = format_value
     rows = paper_comparison(entries)
+    labels = _label_columns(rows)
+
+    def label(r: dict[str, Any]) -> str:
+        flat = flatten(r.get("parameters") or {})
+        parts = [r["variant"]] if r.get("variant") else []
+        parts += [f"{parameter_label(k)} {parameter_value(flat.get(k))}" for k in labels]
+        return ", ".join(parts) or "main run"
+
+    width = max([10, *(len(label(r)) for r in rows)])
     head = (
-        f"{'scenario':10s} {'standstill':10s} {'status':10s} {'latRMSE':>8s} {'paper':>6s} "
-        f"{'hdgRMSE':>8s} {'paper':>6s} {'latMax':>7s} {'paper':>6s} {'hdgMax':>7s} {'paper':>6s} "
-        f"{'shifts':>6s} {'paper':>5s} {'final[m]':>8s} {'stops':>5s} {'park[s]':>7s}"
+        f"{'scenario':10s} {'run':{width}s} {'planning':20s} {'status':10s} "
+        f"{'latRMSE':>8s} {'paper':>6s} {'hdgRMSE':>8s} {'paper':>6s} {'latMax':>7s} "
+        f"{'paper':>6s} {'hdgMax':>7s} {'paper':>6s} {'shifts':>6s} {'paper':>5s} "
+        f"{'final[m]':>8s} {'stops':>5s} {'park[s]':>7s}"
     )
     lines = [head]
     for r in rows:
         lines.append(
-            f"{r['scenario']:10s} {r['standstill']:10s} {r['status']:10s} "
+            f"{r['scenario']:10s} {label(r):{width}s} {r['method']:20s} {r['status']:10s} "
             f"{f(r['rmse_lat_m']):>8s} {f(r['rmse_lat_m_paper']):>6s} "
             f"{f(r['rmse_psi_rad']):>8s} {f(r['rmse_psi_rad_paper']):>6s} "
             f"{f(r['max_lat_m']):>7s} {f(r['max_lat_m_paper']):>6s} "

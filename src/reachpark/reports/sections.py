@@ -16,13 +16,24 @@ from typing import Any
 from markupsafe import Markup
 
 from reachpark.errors import ConfigError
+from reachpark.presets import PAPER_WAY_UNSTATED
 from reachpark.reports.entries import (
     FIGURE_CAPTIONS,
     VARIANT_NO_STANDSTILL,
+    VARIANT_PAPER_WAY,
     ReportEntry,
     slug,
 )
-from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS
+from reachpark.reports.labels import (
+    PROJECT_PROFILE_NOTE,
+    differing_parameters,
+    flatten,
+    method_label,
+    parameter_label,
+    parameter_value,
+    run_label,
+)
+from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import (
     TABLE_METRICS,
@@ -132,33 +143,68 @@ class Section:
         return not self.all_figures and not any(t.in_summary for t in self.all_tables)
 
 
-def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested mappings to dotted names (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, Mapping):
-            out.update(flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
-
-
 def _status(e: ReportEntry) -> Cell:
     return Cell(e.status or ("ok" if e.success else "failed"), cls="ok" if e.success else "fail")
+
+
+def _method_cell(e: ReportEntry) -> Cell:
+    """The planning stage of a run; a fallback is marked and coloured."""
+    return Cell(method_label(e.method, e.fallback), cls="fail" if e.fallback else "")
 
 
 def _ms(v: Any) -> str:
     return format_value(1e3 * v) if isinstance(v, float) else format_value(None)
 
 
+def report_facts(entries: Sequence[ReportEntry]) -> dict[str, Any]:
+    """What the report's text says about the runs it shows, from the runs themselves.
+
+    Keys: ``n_runs``; ``scenarios``, ``controllers``, ``estimators``, ``profiles``,
+    ``selection`` (the values over the runs, in first-seen order); ``labels`` (short
+    labels of the parameters that differ between the runs); ``paper_cases`` (the
+    scenarios the paper reports tracking for); ``reproduction`` (all of the paper's six
+    scenarios are there); ``no_standstill``, ``paper_way`` (such variants are present);
+    ``profile_note``; ``paper_way_settings`` (what :data:`reachpark.presets.PAPER_WAY`
+    sets that the paper does not state).
+    """
+
+    def values(key: str) -> list[str]:
+        return list(
+            dict.fromkeys(
+                parameter_value(flatten(e.parameters or {}).get(key))
+                for e in entries
+                if e.parameters
+            )
+        )
+
+    scenarios = list(dict.fromkeys(e.scenario for e in entries))
+    keys = differing_parameters([e.parameters or {} for e in entries])
+    return {
+        "n_runs": len(entries),
+        "scenarios": scenarios,
+        "controllers": values("controller.type"),
+        "estimators": values("controller.estimator"),
+        "profiles": values("disturbance.name"),
+        "selection": values("planner.selection.mode"),
+        "labels": [parameter_label(k) for k in keys],
+        "paper_cases": [s for s in scenarios if s in PAPER_RESULTS],
+        "reproduction": set(PAPER_GEAR_SHIFTS) <= set(scenarios),
+        "no_standstill": any(e.variant == VARIANT_NO_STANDSTILL for e in entries),
+        "paper_way": any(e.variant == VARIANT_PAPER_WAY for e in entries),
+        "profile_note": PROJECT_PROFILE_NOTE,
+        "paper_way_settings": [f"{k} = {v}" for k, v in PAPER_WAY_UNSTATED.items()],
+    }
+
+
 def results_section(entries: Sequence[ReportEntry], rows: list[dict[str, Any]]) -> Section:
-    """Our tracking errors beside the paper's."""
+    """Our tracking errors, beside the paper's where it reports them."""
     ok = sum(e.success for e in entries)
+    f = report_facts(entries)
     return Section(
-        "Results beside the paper",
-        prose("results"),
+        "Results beside the paper" if f["paper_cases"] else "Results",
+        prose("results", f),
         anchor="results",
-        tables=[results_table(rows, notes=[prose_text("results_note")])],
+        tables=[results_table(rows, notes=[prose_text("results_note", f)])],
         notes=prose("results_runs", ok, len(entries)),
     )
 
@@ -179,6 +225,7 @@ def reachable_sets_section(entries: Sequence[ReportEntry]) -> Section | None:
 _PLANNING_COLUMNS = (
     "scenario",
     "plan",
+    "planning",
     "gear shifts",
     "paper",
     "path length [m]",
@@ -196,11 +243,14 @@ _PLANNING_COLUMNS = (
 def planning_section(entries: Sequence[ReportEntry]) -> Section | None:
     """Plans of the main runs: figures (paper Fig. 7) and a table of their statistics."""
     main = [e for e in entries if not e.variant]
+    keys = differing_parameters([e.parameters or {} for e in main])
     figs = []
     for e in main:
         if "plan" in e.figures:
-            cap = Markup("<b>{}</b>: {} gear shift(s)").format(
-                e.scenario, format_value(e.plan_gear_shifts)
+            cap = Markup("<b>{}</b>: {} gear shift(s), planned by {}").format(
+                _heading(e, keys),
+                format_value(e.plan_gear_shifts),
+                method_label(e.method, e.fallback),
             )
             if e.scenario in PAPER_GEAR_SHIFTS:
                 cap += Markup(" (paper: {})").format(PAPER_GEAR_SHIFTS[e.scenario])
@@ -212,8 +262,9 @@ def planning_section(entries: Sequence[ReportEntry]) -> Section | None:
         m = e.metrics
         rows.append(
             [
-                Cell(e.scenario, strong=True),
+                Cell(_heading(e, keys), strong=True),
                 "planned" if m.get("plan_success", e.success) is not False else "failed",
+                _method_cell(e),
                 format_value(e.plan_gear_shifts),
                 format_value(PAPER_GEAR_SHIFTS.get(e.scenario)),
                 format_value(m.get("path_length_m")),
@@ -226,29 +277,41 @@ def planning_section(entries: Sequence[ReportEntry]) -> Section | None:
                 ),
             ]
         )
-    table = Table(_PLANNING_COLUMNS, rows, left=2, notes=[prose_text("planning_note")])
-    return Section("Path planning", prose("planning"), figs, "planning", [table], columns=3)
+    f = report_facts(entries)
+    table = Table(_PLANNING_COLUMNS, rows, left=3, notes=[prose_text("planning_note", f)])
+    return Section("Path planning", prose("planning", f), figs, "planning", [table], columns=3)
+
+
+def _heading(e: ReportEntry, keys: Sequence[str]) -> str:
+    """The scenario, with what distinguishes the run (``keys``) in brackets."""
+    label = run_label(e.parameters or {}, keys)
+    return f"{e.scenario} ({label})" if label else e.scenario
 
 
 def tracking_section(entries: Sequence[ReportEntry]) -> Section | None:
-    """Closed-loop tracking of each main run (paper Figs. 9-10)."""
+    """Closed-loop tracking of each main run (paper Figs. 9-10), each headed by its
+    scenario and what distinguishes it from the other runs shown."""
+    shown_entries = [
+        e for e in entries if not e.variant and {"tracking", "steering"} & set(e.figures)
+    ]
+    keys = differing_parameters([e.parameters or {} for e in shown_entries])
     subs = []
-    for e in entries:
-        if e.variant or not ({"tracking", "steering"} & set(e.figures)):
-            continue
+    for e in shown_entries:
+        head = _heading(e, keys)
         figs = [
-            Figure(e.figures[k], f"{e.scenario}: {FIGURE_CAPTIONS[k]}")
+            Figure(e.figures[k], f"{head}: {FIGURE_CAPTIONS[k]}")
             for k in ("tracking", "steering", "errors")
             if k in e.figures
         ]
         shown = {k: format_value(e.metrics.get(k)) for k, _, _ in TABLE_METRICS}
         shown["duration_s"] = format_value(e.metrics.get("duration_s"))
         status = _status(e).text
-        intro = prose("tracking_run", status, e.success, shown)
-        subs.append(Section(e.scenario, intro, figs, f"tracking-{slug(e.name)}"))
+        intro = prose("tracking_run", status, e.success, shown, method_label(e.method, e.fallback))
+        subs.append(Section(head, intro, figs, f"tracking-{slug(e.name)}"))
     if not subs:
         return None
-    return Section("Path tracking", prose("tracking"), anchor="tracking", subsections=subs)
+    f = report_facts(shown_entries)
+    return Section("Path tracking", prose("tracking", f), anchor="tracking", subsections=subs)
 
 
 def _comparison_rows(entries: Sequence[ReportEntry]) -> list[list[Cell | str]]:
@@ -309,9 +372,16 @@ def runs_section(entries: Sequence[ReportEntry], metric_keys: Sequence[str]) -> 
     for e in entries:
         href = f"{e.run_dir}/" if e.run_dir else None
         rows.append(
-            [Cell(e.name, href=href), _status(e), *(format_value(e.metrics.get(c)) for c in cols)]
+            [
+                Cell(e.name, href=href),
+                _method_cell(e),
+                _status(e),
+                *(format_value(e.metrics.get(c)) for c in cols),
+            ]
         )
-    metrics = Table(["run", "status", *cols], rows, left=2, notes=[prose_text("runs_note")])
+    metrics = Table(
+        ["run", "planning", "status", *cols], rows, left=3, notes=[prose_text("runs_note")]
+    )
     messages = Table(
         ["run", "message"],
         [[Cell(e.name, strong=True), e.message] for e in entries],

@@ -39,12 +39,12 @@ logger = logging.getLogger(__name__)
 #: Lateral controllers compared (``controller.type``).
 CONTROLLERS = ("mpc", "lqr", "stanley", "pure_pursuit")
 #: Disturbance profiles of the controller comparison.
-CONTROLLER_PROFILES = ("paper", "harsh")
+CONTROLLER_PROFILES = ("mild", "harsh")
 #: Profiles of the controller comparison run with the pose estimator (their pose fixes
 #: are noisy, late and at 20 Hz: no one would drive a controller on them raw).
 CONTROLLER_EKF_PROFILES = ("harsh",)
 #: Disturbance profiles of the estimator comparison.
-ESTIMATOR_PROFILES = ("paper", "noisy", "harsh", "mismatch")
+ESTIMATOR_PROFILES = ("mild", "noisy", "harsh", "mismatch")
 #: Disturbance seeds (0 .. STUDY_SEEDS - 1) of the estimator and controller comparisons.
 STUDY_SEEDS = 2
 #: Metrics kept in a study row.
@@ -116,7 +116,7 @@ def comparison_rows(
 ) -> list[dict[str, Any]]:
     """The estimator and controller comparison runs of one scenario, tracking ``plan``.
 
-    Every scenario: each controller of :data:`CONTROLLERS` on the "paper" profile,
+    Every scenario: each controller of :data:`CONTROLLERS` on the "mild" profile,
     seed 0 (the status check). The paper's tracking cases (``paper_case``) also: each
     controller on each of :data:`CONTROLLER_PROFILES` (with the EKF on
     :data:`CONTROLLER_EKF_PROFILES`), and the estimator off and on
@@ -131,7 +131,7 @@ def comparison_rows(
     if not plan.success:
         return []
     rows = []
-    ctrl_profiles = CONTROLLER_PROFILES if paper_case else ("paper",)
+    ctrl_profiles = CONTROLLER_PROFILES if paper_case else ("mild",)
     ctrl_seeds = range(seeds) if paper_case else range(1)
     for prof in ctrl_profiles:
         for ctrl in CONTROLLERS:

@@ -31,6 +31,7 @@ from reachpark.reports.studies import (
     rows_where,
 )
 from reachpark.reports.table import Cell, Table, format_parameter, format_value
+from reachpark.simulation.disturbance import DEPRECATED_PROFILES
 
 __all__ = [
     "controllers_section",
@@ -169,7 +170,7 @@ def estimator_section(rows: Sequence[Row]) -> Section | None:
 
 # ------------------------------------------------------------------ controllers
 def _status_table(rows: Sequence[Row]) -> Table:
-    check = rows_where(rows, study="controllers", profile="paper", seed=0)
+    check = rows_where(rows, study="controllers", profile="mild", seed=0)
     scenarios = list(dict.fromkeys(r["scenario"] for r in check))
     body = []
     for c in CONTROLLERS:
@@ -425,6 +426,8 @@ def _holdout_studies_table(rows: Sequence[Row]) -> Table:
 
 def _joined(rows: Sequence[Row], key: str, quote: bool = False) -> str:
     vals = list(dict.fromkeys(str(r[key]) for r in rows))
+    if key == "profile":  # files written before a profile was renamed say the old name
+        vals = list(dict.fromkeys(DEPRECATED_PROFILES.get(v, v) for v in vals))
     if key.endswith("seeds"):
         vals = [_seed_span(v) for v in vals]
     return " / ".join(f'"{v}"' if quote else v for v in vals)

@@ -9,7 +9,9 @@ or lag) is ``plant.vehicle`` (:class:`~reachpark.simulation.plant.PlantConfig`);
 relative errors here apply on top of it.
 
 The paper applies "bounded disturbances" to its plant but gives no values. The
-profiles below are this project's choice. Random values are drawn from
+profiles below, and every bound in them, are this project's choice (none is the
+paper's). The former name of "mild", "paper", is a deprecated alias: it is still
+accepted and gives "mild" (with a logged notice). Random values are drawn from
 :class:`numpy.random.Generator` streams seeded by the run's seed, so the same seed gives
 the same run bit for bit: the original draws (offset, scale, process, uniform noise)
 from the seed's own stream in a fixed order, the newer ones (Gaussian pose noise, pose
@@ -26,14 +28,14 @@ Profiles (uniform bounds are half-widths; Gaussian values are standard deviation
 name        content
 ==========  =========================================================================
 "none"      no disturbance at all.
-"paper"     steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
+"mild"      steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
             speed scale error U(+-3 %), once per run (wheel slip / tyre radius);
             process disturbance on the lateral position rate, perpendicular to the
             heading, U(+-0.02 m/s), and on the heading rate U(+-0.01 rad/s), both held
             for 0.1 s then redrawn (road unevenness, tyre forces the kinematic model
             ignores). Process disturbances act only while the vehicle moves: a car
             standing on its brakes does not drift.
-"noisy"     "paper" plus measurement noise on the pose fed to the controller:
+"noisy"     "mild" plus measurement noise on the pose fed to the controller:
             U(+-1 cm) on x and y, U(+-0.2 deg) on psi, drawn at every plant step.
 "harsh"     steering offset U(+-1.5 deg), speed scale U(+-10 %), lateral rate
             U(+-0.05 m/s), heading rate U(+-0.03 rad/s), held 0.2 s; pose fixes at
@@ -45,6 +47,7 @@ name        content
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar
@@ -56,6 +59,7 @@ from reachpark._validate import check_finite, check_positive, check_range
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "DEPRECATED_PROFILES",
     "PLANT_ERRORS",
     "RANDOM_BOUNDS",
     "DisturbanceConfig",
@@ -63,6 +67,10 @@ __all__ = [
     "realise",
 ]
 
+logger = logging.getLogger(__name__)
+
+#: Former profile names, still accepted (with a logged notice): old name -> name.
+DEPRECATED_PROFILES: dict[str, str] = {"paper": "mild"}
 
 #: Fields that are random bounds (multiplied by ``scale``).
 RANDOM_BOUNDS: tuple[str, ...] = (
@@ -178,7 +186,7 @@ class DisturbanceConfig:
     backlash: float = 0.0
     name: str = "custom"
 
-    PROFILES: ClassVar[tuple[str, ...]] = ("paper", "noisy", "none", "harsh", "mismatch")
+    PROFILES: ClassVar[tuple[str, ...]] = ("mild", "noisy", "none", "harsh", "mismatch")
 
     def __post_init__(self) -> None:
         o = "DisturbanceConfig"
@@ -218,6 +226,9 @@ class DisturbanceConfig:
     def profile(cls, name: str, *, scale: float = 1.0) -> DisturbanceConfig:
         """The named profile (see module docs), its random bounds times ``scale``.
 
+        A deprecated name (:data:`DEPRECATED_PROFILES`: ``"paper"``) gives the profile
+        it was renamed to, under its new name, and logs a notice.
+
         Raises
         ------
         ConfigError
@@ -229,7 +240,18 @@ class DisturbanceConfig:
         0.06
         >>> DisturbanceConfig.profile("harsh", scale=2.0).scale
         2.0
+        >>> DisturbanceConfig.profile("paper").name  # the former name of "mild"
+        'mild'
         """
+        if name in DEPRECATED_PROFILES:
+            new = DEPRECATED_PROFILES[name]
+            logger.warning(
+                "disturbance profile %r is deprecated: it is now called %r (its bounds are "
+                "this project's choice, not the paper's)",
+                name,
+                new,
+            )
+            name = new
         if name not in cls.PROFILES:
             raise ConfigError(
                 f"disturbance profile = {name!r}: expected one of "
@@ -237,7 +259,7 @@ class DisturbanceConfig:
             )
         if name == "none":
             return cls(name="none", scale=scale)
-        paper = dict(
+        mild = dict(
             steer_offset=math.radians(0.5),
             speed_scale=0.03,
             lateral_rate=0.02,
@@ -262,8 +284,8 @@ class DisturbanceConfig:
             backlash=math.radians(0.5),
         )
         table: dict[str, dict[str, Any]] = {
-            "paper": paper,
-            "noisy": {**paper, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
+            "mild": mild,
+            "noisy": {**mild, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
             "harsh": harsh,
             "mismatch": {**harsh, **mismatch},
         }

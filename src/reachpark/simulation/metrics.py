@@ -36,6 +36,7 @@ __all__ = [
     "max_ref_steer_jump",
     "max_ref_steer_rate",
     "max_steer_rate",
+    "nearest_point_rmse",
     "rmse",
     "steer_rate_rms",
     "stops_not_at_cusps",
@@ -164,6 +165,42 @@ def tracking_errors(
         for k, v in zip(keys, res[:5], strict=True):
             out[k][mask] = v
     return out
+
+
+def nearest_point_rmse(
+    x: ArrayLike, y: ArrayLike, psi: ArrayLike, path: Path
+) -> tuple[float, float]:
+    """Lateral and heading RMSE with every sample matched to the nearest point of the
+    *whole* path (the alternative definition to :func:`tracking_errors`' segment
+    matching).
+
+    Around a cusp the two segments overlap, so a sample of the segment being driven
+    may be matched to a point of the other one, whose heading is that of another part
+    of the maneuver; the paper does not say which definition it uses.
+
+    Parameters
+    ----------
+    x, y, psi : array_like, shape (M,)
+        Rear-axle poses of the run.
+    path : Path
+        The reference (plan).
+
+    Returns
+    -------
+    (float, float)
+        Lateral RMSE [m] and heading RMSE [rad] (NaN for no samples).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from reachpark.path import Path
+    >>> ref = Path.from_poses([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]], 1)
+    >>> lat, hdg = nearest_point_rmse([2.0, 5.0], [0.1, -0.1], [0.02, -0.02], ref)
+    >>> round(lat, 6), round(hdg, 6)
+    (0.1, 0.02)
+    """
+    e_lat, e_psi, *_ = cross_track(x, y, psi, path.x, path.y, path.psi)
+    return rmse(e_lat), rmse(e_psi)
 
 
 def final_error(

@@ -61,8 +61,10 @@ class SimulationResult:
     tracking : TrackingResult or None
         The closed-loop log and metrics (None when planning failed).
     metrics : dict
-        Tracking metrics plus planning figures (``plan_gear_shifts``, plan timing,
-        ``n_reachable``, ``n_collision_free``) and ``wall_s`` of the whole run.
+        Tracking metrics plus planning figures (``plan_method``: the stage that
+        planned, ``plan_fallback``: whether that stage is a fallback,
+        ``plan_gear_shifts``, plan timing, ``n_reachable``, ``n_collision_free``) and
+        ``wall_s`` of the whole run.
     """
 
     success: bool
@@ -128,7 +130,9 @@ def simulate(
     seed : int, optional
         Disturbance seed (default: the scenario's ``seed``).
     disturbance : str or DisturbanceConfig, optional
-        ``"paper"``, ``"noisy"``, ``"none"`` or a config; default the scenario's.
+        A profile name (``"mild"``, ``"noisy"``, ``"none"``, ...: see
+        :attr:`~reachpark.simulation.disturbance.DisturbanceConfig.PROFILES`) or a
+        config; default the scenario's.
     plan : Plan, optional
         A plan of this scenario to track instead of planning.
     standstill_steering : bool, optional
@@ -165,6 +169,8 @@ def simulate(
         plan = pl.plan()
     base = {
         "plan_success": plan.success,
+        "plan_method": plan.method,
+        "plan_fallback": bool(plan.fallback),
         "plan_gear_shifts": plan.gear_shifts,
         "candidates_tried": plan.candidates_tried,
         "n_reachable": plan.stats.get("n_reachable"),

@@ -347,7 +347,7 @@ class TrackingLoop:
         self._wall0 = time.perf_counter()
         self.cfg = cfg = controller or ControllerConfig()
         self.pcfg = pcfg = plant or PlantConfig()
-        self.dcfg = disturbance if disturbance is not None else DisturbanceConfig.profile("paper")
+        self.dcfg = disturbance if disturbance is not None else DisturbanceConfig.profile("mild")
         if not isinstance(path, Path) or len(path) < 2:
             raise ConfigError(f"path = {path!r}: expected a reachpark.path.Path with >= 2 samples")
         if local_start is not None and not 0 <= int(local_start) < len(path):
@@ -798,7 +798,7 @@ def track(
     plant : PlantConfig, optional
         Step, duration, the true car (``plant.vehicle``), the EKF's tuning.
     disturbance : DisturbanceConfig, optional
-        Default: the ``"paper"`` profile.
+        Default: the ``"mild"`` profile.
     seed : int
         Seed of every random draw of the run (same seed: same run, bit for bit).
     local_start : int, optional

@@ -90,6 +90,8 @@ _EXTRA_PARAMETERS = ("disturbance.profile",)
 #: Planning figures every :func:`reachpark.simulate` result carries besides METRIC_KEYS.
 _PLAN_METRICS = (
     "plan_success",
+    "plan_method",
+    "plan_fallback",
     "plan_gear_shifts",
     "candidates_tried",
     "n_reachable",

@@ -45,6 +45,7 @@ from reachpark.studies.study import KNOWN_METRICS, RunSpec, Study
 
 __all__ = [
     "HEAD_COLUMNS",
+    "PLAN_COLUMNS",
     "STATUS_COLUMNS",
     "SetStore",
     "SweepResult",
@@ -67,7 +68,10 @@ HEAD_COLUMNS = ("run_key", "scenario", "point", "seed")
 #: Outcome columns (then come the metrics, then ``run_wall_s`` and ``run_cpu_s``).
 STATUS_COLUMNS = ("status", "success", "message")
 _TAIL_COLUMNS = ("run_wall_s", "run_cpu_s")
-_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message"))
+_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message", "plan_method"))
+#: Columns every row carries whatever metrics the study selects: the planning stage
+#: that planned the run and whether it is a fallback.
+PLAN_COLUMNS = ("plan_method", "plan_fallback")
 _SHARE_MODES = ("auto", "file", "object")
 
 
@@ -261,7 +265,7 @@ def _base_row(spec: RunSpec) -> dict[str, Any]:
 def _error_row(spec: RunSpec, message: str, metrics: Sequence[str] | None) -> dict[str, Any]:
     row = _base_row(spec)
     row.update(status="error", success=False, message=message)
-    for m in metrics or ():
+    for m in dict.fromkeys((*PLAN_COLUMNS, *(metrics or ()))):
         row[m] = None
     row["run_wall_s"] = 0.0
     row["run_cpu_s"] = 0.0
@@ -290,7 +294,7 @@ def execute_run(task: _Task) -> dict[str, Any]:
         logger.debug("run %s raised", spec.run_key, exc_info=True)
         row.update(status="error", success=False, message=f"{type(exc).__name__}: {exc}")
     if task.metrics is not None:
-        for m in task.metrics:
+        for m in dict.fromkeys((*PLAN_COLUMNS, *task.metrics)):
             row[m] = _scalar(metrics.get(m))
     else:
         for m, v in metrics.items():
@@ -645,7 +649,8 @@ class SweepResult:
         write_results(self.rows, path)
 
     def summary(self, metrics: Sequence[str] | None = None) -> list[dict[str, Any]]:
-        """Per scenario and point: the parameters, run counts and the median and
+        """Per scenario and point: the parameters, run counts (``runs``, ``completed``,
+        ``errors``, ``fallbacks``: runs planned by a fallback stage) and the median and
         interquartile range over seeds of each metric (runs that raised excluded)."""
         ms = (
             list(metrics)
@@ -662,6 +667,7 @@ class SweepResult:
             entry["runs"] = len(rows)
             entry["completed"] = sum(r.get("status") == "completed" for r in rows)
             entry["errors"] = sum(r.get("status") == "error" for r in rows)
+            entry["fallbacks"] = sum(r.get("plan_fallback") is True for r in rows)
             for m in ms:
                 vals = [as_float(r.get(m)) for r in rows if r.get("status") != "error"]
                 vals = [v for v in vals if v is not None and math.isfinite(v)]
