@@ -15,7 +15,14 @@ checks collisions, and the two-circle cover (1.4 m radius) boxes the 6m-top star
 (every primitive from it collides). It searches ``goal_patience = 2000`` expansions past
 its first analytic connection to the J-optimal pose for a cheaper one: the first
 connection to that fixed pose often carries small back-and-forth corrections (5 gear
-shifts on 7m-top and 6m-bottom; 3 with the patience, as in the paper).
+shifts on 7m-top and 6m-bottom against the paper's 3; with the patience 1 and 3). It
+keeps the fallbacks (``planner.selection.fallbacks``), which the paper does not have.
+None of these three is stated by the paper; :data:`PAPER_WAY_UNSTATED` lists them with
+the other settings the paper leaves open (``python benchmarks/bench_paper_method.py``
+measures their effect).
+
+:data:`PAPER_WAY` adds the paper's tracking behaviour: no steering at standstill at the
+cusps (``controller.standstill_steering = false``).
 
 Examples
 --------
@@ -60,7 +67,10 @@ PAPER_WAY: Mapping[str, Any] = MappingProxyType(
 #: ``python benchmarks/bench_paper_method.py``).
 PAPER_WAY_UNSTATED: Mapping[str, str] = MappingProxyType(
     {
-        "planner.hybrid_astar.goal_patience": "2000 (TODO)",
+        "planner.hybrid_astar.goal_patience": (
+            "2000 (the paper states none; with 0 the plans of 7m-top and 6m-bottom take 5 "
+            "gear shifts against the paper's 3, with 2000 they take 1 and 3)"
+        ),
         "planner.hybrid_astar.body": (
             '"exact" (the paper does not say how its search checks collisions; with its two '
             "circles every primitive from the 6m-top start collides)"
