@@ -32,7 +32,7 @@ def test_named_profiles_and_bounds():
 def test_paper_is_a_deprecated_alias_of_mild(caplog):
     from reachpark.scenario import load_scenario
 
-    with caplog.at_level("WARNING", logger="reachpark.simulation.disturbance"):
+    with caplog.at_level("WARNING", logger="reachpark.simulation.config"):
         old = DisturbanceConfig.profile("paper")
     assert old == DisturbanceConfig.profile("mild") and old.name == "mild"
     assert "deprecated" in caplog.text and "'mild'" in caplog.text
