@@ -69,6 +69,7 @@ __all__ = [
     "realise",
 ]
 
+
 @dataclass(frozen=True, eq=False)
 class DisturbanceRealisation:
     """One seeded draw of all disturbances of a run (pre-drawn, plain floats/arrays).
