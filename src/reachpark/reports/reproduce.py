@@ -35,7 +35,8 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import ConfigError
-from reachpark.reports.entries import ReportEntry
+from reachpark.presets import PAPER_WAY
+from reachpark.reports.entries import VARIANT_PAPER_WAY, ReportEntry, make_entry
 from reachpark.reports.html import build_report
 from reachpark.reports.results import results_text
 
@@ -189,7 +190,6 @@ def run_scenario(
     import reachpark
     from reachpark.io import save_simulation
     from reachpark.planning.pipeline import Planner
-    from reachpark.reports.entries import make_entry
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
@@ -260,7 +260,6 @@ def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath)
     import reachpark
     from reachpark.io import save_simulation
     from reachpark.reports import plots
-    from reachpark.reports.entries import make_entry
 
     sname = scen.name
     res_off = reachpark.simulate(scen, plan=res.plan, standstill_steering=False)
@@ -289,8 +288,6 @@ def _paper_way_variant(
     planned and tracked: its run directory and its entry."""
     import reachpark
     from reachpark.io import save_simulation
-    from reachpark.presets import PAPER_WAY
-    from reachpark.reports.entries import VARIANT_PAPER_WAY, make_entry
 
     name = f"{scen.name}-paper-way"
     res = reachpark.simulate(scen.with_overrides(dict(PAPER_WAY)), cache_dir=cache_dir)
