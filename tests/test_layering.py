@@ -50,7 +50,6 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
         ("cache", "io"),
         ("control.config", "control.registry"),
         ("io", "reports.plots"),
-        ("lot", "planning.df_kernels"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),

@@ -165,7 +165,7 @@ class DistanceField:
         """Lower bound of the clearance at points (vectorised)."""
         x = np.asarray(xs, dtype=float)
         y = np.asarray(ys, dtype=float)
-        from reachpark.planning.df_kernels import df_query
+        from reachpark.distance_field import df_query
 
         return df_query(
             self.values, self.x0, self.y0, self.resolution, x.ravel(), y.ravel()

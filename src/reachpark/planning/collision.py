@@ -53,7 +53,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_positive
 from reachpark.planning.config import BodyModel, parse_body
-from reachpark.planning.df_kernels import df_lower_bound
+from reachpark.distance_field import df_lower_bound
 from reachpark.vehicle import VehicleParams, body_circles
 
 if TYPE_CHECKING:
