@@ -32,8 +32,11 @@ ROOT = Path(reachpark.__file__).parent
 #: Layers from the bottom up, each with the dotted prefixes (below ``reachpark``) of its
 #: modules. The package root (``reachpark/__init__.py``, the lazy public API) is ``api``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "config", "geometry")),
-    ("configs", ("vehicle", "planning.config", "control.config", "simulation.config")),
+    ("base", ("errors", "_validate", "config", "geometry", "registry", "plugins")),
+    (
+        "configs",
+        ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
+    ),
     ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
     ("planning", ("planning", "cache")),
     ("control", ("control",)),
@@ -48,7 +51,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
         ("cache", "io"),
-        ("control.config", "control.registry"),
         ("io", "reports.plots"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
