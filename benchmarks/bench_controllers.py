@@ -7,7 +7,9 @@ lateral (+-5 cm) and heading (+-0.05 rad) errors and a random wheel angle near t
 feedforward, at the speed of the profile (the same requests for every controller).
 Each built-in controller answers all of them; the table gives the median and p99 of
 the call's wall time and CPU time (thread time) and the median's ratio to the MPC's,
-measured in the same run.
+measured in the same run. The row ``mpc (osqp api)`` is the same MPC calling OSQP
+through its public Python class instead of the compiled solver's methods (the same
+bits; the baseline of that change).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from reachpark.control import (
     controller_names,
     make_controller,
 )
+from reachpark.control.mpc import _QP
 
 HORIZON = 30  # preview steps built for every request (the controllers take what they need)
 
@@ -97,11 +100,14 @@ def main() -> None:
     reqs, scen = _requests(args.scenario, args.requests)
     print(f"{args.scenario}: {len(reqs)} requests x {args.repeat} passes per controller")
     rows = {}
-    for name in controller_names():
-        cfg = ControllerConfig(**{**scen.controller.__dict__, "type": name})
+    for name in [*controller_names(), "mpc (osqp api)"]:
+        kind = name.split(" ")[0]
+        cfg = ControllerConfig(**{**scen.controller.__dict__, "type": kind})
         t0 = time.perf_counter()
-        ctl = make_controller(name, scen.vehicle, cfg)
+        ctl = make_controller(kind, scen.vehicle, cfg)
         build = time.perf_counter() - t0
+        if name != kind:
+            ctl.mpc.qp = _QP(ctl.mpc.prob, fast=False)
         mine = [_preview_cut(r, ctl.horizon) for r in reqs]
         wall, cpu = [], []
         for _ in range(args.repeat):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
+from reachpark.control.mpc import _QP
 from reachpark.errors import ConfigError
 from reachpark.vehicle import VehicleParams
 
@@ -20,6 +21,7 @@ def test_pattern_survives_zero_speed_and_straights():
     # cold solves of a transient need many ADMM iterations; in the loop warm starts
     # keep them at ~30
     mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
+    mpc.qp = _QP(mpc.prob, fast=False)  # OSQP's own class keeps the data it was given
     n = mpc.N
     nnz = mpc.prob._derivative_cache["A"].nnz
     # standstill over the whole horizon and on a straight: the v dt and kappa entries are 0
@@ -28,6 +30,26 @@ def test_pattern_survives_zero_speed_and_straights():
     assert mpc.prob._derivative_cache["A"].nnz == nnz
     res = mpc.step((0.01, 0.0, 0.0), np.full(n, 0.8), *_refs(n, kappa=0.1))
     assert res.solved
+
+
+def test_direct_solver_calls_give_the_public_api_bits():
+    # the per-step calls straight into OSQP's compiled solver are the public class's
+    # calls without its checks and copies: the same commands, bit for bit
+    fast, public = LateralMPC(VEH, MPCConfig()), LateralMPC(VEH, MPCConfig())
+    public.qp = _QP(public.prob, fast=False)
+    assert fast.qp._direct is not None and public.qp._direct is None
+    n = fast.N
+    rng = np.random.default_rng(4)
+    for k in range(40):
+        if k == 20:
+            fast.reset()
+            public.reset()
+        state = (rng.normal(0, 0.03), rng.normal(0, 0.02), rng.normal(0, 0.1))
+        v = np.full(n, rng.uniform(-1.0, 1.0))
+        refs = _refs(n, delta=rng.uniform(-0.3, 0.3), kappa=rng.uniform(-0.2, 0.2))
+        a, b = fast.step(state, v, *refs), public.step(state, v, *refs)
+        assert (a.u, a.status, a.iterations, a.source) == (b.u, b.status, b.iterations, b.source)
+    assert fast.failures == public.failures
 
 
 @pytest.mark.parametrize("direction", [1, -1])

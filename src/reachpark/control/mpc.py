@@ -241,6 +241,63 @@ def _osqp_problem(
     return prob
 
 
+class _QP:
+    """The per-step calls into OSQP: data updates, warm start, solve.
+
+    OSQP's Python class re-checks its arguments, keeps a copy of the data for its
+    derivatives and builds a namespace of the whole info record on every call; per
+    MPC step that cost more than the solve itself. Where the compiled solver object
+    is reachable (``OSQP._solver`` of osqp 1.x) its methods are called directly, with
+    the same arguments and results; otherwise (``fast=False`` or another osqp) the
+    public methods are.
+    """
+
+    __slots__ = ("_direct", "prob")
+
+    def __init__(self, prob: osqp.OSQP, fast: bool = True) -> None:
+        self.prob = prob
+        solver = getattr(prob, "_solver", None)
+        needed = ("update_data_vec", "update_data_mat", "warm_start", "solve")
+        ok = fast and solver is not None and all(hasattr(solver, n) for n in needed)
+        self._direct = solver if ok else None
+
+    def update(
+        self,
+        q: NDArray[np.float64],
+        lo: NDArray[np.float64],
+        up: NDArray[np.float64],
+        Ax: NDArray[np.float64],
+        Ax_idx: NDArray[np.int64],
+        Px: NDArray[np.float64] | None,
+        Px_idx: NDArray[np.int64] | None,
+    ) -> None:
+        """New linear cost, bounds, constraint entries and (optionally) cost entries."""
+        s = self._direct
+        if s is None:
+            kw = dict(q=q, l=lo, u=up, Ax=Ax, Ax_idx=Ax_idx)
+            if Px is not None:
+                kw.update(Px=Px, Px_idx=Px_idx)
+            self.prob.update(**kw)
+            return
+        s.update_data_vec(q=q, l=lo, u=up)
+        s.update_data_mat(P_x=Px, P_i=Px_idx, A_x=Ax, A_i=Ax_idx)
+
+    def warm_start(self, x: NDArray[np.float64], y: NDArray[np.float64] | None) -> None:
+        """Primal (and dual, if given) starting point of the next solve."""
+        (self._direct or self.prob).warm_start(x, y)
+
+    def solve(self) -> tuple[str, int, NDArray[np.float64]]:
+        """Solve: ``(status, iterations, x)`` (``x`` a copy)."""
+        s = self._direct
+        if s is None:
+            res = self.prob.solve(raise_error=False)
+            info, x = res.info, res.x
+        else:
+            s.solve()
+            info, x = s.info, s.solution.x
+        return str(info.status), int(info.iter), np.array(x, dtype=float)
+
+
 class LateralMPC:
     """LTV-MPC of ``(e_lat, e_psi, delta)`` with the steering command as input.
 
@@ -294,10 +351,13 @@ class LateralMPC:
         self._l[self._rate_row0 :] = -self.du_max
         self._u[self._rate_row0 :] = self.du_max
         self._q = np.zeros(nv)
+        self._ref = np.empty(nv)
         self._Ax = np.empty(3 * n_h)
         self._m, self._nv = m, nv
         self._build_terminal_table(Pm)
         self.prob = _osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
+        self.qp = _QP(self.prob)
+        self._Px = np.empty(len(self._px_idx))
         self.failures = 0
         self.solve_ms: list[float] = []
         self.solve_cpu_ms: list[float] = []
@@ -313,6 +373,11 @@ class LateralMPC:
             cfg.terminal_min_speed, max(self.vehicle.max_speed, cfg.terminal_min_speed), 10
         )
         self._P_table = {d: [self._terminal(d * v) for v in self._v_grid] for d in (-1, 1)}
+        # the terminal block's upper entries of 2 P, per direction and speed
+        self._term_table = {
+            d: [np.array([2.0 * P[r, c] for r, c in self._term_rc]) for P in Ps]
+            for d, Ps in self._P_table.items()
+        }
         self._term_key: tuple[int, int] | None = None
         P0 = self._P_table[1][-1]
         Pm.data[self._term_idx] = [2.0 * P0[r, c] for r, c in self._term_rc]
@@ -331,7 +396,7 @@ class LateralMPC:
         ref = self.cfg.lat_speed_ref
         if ref <= 0:
             return np.ones_like(v)
-        return np.clip((v / ref) ** 2, 1e-3, 1.0)
+        return np.minimum(np.maximum((v / ref) ** 2, 1e-3), 1.0)
 
     def _terminal(self, v: float) -> NDArray[np.float64]:
         cfg = self.cfg
@@ -393,7 +458,8 @@ class LateralMPC:
         t0 = time.perf_counter()
         c0 = time.thread_time()
         cfg, n_h, l = self.cfg, self.N, self.l
-        vdt = np.asarray(v, dtype=float) * (cfg.dt * (1.0 + scale))
+        va = np.asarray(v, dtype=float)
+        vdt = va * (cfg.dt * (1.0 + scale))
         kap = np.asarray(kappa, dtype=float)
         dff = np.asarray(delta_ff, dtype=float)
         dfo = dff + offset
@@ -413,7 +479,7 @@ class LateralMPC:
         lo[r + 1 : self._n_eq : 3] = -c1
         up[r + 1 : self._n_eq : 3] = -c1
         # linear cost: -2 H ref  (ref = feedforward states and steering)
-        ref = np.empty(self._nv)
+        ref = self._ref
         ref[0 : self.nxv : 3] = np.asarray(e_lat_ff) / sl_
         ref[1 : self.nxv : 3] = np.asarray(e_psi_ff) / sp_
         ref[2 : self.nxv : 3] = dff
@@ -422,8 +488,7 @@ class LateralMPC:
         w = self._w
         q[:] = 0.0
         # lateral weight per stage, lowered at low speed (see MPCConfig.lat_speed_ref)
-        flat = self._lat_factors(np.abs(np.asarray(v, dtype=float))[1:n_h])
-        wl = w[0] * flat
+        wl = w[0] * self._lat_factors(np.abs(va[1:n_h]))
         q[3 : 3 * n_h : 3] = -2.0 * wl * ref[3 : 3 * n_h : 3]
         for j in (1, 2):
             q[3 + j : 3 * n_h : 3] = -2.0 * w[j] * ref[3 + j : 3 * n_h : 3]
@@ -436,32 +501,34 @@ class LateralMPC:
         P = self._P_table[d_end][gi]
         xN = ref[3 * n_h : 3 * n_h + 3]
         q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ xN)
-        kw = dict(q=q, l=lo, u=up, Ax=Ax, Ax_idx=self._A_idx)
+        Px: NDArray[np.float64] | None = None
+        Px_idx: NDArray[np.int64] | None = None
         if self.cfg.lat_speed_ref > 0 or self._term_key != (d_end, gi):
-            self._term_vals[:] = [2.0 * P[r_, c_] for r_, c_ in self._term_rc]
+            self._term_vals[:] = self._term_table[d_end][gi]
             self._term_key = (d_end, gi)
             if self.cfg.lat_speed_ref > 0:
-                kw["Px"] = np.concatenate([self._term_vals, 2.0 * wl])
-                kw["Px_idx"] = self._px_idx
+                Px = self._Px
+                Px[: len(self._term_vals)] = self._term_vals
+                Px[len(self._term_vals) :] = 2.0 * wl
+                Px_idx = self._px_idx
             else:
-                kw["Px"] = self._term_vals
-                kw["Px_idx"] = self._term_idx
-        self.prob.update(**kw)
+                Px, Px_idx = self._term_vals, self._term_idx
+        self.qp.update(q, lo, up, Ax, self._A_idx, Px, Px_idx)
         if self._last_x is not None:
-            # the last iterate shifted by one step (primal; duals kept)
-            self.prob.warm_start(x=self._shifted(self._last_x, z0))
+            # the last iterate shifted by one step (primal; OSQP keeps the duals: shifting
+            # them too was measured to need more iterations, not fewer)
+            self.qp.warm_start(self._shifted(self._last_x, z0), None)
         else:
             # after a reset: the present state held over the horizon, duals zero
             guess = np.concatenate([np.tile(z0, n_h + 1), np.full(n_h, float(state[2]))])
-            self.prob.warm_start(x=guess, y=np.zeros(self._m))
-        res = self.prob.solve(raise_error=False)
-        status = str(res.info.status)
+            self.qp.warm_start(guess, np.zeros(self._m))
+        status, iters, x_sol = self.qp.solve()
         solved = status == "solved"
         delta0 = float(state[2])
-        if np.all(np.isfinite(res.x)):
-            self._last_x = np.array(res.x, dtype=float)  # warm start, solved or not
+        if np.all(np.isfinite(x_sol)):
+            self._last_x = x_sol  # warm start, solved or not
         if solved:
-            useq = np.array(res.x[self.nxv :], dtype=float)
+            useq = x_sol[self.nxv :]
             self._last_u = useq
             self._last_age = 0
             u0, source = float(useq[0]), "mpc"
@@ -478,7 +545,7 @@ class LateralMPC:
         ms = (time.perf_counter() - t0) * 1e3
         self.solve_ms.append(ms)
         self.solve_cpu_ms.append((time.thread_time() - c0) * 1e3)
-        return MPCStep(u0, status, solved, source, ms, int(res.info.iter))
+        return MPCStep(u0, status, solved, source, ms, iters)
 
 
 class MPCController:
