@@ -32,7 +32,7 @@ ROOT = Path(reachpark.__file__).parent
 #: Layers from the bottom up, each with the dotted prefixes (below ``reachpark``) of its
 #: modules. The package root (``reachpark/__init__.py``, the lazy public API) is ``api``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "config", "geometry", "registry", "plugins")),
+    ("base", ("errors", "_validate", "config", "geometry", "metric_table", "registry", "plugins")),
     (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
@@ -63,7 +63,7 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
 #: Import circles (strongly connected components of more than one module).
 MAX_CIRCLES = 3
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 125
+MAX_LOCAL_IMPORTS = 122
 
 
 def module_name(path: Path) -> str:

@@ -26,6 +26,7 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+from reachpark.metric_table import METRIC, names
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -353,22 +354,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0 if plan.success else 1
 
 
-METRIC_ROWS = (
-    ("rmse_lat_m", "lateral RMSE", "m"),
-    ("rmse_psi_rad", "heading RMSE", "rad"),
-    ("max_lat_m", "lateral max", "m"),
-    ("max_psi_rad", "heading max", "rad"),
-    ("final_long_m", "final longitudinal", "m"),
-    ("final_lat_m", "final lateral", "m"),
-    ("final_psi_rad", "final heading", "rad"),
-    ("gear_shifts", "gear shifts", ""),
-    ("collision_free", "collision free", ""),
-    ("max_steer_rate_rad_s", "max steering rate", "rad/s"),
-    ("duration_s", "duration", "s"),
-    ("mpc_solve_ms_median", "MPC solve median", "ms"),
-    ("mpc_solve_ms_p99", "MPC solve p99", "ms"),
-    ("mpc_failures", "MPC failures", ""),
-    ("wall_s", "wall time", "s"),
+METRIC_ROWS: tuple[tuple[str, str, str], ...] = tuple(
+    (n, METRIC[n].label, METRIC[n].unit) for n in names("cli")
 )
 
 

@@ -52,8 +52,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_positive
-from reachpark.planning.config import BodyModel, parse_body
 from reachpark.distance_field import df_lower_bound
+from reachpark.planning.config import BodyModel, parse_body
 from reachpark.vehicle import VehicleParams, body_circles
 
 if TYPE_CHECKING:

@@ -19,6 +19,7 @@ import logging
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from reachpark.metric_table import names
 from reachpark.reports.paper_reference import PAPER_METHOD
 
 __all__ = [
@@ -48,24 +49,7 @@ ESTIMATOR_PROFILES = ("paper", "noisy", "harsh", "mismatch")
 #: Disturbance seeds (0 .. STUDY_SEEDS - 1) of the estimator and controller comparisons.
 STUDY_SEEDS = 2
 #: Metrics kept in a study row.
-ROW_METRICS = (
-    "rmse_lat_m",
-    "rmse_psi_rad",
-    "max_lat_m",
-    "max_psi_rad",
-    "final_long_m",
-    "final_lat_m",
-    "final_psi_rad",
-    "steer_rate_rms_rad_s",
-    "mpc_solve_ms_median",
-    "gear_shifts",
-    "plan_gear_shifts",
-    "path_length_m",
-    "n_collision_free",
-    "collision_free",
-    "stops_not_at_cusps",
-    "time_to_park_s",
-)
+ROW_METRICS: tuple[str, ...] = names("row")
 
 
 def paper_method_scenario(scen: Any) -> Any:

@@ -12,6 +12,7 @@ from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
 from reachpark.errors import ConfigError
+from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.plugins import load_plugins
@@ -22,29 +23,7 @@ from reachpark.simulation.tracking import TrackingResult, track
 __all__ = ["SimulationResult", "simulate"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
-METRIC_KEYS = (
-    "rmse_lat_m",
-    "rmse_psi_rad",
-    "max_lat_m",
-    "max_psi_rad",
-    "final_long_m",
-    "final_lat_m",
-    "final_psi_rad",
-    "gear_shifts",
-    "collision_free",
-    "max_steer_rate_rad_s",
-    "duration_s",
-    "mpc_solve_ms_median",
-    "mpc_solve_ms_p99",
-    "mpc_failures",
-    "wall_s",
-    "stops_not_at_cusps",
-    "max_ref_steer_jump_rad",
-    "max_ref_steer_rate_rad_s",
-    "steer_rate_rms_rad_s",
-    "final_steer_rad",
-    "time_to_park_s",
-)
+METRIC_KEYS: tuple[str, ...] = names("run")
 
 
 @dataclass(frozen=True, eq=False)

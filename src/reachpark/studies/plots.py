@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from reachpark.metric_table import METRIC, names
 from reachpark.studies.sweep import SweepResult, as_float
 
 __all__ = [
@@ -47,15 +48,7 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: Metrics plotted when none are named (those present in the results).
-DEFAULT_METRICS = (
-    "rmse_lat_m",
-    "rmse_psi_rad",
-    "max_lat_m",
-    "max_psi_rad",
-    "final_lat_m",
-    "final_psi_rad",
-    "gear_shifts",
-)
+DEFAULT_METRICS: tuple[str, ...] = names("plot")
 _MAX_LINES = 6
 
 
@@ -330,7 +323,9 @@ def sweep_report_section(
 
 # ------------------------------------------------------------------- robustness
 #: Metrics of the robustness curves: (metric, label).
-ROBUSTNESS_METRICS = (("rmse_lat_m", "lateral RMSE [m]"), ("rmse_psi_rad", "heading RMSE [rad]"))
+ROBUSTNESS_METRICS: tuple[tuple[str, str], ...] = tuple(
+    (n, METRIC[n].title) for n in names("robustness")
+)
 
 
 def _crossing(xs: Sequence[float], ys: Sequence[float], level: float | None) -> Any:

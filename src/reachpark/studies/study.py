@@ -66,10 +66,10 @@ import numpy as np
 
 from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
+from reachpark.metric_table import known_metrics
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, load_scenario, with_plugins
 from reachpark.simulation.config import DISTURBANCE_PROFILES
-from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
     "HOLDOUT_SEEDS",
@@ -92,34 +92,8 @@ __all__ = [
 #: Parameters addressed by name that are not leaves of the scenario tree.
 _EXTRA_PARAMETERS = ("disturbance.profile",)
 
-#: Planning figures every :func:`reachpark.simulate` result carries besides METRIC_KEYS.
-_PLAN_METRICS = (
-    "plan_success",
-    "plan_gear_shifts",
-    "candidates_tried",
-    "n_reachable",
-    "n_collision_free",
-    "path_length_m",
-    "tracking_wall_s",
-) + tuple(
-    f"plan_time_{k}_s"
-    for k in ("reachable_set", "selection", "global", "local", "verification", "total")
-)
-
-#: Metric names a study may select (METRIC_KEYS, per-stage variants, planning figures).
-KNOWN_METRICS: tuple[str, ...] = tuple(
-    dict.fromkeys(
-        (
-            *METRIC_KEYS,
-            *(
-                f"{k}_{stage}"
-                for k in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad")
-                for stage in ("global", "local")
-            ),
-            *_PLAN_METRICS,
-        )
-    )
-)
+#: Metric names a study may select (the run's, per-stage variants, planning figures).
+KNOWN_METRICS: tuple[str, ...] = known_metrics()
 
 _TOP_KEYS = (
     "name",
