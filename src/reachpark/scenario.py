@@ -150,7 +150,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     disturbance: DisturbanceConfig = field(
-        default_factory=lambda: DisturbanceConfig.profile("paper")
+        default_factory=lambda: DisturbanceConfig.profile("mild")
     )
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     seed: int = 0
@@ -289,7 +289,7 @@ def scenario_from_mapping(
         if not isinstance(dist, dict):
             raise ConfigError(f"disturbance = {dist!r}: expected a table or a profile name")
         dist = dict(dist)
-        base = _profile(dist.pop("profile", "paper"))
+        base = _profile(dist.pop("profile", "mild"))
         try:
             scen = dataclasses.replace(
                 scen, disturbance=apply_overrides(base, dist) if dist else base

@@ -26,7 +26,9 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+from reachpark.metric_table import METRIC, names
 from reachpark.plugins import load_plugins, resolve_plugin
+from reachpark.reports.labels import method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -349,7 +351,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name}: {plan.message}")
+    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -377,22 +379,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0 if plan.success else 1
 
 
-METRIC_ROWS = (
-    ("rmse_lat_m", "lateral RMSE", "m"),
-    ("rmse_psi_rad", "heading RMSE", "rad"),
-    ("max_lat_m", "lateral max", "m"),
-    ("max_psi_rad", "heading max", "rad"),
-    ("final_long_m", "final longitudinal", "m"),
-    ("final_lat_m", "final lateral", "m"),
-    ("final_psi_rad", "final heading", "rad"),
-    ("gear_shifts", "gear shifts", ""),
-    ("collision_free", "collision free", ""),
-    ("max_steer_rate_rad_s", "max steering rate", "rad/s"),
-    ("duration_s", "duration", "s"),
-    ("mpc_solve_ms_median", "MPC solve median", "ms"),
-    ("mpc_solve_ms_p99", "MPC solve p99", "ms"),
-    ("mpc_failures", "MPC failures", ""),
-    ("wall_s", "wall time", "s"),
+METRIC_ROWS: tuple[tuple[str, str, str], ...] = tuple(
+    (n, METRIC[n].label, METRIC[n].unit) for n in names("cli")
 )
 
 
@@ -436,9 +424,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
-        f"{scen.name} (seed {res.scenario.seed}, disturbance "
-        f"{res.scenario.disturbance.name}): {res.status}: {res.message}"
+        f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
+        f"controller {res.scenario.controller.type}, estimator "
+        f"{res.scenario.controller.estimator}, planned by {planned}): "
+        f"{res.status}: {res.message}"
     )
     print_metrics(res.metrics)
     if args.out:
@@ -506,7 +497,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the core subcommands (the choices of their options from the registries)."""
     from reachpark.control.registry import CONTROLLERS, ESTIMATORS
     from reachpark.planning.config import BODY_MODELS
-    from reachpark.simulation.config import DISTURBANCE_PROFILES
+    from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
@@ -545,7 +536,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES.names(), help="named profile")
+    p.add_argument(
+        "--disturbance",
+        choices=[*DISTURBANCE_PROFILES.names(), *DEPRECATED_PROFILES],
+        help="named profile (bounds of this project's choice; 'paper' is a deprecated alias "
+        "of 'mild')",
+    )
     p.add_argument(
         "--controller",
         choices=CONTROLLERS.names(),

@@ -20,6 +20,7 @@ parameters (``simulation.goal_tolerance.position``, ``.heading_deg``, ``.speed``
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
@@ -32,6 +33,7 @@ from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
+    "DEPRECATED_PROFILES",
     "DISTURBANCE_PROFILES",
     "PLANT_ERRORS",
     "RANDOM_BOUNDS",
@@ -41,6 +43,10 @@ __all__ = [
     "PlantConfig",
     "SimulationConfig",
 ]
+logger = logging.getLogger(__name__)
+
+#: Former disturbance-profile names, still accepted (with a logged notice): old -> new.
+DEPRECATED_PROFILES: dict[str, str] = {"paper": "mild"}
 
 #: Fields that are random bounds (multiplied by ``scale``).
 RANDOM_BOUNDS: tuple[str, ...] = (
@@ -156,7 +162,7 @@ class DisturbanceConfig:
     backlash: float = 0.0
     name: str = "custom"
 
-    PROFILES: ClassVar[tuple[str, ...]] = ("paper", "noisy", "none", "harsh", "mismatch")
+    PROFILES: ClassVar[tuple[str, ...]] = ("mild", "noisy", "none", "harsh", "mismatch")
 
     def __post_init__(self) -> None:
         o = "DisturbanceConfig"
@@ -194,7 +200,11 @@ class DisturbanceConfig:
 
     @classmethod
     def profile(cls, name: str, *, scale: float = 1.0) -> DisturbanceConfig:
-        """The named profile (see module docs), its random bounds times ``scale``.
+        """The named profile (see :mod:`reachpark.simulation.disturbance`; every bound is
+        this project's choice), its random bounds times ``scale``.
+
+        A deprecated name (:data:`DEPRECATED_PROFILES`: ``"paper"``) gives the profile
+        it was renamed to, under its new name, and logs a notice.
 
         Raises
         ------
@@ -207,13 +217,24 @@ class DisturbanceConfig:
         0.06
         >>> DisturbanceConfig.profile("harsh", scale=2.0).scale
         2.0
+        >>> DisturbanceConfig.profile("paper").name  # the former name of "mild"
+        'mild'
         """
+        if name in DEPRECATED_PROFILES:
+            new = DEPRECATED_PROFILES[name]
+            logger.warning(
+                "disturbance profile %r is deprecated: it is now called %r (its bounds are "
+                "this project's choice, not the paper's)",
+                name,
+                new,
+            )
+            name = new
         entry = DISTURBANCE_PROFILES.get_entry(name)
         if name not in cls.PROFILES:
             return _registered_profile(cls, name, entry, scale)
         if name == "none":
             return cls(name="none", scale=scale)
-        paper = dict(
+        mild = dict(
             steer_offset=math.radians(0.5),
             speed_scale=0.03,
             lateral_rate=0.02,
@@ -238,8 +259,8 @@ class DisturbanceConfig:
             backlash=math.radians(0.5),
         )
         table: dict[str, dict[str, Any]] = {
-            "paper": paper,
-            "noisy": {**paper, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
+            "mild": mild,
+            "noisy": {**mild, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
             "harsh": harsh,
             "mismatch": {**harsh, **mismatch},
         }

@@ -13,6 +13,7 @@ from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
 from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
+from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.plugins import load_plugins
@@ -23,29 +24,7 @@ from reachpark.simulation.tracking import TrackingResult, track
 __all__ = ["SimulationResult", "simulate"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
-METRIC_KEYS = (
-    "rmse_lat_m",
-    "rmse_psi_rad",
-    "max_lat_m",
-    "max_psi_rad",
-    "final_long_m",
-    "final_lat_m",
-    "final_psi_rad",
-    "gear_shifts",
-    "collision_free",
-    "max_steer_rate_rad_s",
-    "duration_s",
-    "mpc_solve_ms_median",
-    "mpc_solve_ms_p99",
-    "mpc_failures",
-    "wall_s",
-    "stops_not_at_cusps",
-    "max_ref_steer_jump_rad",
-    "max_ref_steer_rate_rad_s",
-    "steer_rate_rms_rad_s",
-    "final_steer_rad",
-    "time_to_park_s",
-)
+METRIC_KEYS: tuple[str, ...] = names("run")
 
 
 #: Metrics shown by ``repr(SimulationResult)``.
@@ -71,8 +50,10 @@ class SimulationResult:
     tracking : TrackingResult or None
         The closed-loop log and metrics (None when planning failed).
     metrics : dict
-        Tracking metrics plus planning figures (``plan_gear_shifts``, plan timing,
-        ``n_reachable``, ``n_collision_free``) and ``wall_s`` of the whole run.
+        Tracking metrics plus planning figures (``plan_method``: the stage that
+        planned, ``plan_fallback``: whether that stage is a fallback,
+        ``plan_gear_shifts``, plan timing, ``n_reachable``, ``n_collision_free``) and
+        ``wall_s`` of the whole run.
     """
 
     success: bool
@@ -188,7 +169,9 @@ def simulate(
     seed : int, optional
         Disturbance seed (default: the scenario's ``seed``).
     disturbance : str or DisturbanceConfig, optional
-        ``"paper"``, ``"noisy"``, ``"none"`` or a config; default the scenario's.
+        A profile name (``"mild"``, ``"noisy"``, ``"none"``, ...: see
+        :attr:`~reachpark.simulation.disturbance.DisturbanceConfig.PROFILES`) or a
+        config; default the scenario's.
     plan : Plan, optional
         A plan of this scenario to track instead of planning.
     standstill_steering : bool, optional
@@ -235,6 +218,8 @@ def simulate(
     base = {
         "controller": label,
         "plan_success": plan.success,
+        "plan_method": plan.method,
+        "plan_fallback": bool(plan.fallback),
         "plan_gear_shifts": plan.gear_shifts,
         "candidates_tried": plan.candidates_tried,
         "n_reachable": plan.stats.get("n_reachable"),

@@ -31,7 +31,7 @@ A study file is TOML. Its top-level keys:
         "vehicle.max_steer_rate" = {low = 0.3, high = 0.7, num = 5}  # linspace (log: geomspace)
         "controller.mpc.q_lat" = {low = 10, high = 50, step = 10}    # arange incl. high
         "controller.mpc.r_rate" = {low = 0.1, high = 10, samples = 8, seed = 1, log = true}
-        "disturbance.profile" = ["paper", "noisy"]
+        "disturbance.profile" = ["mild", "noisy"]
 
     Integer fields get integer values (rounded, duplicates removed).
 ``[tune]``
@@ -64,12 +64,12 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.config import check_names, dotted_fields, flatten, unknown_name
+from reachpark.config import check_names, config_hash, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
+from reachpark.metric_table import known_metrics
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, load_scenario, with_plugins
-from reachpark.simulation.config import DISTURBANCE_PROFILES
-from reachpark.simulation.run import METRIC_KEYS
+from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
 __all__ = [
     "HOLDOUT_SEEDS",
@@ -92,34 +92,8 @@ __all__ = [
 #: Parameters addressed by name that are not leaves of the scenario tree.
 _EXTRA_PARAMETERS = ("disturbance.profile",)
 
-#: Planning figures every :func:`reachpark.simulate` result carries besides METRIC_KEYS.
-_PLAN_METRICS = (
-    "plan_success",
-    "plan_gear_shifts",
-    "candidates_tried",
-    "n_reachable",
-    "n_collision_free",
-    "path_length_m",
-    "tracking_wall_s",
-) + tuple(
-    f"plan_time_{k}_s"
-    for k in ("reachable_set", "selection", "global", "local", "verification", "total")
-)
-
-#: Metric names a study may select (METRIC_KEYS, per-stage variants, planning figures).
-KNOWN_METRICS: tuple[str, ...] = tuple(
-    dict.fromkeys(
-        (
-            *METRIC_KEYS,
-            *(
-                f"{k}_{stage}"
-                for k in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad")
-                for stage in ("global", "local")
-            ),
-            *_PLAN_METRICS,
-        )
-    )
-)
+#: Metric names a study may select (the run's, per-stage variants, planning figures).
+KNOWN_METRICS: tuple[str, ...] = known_metrics()
 
 _TOP_KEYS = (
     "name",
@@ -399,8 +373,6 @@ def run_key(scenario: Scenario, seed: int) -> str:
     The scenario's ``source`` (where it was read from) and ``seed`` fields are not part
     of the key, so the key does not depend on the working directory.
     """
-    from reachpark.config import config_hash
-
     scen = dataclasses.replace(scenario, source="", seed=0)
     return config_hash([config_hash(scen.to_dict()), int(seed)])
 
@@ -481,8 +453,6 @@ class Study:
         A point whose overrides fail validation yields runs with ``config=None`` and
         the error message (recorded as failed rows, not raised).
         """
-        from reachpark.config import config_hash
-
         pts = self.points() if points is None else points
         for label, base in zip(self.scenario_labels, self.scenarios, strict=True):
             for i, point in enumerate(pts):
@@ -826,7 +796,7 @@ def _parameters_section(
         values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
         if key == "disturbance.profile":
             for v in values:
-                if v not in DISTURBANCE_PROFILES:
+                if v not in DISTURBANCE_PROFILES and v not in DEPRECATED_PROFILES:
                     raise ConfigError(
                         f"{label}: parameters.{key} = {v!r}: {DISTURBANCE_PROFILES.expected()}"
                     )
