@@ -145,6 +145,13 @@ def test_dead_time_is_validated_and_lengthens_the_preview():
         MPCConfig(steer_dead_time=-0.1)
     with pytest.raises(ConfigError, match="steer_dead_time"):
         LQRConfig(steer_dead_time=-0.1)
-    cfg = ControllerConfig(mpc=MPCConfig(steer_dead_time=0.06))
+    cfg = ControllerConfig(mpc=MPCConfig(steer_dead_time=0.06, identify_dead_time=False))
     ctl = MPCController(VehicleParams(), cfg)
     assert ctl.horizon == cfg.mpc.horizon + 2
+    # identifying it: the preview reaches the longest candidate past the horizon
+    cfg = ControllerConfig(mpc=MPCConfig(steer_dead_time=0.06, max_dead_time=0.15))
+    assert MPCController(VehicleParams(), cfg).horizon == cfg.mpc.horizon + 3
+    with pytest.raises(ConfigError, match="max_dead_time"):
+        MPCConfig(max_dead_time=-0.1)
+    with pytest.raises(ConfigError, match="identify_dead_time"):
+        MPCConfig(identify_dead_time="yes")

@@ -87,11 +87,12 @@ def test_wheel_ticks_quantise_the_odometry_but_not_the_distance():
         v, _, ds = sen.odometry(car)
         dist += ds
         speeds.append(v)
+        assert abs(dist - car.odo) < 0.02  # within the tick the edges say
         car.step(0.0, 0.0, 1)
         car.v = 0.37
-    assert abs(dist - car.odo) <= 0.02 + 0.37 * TS  # bounded by one tick (plus this step)
-    assert set(np.round(np.asarray(speeds[20:]) / 0.2, 9)) <= {1.0, 2.0}  # 0.2 m/s steps
-    assert np.mean(speeds[20:]) == pytest.approx(0.37, abs=0.01)
+    # the M/T speed of a constant speed is exact once two edges have passed
+    assert np.allclose(speeds[20:], 0.37, rtol=1e-9)
+    assert sen.standstill_dwell == 0.5
 
 
 def test_pose_fixes_rate_latency_noise_and_bias():

@@ -115,6 +115,14 @@ class MPCConfig:
         Nominal transport delay [s] of the steering command (default 0: none). When
         positive, the error state is predicted over it with the commands in flight and
         the problem solved from there (:mod:`reachpark.control.delay`).
+    identify_dead_time : bool
+        Identify the steering dead time online from the commanded against the measured
+        steering angle, starting from ``steer_dead_time``, and predict over the
+        estimate (:class:`~reachpark.control.delay.DeadTimeIdentifier`; default True:
+        nobody measures the delay of a car's power steering for it).
+    max_dead_time : float
+        Largest dead time [s] the identification considers (default 0.15 s: the EPS
+        delays of the production profile, 0.1 s, plus margin).
     """
 
     dt: float = 0.05
@@ -141,6 +149,8 @@ class MPCConfig:
     scale_max: float = 0.1
     offset_meas_std: float = 0.002
     steer_dead_time: float = 0.0
+    identify_dead_time: bool = True
+    max_dead_time: float = 0.15
 
     def __post_init__(self) -> None:
         o = "MPCConfig"
@@ -169,6 +179,7 @@ class MPCConfig:
                 "terminal_weight",
                 "lat_speed_ref",
                 "steer_dead_time",
+                "max_dead_time",
             ),
             allow_zero=True,
         )
@@ -181,7 +192,7 @@ class MPCConfig:
             "check_termination",
             check_int(o, "check_termination", self.check_termination, minimum=0),
         )
-        for n in ("polishing", "offset_estimation"):
+        for n in ("polishing", "offset_estimation", "identify_dead_time"):
             object.__setattr__(self, n, _bool(o, n, getattr(self, n)))
 
     @classmethod

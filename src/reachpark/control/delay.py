@@ -16,6 +16,21 @@ makes the QP larger and needs ``D`` a multiple of ``dt``; the prediction does no
 kappa``, lateral rate ``v e_psi``, the actuator's first-order lag and rate limit) in
 sub-steps of at most 10 ms. With ``D = 0`` it returns the request unchanged.
 
+A dead time nobody measured: :class:`DeadTimeIdentifier` estimates ``D`` online from
+the commanded against the measured steering angle, as production power-steering
+controllers identify their actuator's response. Between two controller samples it
+replays the actuator model (first-order lag, rate limit, Euler steps of 10 ms, from the
+measured angle at the earlier sample) with the commands in flight for every candidate
+``D`` on a 10 ms grid up to ``max_dead_time``, and keeps exponentially forgotten sums
+of the squared misfit of the measured angle at the later sample. The estimate moves to
+the best candidate only when that fits clearly better (sum below
+``switch_ratio`` times the present one's), so without excitation (a straight drive, a
+steady steering angle: all candidates fit alike) it stays where it was, at the
+nominal ``D`` to begin with. The predictor then predicts over the estimate. Why
+identification rather than a detuned, delay-robust feedback: with the right ``D`` the
+Smith predictor recovers the known-delay accuracy exactly, while lower gains cost
+accuracy at every delay, including none.
+
 Examples
 --------
 Standing still, only the actuator moves: the command issued 40 ms ago (0.1 rad, after
@@ -41,7 +56,7 @@ import numpy as np
 
 from reachpark.control.lateral import Preview
 
-__all__ = ["DeadTimePredictor", "shift_preview"]
+__all__ = ["DeadTimeIdentifier", "DeadTimePredictor", "shift_preview"]
 
 
 def shift_preview(preview: Preview, steps: float) -> Preview:
@@ -89,23 +104,39 @@ class DeadTimePredictor:
         Time constant ``T`` of the steering actuator [s].
     max_rate : float
         Steering rate limit [rad/s].
+    max_dead_time : float
+        Longest dead time :meth:`set_dead_time` may set [s] (the command history kept).
     """
 
     __slots__ = ("_before", "_h", "_hist", "_l", "_lag", "_n", "_rate", "dead_time", "dt")
 
     def __init__(
-        self, dead_time: float, dt: float, wheelbase: float, lag: float, max_rate: float
+        self,
+        dead_time: float,
+        dt: float,
+        wheelbase: float,
+        lag: float,
+        max_rate: float,
+        max_dead_time: float = 0.0,
     ) -> None:
         self.dead_time = float(dead_time)
         self.dt = float(dt)
         self._l = wheelbase
         self._lag = lag
         self._rate = max_rate
+        self._n = 1
+        self._h = 0.0
+        self.set_dead_time(dead_time)
+        # (issue time, command); commands older than D + dt are no longer in flight
+        span = max(dead_time, max_dead_time)
+        self._hist: deque[tuple[float, float]] = deque(maxlen=math.ceil(span / dt) + 3)
+        self._before = 0.0  # the command before the first recorded one
+
+    def set_dead_time(self, dead_time: float) -> None:
+        """Predict over ``dead_time`` [s] from now on (an identified value)."""
+        self.dead_time = float(dead_time)
         self._n = max(1, math.ceil(self.dead_time / 0.01 - 1e-9))
         self._h = self.dead_time / self._n
-        # (issue time, command); commands older than D + dt are no longer in flight
-        self._hist: deque[tuple[float, float]] = deque(maxlen=math.ceil(dead_time / dt) + 2)
-        self._before = 0.0  # the command before the first recorded one
 
     def reset(self) -> None:
         """Forget the commands (at a new driving part; the actuator's measured angle
@@ -115,6 +146,11 @@ class DeadTimePredictor:
     def record(self, t: float, u: float) -> None:
         """The command issued at time ``t`` (applied from ``t + D`` for ``dt``)."""
         self._hist.append((t, u))
+
+    def command_at(self, t_cmd: float) -> float:
+        """The command the actuator receives at ``t_cmd + D``: the last one issued at
+        or before ``t_cmd`` (before the first recorded one: the measured angle then)."""
+        return self._input(t_cmd)
 
     def _input(self, t_cmd: float) -> float:
         """The command the actuator receives at time ``t_cmd + D`` (the last one issued
@@ -137,11 +173,11 @@ class DeadTimePredictor:
     ) -> tuple[tuple[float, float, float], Preview]:
         """The error state ``(e_lat, e_psi, delta)`` at ``t + D`` and the preview
         shifted by ``D``."""
+        if not self._hist:
+            self._before = float(state[2])
         if self.dead_time <= 0.0:
             return state, preview
         e_lat, e_psi, delta = (float(x) for x in state)
-        if not self._hist:
-            self._before = delta
         h, dt, lag, l = self._h, self.dt, self._lag, self._l
         du = self._rate * h
         v, kap = preview.v, preview.kappa
@@ -159,3 +195,97 @@ class DeadTimePredictor:
             step = (u - delta) * (1.0 - math.exp(-h / lag)) if lag > 1e-9 else u - delta
             delta += min(max(step, -du), du)
         return (e_lat, e_psi, delta), shift_preview(preview, self.dead_time / dt)
+
+
+class DeadTimeIdentifier:
+    """Online estimate of the steering dead time from commanded vs measured steering.
+
+    See the module docs for the method.
+
+    Parameters
+    ----------
+    max_dead_time : float
+        Largest candidate [s] (candidates every 10 ms from 0).
+    lag : float
+        Time constant ``T`` of the steering actuator [s].
+    max_rate : float
+        The actuator's rate limit [rad/s].
+    initial : float
+        Estimate before the data decide [s] (the nominal dead time).
+    memory : float
+        Forgetting time [s] of the misfit sums.
+    switch_ratio : float
+        The estimate moves when the best candidate's sum is below this fraction of the
+        present one's.
+
+    Examples
+    --------
+    A step of the command to 0.1 rad at t = 0, seen by an actuator 60 ms late:
+
+    >>> import math
+    >>> cmd = lambda t: 0.1 if t >= 0.0 else 0.0
+    >>> def angle(t, D=0.06, T=0.1):
+    ...     return 0.0 if t <= D else 0.1 * (1.0 - (1.0 - 0.01 / T) ** round((t - D) / 0.01))
+    >>> ident = DeadTimeIdentifier(0.15, lag=0.1, max_rate=10.0)
+    >>> for k in range(1, 8):
+    ...     est = ident.observe(0.05 * k, angle(0.05 * k), cmd)
+    >>> round(est, 2)
+    0.06
+    """
+
+    STEP = 0.01
+
+    __slots__ = ("_cands", "_cur", "_lag", "_last", "_mem", "_rate", "_ratio", "_sse", "estimate")
+
+    def __init__(
+        self,
+        max_dead_time: float,
+        lag: float,
+        max_rate: float,
+        initial: float = 0.0,
+        memory: float = 2.0,
+        switch_ratio: float = 0.7,
+    ) -> None:
+        n = round(max_dead_time / self.STEP)
+        self._cands = [i * self.STEP for i in range(n + 1)]
+        self._sse = [0.0] * (n + 1)
+        self._lag = max(float(lag), self.STEP)
+        self._rate = float(max_rate)
+        self._mem = float(memory)
+        self._ratio = float(switch_ratio)
+        self._cur = min(range(n + 1), key=lambda i: abs(self._cands[i] - initial))
+        self.estimate = float(initial)
+        self._last: tuple[float, float] | None = None
+
+    def restart(self) -> None:
+        """Forget the last sample (the commands before it are no longer known)."""
+        self._last = None
+
+    def observe(self, t: float, angle: float, command_at) -> float:
+        """Take the measured angle at ``t``; ``command_at(t')`` is the command issued
+        at or before ``t'``. Returns the estimate [s]."""
+        last, self._last = self._last, (t, angle)
+        if last is None:
+            return self.estimate
+        t0, a0 = last
+        nsub = round((t - t0) / self.STEP)
+        if not 1 <= nsub <= 100:
+            return self.estimate
+        h, lag, du = self.STEP, self._lag, self._rate * self.STEP
+        nc = len(self._cands)
+        # the commands on the 10 ms grid from t0 - D_max to t
+        us = [command_at(t0 + (m - (nc - 1)) * h + 1e-9) for m in range(nsub + nc)]
+        lam = math.exp(-(t - t0) / self._mem)
+        sse = self._sse
+        for i in range(nc):
+            a = a0
+            off = nc - 1 - i
+            for j in range(nsub):
+                a += min(max(h * (us[j + off] - a) / lag, -du), du)
+            e = a - angle
+            sse[i] = lam * sse[i] + e * e
+        best = min(range(nc), key=sse.__getitem__)
+        if sse[best] < self._ratio * sse[self._cur]:
+            self._cur = best
+            self.estimate = self._cands[best]
+        return self.estimate

@@ -43,7 +43,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig, MPCConfig
-from reachpark.control.delay import DeadTimePredictor
+from reachpark.control.delay import DeadTimeIdentifier, DeadTimePredictor
 from reachpark.control.lateral import LateralCommand, LateralRequest, Preview
 from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
@@ -498,24 +498,43 @@ class MPCController:
         cfg = config.mpc
         self.mpc = LateralMPC(vehicle, cfg)
         self.dt = cfg.dt
+        d_max = cfg.max_dead_time if cfg.identify_dead_time else 0.0
         # the preview must reach D past the horizon's end
-        self.horizon = cfg.horizon + math.ceil(cfg.steer_dead_time / cfg.dt - 1e-9)
+        self.horizon = cfg.horizon + math.ceil(max(cfg.steer_dead_time, d_max) / cfg.dt - 1e-9)
         self.delay = DeadTimePredictor(
             cfg.steer_dead_time,
             cfg.dt,
             vehicle.wheelbase,
             vehicle.steer_time_constant,
             cfg.rate_margin * vehicle.max_steer_rate,
+            max_dead_time=d_max,
+        )
+        self.identifier = (
+            DeadTimeIdentifier(
+                d_max,
+                vehicle.steer_time_constant,
+                vehicle.max_steer_rate,
+                initial=cfg.steer_dead_time,
+            )
+            if cfg.identify_dead_time
+            else None
         )
 
     def reset(self) -> None:
         """Drop the warm start, the last solved sequence and the commands in flight."""
         self.mpc.reset()
         self.delay.reset()
+        if self.identifier is not None:
+            self.identifier.restart()
 
     def command(self, request: LateralRequest) -> LateralCommand:
         """One MPC step on the request's errors and preview (predicted over the dead
-        time, if any)."""
+        time, if any; with ``identify_dead_time`` over the identified one)."""
+        ident = self.identifier
+        if ident is not None:
+            d = ident.observe(request.t, request.steer, self.delay.command_at)
+            if d != self.delay.dead_time:
+                self.delay.set_dead_time(d)
         x0, p = self.delay.predict(
             request.t,
             (request.e_lat, request.e_psi, request.steer),

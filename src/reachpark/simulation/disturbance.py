@@ -134,7 +134,12 @@ class DisturbanceConfig:
     odometry_resolution : float
         Distance per wheel-encoder tick [m]; 0: exact wheel speed (default).
     odometry_window : float
-        Window [s] over which the wheel speed is computed from the ticks.
+        Counting window [s] of the wheel speed from the ticks (M/T method: the ticks
+        in the window over the time between the first and last of them; below two
+        ticks per window the period of the last two).
+    odometry_timeout : float
+        Time without a tick [s] after which the wheel speed reads 0 (standstill;
+        default 0.5 s).
     wheelbase_error : float
         Relative error of the true wheelbase over the nominal one (+0.03: 3 % longer).
     steer_gain_error : float
@@ -171,6 +176,7 @@ class DisturbanceConfig:
     pose_bias_time: float = 30.0
     odometry_resolution: float = 0.0
     odometry_window: float = 0.05
+    odometry_timeout: float = 0.5
     wheelbase_error: float = 0.0
     steer_gain_error: float = 0.0
     steer_gain_speed: float = 0.0
@@ -192,7 +198,7 @@ class DisturbanceConfig:
             "backlash",
         ):
             object.__setattr__(self, f, check_positive(o, f, getattr(self, f), allow_zero=True))
-        for f in ("hold_time", "pose_bias_time", "odometry_window"):
+        for f in ("hold_time", "pose_bias_time", "odometry_window", "odometry_timeout"):
             object.__setattr__(self, f, check_positive(o, f, getattr(self, f)))
         if self.speed_scale >= 0.5:
             raise ConfigError(
@@ -302,8 +308,8 @@ class DisturbanceRealisation:
         Plant steps between pose fixes and of their latency.
     odometry_resolution : float
         Metres per encoder tick (0: exact).
-    odometry_window_steps : int
-        Plant steps of the wheel-speed window.
+    odometry_window, odometry_timeout : float
+        Wheel-speed window and standstill timeout [s].
     wheelbase_scale, steer_gain, steer_gain_speed : float
         True wheelbase over nominal; steering gain ``steer_gain + steer_gain_speed |v|``.
     dead_steps : int
@@ -323,7 +329,8 @@ class DisturbanceRealisation:
     pose_every: int = 1
     pose_latency_steps: int = 0
     odometry_resolution: float = 0.0
-    odometry_window_steps: int = 5
+    odometry_window: float = 0.05
+    odometry_timeout: float = 0.5
     wheelbase_scale: float = 1.0
     steer_gain: float = 1.0
     steer_gain_speed: float = 0.0
@@ -368,7 +375,8 @@ def realise(
         pose_every=max(1, round(1.0 / (c.pose_rate * ts))) if c.pose_rate > 0 else 1,
         pose_latency_steps=round(c.pose_latency / ts),
         odometry_resolution=c.odometry_resolution,
-        odometry_window_steps=max(1, round(c.odometry_window / ts)),
+        odometry_window=c.odometry_window,
+        odometry_timeout=c.odometry_timeout,
         wheelbase_scale=1.0 + c.wheelbase_error,
         steer_gain=1.0 + c.steer_gain_error,
         steer_gain_speed=c.steer_gain_speed,

@@ -5,8 +5,10 @@ Per plant step the loop reads
 * :meth:`Sensors.odometry`: ``(v, steer, ds)``, the wheel speed, the steering
   actuator's angle (what the power steering measures; backlash and gain errors lie
   behind it) and the wheel distance since the previous step. Exact by default; with
-  ``disturbance.odometry_resolution`` the wheel distance is counted in encoder ticks,
-  ``ds`` is the tick difference and ``v`` the ticks over ``odometry_window``;
+  ``disturbance.odometry_resolution`` both come from encoder ticks
+  (:class:`~reachpark.simulation.wheel_ticks.TickOdometry`: distance exact to one
+  tick, speed by the M/T method over ``odometry_window``, zero after
+  ``odometry_timeout`` without a tick);
 * :meth:`Sensors.pose_fix`: the pose fix arriving at this step, ``(k_stamp, x, y,
   psi)`` or None. Fixes are taken every ``pose_every`` plant steps from the true pose
   plus the realised error (uniform and Gaussian noise plus bias) and delivered
@@ -20,11 +22,11 @@ true wheel speed and steering angle.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from typing import Protocol
 
 from reachpark.simulation.disturbance import DisturbanceRealisation
+from reachpark.simulation.wheel_ticks import TickOdometry
 
 __all__ = ["CarState", "Sensors"]
 
@@ -66,11 +68,10 @@ class Sensors:
         "_lat",
         "_noise",
         "_pending",
-        "_res",
+        "_s_prev",
         "_ticks",
         "_ts",
         "_v_prev",
-        "_win",
     )
 
     def __init__(self, disturbance: DisturbanceRealisation, ts: float) -> None:
@@ -80,10 +81,19 @@ class Sensors:
         self._every = d.pose_every
         self._lat = d.pose_latency_steps
         self._pending: deque[tuple[int, float, float, float]] = deque()
-        self._res = d.odometry_resolution
-        self._win = d.odometry_window_steps
-        self._ticks: deque[int] = deque([0] * (self._win + 1), maxlen=self._win + 1)
+        self._ticks: TickOdometry | None = None
+        if d.odometry_resolution > 0.0:
+            self._ticks = TickOdometry(
+                d.odometry_resolution, d.odometry_window, d.odometry_timeout, ts
+            )
         self._v_prev = 0.0
+        self._s_prev = 0.0
+
+    @property
+    def standstill_dwell(self) -> float:
+        """Time [s] the brakes must hold before a zero wheel speed means standstill:
+        the tick timeout with wheel ticks, else 0 (the exact speed is exactly 0)."""
+        return self._ticks.timeout if self._ticks is not None else 0.0
 
     def pose_fix(self, k: int, car: CarState) -> tuple[int, float, float, float] | None:
         """The fix that arrives at plant step ``k`` (call once per step, in order)."""
@@ -104,13 +114,11 @@ class Sensors:
 
     def odometry(self, car: CarState) -> tuple[float, float, float]:
         """``(v, steer, ds)`` at this step (call once per step, in order)."""
-        if self._res <= 0.0:
+        ticks = self._ticks
+        if ticks is None:
             ds = self._ts * self._v_prev
             self._v_prev = car.v
             return car.v, car.steer, ds
-        t = self._ticks
-        tick = math.floor(car.odo / self._res)
-        ds = (tick - t[-1]) * self._res
-        t.append(tick)
-        v = (tick - t[0]) * self._res / (self._win * self._ts)
+        v, s = ticks.update(car.odo)
+        ds, self._s_prev = s - self._s_prev, s
         return v, car.steer, ds

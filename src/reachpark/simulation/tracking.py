@@ -26,6 +26,8 @@ in, logs, and steps the plant (:class:`~reachpark.simulation.plant.Plant`):
   steering, the preview over its horizon) and returns the steering command;
 * STOP: the car brakes when the distance to go equals its braking distance through the
   powertrain lag (plus ``stop_tolerance``); on the final maneuver when ``x <= x_stop``.
+  It stands when the wheel speed reads 0 (with wheel ticks: no tick for the sensor's
+  ``odometry_timeout`` since the brakes came on).
 
 A run ends with a :class:`~reachpark.simulation.outcome.TrackingStatus`. Only
 ``"parked"`` is a success: the final maneuver completed and the car stands, at rest,
@@ -263,6 +265,7 @@ class TrackingLoop:
         self.stage = 0
         self.v_des = self.a_cmd = 0.0
         self._align_t0 = 0.0
+        self._stop_t0 = 0.0
         self.sources: dict[str, int] = {"mpc": 0, "shifted": 0, "feedforward": 0}
         self.solve_ms: list[float] = []
         self.cpu_ms: list[float] = []
@@ -362,6 +365,7 @@ class TrackingLoop:
             )
         if (final and local and mx <= lon.x_stop) or (s_p >= seg.length - d_brake):
             self.phase = _STOP
+            self._stop_t0 = t
         elif k % self._every == 0:
             req = LateralRequest(
                 t=t,
@@ -431,10 +435,16 @@ class TrackingLoop:
         With standstill steering, the car straightens its wheels after the final stop
         (the run ends when they are straight)."""
         self.v_des = 0.0
-        # the brakes hold the car at standstill
+        # the brakes hold the car at standstill; from wheel ticks, standstill is no tick
+        # for the sensor's timeout since the brakes came on (a speed reading of 0 alone
+        # may be a car creeping between two ticks)
         amax = self.vehicle.max_accel
-        self.a_cmd = -math.copysign(amax, v_meas) if v_meas != 0.0 else 0.0
-        if v_meas == 0.0:
+        settled = t - self._stop_t0 >= self.sensors.standstill_dwell
+        if v_meas != 0.0 or not settled:
+            self.a_cmd = -math.copysign(amax, v_meas if v_meas != 0.0 else self.gear)
+        else:
+            self.a_cmd = 0.0
+        if v_meas == 0.0 and settled:
             if self.cfg.standstill_steering:
                 self.phase = _ALIGN
                 self._align_t0 = t

@@ -1,0 +1,87 @@
+"""Wheel speed and distance from encoder ticks (M/T method, standstill, the cell)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from synthetic_paths import parking_path
+
+from reachpark.simulation import DisturbanceConfig, track
+from reachpark.simulation.wheel_ticks import TickOdometry
+from reachpark.vehicle import VehicleParams
+
+TS = 0.01
+VEH = VehicleParams()
+
+
+def _drive(res, speeds, window=0.05, timeout=0.5):
+    """Feed the odometer a wheel travel integrated from per-step speeds."""
+    odo = TickOdometry(res, window=window, timeout=timeout, ts=TS)
+    s, out = 0.0, []
+    for v in speeds:
+        out.append((s, *odo.update(s)))
+        s += TS * v
+    return np.array(out)  # true distance, speed, distance estimate
+
+
+@pytest.mark.parametrize("res", [0.02, 0.04])
+@pytest.mark.parametrize("v", [0.1, 0.3, 1.0, -0.1, -1.0])  # periods below the timeout
+def test_constant_speed_is_measured_exactly_after_two_edges(res, v):
+    a = _drive(res, [v] * 3000)
+    t_two = 2 * res / abs(v) + 2 * TS  # the second edge has passed
+    k = math.ceil(t_two / TS)
+    assert np.allclose(a[k:, 1], v, rtol=1e-6)
+    assert np.all(a[: math.floor(res / abs(v) / TS), 1] == 0.0)  # no edge yet: 0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.sampled_from([0.02, 0.04]),
+    st.lists(st.floats(-1.2, 1.2), min_size=5, max_size=40),
+)
+def test_distance_estimate_stays_in_the_cell_of_the_edges(res, knots):
+    # a smooth random speed profile (with reversals): the estimate is never more than
+    # one tick from the truth, and exactly in the cell the tick count says
+    v = np.interp(np.arange(2000), np.linspace(0, 1999, len(knots)), knots)
+    a = _drive(res, v)
+    err = a[:, 2] - a[:, 0]
+    assert np.max(np.abs(err)) < res + 1e-12
+
+
+def test_slowing_wheel_reads_at_most_one_tick_over_the_time_since_the_edge():
+    # 0.2 m/s, then the wheel stops: the reading falls as res / (time since the edge),
+    # and is 0 after the timeout
+    res = 0.02
+    a = _drive(res, [0.2] * 95 + [0.0] * 105, timeout=0.5)  # stops at 0.19 m
+    t_edge = 0.9  # the last edge, at 0.18 m, at t = 0.9 s
+    for k in (110, 120, 135):
+        since = k * TS - t_edge
+        assert a[k, 1] == pytest.approx(min(0.2, res / since), rel=1e-6)
+    assert np.all(a[145:, 1] == 0.0)
+
+
+def test_odometry_config_names_are_validated():
+    from reachpark.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="odometry_timeout"):
+        DisturbanceConfig(odometry_timeout=0.0)
+
+
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_ticks_alone_park_on_the_goal(res):
+    # the issue's target: final error <= 3 cm / 0.6 deg with ticks of 2 and 4 cm (here
+    # on the synthetic parking path, the paper's scenarios in the benchmark)
+    path, ls = parking_path(1, VEH)
+    base = DisturbanceConfig.profile("paper")
+    dist = DisturbanceConfig(**{**base.to_dict(), "odometry_resolution": res})
+    r = track(path, vehicle=VEH, disturbance=dist, local_start=ls)
+    ref = track(path, vehicle=VEH, disturbance=base, local_start=ls)
+    assert r.status == "parked", r.message
+    m = r.metrics
+    assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.03
+    assert abs(m["final_psi_rad"]) <= math.radians(0.6)
+    assert m["rmse_lat_m"] <= 1.5 * ref.metrics["rmse_lat_m"] + 0.002
