@@ -15,7 +15,14 @@ checks collisions, and the two-circle cover (1.4 m radius) boxes the 6m-top star
 (every primitive from it collides). It searches ``goal_patience = 2000`` expansions past
 its first analytic connection to the J-optimal pose for a cheaper one: the first
 connection to that fixed pose often carries small back-and-forth corrections (5 gear
-shifts on 7m-top and 6m-bottom; 3 with the patience, as in the paper).
+shifts on 7m-top and 6m-bottom against the paper's 3; with the patience 1 and 3). It
+keeps the fallbacks (``planner.selection.fallbacks``), which the paper does not have.
+None of these three is stated by the paper; :data:`PAPER_WAY_UNSTATED` lists them with
+the other settings the paper leaves open (``python benchmarks/bench_paper_method.py``
+measures their effect).
+
+:data:`PAPER_WAY` adds the paper's tracking behaviour: no steering at standstill at the
+cusps (``controller.standstill_steering = false``).
 
 Examples
 --------
@@ -36,7 +43,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
 
-__all__ = ["PAPER_METHOD", "PRESETS", "paper_method"]
+__all__ = ["PAPER_METHOD", "PAPER_WAY", "PAPER_WAY_UNSTATED", "PRESETS", "paper_method"]
 
 #: Overrides (dotted keys) that turn a scenario's planner into the paper's method.
 PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
@@ -49,8 +56,41 @@ PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
     }
 )
 
+#: The paper's method with the paper's tracking behaviour: :data:`PAPER_METHOD` and no
+#: steering at standstill at the cusps (the paper's car did not re-align its wheels).
+PAPER_WAY: Mapping[str, Any] = MappingProxyType(
+    {**PAPER_METHOD, "controller.standstill_steering": False}
+)
+
+#: What :data:`PAPER_WAY` (and :data:`PAPER_METHOD`) set, or keep of the defaults,
+#: that the paper does not state, with the effect of each (measured with
+#: ``python benchmarks/bench_paper_method.py``).
+PAPER_WAY_UNSTATED: Mapping[str, str] = MappingProxyType(
+    {
+        "planner.hybrid_astar.goal_patience": (
+            "2000 (the paper states none; with 0 the plans of 7m-top and 6m-bottom take 5 "
+            "gear shifts against the paper's 3, with 2000 they take 1 and 3)"
+        ),
+        "planner.hybrid_astar.body": (
+            '"exact" (the paper does not say how its search checks collisions; with its two '
+            "circles every primitive from the 6m-top start collides)"
+        ),
+        "planner.selection.fallbacks": (
+            '["extended", "direct"] kept (the paper has none; the planning column shows '
+            "whether one planned)"
+        ),
+        "controller.type": (
+            '"mpc" with this project\'s weights (the paper gives feedforward plus feedback, '
+            "no controller design)"
+        ),
+        "disturbance.profile": '"mild" (this project\'s bounds; the paper gives none)',
+    }
+)
+
 #: The presets by name.
-PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType({"paper": PAPER_METHOD})
+PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {"paper": PAPER_METHOD, "paper_way": PAPER_WAY}
+)
 
 
 def paper_method(scenario: Scenario) -> Scenario:

@@ -27,6 +27,7 @@ from reachpark.cli._common import (
 )
 from reachpark.errors import ConfigError
 from reachpark.metric_table import METRIC, names
+from reachpark.reports.labels import method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -326,7 +327,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name}: {plan.message}")
+    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -399,9 +400,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
-        f"{scen.name} (seed {res.scenario.seed}, disturbance "
-        f"{res.scenario.disturbance.name}): {res.status}: {res.message}"
+        f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
+        f"controller {res.scenario.controller.type}, estimator "
+        f"{res.scenario.controller.estimator}, planned by {planned}): "
+        f"{res.status}: {res.message}"
     )
     print_metrics(res.metrics)
     if args.out:
@@ -469,7 +473,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the core subcommands (the choices of their options from the registries)."""
     from reachpark.control.registry import CONTROLLERS, ESTIMATORS
     from reachpark.planning.config import BODY_MODELS
-    from reachpark.simulation.config import DISTURBANCE_PROFILES
+    from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
@@ -508,7 +512,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES.names(), help="named profile")
+    p.add_argument(
+        "--disturbance",
+        choices=[*DISTURBANCE_PROFILES.names(), *DEPRECATED_PROFILES],
+        help="named profile (bounds of this project's choice; 'paper' is a deprecated alias "
+        "of 'mild')",
+    )
     p.add_argument(
         "--controller",
         choices=CONTROLLERS.names(),

@@ -9,7 +9,9 @@ or lag) is ``plant.vehicle`` (:class:`~reachpark.simulation.plant.PlantConfig`);
 relative errors here apply on top of it.
 
 The paper applies "bounded disturbances" to its plant but gives no values. The
-profiles below are this project's choice. Random values are drawn from
+profiles below, and every bound in them, are this project's choice (none is the
+paper's). The former name of "mild", "paper", is a deprecated alias: it is still
+accepted and gives "mild" (with a logged notice). Random values are drawn from
 :class:`numpy.random.Generator` streams seeded by the run's seed, so the same seed gives
 the same run bit for bit: the original draws (offset, scale, process, uniform noise)
 from the seed's own stream in a fixed order, the newer ones (Gaussian pose noise, pose
@@ -26,14 +28,14 @@ Profiles (uniform bounds are half-widths; Gaussian values are standard deviation
 name        content
 ==========  =========================================================================
 "none"      no disturbance at all.
-"paper"     steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
+"mild"      steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
             speed scale error U(+-3 %), once per run (wheel slip / tyre radius);
             process disturbance on the lateral position rate, perpendicular to the
             heading, U(+-0.02 m/s), and on the heading rate U(+-0.01 rad/s), both held
             for 0.1 s then redrawn (road unevenness, tyre forces the kinematic model
             ignores). Process disturbances act only while the vehicle moves: a car
             standing on its brakes does not drift.
-"noisy"     "paper" plus measurement noise on the pose fed to the controller:
+"noisy"     "mild" plus measurement noise on the pose fed to the controller:
             U(+-1 cm) on x and y, U(+-0.2 deg) on psi, drawn at every plant step.
 "harsh"     steering offset U(+-1.5 deg), speed scale U(+-10 %), lateral rate
             U(+-0.05 m/s), heading rate U(+-0.03 rad/s), held 0.2 s; pose fixes at
@@ -51,9 +53,15 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from reachpark.simulation.config import PLANT_ERRORS, RANDOM_BOUNDS, DisturbanceConfig
+from reachpark.simulation.config import (
+    DEPRECATED_PROFILES,
+    PLANT_ERRORS,
+    RANDOM_BOUNDS,
+    DisturbanceConfig,
+)
 
 __all__ = [
+    "DEPRECATED_PROFILES",
     "PLANT_ERRORS",
     "RANDOM_BOUNDS",
     "DisturbanceConfig",
