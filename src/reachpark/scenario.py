@@ -33,7 +33,12 @@ from reachpark.planning.config import (
     SmootherConfig,
 )
 from reachpark.plugins import load_plugins
-from reachpark.simulation.config import DisturbanceConfig, PlantConfig, SimulationConfig
+from reachpark.simulation.config import (
+    DisturbanceConfig,
+    ObjectEvent,
+    PlantConfig,
+    SimulationConfig,
+)
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle
 
@@ -44,6 +49,7 @@ __all__ = [
     "builtin_scenarios",
     "check_geometry",
     "check_scenario",
+    "event_scenarios",
     "load_scenario",
     "scenario_from_mapping",
     "with_plugins",
@@ -153,12 +159,35 @@ class Scenario:
         default_factory=lambda: DisturbanceConfig.profile("mild")
     )
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    events: tuple[ObjectEvent, ...] = ()
     seed: int = 0
     source: str = ""
     plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "seed", check_int("", "seed", self.seed))
+        object.__setattr__(self, "events", _events(self.events))
+
+    def parking_events(self) -> tuple[ObjectEvent, ...]:
+        """The scenario's :attr:`events` in the parking frame (where the loop runs)."""
+        if not self.events or not isinstance(self.lot, WorldLotParams):
+            return self.events
+        to_parking = self.lot.table_transform(self.vehicle)
+        out = []
+        for e in self.events:
+            pts = np.array([(x, y, 0.0) for x, y in e.polygon])
+            pp = to_parking.poses_to_parking(pts)
+            # a velocity is a difference of two points
+            p0 = to_parking.poses_to_parking(np.array([0.0, 0.0, 0.0]))
+            p1 = to_parking.poses_to_parking(np.array([e.velocity[0], e.velocity[1], 0.0]))
+            out.append(
+                dataclasses.replace(
+                    e,
+                    polygon=tuple((float(a), float(b)) for a, b in pp[:, :2]),
+                    velocity=(float(p1[0] - p0[0]), float(p1[1] - p0[1])),
+                )
+            )
+        return tuple(out)
 
     @property
     def start_pose(self) -> np.ndarray:
@@ -227,6 +256,7 @@ _SCHEMA_TOP = (
     "plant",
     "disturbance",
     "simulation",
+    "events",
     "seed",
     "plugins",
 )
@@ -282,6 +312,9 @@ def scenario_from_mapping(
             kwargs["lot"] = dataclasses.replace(
                 from_mapping(CorridorLotParams, lot, "lot"), obstacle_zones=tuple(zs)
             )
+    events = data.pop("events", None)
+    if events is not None:
+        kwargs["events"] = _events(events)
     scen = from_mapping(Scenario, {**data, **kwargs}, "")
     if dist is not None:
         if isinstance(dist, str):
@@ -308,6 +341,21 @@ def with_plugins(scen: Scenario, plugins: tuple[str, ...]) -> Scenario:
     return scen if merged == scen.plugins else dataclasses.replace(scen, plugins=merged)
 
 
+def _events(events: Any) -> tuple[ObjectEvent, ...]:
+    """The ``[[events]]`` tables of a scenario file, validated."""
+    if not isinstance(events, list | tuple):
+        raise ConfigError(f"events = {events!r}: expected a list of tables ([[events]])")
+    out = []
+    for i, e in enumerate(events):
+        if isinstance(e, ObjectEvent):
+            out.append(e)
+            continue
+        if not isinstance(e, dict):
+            raise ConfigError(f"events[{i}] = {e!r}: expected a table")
+        out.append(from_mapping(ObjectEvent, e, f"events[{i}]"))
+    return tuple(out)
+
+
 def check_geometry(scen: Scenario) -> None:
     """Raise :class:`ConfigError` when the lot is implausibly large or the start pose
     is outside the lot or its footprint collides."""
@@ -326,6 +374,14 @@ def check_geometry(scen: Scenario) -> None:
             f"start = ({scen.start.x}, {scen.start.y}, {scen.start.psi_deg} deg): the vehicle "
             "footprint collides with a restricted area"
         )
+
+
+def event_scenarios() -> list[str]:
+    """Names of the built-in scenarios with events (objects that appear): the paper's
+    7m-bottom with a pedestrian on the reverse path, a box on the forward path and an
+    object that blocks the slot for good."""
+    files = resources.files("reachpark").joinpath("scenarios", "events")
+    return sorted(f.name[:-5] for f in files.iterdir() if f.name.endswith(".toml"))
 
 
 def builtin_scenarios() -> list[str]:
@@ -372,9 +428,11 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
     else:
         res = resources.files("reachpark").joinpath("scenarios", f"{name}.toml")
         if not res.is_file():
+            res = resources.files("reachpark").joinpath("scenarios", "events", f"{name}.toml")
+        if not res.is_file():
             raise ScenarioError(
                 f"{name}: unknown scenario; expected a .toml file or one of "
-                f"{', '.join(builtin_scenarios())}"
+                f"{', '.join(builtin_scenarios() + event_scenarios())}"
             )
         label = f"{name}.toml"
         base_dir = None

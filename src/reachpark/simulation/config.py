@@ -26,7 +26,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, ClassVar
 
-from reachpark._validate import check_finite, check_positive, check_range
+from reachpark._validate import check_bool, check_finite, check_int, check_positive, check_range
 from reachpark.config import from_mapping
 from reachpark.errors import ConfigError
 from reachpark.registry import ENTRY_POINT_GROUPS, Registry
@@ -40,6 +40,9 @@ __all__ = [
     "DisturbanceConfig",
     "EKFConfig",
     "GoalTolerance",
+    "MonitorConfig",
+    "ObjectEvent",
+    "PerceptionConfig",
     "PlantConfig",
     "SimulationConfig",
 ]
@@ -453,6 +456,184 @@ class GoalTolerance:
 
 
 @dataclass(frozen=True)
+class ObjectEvent:
+    """An object that appears in the lot during a run (a scenario's ``[[events]]``).
+
+    Given in the scenario's frame (a world lot's events in world coordinates).
+
+    Parameters
+    ----------
+    t : float
+        Time after the start [s] at which the object appears.
+    until : float, optional
+        Time [s] at which it leaves (None: it stays).
+    polygon : tuple of (x, y)
+        Its outline at time ``t`` [m] (a simple polygon, at least three vertices).
+    velocity : tuple of float
+        Its velocity ``(vx, vy)`` [m/s] (a moving object; default at rest).
+    name : str
+        A label for logs and figures.
+
+    Examples
+    --------
+    >>> e = ObjectEvent(t=3.0, until=9.0, polygon=((8, 1), (8.5, 1), (8.5, 1.5), (8, 1.5)))
+    >>> e.active(5.0), e.active(9.0)
+    (True, False)
+    >>> ObjectEvent(t=2.0, until=1.0, polygon=((0, 0), (1, 0), (0, 1)))
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: ObjectEvent.until = 1.0: expected a time > t = 2.0 or None
+    """
+
+    t: float = 0.0
+    until: float | None = None
+    polygon: tuple[tuple[float, float], ...] = ()
+    velocity: tuple[float, float] = (0.0, 0.0)
+    name: str = "object"
+
+    def __post_init__(self) -> None:
+        t = check_positive("ObjectEvent", "t", self.t, allow_zero=True)
+        object.__setattr__(self, "t", t)
+        if self.until is not None:
+            until = check_finite("ObjectEvent", "until", self.until)
+            if not until > t:
+                raise ConfigError(
+                    f"ObjectEvent.until = {self.until!r}: expected a time > t = {t!r} or None"
+                )
+            object.__setattr__(self, "until", until)
+        try:
+            pts = tuple((float(x), float(y)) for x, y in self.polygon)
+        except (TypeError, ValueError):
+            pts = ()
+        if len(pts) < 3 or not all(math.isfinite(c) for p in pts for c in p):
+            raise ConfigError(
+                f"ObjectEvent.polygon = {self.polygon!r}: expected at least three finite "
+                "(x, y) vertices"
+            )
+        area2 = sum(
+            pts[i][0] * pts[i - 1][1] - pts[i - 1][0] * pts[i][1] for i in range(len(pts))
+        )
+        if area2 == 0.0:
+            raise ConfigError(
+                f"ObjectEvent.polygon = {list(pts)!r}: expected a polygon with positive area"
+            )
+        object.__setattr__(self, "polygon", pts)
+        try:
+            vel = tuple(float(v) for v in self.velocity)
+        except (TypeError, ValueError):
+            vel = ()
+        if len(vel) != 2 or not all(math.isfinite(v) for v in vel):
+            raise ConfigError(
+                f"ObjectEvent.velocity = {self.velocity!r}: expected two finite numbers "
+                "(vx, vy) [m/s]"
+            )
+        object.__setattr__(self, "velocity", vel)
+        if not isinstance(self.name, str):
+            raise ConfigError(f"ObjectEvent.name = {self.name!r}: expected a string")
+
+    def active(self, t: float) -> bool:
+        """Whether the object is in the lot at time ``t``."""
+        return self.t <= t and (self.until is None or t < self.until)
+
+    def outline(self, t: float) -> tuple[tuple[float, float], ...]:
+        """Its outline at time ``t`` (moved by ``velocity`` since it appeared)."""
+        dt = max(t - self.t, 0.0)
+        vx, vy = self.velocity
+        return tuple((x + vx * dt, y + vy * dt) for x, y in self.polygon)
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """What the simulated perception sees (``simulation.perception``).
+
+    An object is seen when a point of it lies within ``range_m`` of the rear-axle
+    centre and within the field of view ``fov_deg`` (centred on the direction of
+    travel's axis, forward and backward: parking cameras and ultrasonic sensors cover
+    both ends), and it is reported ``latency_s`` late, where it was then.
+
+    Parameters
+    ----------
+    range_m : float
+        Detection range [m] (default 12 m: surround-view cameras detect objects at
+        about 10-15 m).
+    fov_deg : float
+        Field of view [deg] at each end of the car (360: all around; default 360).
+    latency_s : float
+        Delay from the object's appearance to its report [s] (default 0.15 s).
+    """
+
+    range_m: float = 12.0
+    fov_deg: float = 360.0
+    latency_s: float = 0.15
+
+    def __post_init__(self) -> None:
+        check_positive("PerceptionConfig", "range_m", self.range_m)
+        fov = check_positive("PerceptionConfig", "fov_deg", self.fov_deg)
+        if fov > 360.0:
+            raise ConfigError(f"PerceptionConfig.fov_deg = {fov!r}: expected at most 360")
+        check_positive("PerceptionConfig", "latency_s", self.latency_s, allow_zero=True)
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    """The safety monitor of the closed loop (``simulation.monitor``).
+
+    Every ``check_every`` plant steps the footprint along the next
+    ``v^2 / (2 decel) + v reaction_s + lookahead`` metres of the reference (and of the
+    controller's predicted motion, where it has one) is checked against the known
+    objects; when its clearance falls below ``margin`` the car brakes at ``decel`` to
+    a stop, waits ``wait_s`` for the way to clear, then replans from its estimated pose
+    (at most ``max_replans`` times); a car that can neither go on nor replan within
+    ``block_timeout_s`` ends the run with status ``"blocked"`` at standstill.
+
+    Parameters
+    ----------
+    enabled : bool
+        Watch at all (default True; without events nothing is ever known).
+    margin : float
+        Clearance [m] below which the car stops (default 0.3 m).
+    lookahead : float
+        Distance [m] checked beyond the braking distance (default 1.0 m).
+    decel : float
+        Braking deceleration [m/s^2] of a stop for an object (default 1.0 m/s^2; the
+        vehicle's ``max_accel`` caps it).
+    reaction_s : float
+        Delay [s] from the decision to full braking (default 0.1 s).
+    wait_s : float
+        Standstill [s] before replanning around a still-present object (default 2 s).
+    block_timeout_s : float
+        Standstill [s] after which a blocked car ends the run (default 20 s).
+    replan : bool
+        Replan from the estimated pose (default True; False: only wait).
+    max_replans : int
+        Replans per run at most (default 5).
+    check_every : int
+        Plant steps between two checks (default 5).
+    """
+
+    enabled: bool = True
+    margin: float = 0.3
+    lookahead: float = 1.0
+    decel: float = 1.0
+    reaction_s: float = 0.1
+    wait_s: float = 2.0
+    block_timeout_s: float = 20.0
+    replan: bool = True
+    max_replans: int = 5
+    check_every: int = 5
+
+    def __post_init__(self) -> None:
+        check_bool("MonitorConfig", "enabled", self.enabled)
+        check_bool("MonitorConfig", "replan", self.replan)
+        for name in ("margin", "lookahead", "reaction_s", "wait_s"):
+            check_positive("MonitorConfig", name, getattr(self, name), allow_zero=True)
+        check_positive("MonitorConfig", "decel", self.decel)
+        check_positive("MonitorConfig", "block_timeout_s", self.block_timeout_s)
+        check_int("MonitorConfig", "max_replans", self.max_replans)
+        check_int("MonitorConfig", "check_every", self.check_every, minimum=1)
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """How a closed-loop run is judged (the scenario's ``simulation`` table).
 
@@ -460,9 +641,15 @@ class SimulationConfig:
     ----------
     goal_tolerance : GoalTolerance
         When a stopped car counts as parked.
+    perception : PerceptionConfig
+        What the simulated perception sees of the scenario's ``events``.
+    monitor : MonitorConfig
+        The safety monitor: stops for objects, replanning, blocked runs.
     """
 
     goal_tolerance: GoalTolerance = field(default_factory=GoalTolerance)
+    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    monitor: MonitorConfig = field(default_factory=MonitorConfig)
 
     def __post_init__(self) -> None:
         if not isinstance(self.goal_tolerance, GoalTolerance):
@@ -470,3 +657,9 @@ class SimulationConfig:
                 f"SimulationConfig.goal_tolerance = {self.goal_tolerance!r}: "
                 "expected a GoalTolerance"
             )
+        for name, cls in (("perception", PerceptionConfig), ("monitor", MonitorConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(
+                    f"SimulationConfig.{name} = {getattr(self, name)!r}: expected a "
+                    f"{cls.__name__}"
+                )

@@ -39,6 +39,8 @@ class TrackingStatus(StrEnum):
     DIVERGED = "diverged"
     #: no feedforward could be computed for the plan
     NO_FEEDFORWARD = "no_feedforward"
+    #: an object blocks the way for good: the car stands, no plan around it
+    BLOCKED = "blocked"
 
 
 def judge_stop(

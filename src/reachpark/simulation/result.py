@@ -51,6 +51,8 @@ class Phase(IntEnum):
     STOP = 1
     ALIGN = 2
     DONE = 3
+    #: stopped for an object (the safety monitor): brake, wait, replan
+    HOLD = 4
 
 
 @dataclass(frozen=True, eq=False)

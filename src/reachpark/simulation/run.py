@@ -15,10 +15,12 @@ from reachpark.errors import ConfigError
 from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
+from reachpark.planning.replan import Replanner
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
+from reachpark.simulation.watch import Watch
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -198,13 +200,25 @@ def simulate(
         return SimulationResult(
             False, plan.status, f"planning failed: {plan.message}", scen, plan, None, base
         )
+    tr = _track(scen, plan, lateral, cache_dir)
+    metrics = {**base, **tr.metrics, "controller": label}
+    metrics["wall_s"] = time.perf_counter() - t0
+    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
+    status = "completed" if tr.success else tr.status
+    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _track(
+    scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
+) -> TrackingResult:
+    """The closed loop of a planned scenario (its events watched, if any)."""
     lot = plan.lot
     vehicle = scen.vehicle
 
     def collision_check(poses):
         return lot.footprint_free(poses, vehicle)
 
-    tr = track(
+    return track(
         plan.path,
         vehicle=vehicle,
         controller=scen.controller,
@@ -216,9 +230,15 @@ def simulate(
         lateral=lateral,
         goal=tuple(float(g) for g in plan.goal),
         goal_tolerance=scen.simulation.goal_tolerance,
+        watch=_watch(scen, cache_dir),
     )
-    metrics = {**base, **tr.metrics, "controller": label}
-    metrics["wall_s"] = time.perf_counter() - t0
-    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
-    status = "completed" if tr.success else tr.status
-    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _watch(scen: Scenario, cache_dir: str | FsPath | None) -> Watch | None:
+    """The watch over the scenario's events (None without events or monitor)."""
+    events = scen.parking_events()
+    mon = scen.simulation.monitor
+    if not events or not mon.enabled:
+        return None
+    replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
+    return Watch(events, scen.vehicle, scen.simulation.perception, mon, replanner)

@@ -114,13 +114,14 @@ from reachpark.simulation.result import (
     loop_metrics,
 )
 from reachpark.simulation.sensors import Sensors
+from reachpark.simulation.watch import Action, Watch
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["LOG_COLUMNS", "Phase", "TrackingLoop", "TrackingResult", "TrackingStatus", "track"]
 
 log = logging.getLogger(__name__)
 
-_DRIVE, _STOP, _ALIGN, _DONE = (int(p) for p in Phase)
+_DRIVE, _STOP, _ALIGN, _DONE, _HOLD = (int(p) for p in Phase)
 
 
 class TrackingLoop:
@@ -145,6 +146,9 @@ class TrackingLoop:
         errors are measured from it.
     goal_tolerance : GoalTolerance, optional
         When the stopped car counts as parked (default :class:`GoalTolerance()`).
+    watch : Watch, optional
+        Perception of objects that appear, the safety monitor and replanning
+        (:class:`~reachpark.simulation.watch.Watch`); None: nothing appears.
 
     Attributes
     ----------
@@ -173,8 +177,10 @@ class TrackingLoop:
         car: Plant | None = None,
         goal: tuple[float, float, float] | None = None,
         goal_tolerance: GoalTolerance | None = None,
+        watch: Watch | None = None,
     ) -> None:
         self._wall0 = time.perf_counter()
+        self.watch = watch
         self.cfg = cfg = controller or ControllerConfig()
         self.pcfg = pcfg = plant or PlantConfig()
         self.dcfg = disturbance if disturbance is not None else DisturbanceConfig.profile("mild")
@@ -231,6 +237,7 @@ class TrackingLoop:
         cfg, pcfg, vehicle, ts = self.cfg, self.pcfg, self.vehicle, self.ts
         lon = cfg.longitudinal
         self.segs = [SegmentTrack(r, lon.start_speed) for r in self.ff.segments]
+        self._pieces: list[tuple[int, Path]] = [(0, self.path)]
         self._n_max = math.ceil(pcfg.max_duration / ts)
         self.dist = dist = realise(self.dcfg, self.seed, self._n_max + 1, ts)
         pose0 = initial_pose if initial_pose is not None else tuple(self.path.start)
@@ -286,6 +293,15 @@ class TrackingLoop:
             est.offset, est.scale = self.estimator.offset, self.estimator.scale  # type: ignore[attr-defined]
         v_meas, d_meas = odo[0], odo[1]
         self.v_des = self.a_cmd = 0.0
+        if (
+            self.watch is not None
+            and self.phase == _DRIVE
+            and k % self.watch.config.check_every == 0
+            and self.watch.must_stop(t, (mx, my, mp), v_meas, d_meas, self.seg.d, self._ahead())
+        ):
+            self.phase = _HOLD
+        if self.phase == _HOLD:
+            self._hold(t, mx, my, mp, v_meas)
         if self.phase == _DRIVE and self._drive(k, t, mx, my, mp, v_meas, d_meas):
             self._log_step(t, mx, my, mp)
             return
@@ -471,6 +487,68 @@ class TrackingLoop:
             else:
                 self.next_part(mp)
 
+    # ------------------------------------------------------------------ objects
+    def _ahead(self, speed: float | None = None) -> NDArray[np.float64]:
+        """Reference poses of the part from the car's progress over the monitor's
+        horizon at ``speed`` (default: the car's), every 0.1 m or so."""
+        seg, w = self.seg, self.watch
+        v = self.car.v if speed is None else speed
+        s0 = seg.sl[seg.i]
+        r = seg.ref
+        i0, i1 = np.searchsorted(r.s, [s0, s0 + w.monitor.horizon(v)])  # type: ignore[union-attr]
+        idx = np.arange(i0, min(i1 + 1, len(r.s)))
+        if len(idx) > 2:
+            ds = max(float(r.s[idx[-1]] - r.s[idx[0]]) / max(len(idx) - 1, 1), 1e-6)
+            idx = idx[:: max(1, int(0.1 / ds))]
+        return np.column_stack([r.x[idx], r.y[idx], r.psi[idx]])
+
+    def _hold(self, t: float, mx: float, my: float, mp: float, v_meas: float) -> None:
+        """HOLD: stopped for an object: brake to standstill, then drive on when the way
+        is clear, switch to a new plan, or end the run blocked."""
+        w = self.watch
+        self.v_des = 0.0
+        if v_meas != 0.0:
+            self.a_cmd = w.brake(v_meas)  # type: ignore[union-attr]
+            return
+        action, res = w.at_standstill(  # type: ignore[union-attr]
+            t, (mx, my, mp), self.car.steer, self.seg.d, self._ahead(self.vehicle.max_speed)
+        )
+        if action == Action.RESUME:
+            self.phase = _DRIVE
+            self.speed.reset()
+            self.lateral.reset()
+        elif action == Action.REPLANNED:
+            self._switch(res, t, mp)
+        elif action == Action.BLOCKED:
+            self.phase = _DONE
+            self._finish(
+                TrackingStatus.BLOCKED,
+                f"blocked by an object: standing since the stop, no plan around it at "
+                f"t = {t:.2f} s ({len(w.replans)} replans)",  # type: ignore[union-attr]
+            )
+
+    def _switch(self, res: Any, t: float, mp: float) -> None:
+        """Track the replanned path ``res.path`` from here on."""
+        ff = compute_feedforward(
+            res.path, self.vehicle, self.cfg, local_start=res.local_start,
+            initial_steer=self.car.steer,
+        )
+        if not ff.success:
+            log.info("replanned path without feedforward (%s): waiting", ff.message)
+            return
+        self.path, self.ff = res.path, ff
+        self.segs = [SegmentTrack(r, self.cfg.longitudinal.start_speed) for r in ff.segments]
+        self._pieces.append((len(self._log["t"]), res.path))
+        self._final_j = len(self.segs) - 1
+        self.j = -1
+        self.seg = self.segs[0]
+        self.gear = self.seg.d
+        if self.cfg.standstill_steering:
+            self.phase = _ALIGN
+            self._align_t0 = t
+        else:
+            self.next_part(mp)
+
     def next_part(self, psi: float) -> None:
         """Start the next driving part (gear, resets of the controllers)."""
         self.j += 1
@@ -518,10 +596,7 @@ class TrackingLoop:
             return TrackingResult(False, self.status, self.message, {}, {}, stats, self.ff)
         status, message = self.status, self.message
         logs = {k: np.asarray(v, dtype=float) for k, v in self._log.items()}
-        err = _metrics.tracking_errors(
-            logs["x"], logs["y"], logs["psi"], self.path, logs["segment"].astype(int)
-        )
-        logs.update(err)
+        logs.update(self._errors(logs))
         coll_free: bool | None = None
         if collision_check is not None:
             poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
@@ -569,6 +644,8 @@ class TrackingLoop:
             ),
             default=0.0,
         )
+        if self.watch is not None:
+            status, message = self._judge_objects(logs, mets, status, message)
         return TrackingResult(
             success=status == TrackingStatus.PARKED,
             status=TrackingStatus(status),
@@ -578,6 +655,33 @@ class TrackingLoop:
             stats=self._stats(wall),
             feedforward=self.ff,
         )
+
+    def _judge_objects(
+        self, logs: dict[str, NDArray[np.float64]], mets: dict[str, Any], status: Any, msg: str
+    ) -> tuple[Any, str]:
+        """The watch's metrics into ``mets``; a run that touched an object collided."""
+        mets.update(self.watch.metrics(logs["t"], logs["x"], logs["y"], logs["psi"]))  # type: ignore[union-attr]
+        hits = mets["object_contacts"]
+        if hits and status in (
+            TrackingStatus.PARKED, TrackingStatus.OFF_GOAL, TrackingStatus.NOT_AT_REST
+        ):
+            return TrackingStatus.COLLISION, f"touched an object at {hits} samples; {msg}"
+        return status, msg
+
+    def _errors(self, logs: dict[str, NDArray[np.float64]]) -> dict[str, NDArray[np.float64]]:
+        """Tracking errors of each sample against the plan driven then (a replan
+        starts a new piece)."""
+        seg = logs["segment"].astype(int)
+        ends = [a for a, _ in self._pieces[1:]] + [len(seg)]
+        parts = [
+            _metrics.tracking_errors(
+                logs["x"][a:b], logs["y"][a:b], logs["psi"][a:b], path, seg[a:b]
+            )
+            for (a, path), b in zip(self._pieces, ends, strict=True)
+        ]
+        if len(parts) == 1:
+            return parts[0]
+        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
     def _stats(self, wall: float) -> dict[str, Any]:
         ff, dist = self.ff, self.dist
@@ -607,6 +711,9 @@ class TrackingLoop:
             "seed": self.seed,
             "wall_s": wall,
         }
+        if self.watch is not None:
+            stats["stops_for_objects"] = list(self.watch.stops)
+            stats["replans"] = list(self.watch.replans)
         for name in ("fixes", "dropped"):
             if hasattr(self.estimator, name):
                 stats[f"estimator_{name}"] = getattr(self.estimator, name)
@@ -629,6 +736,7 @@ def track(
     estimator: PoseEstimator | None = None,
     goal: tuple[float, float, float] | None = None,
     goal_tolerance: GoalTolerance | None = None,
+    watch: Watch | None = None,
 ) -> TrackingResult:
     """Simulate the closed loop on ``path`` (runs a :class:`TrackingLoop` to its end).
 
@@ -663,6 +771,8 @@ def track(
         errors are measured from it.
     goal_tolerance : GoalTolerance, optional
         When the stopped car counts as parked (default :class:`GoalTolerance()`).
+    watch : Watch, optional
+        Objects that appear, the safety monitor and replanning.
 
     Returns
     -------
@@ -682,5 +792,6 @@ def track(
         estimator=estimator,
         goal=goal,
         goal_tolerance=goal_tolerance,
+        watch=watch,
     )
     return loop.run().result(collision_check)

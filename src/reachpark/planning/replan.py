@@ -1,0 +1,184 @@
+"""Replanning from where the car is, around objects that appeared during the run.
+
+The closed loop (:class:`~reachpark.simulation.tracking.TrackingLoop`) calls a
+:class:`Replanner` with the car's estimated pose and the outlines of the objects it
+knows. The replanner treats each object, grown by a clearance, as one more restricted
+area of the lot, and tries, cheapest first:
+
+1. **the clothoid from here** -- the local planner's single reverse maneuver from the
+   present pose (a pose of S_cfr, or near enough that its rollout reaches the goal),
+   verified with the exact footprint against the lot and the objects;
+2. **the planner** -- the scenario's own pipeline (Hybrid A* into S_cfr, then its
+   fallbacks) on the lot with the objects, from the present pose.
+
+Nothing is planned through an object: a result that is not verified is a failure
+(``success = False``), and the loop then waits for the objects to leave.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from reachpark.lot import ObstacleZone
+from reachpark.path import Path
+from reachpark.planning.clothoid import rollout
+from reachpark.planning.pipeline import Planner
+from reachpark.planning.verify import verify_plan
+from reachpark.scenario import Scenario
+from reachpark.vehicle import footprint
+from reachpark.world import WorldLotParams, WorldObstacle
+
+__all__ = ["Replan", "ReplanStatus", "Replanner", "with_objects"]
+
+
+class ReplanStatus(StrEnum):
+    """How a replan ended."""
+
+    #: the local planner's clothoid from the present pose is free
+    CLOTHOID = "clothoid"
+    #: the planning pipeline found a verified plan around the objects
+    PLANNED = "planned"
+    #: no verified plan from here with these objects
+    FAILED = "failed"
+
+
+@dataclass(frozen=True, eq=False)
+class Replan:
+    """Outcome of one replan.
+
+    Attributes
+    ----------
+    success : bool
+        A verified path from the pose to the goal was found.
+    status : ReplanStatus
+    message : str
+    path : Path or None
+    local_start : int or None
+        Index of the path's final single reverse maneuver.
+    method : str
+        The stage that planned (``"clothoid"`` or the plan's ``method``).
+    seconds : float
+        Wall time of the replan (a statistic only: nothing depends on it).
+    """
+
+    success: bool
+    status: ReplanStatus
+    message: str
+    path: Path | None = None
+    local_start: int | None = None
+    method: str = ""
+    seconds: float = 0.0
+
+
+def _grown(
+    objects: Sequence[NDArray[np.float64]], clearance: float, keep_free: shapely.Geometry
+) -> list[NDArray[np.float64]]:
+    """The outlines grown by ``clearance``, less the region ``keep_free`` (the car's
+    present footprint: it may start closer than the clearance, and drive away)."""
+    out = []
+    for o in objects:
+        poly = shapely.Polygon(np.asarray(o, dtype=float))
+        grown = poly.buffer(clearance, quad_segs=2) if clearance > 0 else poly
+        grown = grown.difference(keep_free)
+        parts = getattr(grown, "geoms", [grown])
+        for g in parts:
+            if g.geom_type == "Polygon" and g.area > 1e-6:
+                out.append(np.asarray(g.exterior.coords, dtype=float)[:-1])
+    return out
+
+
+def with_objects(scenario: Scenario, objects: Sequence[NDArray[np.float64]]) -> Scenario:
+    """The scenario with each object outline (parking frame) as a restricted area."""
+    if not objects:
+        return scenario
+    lot = scenario.lot
+    if isinstance(lot, WorldLotParams):
+        to_world = lot.table_transform(scenario.vehicle)
+        extra = []
+        for i, o in enumerate(objects):
+            pts = np.column_stack([o, np.zeros(len(o))])
+            w = to_world.poses_to_world(pts)
+            extra.append(
+                WorldObstacle(f"object{i}", tuple((float(a), float(b)) for a, b in w[:, :2]))
+            )
+        new_lot: Any = dataclasses.replace(lot, obstacles=(*lot.obstacles, *extra))
+    else:
+        zones = tuple(
+            ObstacleZone(f"object{i}", tuple((float(a), float(b)) for a, b in o))
+            for i, o in enumerate(objects)
+        )
+        new_lot = dataclasses.replace(lot, obstacle_zones=(*lot.obstacle_zones, *zones))
+    return dataclasses.replace(scenario, lot=new_lot)
+
+
+class Replanner:
+    """Plans again from a pose with the objects known then.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario (lot, vehicle, planner settings).
+    clearance : float
+        Distance [m] the objects are grown by (the safety monitor's margin, so that a
+        new path does not stop the car again at once).
+    cache_dir : path, optional
+        Reachable-set cache of the planner.
+    """
+
+    def __init__(self, scenario: Scenario, *, clearance: float = 0.0, cache_dir: Any = None):
+        self.scenario = scenario
+        self.clearance = float(clearance)
+        self.cache_dir = cache_dir
+        self.replans: list[Replan] = []
+
+    def __call__(
+        self, pose: Sequence[float], objects: Sequence[NDArray[np.float64]]
+    ) -> Replan:
+        """A verified path from ``pose`` ``(x, y, psi)`` (parking frame) to the goal
+        around ``objects`` (outlines ``(n, 2)``, parking frame)."""
+        t0 = time.perf_counter()
+        res = self._plan(np.asarray(pose, dtype=float), objects)
+        res = dataclasses.replace(res, seconds=time.perf_counter() - t0)
+        self.replans.append(res)
+        return res
+
+    def _plan(self, pose: NDArray[np.float64], objects: Sequence[NDArray[np.float64]]) -> Replan:
+        vehicle = self.scenario.vehicle
+        here = shapely.Polygon(footprint(vehicle, pose[None])[0])
+        near = min(
+            (here.distance(shapely.Polygon(np.asarray(o, dtype=float))) for o in objects),
+            default=np.inf,
+        )
+        if near <= 0.0:
+            return Replan(False, ReplanStatus.FAILED, "the car touches an object")
+        # the objects grown by the clearance, less the car's own footprint (grown by
+        # half its distance from them): the car stopped closer than the clearance
+        keep = here.buffer(0.5 * near, quad_segs=2)
+        scen = with_objects(self.scenario, _grown(objects, self.clearance, keep))
+        pcfg = scen.planner
+        lot = scen.build_lot()
+        r = rollout(pose, vehicle, pcfg.clothoid)
+        if r.success:
+            v = verify_plan(r.path, lot, vehicle, pcfg, local_start=0)
+            if v.ok:
+                return Replan(
+                    True, ReplanStatus.CLOTHOID, "clothoid from the present pose", r.path, 0,
+                    "clothoid",
+                )
+        planner = Planner(scen.with_start_pose(pose), cache_dir=self.cache_dir)
+        plan = planner.plan()
+        if plan.success and plan.path is not None:
+            return Replan(
+                True, ReplanStatus.PLANNED, f"planned around {len(objects)} object(s)",
+                plan.path, plan.local_start, plan.method,
+            )
+        return Replan(False, ReplanStatus.FAILED, f"no plan around the objects: {plan.message}")

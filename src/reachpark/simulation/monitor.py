@@ -1,0 +1,111 @@
+"""The safety monitor of the closed loop: the clearance of the car's footprint ahead.
+
+Every check, the monitor takes the poses the car will occupy over its stopping
+distance plus a look-ahead (:meth:`SafetyMonitor.horizon`): the reference ahead of the
+car's progress, and the car's own predicted motion (a kinematic arc from its estimated
+pose at its present wheel angle, which is where any controller drives it first); the
+exact rectangular footprint at each pose is measured against the objects the car knows
+(:mod:`reachpark.simulation.perception`). Below ``margin`` the loop stops the car
+(:class:`~reachpark.simulation.config.MonitorConfig`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from reachpark.simulation.config import MonitorConfig
+from reachpark.vehicle import VehicleParams, footprint
+
+__all__ = ["SafetyMonitor", "footprint_clearance"]
+
+
+def footprint_clearance(
+    vehicle: VehicleParams,
+    poses: NDArray[np.float64],
+    objects: Sequence[NDArray[np.float64]],
+) -> NDArray[np.float64]:
+    """Distance [m] of the exact footprint at each pose to the nearest object (0 where
+    they touch or overlap; ``inf`` without objects).
+
+    Examples
+    --------
+    >>> from reachpark.vehicle import VehicleParams
+    >>> v = VehicleParams()
+    >>> box = np.array([[6.0, -0.5], [7.0, -0.5], [7.0, 0.5], [6.0, 0.5]])
+    >>> d = footprint_clearance(v, np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]]), [box])
+    >>> round(float(d[0]), 3), float(d[1])
+    (2.52, 0.0)
+    """
+    p = np.atleast_2d(np.asarray(poses, dtype=float))
+    if not len(objects) or not len(p):
+        return np.full(len(p), np.inf)
+    cars = shapely.polygons(footprint(vehicle, p))
+    obs = shapely.union_all(shapely.polygons([np.asarray(o, dtype=float) for o in objects]))
+    return np.asarray(shapely.distance(cars, obs), dtype=float)
+
+
+class SafetyMonitor:
+    """Clearance checks of the poses ahead of the car.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The car's body (the controller's model).
+    config : MonitorConfig
+
+    Examples
+    --------
+    >>> from reachpark.simulation.config import MonitorConfig
+    >>> from reachpark.vehicle import VehicleParams
+    >>> m = SafetyMonitor(VehicleParams(), MonitorConfig())
+    >>> round(m.horizon(1.0), 3)  # 1 m/s: braking 0.5 m, reaction 0.1 m, look-ahead 1 m
+    1.6
+    """
+
+    def __init__(self, vehicle: VehicleParams, config: MonitorConfig) -> None:
+        self.vehicle = vehicle
+        self.config = config
+        self.decel = min(config.decel, vehicle.max_accel)
+        self.min_clearance = math.inf
+
+    def horizon(self, speed: float) -> float:
+        """Distance [m] to check ahead at ``speed``: stopping distance plus look-ahead."""
+        v = abs(speed)
+        c = self.config
+        return v * v / (2.0 * self.decel) + v * c.reaction_s + c.lookahead
+
+    def predicted(
+        self, pose: Sequence[float], steer: float, direction: int, length: float, ds: float = 0.1
+    ) -> NDArray[np.float64]:
+        """Poses of a constant-steering arc of ``length`` from ``pose`` (the car's own
+        motion before feedback changes it), every ``ds`` metres."""
+        n = max(2, math.ceil(length / ds) + 1)
+        s = np.linspace(0.0, length, n) * direction
+        k = math.tan(steer) / self.vehicle.wheelbase
+        x0, y0, p0 = pose
+        psi = p0 + k * s
+        if abs(k) < 1e-9:
+            x, y = x0 + s * math.cos(p0), y0 + s * math.sin(p0)
+        else:
+            x = x0 + (np.sin(psi) - math.sin(p0)) / k
+            y = y0 - (np.cos(psi) - math.cos(p0)) / k
+        return np.column_stack([x, y, psi])
+
+    def clearance(
+        self, poses: NDArray[np.float64], objects: Sequence[NDArray[np.float64]]
+    ) -> float:
+        """Least clearance of the footprint at ``poses`` to ``objects`` (and remember the
+        least ever seen in :attr:`min_clearance`)."""
+        d = footprint_clearance(self.vehicle, poses, objects)
+        m = float(d.min()) if d.size else math.inf
+        self.min_clearance = min(self.min_clearance, m)
+        return m
+
+    def blocked(self, clearance: float) -> bool:
+        """Whether a clearance calls for a stop."""
+        return clearance < self.config.margin

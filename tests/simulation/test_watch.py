@@ -1,0 +1,245 @@
+"""Objects that appear, the safety monitor, and replanning (the loop's watch)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import reachpark
+from reachpark.errors import ConfigError
+from reachpark.planning.replan import Replan, ReplanStatus, with_objects
+from reachpark.scenario import event_scenarios, load_scenario, scenario_from_mapping
+from reachpark.simulation.config import MonitorConfig, ObjectEvent, PerceptionConfig
+from reachpark.simulation.monitor import SafetyMonitor, footprint_clearance
+from reachpark.simulation.perception import Perception, objects_at
+from reachpark.simulation.watch import Action, Watch
+from reachpark.vehicle import VehicleParams
+
+V = VehicleParams()
+
+
+def box(cx, cy, h=0.25):
+    return ((cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h))
+
+
+# ---------------------------------------------------------------- configuration
+def test_events_from_a_scenario_file_and_their_errors():
+    s = scenario_from_mapping(
+        {"events": [{"t": 3.0, "until": 9.0, "polygon": [[8, 1], [8.5, 1], [8.5, 1.5]]}]}
+    )
+    (e,) = s.events
+    assert (e.t, e.until, e.velocity) == (3.0, 9.0, (0.0, 0.0))
+    with pytest.raises(ConfigError, match=r"events\[0\]\.polygon"):
+        scenario_from_mapping({"events": [{"t": 1.0, "polygon": [[0, 0], [1, 1]]}]})
+    with pytest.raises(ConfigError, match=r"events\[0\]\.until = 1\.0"):
+        scenario_from_mapping({"events": [{"t": 2.0, "until": 1.0, "polygon": box(0, 0)}]})
+    with pytest.raises(ConfigError, match=r"events\[0\]\.polgon: unknown parameter"):
+        scenario_from_mapping({"events": [{"polgon": box(0, 0)}]})
+    with pytest.raises(ConfigError, match=r"events = 3"):
+        scenario_from_mapping({"events": 3})
+    with pytest.raises(ConfigError, match="positive area"):
+        ObjectEvent(polygon=((0, 0), (1, 0), (2, 0)))
+    with pytest.raises(ConfigError, match="velocity"):
+        ObjectEvent(polygon=box(0, 0), velocity=(1.0, math.nan))
+
+
+def test_monitor_and_perception_configs_are_dotted_parameters():
+    s = load_scenario("7m-bottom").with_overrides(
+        {"simulation.monitor.margin": 0.5, "simulation.perception.range_m": 6.0}
+    )
+    assert s.simulation.monitor.margin == 0.5 and s.simulation.perception.range_m == 6.0
+    with pytest.raises(ConfigError, match=r"simulation\.perception\.fov_deg = 400"):
+        load_scenario("7m-bottom").with_overrides({"simulation.perception.fov_deg": 400})
+    with pytest.raises(ConfigError, match=r"simulation\.monitor\.check_every"):
+        load_scenario("7m-bottom").with_overrides({"simulation.monitor.check_every": 0})
+
+
+def test_event_scenarios_ship_with_the_package():
+    names = event_scenarios()
+    assert names == ["7m-bottom-blocked", "7m-bottom-box", "7m-bottom-pedestrian"]
+    assert not set(names) & set(reachpark.builtin_scenarios())
+    for n in names:
+        assert load_scenario(n).events
+
+
+def test_moving_object_outline():
+    e = ObjectEvent(t=1.0, until=3.0, polygon=box(0, 0), velocity=(0.5, -1.0))
+    assert objects_at([e], 0.5) == [] and objects_at([e], 3.0) == []
+    (o,) = objects_at([e], 2.0)
+    np.testing.assert_allclose(o, np.asarray(box(0.5, -1.0)))
+
+
+# ---------------------------------------------------------------- perception
+def test_perception_range_fov_and_latency():
+    e = ObjectEvent(t=1.0, until=5.0, polygon=box(6.0, 0.0))
+    p = Perception([e], PerceptionConfig(range_m=10.0, fov_deg=60.0, latency_s=0.2))
+    car = (0.0, 0.0, 0.0)
+    assert p.known(1.1, car) == []  # appeared, not reported yet
+    assert len(p.known(1.25, car)) == 1
+    assert len(p.known(5.1, car)) == 1  # it left at 5 s: the news is 0.2 s late
+    assert p.known(5.25, car) == []
+    # across the field of view (looking along +y), out of range
+    side = Perception([e], PerceptionConfig(range_m=10.0, fov_deg=60.0, latency_s=0.0))
+    assert side.known(2.0, (0.0, 0.0, math.pi / 2)) == []
+    behind = Perception([e], PerceptionConfig(range_m=10.0, fov_deg=60.0, latency_s=0.0))
+    assert len(behind.known(2.0, (0.0, 0.0, math.pi))) == 1  # the rear sensors see it
+    far = Perception([e], PerceptionConfig(range_m=3.0, latency_s=0.0))
+    assert far.known(2.0, car) == []
+
+
+# ---------------------------------------------------------------- monitor
+@settings(max_examples=60, deadline=None)
+@given(
+    gap=st.floats(0.0, 5.0),
+    y=st.floats(-0.9, 0.9),
+    half=st.floats(0.05, 1.0),
+)
+def test_footprint_clearance_closed_form(gap, y, half):
+    """A car at the origin heading +x and a box straight ahead: the clearance is the
+    gap between the front bumper and the box's near face."""
+    front = V.length - V.rear_overhang
+    cx = front + gap + half
+    d = footprint_clearance(V, np.zeros((1, 3)), [np.asarray(box(cx, y, half))])
+    assert d[0] == pytest.approx(gap, abs=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    x=st.floats(-5, 5), y=st.floats(-5, 5), psi=st.floats(-math.pi, math.pi),
+    ox=st.floats(-6, 6), oy=st.floats(-6, 6),
+)
+def test_footprint_clearance_against_shapely_polygons(x, y, psi, ox, oy):
+    c, s = math.cos(psi), math.sin(psi)
+    xr, xf, hw = -V.rear_overhang, V.length - V.rear_overhang, V.width / 2
+    local = ((xr, -hw), (xf, -hw), (xf, hw), (xr, hw))
+    car = shapely.Polygon([(x + c * a - s * b, y + s * a + c * b) for a, b in local])
+    obj = np.asarray(box(ox, oy, 0.4))
+    d = footprint_clearance(V, np.array([[x, y, psi]]), [obj])[0]
+    assert d == pytest.approx(car.distance(shapely.Polygon(obj)), abs=1e-9)
+
+
+def test_monitor_horizon_and_predicted_arc():
+    m = SafetyMonitor(V, MonitorConfig(decel=0.5, reaction_s=0.2, lookahead=1.0))
+    assert m.horizon(-1.0) == pytest.approx(1.0 / (2 * 0.5) + 0.2 + 1.0)
+    steer = 0.3
+    arc = m.predicted((1.0, 2.0, 0.5), steer, -1, 2.0)
+    r = V.wheelbase / math.tan(steer)
+    # every pose lies on the circle of radius r about the turning centre
+    cx, cy = 1.0 - r * math.sin(0.5), 2.0 + r * math.cos(0.5)
+    np.testing.assert_allclose(np.hypot(arc[:, 0] - cx, arc[:, 1] - cy), abs(r), atol=1e-9)
+    chord = np.hypot(*(arc[-1, :2] - arc[0, :2]))
+    np.testing.assert_allclose(chord, 2 * abs(r * math.sin(1 / r)), atol=1e-9)
+    assert arc[-1, 2] == pytest.approx(0.5 - 2.0 / r)
+
+
+# ---------------------------------------------------------------- decisions
+class FakeReplanner:
+    def __init__(self, ok):
+        self.ok, self.calls = ok, []
+
+    def __call__(self, pose, objects):
+        self.calls.append(pose)
+        status = ReplanStatus.CLOTHOID if self.ok else ReplanStatus.FAILED
+        return Replan(self.ok, status, "fake", method="clothoid", seconds=0.001)
+
+
+def _watch(event, ok=True, **mon):
+    cfg = MonitorConfig(wait_s=1.0, block_timeout_s=4.0, **mon)
+    return Watch([event], V, PerceptionConfig(latency_s=0.0), cfg, FakeReplanner(ok))
+
+
+def test_watch_stops_for_an_object_ahead_and_not_for_one_aside():
+    ahead = np.array([[s, 0.0, 0.0] for s in np.linspace(0, 1.5, 16)])
+    front = V.length - V.rear_overhang
+    w = _watch(ObjectEvent(t=0.0, polygon=box(front + 1.0, 0.0)))
+    assert w.must_stop(0.5, (0.0, 0.0, 0.0), 1.0, 0.0, 1, ahead)
+    assert w.stops and w.stops[0]["clearance_m"] < 0.3
+    w2 = _watch(ObjectEvent(t=0.0, polygon=box(front + 1.0, 3.0)))
+    assert not w2.must_stop(0.5, (0.0, 0.0, 0.0), 1.0, 0.0, 1, ahead)
+    assert w.brake(0.4) == -1.0 and w.brake(-0.4) == 1.0 and w.brake(0.0) == 0.0
+
+
+def test_watch_resumes_when_the_object_leaves():
+    front = V.length - V.rear_overhang
+    w = _watch(ObjectEvent(t=0.0, until=2.0, polygon=box(front + 0.5, 0.0)), ok=False)
+    ahead = np.array([[s, 0.0, 0.0] for s in np.linspace(0, 3.0, 31)])
+    assert w.at_standstill(0.5, (0.0, 0.0, 0.0), 0.0, 1, ahead)[0] == Action.WAIT
+    assert w.at_standstill(2.5, (0.0, 0.0, 0.0), 0.0, 1, ahead)[0] == Action.RESUME
+
+
+def test_watch_replans_after_waiting_and_blocks_after_the_timeout():
+    front = V.length - V.rear_overhang
+    ev = ObjectEvent(t=0.0, polygon=box(front + 0.5, 0.0))
+    ahead = np.array([[s, 0.0, 0.0] for s in np.linspace(0, 3.0, 31)])
+    w = _watch(ev, ok=True)
+    assert w.at_standstill(0.0, (0.0, 0.0, 0.0), 0.0, 1, ahead)[0] == Action.WAIT
+    assert w.at_standstill(0.9, (0.0, 0.0, 0.0), 0.0, 1, ahead)[0] == Action.WAIT
+    act, res = w.at_standstill(1.0, (0.0, 0.0, 0.0), 0.0, 1, ahead)
+    assert act == Action.REPLANNED and res.success and w.replans[0]["status"] == "clothoid"
+    bad = _watch(ev, ok=False)
+    acts = [bad.at_standstill(t, (0.0, 0.0, 0.0), 0.0, 1, ahead)[0] for t in np.arange(0, 4.5, 0.5)]
+    assert acts[-1] == Action.BLOCKED and Action.REPLANNED not in acts
+    assert len(bad.replanner.calls) == 4  # at 1, 2, 3 and 4 s: one try per wait_s
+    off = Watch([ev], V, PerceptionConfig(latency_s=0.0), MonitorConfig(replan=False), None)
+    assert off.replanner is None
+
+
+def test_with_objects_adds_restricted_areas_in_both_frames():
+    s = load_scenario("7m-bottom")
+    obj = np.asarray(box(8.0, 0.0))
+    lot = with_objects(s, [obj]).build_lot()
+    pose = np.array([[8.0 - 1.0, 0.0, 0.0]])
+    assert s.build_lot().footprint_free(pose, V)[0] and not lot.footprint_free(pose, V)[0]
+
+
+# ---------------------------------------------------------------- closed loop
+def _touched(run, scen):
+    """Samples where the car's exact footprint meets an object while it exists."""
+    log = run.tracking.log
+    hits = 0
+    for i in range(len(log["t"])):
+        objs = objects_at(scen.parking_events(), float(log["t"][i]))
+        if objs:
+            p = np.array([[log["x"][i], log["y"][i], log["psi"][i]]])
+            hits += int(footprint_clearance(scen.vehicle, p, objs)[0] <= 0.0)
+    return hits
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["7m-bottom-pedestrian", "7m-bottom-box"])
+def test_the_car_parks_around_objects_and_never_touches_them(name, planners):
+    scen = load_scenario(name)
+    plan = planners["7m-bottom"].plan()
+    run = reachpark.simulate(scen, plan=plan, seed=0)
+    assert run.success, run.message
+    m = run.metrics
+    assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.05
+    assert abs(m["final_psi_rad"]) <= math.radians(1.0)
+    assert _touched(run, scen) == 0 and m["object_contacts"] == 0
+    if name == "7m-bottom-box":
+        assert m["stops_for_objects"] >= 1 and m["replans_succeeded"] >= 1
+
+
+@pytest.mark.slow
+def test_an_object_in_the_slot_ends_blocked_at_standstill(planners):
+    scen = load_scenario("7m-bottom-blocked")
+    run = reachpark.simulate(scen, plan=planners["7m-bottom"].plan(), seed=0)
+    assert not run.success and run.status == "blocked"
+    assert run.tracking.log["v"][-1] == 0.0
+    assert run.metrics["object_contacts"] == 0 and run.metrics["stops_for_objects"] >= 1
+
+
+def test_no_events_no_watch():
+    from reachpark.simulation.run import _watch as make_watch
+
+    s = load_scenario("7m-bottom")
+    assert make_watch(s, None) is None
+    s2 = dataclasses.replace(s, events=(ObjectEvent(polygon=box(8, 0)),))
+    assert make_watch(s2.with_overrides({"simulation.monitor.enabled": False}), None) is None
+    assert make_watch(s2, None) is not None
