@@ -21,17 +21,8 @@ MAX_LONG = 12
 LONG_PLANNING_SIMULATION = 7
 #: ... and everywhere else (control/ and reports/ today).
 LONG_ELSEWHERE = 5
-#: Private names planning/ imports across its modules today (Reeds-Shepp internals).
-PRIVATE_IMPORTS = {
-    "planning/hybrid_astar.py": {
-        "_LEFT",
-        "_RIGHT",
-        "_STRAIGHT",
-        "_WORD_TYPES",
-        "_rs_candidates",
-        "_rs_length",
-    },
-}
+#: Private names imported across modules (none: a module that shares a name makes it public).
+PRIVATE_IMPORTS: dict[str, set[str]] = {}
 
 
 def _functions(tree: ast.AST) -> list[tuple[str, int]]:
@@ -109,7 +100,6 @@ def test_no_private_name_imported_across_modules():
 #: shrinks).
 MAX_MODULE_LINES = 800
 LONG_MODULES = {
-    "planning/hybrid_astar.py",
     "planning/pipeline.py",
     "reports/plots.py",
     "studies/study.py",

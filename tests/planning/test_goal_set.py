@@ -121,7 +121,7 @@ def test_empty_goal_set(planners, goal_set):
 
 
 def _probe_reference(pose, gset, rev_cost, steer_cost):
-    """Plain-Python :func:`_probe_targets`: per probe arc, the set pose of least
+    """Plain-Python :func:`probe_targets`: per probe arc, the set pose of least
     estimated cost among those within the heading tolerance of the arc's samples."""
     mask, term, (x0, dx, y0, dy, p0, dp), probes = gset[0], gset[1], gset[2], gset[10]
     length, step, tol, x_lo, x_hi, y_lo, y_hi = gset[11]
@@ -157,7 +157,7 @@ def _probe_reference(pose, gset, rev_cost, steer_cost):
 
 
 def test_probe_targets_match_a_python_reference(planners, goal_set):
-    from reachpark.planning.hybrid_astar import _probe_targets
+    from reachpark.planning.goal_set_search import probe_targets
 
     ha = planners["7m-free"].hybrid_astar
     cfg = ha.config
@@ -176,7 +176,7 @@ def test_probe_targets_match_a_python_reference(planners, goal_set):
         p = np.array([goal_set.x[i[q]], goal_set.y[j[q]], goal_set.psi[k[q]]])
         p[:2] -= rng.uniform(0.3, 2.5) * np.array([math.cos(p[2]), math.sin(p[2])])
         p[2] += rng.uniform(-0.2, 0.2)
-        got = _probe_targets(tuple(p), gset, cfg.reverse_cost, cfg.steer_cost)
+        got = probe_targets(tuple(p), gset, cfg.reverse_cost, cfg.steer_cost)
         ref = _probe_reference(p, gset, cfg.reverse_cost, cfg.steer_cost)
         assert [tuple(r) for r in got] == ref
         hits += len(ref)
@@ -184,7 +184,7 @@ def test_probe_targets_match_a_python_reference(planners, goal_set):
             assert goal_set.mask[a, b, c]
     assert hits > 60  # the probes do find set poses
     far = (goal_set.xy_bounds[1] + length + 0.5, 0.0, 0.0)
-    assert len(_probe_targets(far, gset, cfg.reverse_cost, cfg.steer_cost)) == 0
+    assert len(probe_targets(far, gset, cfg.reverse_cost, cfg.steer_cost)) == 0
 
 
 def test_goal_set_plan_of_7m_top_has_one_gear_shift(planners):
@@ -226,7 +226,7 @@ def test_heading_ranges_bound_each_column(goal_set):
 def test_shot_targets_match_a_python_reference(planners, goal_set):
     """Offset targets, then probe targets unless their straight-line bound cannot beat
     the best record, then the representative; repeats dropped."""
-    from reachpark.planning.hybrid_astar import _probe_targets, _set_target, _shot_targets
+    from reachpark.planning.goal_set_search import probe_targets, set_target, shot_targets
     from reachpark.planning.reeds_shepp import reeds_shepp_distances
 
     ha = planners["7m-free"].hybrid_astar
@@ -249,9 +249,9 @@ def test_shot_targets_match_a_python_reference(planners, goal_set):
         rec_cost = np.array([rng.uniform(15.0, 30.0)])
         for best in (-1, 0):
             counters = np.array([0, 0, 0, 0, -1, 1, 0, best])
-            got = _shot_targets(pose, g, True, gset, counters, rec_cost, costs)
-            ref = [_set_target(pose, o, gset) for o in cfg.set_shot_offsets]
-            for i, j, k in _probe_targets(pose, gset, cfg.reverse_cost, cfg.steer_cost):
+            got = shot_targets(pose, g, True, gset, counters, rec_cost, costs)
+            ref = [set_target(pose, o, gset) for o in cfg.set_shot_offsets]
+            for i, j, k in probe_targets(pose, gset, cfg.reverse_cost, cfg.steer_cost):
                 lb = g + math.hypot(x0 + i * dx - pose[0], y0 + j * dy - pose[1])
                 if best < 0 or lb + goal_set.terminal_cost[i, j, k] < rec_cost[0]:
                     ref.append((i, j, k))
@@ -283,16 +283,16 @@ def _final_run_reference(lens, pdir, min_run):
 
 
 def test_final_run_refuses_stubs_after_a_cusp():
-    from reachpark.planning.hybrid_astar import _final_run
+    from reachpark.planning.analytic_expansion import final_run
 
-    assert _final_run(np.array([2.0, 1.0, -0.03, 0.0, 0.0]), 1, 0.5) == (False, -1)  # a stub
-    assert _final_run(np.array([2.0, 1.0, -0.6, 0.0, 0.0]), 1, 0.5) == (True, -1)
-    assert _final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), 1, 0.5) == (False, -1)
-    assert _final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), -1, 0.5) == (True, -1)
-    assert _final_run(np.array([-0.2, 0.0, 0.0, 0.0, 0.0]), 0, 0.5) == (True, -1)  # the start
-    assert _final_run(np.zeros(5), 1, 0.5) == (True, 1)
+    assert final_run(np.array([2.0, 1.0, -0.03, 0.0, 0.0]), 1, 0.5) == (False, -1)  # a stub
+    assert final_run(np.array([2.0, 1.0, -0.6, 0.0, 0.0]), 1, 0.5) == (True, -1)
+    assert final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), 1, 0.5) == (False, -1)
+    assert final_run(np.array([-0.2, -0.2, 0.0, 0.0, 0.0]), -1, 0.5) == (True, -1)
+    assert final_run(np.array([-0.2, 0.0, 0.0, 0.0, 0.0]), 0, 0.5) == (True, -1)  # the start
+    assert final_run(np.zeros(5), 1, 0.5) == (True, 1)
     rng = np.random.default_rng(2)
     for _ in range(500):
         lens = rng.choice([0.0, 1.0], 5) * rng.uniform(-1.0, 1.0, 5)
         pdir = int(rng.choice([-1, 0, 1]))
-        assert _final_run(lens, pdir, 0.5) == _final_run_reference(lens, pdir, 0.5)
+        assert final_run(lens, pdir, 0.5) == _final_run_reference(lens, pdir, 0.5)

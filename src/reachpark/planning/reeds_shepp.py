@@ -40,11 +40,17 @@ from reachpark.errors import ConfigError
 from reachpark.path import Path
 
 __all__ = [
+    "LEFT",
+    "RIGHT",
+    "STRAIGHT",
+    "WORD_TYPES",
     "ReedsSheppPath",
     "reeds_shepp_distance",
     "reeds_shepp_distances",
     "reeds_shepp_path",
     "reeds_shepp_paths",
+    "shortest_length",
+    "word_candidates",
 ]
 
 _PI = math.pi
@@ -57,33 +63,34 @@ _N_CAND = 44
 # Segments shorter than this (normalised by r) are numerical zeros and are dropped.
 _SEG_EPS = 1e-10
 
-# Segment codes.
-_NOP, _LEFT, _STRAIGHT, _RIGHT = 0, 1, 2, 3
-_CODE_TO_CHAR = {_LEFT: "L", _STRAIGHT: "S", _RIGHT: "R"}
+#: Segment codes of :data:`WORD_TYPES` (0: no segment).
+_NOP, LEFT, STRAIGHT, RIGHT = 0, 1, 2, 3
+_CODE_TO_CHAR = {LEFT: "L", STRAIGHT: "S", RIGHT: "R"}
 _CHAR_TO_CODE = {v: k for k, v in _CODE_TO_CHAR.items()}
 
-# The 18 segment-type patterns (OMPL's reedsSheppPathType); the sign of each length
-# gives the driving direction, so these cover all 48 words.
-_WORD_TYPES = np.array(
+#: The 18 segment-type patterns (OMPL's reedsSheppPathType), one row of five segment
+#: codes per word id; the sign of each length gives the driving direction, so these
+#: cover all 48 words.
+WORD_TYPES = np.array(
     [
-        [_LEFT, _RIGHT, _LEFT, _NOP, _NOP],  # 0
-        [_RIGHT, _LEFT, _RIGHT, _NOP, _NOP],  # 1
-        [_LEFT, _RIGHT, _LEFT, _RIGHT, _NOP],  # 2
-        [_RIGHT, _LEFT, _RIGHT, _LEFT, _NOP],  # 3
-        [_LEFT, _RIGHT, _STRAIGHT, _LEFT, _NOP],  # 4
-        [_RIGHT, _LEFT, _STRAIGHT, _RIGHT, _NOP],  # 5
-        [_LEFT, _STRAIGHT, _RIGHT, _LEFT, _NOP],  # 6
-        [_RIGHT, _STRAIGHT, _LEFT, _RIGHT, _NOP],  # 7
-        [_LEFT, _RIGHT, _STRAIGHT, _RIGHT, _NOP],  # 8
-        [_RIGHT, _LEFT, _STRAIGHT, _LEFT, _NOP],  # 9
-        [_RIGHT, _STRAIGHT, _RIGHT, _LEFT, _NOP],  # 10
-        [_LEFT, _STRAIGHT, _LEFT, _RIGHT, _NOP],  # 11
-        [_LEFT, _STRAIGHT, _RIGHT, _NOP, _NOP],  # 12
-        [_RIGHT, _STRAIGHT, _LEFT, _NOP, _NOP],  # 13
-        [_LEFT, _STRAIGHT, _LEFT, _NOP, _NOP],  # 14
-        [_RIGHT, _STRAIGHT, _RIGHT, _NOP, _NOP],  # 15
-        [_LEFT, _RIGHT, _STRAIGHT, _LEFT, _RIGHT],  # 16
-        [_RIGHT, _LEFT, _STRAIGHT, _RIGHT, _LEFT],  # 17
+        [LEFT, RIGHT, LEFT, _NOP, _NOP],  # 0
+        [RIGHT, LEFT, RIGHT, _NOP, _NOP],  # 1
+        [LEFT, RIGHT, LEFT, RIGHT, _NOP],  # 2
+        [RIGHT, LEFT, RIGHT, LEFT, _NOP],  # 3
+        [LEFT, RIGHT, STRAIGHT, LEFT, _NOP],  # 4
+        [RIGHT, LEFT, STRAIGHT, RIGHT, _NOP],  # 5
+        [LEFT, STRAIGHT, RIGHT, LEFT, _NOP],  # 6
+        [RIGHT, STRAIGHT, LEFT, RIGHT, _NOP],  # 7
+        [LEFT, RIGHT, STRAIGHT, RIGHT, _NOP],  # 8
+        [RIGHT, LEFT, STRAIGHT, LEFT, _NOP],  # 9
+        [RIGHT, STRAIGHT, RIGHT, LEFT, _NOP],  # 10
+        [LEFT, STRAIGHT, LEFT, RIGHT, _NOP],  # 11
+        [LEFT, STRAIGHT, RIGHT, _NOP, _NOP],  # 12
+        [RIGHT, STRAIGHT, LEFT, _NOP, _NOP],  # 13
+        [LEFT, STRAIGHT, LEFT, _NOP, _NOP],  # 14
+        [RIGHT, STRAIGHT, RIGHT, _NOP, _NOP],  # 15
+        [LEFT, RIGHT, STRAIGHT, LEFT, RIGHT],  # 16
+        [RIGHT, LEFT, STRAIGHT, RIGHT, LEFT],  # 17
     ],
     dtype=np.int64,
 )
@@ -353,9 +360,11 @@ def _min_length_unit(x: float, y: float, phi: float) -> float:
 
 
 @njit(cache=True)
-def _rs_length(p0: tuple[float, float, float], p1: tuple[float, float, float], r: float) -> float:
-    """Length [m] of the shortest Reeds-Shepp path from pose ``p0`` to ``p1``
-    (numba-callable)."""
+def shortest_length(
+    p0: tuple[float, float, float], p1: tuple[float, float, float], r: float
+) -> float:
+    """Length [m] of the shortest Reeds-Shepp path from pose ``p0`` to ``p1`` with
+    turning radius ``r`` (numba-callable; :func:`reeds_shepp_distance` from Python)."""
     x, y, phi = _relative(p0, p1, r)
     return _min_length_unit(x, y, phi) * r
 
@@ -366,15 +375,17 @@ def _rs_lengths_many(
 ) -> NDArray[np.float64]:
     out = np.empty(starts.shape[0])
     for i in range(starts.shape[0]):
-        out[i] = _rs_length((starts[i, 0], starts[i, 1], starts[i, 2]), p1, r)
+        out[i] = shortest_length((starts[i, 0], starts[i, 1], starts[i, 2]), p1, r)
     return out
 
 
 @njit(cache=True)
-def _rs_candidates(
+def word_candidates(
     p0: tuple[float, float, float], p1: tuple[float, float, float], r: float
 ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
-    """All candidate words, sorted by length: word ids and segment lengths [m]."""
+    """All candidate words from pose ``p0`` to ``p1`` with turning radius ``r``, sorted
+    by length (numba-callable): word ids (rows of :data:`WORD_TYPES`) and their five
+    signed segment lengths [m] (negative: reverse)."""
     x, y, phi = _relative(p0, p1, r)
     words = np.empty(_N_CAND, np.int64)
     params = np.empty((_N_CAND, 5))
@@ -395,14 +406,14 @@ def _seg_end(
 ) -> tuple[float, float, float]:
     """Pose after a signed arc length ``a`` [m] of segment type ``code`` from ``pose``."""
     x, y, th = pose
-    if code == _LEFT:
+    if code == LEFT:
         phi = a / r
         return (
             x + r * (math.sin(th + phi) - math.sin(th)),
             y + r * (math.cos(th) - math.cos(th + phi)),
             th + phi,
         )
-    if code == _RIGHT:
+    if code == RIGHT:
         phi = a / r
         return (
             x + r * (math.sin(th) - math.sin(th - phi)),
@@ -439,7 +450,7 @@ def _rs_sample(
     k0 = 0.0
     if nseg > 0:
         d0 = 1.0 if lengths[0] >= 0 else -1.0
-        k0 = 1.0 / r if codes[0] == _LEFT else (-1.0 / r if codes[0] == _RIGHT else 0.0)
+        k0 = 1.0 / r if codes[0] == LEFT else (-1.0 / r if codes[0] == RIGHT else 0.0)
     out[0, 4] = k0
     out[0, 5] = d0
     m = 1
@@ -449,7 +460,7 @@ def _rs_sample(
         seg_len = lengths[i]
         code = codes[i]
         d = 1.0 if seg_len >= 0 else -1.0
-        kap = 1.0 / r if code == _LEFT else (-1.0 / r if code == _RIGHT else 0.0)
+        kap = 1.0 / r if code == LEFT else (-1.0 / r if code == RIGHT else 0.0)
         if d != prev_dir:
             out[m, 0] = s
             out[m, 1] = x
@@ -565,7 +576,7 @@ def _make_path(
     types: list[str] = []
     lens: list[float] = []
     for j in range(5):
-        code = int(_WORD_TYPES[word, j])
+        code = int(WORD_TYPES[word, j])
         if code == _NOP or abs(seg[j]) <= _SEG_EPS * r:
             continue
         types.append(_CODE_TO_CHAR[code])
@@ -601,7 +612,7 @@ def reeds_shepp_paths(
     s = _pose("start", start)
     g = _pose("goal", goal)
     r = check_positive("", "turning_radius", turning_radius)
-    words, segs = _rs_candidates(s, g, r)
+    words, segs = word_candidates(s, g, r)
     out: list[ReedsSheppPath] = []
     seen: set[tuple] = set()
     for k, w in enumerate(words):
@@ -649,7 +660,7 @@ def reeds_shepp_distance(start: ArrayLike, goal: ArrayLike, turning_radius: floa
     s = _pose("start", start)
     g = _pose("goal", goal)
     r = check_positive("", "turning_radius", turning_radius)
-    return float(_rs_length(s, g, r))
+    return float(shortest_length(s, g, r))
 
 
 def reeds_shepp_distances(
