@@ -32,7 +32,7 @@ Examples
 >>> veh = VehicleParams()
 >>> lot = Lot.corridor_lot(CorridorLotParams(), veh)
 >>> res = plan_hybrid_astar(lot, veh, (8.15, -4.5, np.pi / 2), (8.0, 2.5, 0.9))
->>> res.success, res.status
+>>> res.success, str(res.status)
 (True, 'solved')
 """
 
