@@ -15,8 +15,10 @@ bits; the baseline of that change).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -29,14 +31,17 @@ from reachpark.control import (
     controller_names,
     make_controller,
 )
-from reachpark.control.mpc import _QP
+from reachpark.control.mpc import _QP, LateralMPC
+from reachpark.simulation import DisturbanceConfig, track
 
 HORIZON = 30  # preview steps built for every request (the controllers take what they need)
 
 
-def _requests(scenario: str, n: int, seed: int = 0) -> tuple[list[LateralRequest], object]:
+def _requests(
+    scenario: str, n: int, seed: int = 0, cache: str | None = None
+) -> tuple[list[LateralRequest], object]:
     scen = reachpark.load_scenario(scenario)
-    plan = reachpark.plan(scen)
+    plan = reachpark.plan(scen, cache_dir=cache)
     if not plan.success or plan.path is None:
         raise SystemExit(f"{scenario}: planning failed ({plan.status})")
     ff = compute_feedforward(plan.path, scen.vehicle, scen.controller, local_start=plan.local_start)
@@ -91,13 +96,124 @@ def _preview_cut(req: LateralRequest, n: int) -> LateralRequest:
     return LateralRequest(**{**req.__dict__, "preview": cut})
 
 
+def _record_loops(scenarios: list[str], seeds: int, cache: str | None) -> list[Any]:
+    """The MPC steps of closed loops: per loop ``(vehicle, MPCConfig, events)`` with
+    events ``("step", args, kwargs)`` or ``("reset",)``."""
+    loops: list[Any] = []
+    events: list[Any] = []
+    step, reset = LateralMPC.step, LateralMPC.reset
+
+    def rec_step(self: LateralMPC, *a: Any, **k: Any) -> Any:
+        events.append(("step", [np.array(x) if isinstance(x, np.ndarray) else x for x in a], k))
+        return step(self, *a, **k)
+
+    def rec_reset(self: LateralMPC) -> None:
+        events.append(("reset",))
+        reset(self)
+
+    LateralMPC.step, LateralMPC.reset = rec_step, rec_reset  # type: ignore[method-assign]
+    try:
+        for name in scenarios:
+            scen = reachpark.load_scenario(name)
+            plan = reachpark.plan(scen, cache_dir=cache)
+            for prof in ("paper", "mismatch"):
+                dist = DisturbanceConfig.profile(prof)
+                cfg = dataclasses.replace(scen.controller, estimator="ekf", type="mpc")
+                mcfg = dataclasses.replace(cfg.mpc, steer_dead_time=dist.steer_dead_time)
+                cfg = dataclasses.replace(cfg, mpc=mcfg)
+                for seed in range(seeds):
+                    events = []
+                    track(
+                        plan.path,
+                        vehicle=scen.vehicle,
+                        controller=cfg,
+                        plant=scen.plant,
+                        disturbance=dist,
+                        seed=seed,
+                        local_start=plan.local_start,
+                    )
+                    loops.append((scen.vehicle, mcfg, events))
+    finally:
+        LateralMPC.step, LateralMPC.reset = step, reset  # type: ignore[method-assign]
+    return loops
+
+
+def _parse_variant(text: str) -> tuple[str, dict[str, Any]]:
+    name, _, spec = text.partition("=")
+    out: dict[str, Any] = {}
+    for kv in filter(None, spec.split(",")):
+        key, _, val = kv.partition(":")
+        out[key] = (
+            {"True": True, "False": False}.get(val)
+            if val in ("True", "False")
+            else (float(val) if any(c in val for c in ".e") else int(val))
+        )
+    return name, out
+
+
+def closed_loop(args: argparse.Namespace) -> None:
+    """Replay the recorded MPC steps through every variant, in turn per step."""
+    loops = _record_loops(args.loop_scenarios, args.seeds, args.cache)
+    variants = {"direct": ({}, True), "osqp api": ({}, False)}
+    for text in args.variant:
+        name, ov = _parse_variant(text)
+        variants[name] = (ov, True)
+    cpu: dict[str, list[float]] = {k: [] for k in variants}
+    its: dict[str, list[int]] = {k: [] for k in variants}
+    us: dict[str, list[float]] = {k: [] for k in variants}
+    fb = dict.fromkeys(variants, 0)
+    for veh, mcfg, events in loops:
+        mpcs = {}
+        for k, (ov, fast) in variants.items():
+            mpcs[k] = LateralMPC(veh, dataclasses.replace(mcfg, **ov))
+            mpcs[k].qp = _QP(mpcs[k].prob, fast=fast)
+        for ev in events:
+            for k, m in mpcs.items():
+                if ev[0] == "reset":
+                    m.reset()
+                    continue
+                c0 = time.thread_time()
+                r = m.step(*ev[1], **ev[2])
+                cpu[k].append(time.thread_time() - c0)
+                its[k].append(r.iterations)
+                us[k].append(r.u)
+                fb[k] += not r.solved
+    ref = np.asarray(us["direct"])
+    base = float(np.median(cpu["direct"]))
+    print(
+        f"{len(ref)} MPC steps of {len(loops)} closed loops ({', '.join(args.loop_scenarios)}; "
+        f"paper + mismatch, EKF, {args.seeds} seeds), replayed per variant in turn"
+    )
+    print(
+        f"{'variant':14s} {'cpu med ms':>10s} {'cpu p99':>8s} {'x direct':>8s} {'it med':>6s} "
+        f"{'it p99':>6s} {'it max':>6s} {'fallback':>8s} {'max |du| rad':>12s}"
+    )
+    for k in variants:
+        c = np.asarray(cpu[k]) * 1e3
+        it = np.asarray(its[k])
+        print(
+            f"{k:14s} {np.median(c):10.4f} {np.percentile(c, 99):8.4f} "
+            f"{np.median(c) / (1e3 * base):8.3f} {np.median(it):6.0f} "
+            f"{np.percentile(it, 99):6.0f} {it.max():6d} {fb[k]:8d} "
+            f"{np.abs(np.asarray(us[k]) - ref).max():12.2e}"
+        )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--scenario", default="6m-bottom")
     ap.add_argument("--requests", type=int, default=2000)
     ap.add_argument("--repeat", type=int, default=3, help="passes over the requests")
+    ap.add_argument("--cache", default=None, help="reachable-set cache directory")
+    ap.add_argument("--closed-loop", action="store_true", help="replay closed-loop MPC steps")
+    ap.add_argument("--loop-scenarios", nargs="+", default=["7m-bottom", "6m-top"])
+    ap.add_argument("--seeds", type=int, default=2)
+    ap.add_argument("--variant", action="append", default=[], help="name=key:value,...")
     args = ap.parse_args()
-    reqs, scen = _requests(args.scenario, args.requests)
+    if args.closed_loop:
+        closed_loop(args)
+        return
+    reqs, scen = _requests(args.scenario, args.requests, cache=args.cache)
     print(f"{args.scenario}: {len(reqs)} requests x {args.repeat} passes per controller")
     rows = {}
     for name in [*controller_names(), "mpc (osqp api)"]:
