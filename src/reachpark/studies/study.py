@@ -31,7 +31,7 @@ A study file is TOML. Its top-level keys:
         "vehicle.max_steer_rate" = {low = 0.3, high = 0.7, num = 5}  # linspace (log: geomspace)
         "controller.mpc.q_lat" = {low = 10, high = 50, step = 10}    # arange incl. high
         "controller.mpc.r_rate" = {low = 0.1, high = 10, samples = 8, seed = 1, log = true}
-        "disturbance.profile" = ["paper", "noisy"]
+        "disturbance.profile" = ["mild", "noisy"]
 
     Integer fields get integer values (rounded, duplicates removed).
 ``[tune]``
@@ -69,7 +69,7 @@ from reachpark.errors import ConfigError
 from reachpark.metric_table import known_metrics
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, load_scenario, with_plugins
-from reachpark.simulation.config import DISTURBANCE_PROFILES
+from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
 __all__ = [
     "HOLDOUT_SEEDS",
@@ -781,7 +781,7 @@ def _parameters_section(
         values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
         if key == "disturbance.profile":
             for v in values:
-                if v not in DISTURBANCE_PROFILES:
+                if v not in DISTURBANCE_PROFILES and v not in DEPRECATED_PROFILES:
                     raise ConfigError(
                         f"{label}: parameters.{key} = {v!r}: {DISTURBANCE_PROFILES.expected()}"
                     )
