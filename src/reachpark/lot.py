@@ -1,7 +1,8 @@
 """Parking lot model: restricted areas, workspace, and collision queries.
 
-All geometry is in the parking frame (see DESIGN): origin at the goal pose of the rear
-axle centre, x out of the slot into the corridor, y along the corridor. The
+All geometry is in the parking frame (the README's "Conventions and decisions"):
+origin at the goal pose of the rear axle centre, x out of the slot into the corridor,
+y along the corridor. The
 restricted areas describe what is physically there (parked vehicles, the curb, walls,
 obstacle zones), not painted slot lines, because the paper's two-circle body model
 overhangs the real body.

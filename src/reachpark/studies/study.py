@@ -946,8 +946,8 @@ def load_study(path: str | FsPath, *, plugins: Sequence[str] = ()) -> Study:
     Examples
     --------
     >>> study = load_study("examples/sweep_horizon_rate.toml")  # doctest: +SKIP
-    >>> study.n_runs  # doctest: +SKIP
-    320
+    >>> study.n_runs  # 2 scenarios x 4 horizons x 3 rate limits x 10 seeds  # doctest: +SKIP
+    240
     """
     p = FsPath(path)
     try:
