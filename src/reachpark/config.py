@@ -14,6 +14,11 @@ about their own field (``param``), and :func:`anchor` prefixes it with the field
 path as the error leaves each level of the tree. Unknown names get the closest valid
 ones (:func:`suggest`); :func:`flatten` and :func:`unflatten` convert between dotted
 names and nested tables.
+
+A dataclass may keep a renamed parameter readable: its class attribute
+``RENAMED_FIELDS`` maps the old name to the new one (:func:`renamed_fields`); an old
+name given in a mapping or an override is read as the new one with a
+:class:`FutureWarning` (both names at once are an error).
 """
 
 from __future__ import annotations
@@ -26,12 +31,14 @@ import json
 import math
 import types
 import typing
+import warnings
 from collections.abc import Container, Iterable, Mapping
 from typing import Any, TypeVar
 
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "ParamTable",
     "anchor",
     "apply_overrides",
     "check_names",
@@ -39,6 +46,7 @@ __all__ = [
     "dotted_fields",
     "flatten",
     "from_mapping",
+    "renamed_fields",
     "suggest",
     "to_mapping",
     "unflatten",
@@ -46,6 +54,85 @@ __all__ = [
 ]
 
 T = TypeVar("T")
+
+#: Value types of a free-form parameter table (what TOML can hold, tables excepted).
+_SCALARS = (bool, int, float, str)
+
+
+class ParamTable(Mapping[str, Any]):
+    """A read-only, hashable, picklable table of free-form parameters.
+
+    The type of fields such as ``controller.params``: parameters that reachpark does
+    not know by name (the gains of a user's controller), addressed like every other
+    parameter (``controller.params.k_lat``) in scenario files, overrides, sweeps and
+    tuning studies. Keys are identifiers; values are numbers, booleans, strings or
+    lists of them.
+
+    Examples
+    --------
+    >>> p = ParamTable({"k_lat": 0.5, "k_psi": 1.5})
+    >>> p["k_lat"], dict(p)
+    (0.5, {'k_lat': 0.5, 'k_psi': 1.5})
+    >>> ParamTable({"k lat": 1.0})
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: 'k lat' = 1.0: expected an identifier as the name of a parameter
+    """
+
+    __slots__ = ("_items",)
+
+    def __init__(self, data: Mapping[str, Any] | None = None) -> None:
+        items: list[tuple[str, Any]] = []
+        for key, value in (data or {}).items():
+            if not isinstance(key, str) or not key.isidentifier():
+                raise ConfigError(
+                    f"{key!r} = {value!r}: expected an identifier as the name of a parameter"
+                )
+            items.append((key, _param_value(key, value)))
+        self._items = tuple(items)
+
+    def __getitem__(self, key: str) -> Any:
+        for k, v in self._items:
+            if k == key:
+                return v
+        raise KeyError(key)
+
+    def __iter__(self) -> typing.Iterator[str]:
+        return (k for k, _ in self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(self._items)))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Mapping) and dict(self) == dict(other)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (ParamTable, (dict(self._items),))
+
+    def __repr__(self) -> str:
+        return f"ParamTable({dict(self._items)!r})"
+
+
+def _param_value(key: str, value: Any) -> Any:
+    """A free-form parameter's value, checked (lists become tuples)."""
+    if isinstance(value, list | tuple):
+        if all(isinstance(v, _SCALARS) for v in value):
+            return tuple(value)
+    elif isinstance(value, _SCALARS):
+        return value
+    elif hasattr(value, "item") and callable(value.item):  # a numpy scalar (a study's value)
+        return _param_value(key, value.item())
+    raise ConfigError(
+        param=key, detail=f" = {value!r}: expected a number, boolean, string or a list of them"
+    )
+
+
+def _is_table_type(tp: Any) -> bool:
+    """True for the annotation of a free-form table field (``ParamTable``)."""
+    return tp is ParamTable or typing.get_origin(tp) is Mapping
 
 
 @functools.cache
@@ -55,6 +142,37 @@ def _hints(cls: type) -> dict[str, Any]:
 
 def _public_fields(cls: type) -> list[dataclasses.Field[Any]]:
     return [f for f in dataclasses.fields(cls) if not f.name.startswith("_") and f.init]
+
+
+def renamed_fields(cls: type) -> Mapping[str, str]:
+    """Old parameter names of the dataclass ``cls`` that are still read, each mapped to
+    its new name (the class attribute ``RENAMED_FIELDS``; empty if it has none).
+
+    Examples
+    --------
+    >>> from reachpark.planning.config import HybridAStarConfig
+    >>> renamed_fields(HybridAStarConfig)["time_limit_s"]
+    'wall_time_limit_s'
+    """
+    return getattr(cls, "RENAMED_FIELDS", None) or {}
+
+
+def _current_name(cls: type, name: str, given: Iterable[str] = ()) -> str:
+    """``name``, or the new name of the renamed parameter ``name`` of ``cls`` (with a
+    :class:`FutureWarning`); ``given`` are the other names of the same table."""
+    new = renamed_fields(cls).get(name)
+    if new is None:
+        return name
+    if new in given:
+        raise ConfigError(
+            param=name, detail=f": renamed {new!r}; expected one of the two names, not both"
+        )
+    warnings.warn(
+        f"{cls.__name__}: parameter {name!r} is deprecated, read as {new!r}",
+        FutureWarning,
+        stacklevel=4,
+    )
+    return new
 
 
 def suggest(name: str, choices: Iterable[str], n: int = 3) -> tuple[str, ...]:
@@ -193,6 +311,13 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
     args = typing.get_args(tp)
     if tp is Any:
         return value
+    if _is_table_type(tp):
+        if not isinstance(value, Mapping):
+            raise _bad(where, value, "a table of parameters")
+        try:
+            return ParamTable(value)
+        except ConfigError as exc:
+            raise anchor(exc, where) from None
     if origin in (typing.Union, types.UnionType):
         if value is None and type(None) in args:
             return None
@@ -265,6 +390,7 @@ def _build(cls: type[T], data: Mapping[str, Any]) -> T:
     names = [f.name for f in _public_fields(cls)]
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
+        key = _current_name(cls, key, data)
         if key not in names:
             raise unknown_name(key, names + dotted_fields(cls), listed=names)
         kwargs[key] = _convert(hints[key], value, key)
@@ -352,6 +478,7 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
         for i, part in enumerate(parts):
             cls = node if isinstance(node, type) else type(node)
             fields = [f.name for f in _public_fields(cls)] if _is_dataclass_type(cls) else []
+            part = renamed_fields(cls).get(part, part)
             if part not in fields:
                 where = ".".join(parts[:i])
                 if not fields:
@@ -359,6 +486,12 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
                 rest = ".".join(parts[i:])
                 error = unknown_name(rest, fields + dotted_fields(node), listed=fields)
                 raise anchor(error, where)
+            if _is_table_type(_hints(cls)[part]):
+                if len(parts) > i + 2 or not all(p.isidentifier() for p in parts[i + 1 :]):
+                    raise ConfigError(
+                        param=name, detail=": expected a table's name and one key after it"
+                    )
+                break
             value = getattr(node, part, None) if not isinstance(node, type) else None
             node = value if dataclasses.is_dataclass(value) else _tree_type(_hints(cls)[part])
 
@@ -379,6 +512,11 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
     reachpark.errors.ConfigError: max_speed = 'fast': expected a number
     """
     dotted = flatten(overrides)
+    heads = {k.split(".", 1)[0] for k in dotted}
+    dotted = {
+        ".".join((_current_name(type(obj), k.split(".", 1)[0], heads), *k.split(".")[1:])): v
+        for k, v in dotted.items()
+    }
     check_names(obj, dotted)
     hints = _hints(type(obj))
     changes: dict[str, Any] = {}
@@ -389,6 +527,8 @@ def apply_overrides(obj: T, overrides: Mapping[str, Any]) -> T:
                 changes[head] = apply_overrides(current, value)
             except ConfigError as exc:
                 raise anchor(exc, head, type(current)) from None
+        elif isinstance(value, dict) and isinstance(current, ParamTable):
+            changes[head] = _convert(hints[head], {**current, **value}, head)  # merged
         else:
             changes[head] = _convert(hints[head], value, head)
     try:

@@ -10,7 +10,9 @@ from __future__ import annotations
 __all__ = [
     "CacheMismatchError",
     "ConfigError",
+    "MissingDependencyError",
     "OutputError",
+    "PluginError",
     "ReachparkError",
     "ScenarioError",
 ]
@@ -67,6 +69,15 @@ class ConfigError(ReachparkError, ValueError):
 
 class ScenarioError(ConfigError):
     """A scenario file (or built-in scenario name) is invalid or unknown."""
+
+
+class MissingDependencyError(ReachparkError, ImportError):
+    """An optional dependency (an extra such as ``study`` or ``dataframe``) is not
+    installed; the message says how to install it."""
+
+
+class PluginError(ConfigError):
+    """A plugin (a module or file that registers extensions) cannot be loaded."""
 
 
 class CacheMismatchError(ReachparkError, ValueError):

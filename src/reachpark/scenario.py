@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -19,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from reachpark._validate import check_finite, check_int, check_positive, fail
+from reachpark._validate import check_finite, check_int, check_positive, fail, short_repr
 from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
@@ -31,8 +32,13 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
-from reachpark.simulation.disturbance import DisturbanceConfig
-from reachpark.simulation.plant import PlantConfig
+from reachpark.plugins import load_plugins
+from reachpark.simulation.config import (
+    DisturbanceConfig,
+    ObjectEvent,
+    PlantConfig,
+    SimulationConfig,
+)
 from reachpark.vehicle import VehicleParams
 from reachpark.world import FrameTransform, WorldLotParams, WorldObstacle
 
@@ -42,8 +48,11 @@ __all__ = [
     "StartPose",
     "builtin_scenarios",
     "check_geometry",
+    "check_scenario",
+    "event_scenarios",
     "load_scenario",
     "scenario_from_mapping",
+    "with_plugins",
 ]
 
 
@@ -132,6 +141,10 @@ class Scenario:
     a world frame); the start pose is given in the same frame as the lot (for a world
     lot relative to its ``origin``). Planning always runs in the parking frame
     (:attr:`start_pose`, :meth:`build_lot`); :attr:`world_transform` maps outputs back.
+
+    ``plugins`` are the modules and files (:mod:`reachpark.plugins`) whose
+    registrations the scenario needs (a controller of one's own); they are loaded
+    before the scenario is built and again by :func:`reachpark.simulate` in any process.
     """
 
     name: str = "custom"
@@ -143,13 +156,38 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     disturbance: DisturbanceConfig = field(
-        default_factory=lambda: DisturbanceConfig.profile("paper")
+        default_factory=lambda: DisturbanceConfig.profile("mild")
     )
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    events: tuple[ObjectEvent, ...] = ()
     seed: int = 0
     source: str = ""
+    plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "seed", check_int("", "seed", self.seed))
+        object.__setattr__(self, "events", _events(self.events))
+
+    def parking_events(self) -> tuple[ObjectEvent, ...]:
+        """The scenario's :attr:`events` in the parking frame (where the loop runs)."""
+        if not self.events or not isinstance(self.lot, WorldLotParams):
+            return self.events
+        to_parking = self.lot.table_transform(self.vehicle)
+        out = []
+        for e in self.events:
+            pts = np.array([(x, y, 0.0) for x, y in e.polygon])
+            pp = to_parking.poses_to_parking(pts)
+            # a velocity is a difference of two points
+            p0 = to_parking.poses_to_parking(np.array([0.0, 0.0, 0.0]))
+            p1 = to_parking.poses_to_parking(np.array([e.velocity[0], e.velocity[1], 0.0]))
+            out.append(
+                dataclasses.replace(
+                    e,
+                    polygon=tuple((float(a), float(b)) for a, b in pp[:, :2]),
+                    velocity=(float(p1[0] - p0[0]), float(p1[1] - p0[1])),
+                )
+            )
+        return tuple(out)
 
     @property
     def start_pose(self) -> np.ndarray:
@@ -217,16 +255,31 @@ _SCHEMA_TOP = (
     "controller",
     "plant",
     "disturbance",
+    "simulation",
+    "events",
     "seed",
+    "plugins",
 )
 
 
-def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario:
-    """Build a :class:`Scenario` from a parsed TOML mapping (strict)."""
+def scenario_from_mapping(
+    data: dict[str, Any], *, source: str = "", base_dir: str | FsPath | None = None
+) -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML mapping (strict).
+
+    ``plugins`` are loaded first (relative file paths against ``base_dir``, default the
+    working directory), so that the names they register are valid in the rest.
+    """
     data = dict(data)
     unknown = [k for k in data if k not in _SCHEMA_TOP]
     if unknown:
         raise unknown_name(unknown[0], _SCHEMA_TOP, "key")
+    plugins = data.pop("plugins", [])
+    if isinstance(plugins, str):
+        plugins = [plugins]
+    if not isinstance(plugins, list):
+        raise ConfigError(f"plugins = {plugins!r}: expected a list of module names or .py files")
+    data["plugins"] = load_plugins(plugins, base_dir)
     dist = data.pop("disturbance", None)
     lot = data.pop("lot", None)
     kwargs: dict[str, Any] = {}
@@ -259,6 +312,9 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
             kwargs["lot"] = dataclasses.replace(
                 from_mapping(CorridorLotParams, lot, "lot"), obstacle_zones=tuple(zs)
             )
+    events = data.pop("events", None)
+    if events is not None:
+        kwargs["events"] = _events(events)
     scen = from_mapping(Scenario, {**data, **kwargs}, "")
     if dist is not None:
         if isinstance(dist, str):
@@ -266,7 +322,7 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
         if not isinstance(dist, dict):
             raise ConfigError(f"disturbance = {dist!r}: expected a table or a profile name")
         dist = dict(dist)
-        base = _profile(dist.pop("profile", "paper"))
+        base = _profile(dist.pop("profile", "mild"))
         try:
             scen = dataclasses.replace(
                 scen, disturbance=apply_overrides(base, dist) if dist else base
@@ -276,6 +332,28 @@ def scenario_from_mapping(data: dict[str, Any], *, source: str = "") -> Scenario
     scen = dataclasses.replace(scen, source=source)
     check_geometry(scen)
     return scen
+
+
+def with_plugins(scen: Scenario, plugins: tuple[str, ...]) -> Scenario:
+    """``scen`` recording ``plugins`` too (normalised specs of
+    :func:`reachpark.plugins.load_plugins`), after its own."""
+    merged = tuple(dict.fromkeys((*scen.plugins, *plugins)))
+    return scen if merged == scen.plugins else dataclasses.replace(scen, plugins=merged)
+
+
+def _events(events: Any) -> tuple[ObjectEvent, ...]:
+    """The ``[[events]]`` tables of a scenario file, validated."""
+    if not isinstance(events, list | tuple):
+        raise ConfigError(f"events = {events!r}: expected a list of tables ([[events]])")
+    out = []
+    for i, e in enumerate(events):
+        if isinstance(e, ObjectEvent):
+            out.append(e)
+            continue
+        if not isinstance(e, dict):
+            raise ConfigError(f"events[{i}] = {e!r}: expected a table")
+        out.append(from_mapping(ObjectEvent, e, f"events[{i}]"))
+    return tuple(out)
 
 
 def check_geometry(scen: Scenario) -> None:
@@ -296,6 +374,14 @@ def check_geometry(scen: Scenario) -> None:
             f"start = ({scen.start.x}, {scen.start.y}, {scen.start.psi_deg} deg): the vehicle "
             "footprint collides with a restricted area"
         )
+
+
+def event_scenarios() -> list[str]:
+    """Names of the built-in scenarios with events (objects that appear): the paper's
+    7m-bottom with a pedestrian on the reverse path, a box on the forward path and an
+    object that blocks the slot for good."""
+    files = resources.files("reachpark").joinpath("scenarios", "events")
+    return sorted(f.name[:-5] for f in files.iterdir() if f.name.endswith(".toml"))
 
 
 def builtin_scenarios() -> list[str]:
@@ -332,6 +418,7 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
     if isinstance(name_or_path, FsPath) or name.endswith(".toml") or "/" in name:
         path = FsPath(name)
         label = str(path)
+        base_dir: FsPath | None = path.parent
         try:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
@@ -341,21 +428,62 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
     else:
         res = resources.files("reachpark").joinpath("scenarios", f"{name}.toml")
         if not res.is_file():
+            res = resources.files("reachpark").joinpath("scenarios", "events", f"{name}.toml")
+        if not res.is_file():
             raise ScenarioError(
                 f"{name}: unknown scenario; expected a .toml file or one of "
-                f"{', '.join(builtin_scenarios())}"
+                f"{', '.join(builtin_scenarios() + event_scenarios())}"
             )
         label = f"{name}.toml"
+        base_dir = None
         text = res.read_text(encoding="utf-8")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{label}: invalid TOML ({exc})") from None
     try:
-        scen = scenario_from_mapping(data, source=label)
+        scen = scenario_from_mapping(data, source=label, base_dir=base_dir)
         if overrides:
             scen = scen.with_overrides(overrides)
             check_geometry(scen)
     except ConfigError as exc:
         raise ScenarioError(f"{label}: {exc}") from None
     return scen
+
+
+def check_scenario(value: Any, name: str = "scenario") -> Scenario:
+    """Return ``value`` if it is a :class:`Scenario`, else raise.
+
+    Parameters
+    ----------
+    value : object
+        What a caller passed as a scenario.
+    name : str
+        The parameter's name in the message.
+
+    Returns
+    -------
+    Scenario
+        ``value`` itself.
+
+    Raises
+    ------
+    ConfigError
+        If ``value`` is not a :class:`Scenario` (a name or a path gets a hint to load
+        it first).
+
+    Examples
+    --------
+    >>> check_scenario("7m-free")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: scenario = '7m-free': expected a reachpark.Scenario (load it...
+    """
+    if isinstance(value, Scenario):
+        return value
+    hint = (
+        f" (load it first: reachpark.load_scenario({str(value)!r}))"
+        if isinstance(value, str | os.PathLike)
+        else ""
+    )
+    raise fail("", name, short_repr(value), f"a reachpark.Scenario{hint}")

@@ -9,40 +9,28 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark import limits
-from reachpark._validate import check_bool, check_int, check_scenario, check_type
+from reachpark._validate import check_bool, check_int, check_type
+from reachpark.control.lateral import LateralController
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
+from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
-from reachpark.scenario import Scenario
+from reachpark.planning.replan import Replanner
+from reachpark.plugins import load_plugins
+from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
+from reachpark.simulation.watch import Watch
 
 __all__ = ["SimulationResult", "simulate"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
-METRIC_KEYS = (
-    "rmse_lat_m",
-    "rmse_psi_rad",
-    "max_lat_m",
-    "max_psi_rad",
-    "final_long_m",
-    "final_lat_m",
-    "final_psi_rad",
-    "gear_shifts",
-    "collision_free",
-    "max_steer_rate_rad_s",
-    "duration_s",
-    "mpc_solve_ms_median",
-    "mpc_solve_ms_p99",
-    "mpc_failures",
-    "wall_s",
-    "stops_not_at_cusps",
-    "max_ref_steer_jump_rad",
-    "max_ref_steer_rate_rad_s",
-    "steer_rate_rms_rad_s",
-    "final_steer_rad",
-    "time_to_park_s",
-)
+METRIC_KEYS: tuple[str, ...] = names("run")
+
+
+#: Metrics shown by ``repr(SimulationResult)``.
+_REPR_METRICS = ("rmse_lat_m", "rmse_psi_rad", "final_lat_m", "final_psi_rad", "wall_s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,8 +40,11 @@ class SimulationResult:
     Attributes
     ----------
     success, status, message
-        Outcome: planning failed (``status`` from the plan), or tracking failed, or
-        ``"completed"``.
+        Outcome: planning failed (``status`` from the plan), or tracking failed (the
+        :class:`~reachpark.simulation.outcome.TrackingStatus`: off the goal, collision,
+        timeout, ...), or ``"completed"``: the car is parked (at rest within
+        ``simulation.goal_tolerance`` of the goal, no collision). ``success`` is True
+        only then.
     scenario : Scenario
         Every parameter of the run.
     plan : Plan
@@ -61,8 +52,10 @@ class SimulationResult:
     tracking : TrackingResult or None
         The closed-loop log and metrics (None when planning failed).
     metrics : dict
-        Tracking metrics plus planning figures (``plan_gear_shifts``, plan timing,
-        ``n_reachable``, ``n_collision_free``) and ``wall_s`` of the whole run.
+        Tracking metrics plus planning figures (``plan_method``: the stage that
+        planned, ``plan_fallback``: whether that stage is a fallback,
+        ``plan_gear_shifts``, plan timing, ``n_reachable``, ``n_collision_free``) and
+        ``wall_s`` of the whole run.
     """
 
     success: bool
@@ -72,6 +65,35 @@ class SimulationResult:
     plan: Plan
     tracking: TrackingResult | None
     metrics: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: outcome, scenario, controller, seed and the headline metrics.
+
+        Examples
+        --------
+        >>> r = SimulationResult(True, "completed", "ok", Scenario(name="7m-free"), None,
+        ...                      None, {"controller": "mpc", "rmse_lat_m": 0.0046})
+        >>> r
+        <SimulationResult completed: 7m-free, controller mpc, seed 0, rmse_lat_m 0.0046>
+        """
+        m = self.metrics
+        shown = [f"{k} {m[k]:.4g}" for k in _REPR_METRICS if isinstance(m.get(k), int | float)]
+        head = (
+            f"{self.status}: {self.scenario.name}, controller "
+            f"{m.get('controller', self.scenario.controller.type)}, seed {self.scenario.seed}"
+        )
+        return f"<SimulationResult {', '.join([head, *shown])}>"
+
+    __str__ = __repr__
+
+    def to_pandas(self):
+        """The closed-loop log as a :class:`pandas.DataFrame`, one row per plant step
+        (columns :data:`reachpark.simulation.tracking.LOG_COLUMNS`; needs pandas, the
+        ``dataframe`` extra). A run whose planning failed has no log (an empty frame).
+        """
+        return dataframe(self.tracking.log_table() if self.tracking is not None else {})
+
+    to_dataframe = to_pandas
 
     def plot(self, kind: str = "tracking", **kwargs: Any):
         """Figures of the run (delegates to :mod:`reachpark.reports.plots`)."""
@@ -108,6 +130,26 @@ def _check_arguments(
     limits.check_mpc_horizon(scenario.controller.mpc.horizon)
 
 
+def _with_controller(
+    scenario: Scenario, controller: str | LateralController | None
+) -> tuple[Scenario, LateralController | None, str]:
+    """The scenario, the controller object (None: built from the scenario) and the
+    controller's label for ``simulate(controller=...)``."""
+    if controller is None:
+        return scenario, None, scenario.controller.type
+    if isinstance(controller, str):
+        scen = scenario.with_overrides({"controller.type": controller})
+        return scen, None, controller
+    if not isinstance(controller, LateralController):
+        raise ConfigError(
+            f"controller = {controller!r}: expected a registered controller name or an object "
+            "with dt, horizon, reset() and command(request) (reachpark.control.lateral."
+            "LateralController)"
+        )
+    label = getattr(controller, "name", None)
+    return scenario, controller, str(label) if label else type(controller).__name__
+
+
 def simulate(
     scenario: Scenario,
     *,
@@ -118,6 +160,7 @@ def simulate(
     reachable_set: ReachableSet | None = None,
     cache_dir: str | FsPath | None = None,
     planner: Planner | None = None,
+    controller: str | LateralController | None = None,
 ) -> SimulationResult:
     """Plan a scenario (or take a plan) and run the closed loop to the goal.
 
@@ -128,13 +171,23 @@ def simulate(
     seed : int, optional
         Disturbance seed (default: the scenario's ``seed``).
     disturbance : str or DisturbanceConfig, optional
-        ``"paper"``, ``"noisy"``, ``"none"`` or a config; default the scenario's.
+        A profile name (``"mild"``, ``"noisy"``, ``"none"``, ...: see
+        :attr:`~reachpark.simulation.disturbance.DisturbanceConfig.PROFILES`) or a
+        config; default the scenario's.
     plan : Plan, optional
         A plan of this scenario to track instead of planning.
     standstill_steering : bool, optional
         Override ``controller.standstill_steering``.
     reachable_set, cache_dir, planner
         Reuse of planning work (see :class:`reachpark.planning.pipeline.Planner`).
+    controller : str or LateralController, optional
+        The lateral controller: a registered name (sets ``controller.type``) or an
+        object with the :class:`~reachpark.control.lateral.LateralController`
+        interface (its ``name`` attribute, else its class name, labels the run in
+        ``metrics["controller"]``). Default the scenario's ``controller.type``.
+
+    The scenario's ``plugins`` are loaded first (:mod:`reachpark.plugins`), so a
+    controller of one's own is known in any process that runs it.
 
     Examples
     --------
@@ -145,7 +198,8 @@ def simulate(
     """
     t0 = time.perf_counter()
     _check_arguments(scenario, seed, disturbance, plan, standstill_steering, planner)
-    scen = scenario
+    load_plugins(scenario.plugins)
+    scen, lateral, label = _with_controller(scenario, controller)
     if seed is not None:
         scen = dataclasses.replace(scen, seed=seed)
     if disturbance is not None:
@@ -164,7 +218,10 @@ def simulate(
         pl = planner or Planner(scen, reachable_set=reachable_set, cache_dir=cache_dir)
         plan = pl.plan()
     base = {
+        "controller": label,
         "plan_success": plan.success,
+        "plan_method": plan.method,
+        "plan_fallback": bool(plan.fallback),
         "plan_gear_shifts": plan.gear_shifts,
         "candidates_tried": plan.candidates_tried,
         "n_reachable": plan.stats.get("n_reachable"),
@@ -177,13 +234,25 @@ def simulate(
         return SimulationResult(
             False, plan.status, f"planning failed: {plan.message}", scen, plan, None, base
         )
+    tr = _track(scen, plan, lateral, cache_dir)
+    metrics = {**base, **tr.metrics, "controller": label}
+    metrics["wall_s"] = time.perf_counter() - t0
+    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
+    status = "completed" if tr.success else tr.status
+    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _track(
+    scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
+) -> TrackingResult:
+    """The closed loop of a planned scenario (its events watched, if any)."""
     lot = plan.lot
     vehicle = scen.vehicle
 
     def collision_check(poses):
         return lot.footprint_free(poses, vehicle)
 
-    tr = track(
+    return track(
         plan.path,
         vehicle=vehicle,
         controller=scen.controller,
@@ -192,9 +261,18 @@ def simulate(
         seed=scen.seed,
         local_start=plan.local_start,
         collision_check=collision_check,
+        lateral=lateral,
+        goal=tuple(float(g) for g in plan.goal),
+        goal_tolerance=scen.simulation.goal_tolerance,
+        watch=_watch(scen, cache_dir),
     )
-    metrics = {**base, **tr.metrics}
-    metrics["wall_s"] = time.perf_counter() - t0
-    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
-    status = "completed" if tr.success else tr.status
-    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _watch(scen: Scenario, cache_dir: str | FsPath | None) -> Watch | None:
+    """The watch over the scenario's events (None without events or monitor)."""
+    events = scen.parking_events()
+    mon = scen.simulation.monitor
+    if not events or not mon.enabled:
+        return None
+    replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
+    return Watch(events, scen.vehicle, scen.simulation.perception, mon, replanner)

@@ -4,6 +4,10 @@ A study file is TOML. Its top-level keys:
 
 ``name``, ``description``
     Labels (``name`` defaults to the file's stem).
+``plugins``
+    Modules or ``.py`` files (relative to the study file) that register a controller,
+    estimator, disturbance profile or planner of one's own (:mod:`reachpark.plugins`);
+    loaded before anything else, and by every worker process.
 ``scenarios``
     Built-in scenario names (``"7m-bottom"``) or scenario TOML paths (relative to the
     study file), at least one.
@@ -27,7 +31,7 @@ A study file is TOML. Its top-level keys:
         "vehicle.max_steer_rate" = {low = 0.3, high = 0.7, num = 5}  # linspace (log: geomspace)
         "controller.mpc.q_lat" = {low = 10, high = 50, step = 10}    # arange incl. high
         "controller.mpc.r_rate" = {low = 0.1, high = 10, samples = 8, seed = 1, log = true}
-        "disturbance.profile" = ["paper", "noisy"]
+        "disturbance.profile" = ["mild", "noisy"]
 
     Integer fields get integer values (rounded, duplicates removed).
 ``[tune]``
@@ -60,11 +64,12 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.config import check_names, dotted_fields, flatten, unknown_name
+from reachpark.config import check_names, config_hash, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
-from reachpark.scenario import Scenario, load_scenario
-from reachpark.simulation.disturbance import DisturbanceConfig
-from reachpark.simulation.run import METRIC_KEYS
+from reachpark.metric_table import known_metrics
+from reachpark.plugins import load_plugins
+from reachpark.scenario import Scenario, load_scenario, with_plugins
+from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
 __all__ = [
     "HOLDOUT_SEEDS",
@@ -87,37 +92,12 @@ __all__ = [
 #: Parameters addressed by name that are not leaves of the scenario tree.
 _EXTRA_PARAMETERS = ("disturbance.profile",)
 
-#: Planning figures every :func:`reachpark.simulate` result carries besides METRIC_KEYS.
-_PLAN_METRICS = (
-    "plan_success",
-    "plan_gear_shifts",
-    "candidates_tried",
-    "n_reachable",
-    "n_collision_free",
-    "path_length_m",
-    "tracking_wall_s",
-) + tuple(
-    f"plan_time_{k}_s"
-    for k in ("reachable_set", "selection", "global", "local", "verification", "total")
-)
-
-#: Metric names a study may select (METRIC_KEYS, per-stage variants, planning figures).
-KNOWN_METRICS: tuple[str, ...] = tuple(
-    dict.fromkeys(
-        (
-            *METRIC_KEYS,
-            *(
-                f"{k}_{stage}"
-                for k in ("rmse_lat_m", "rmse_psi_rad", "max_lat_m", "max_psi_rad")
-                for stage in ("global", "local")
-            ),
-            *_PLAN_METRICS,
-        )
-    )
-)
+#: Metric names a study may select (the run's, per-stage variants, planning figures).
+KNOWN_METRICS: tuple[str, ...] = known_metrics()
 
 _TOP_KEYS = (
     "name",
+    "plugins",
     "description",
     "scenarios",
     "seeds",
@@ -158,7 +138,9 @@ def parameter_names(scenario: Scenario) -> list[str]:
     Every leaf of the scenario tree (:func:`reachpark.config.dotted_fields`) except
     ``seed``, ``source`` and ``name`` plus ``disturbance.profile`` (a profile name).
     """
-    names = [n for n in dotted_fields(scenario) if n not in ("seed", "source", "name")]
+    names = [
+        n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")
+    ]
     return names + [n for n in _EXTRA_PARAMETERS if n not in names]
 
 
@@ -169,6 +151,8 @@ def parameter_value(scenario: Scenario, name: str) -> Any:
         return scenario.disturbance.name
     obj: Any = scenario
     for part in name.split("."):
+        if isinstance(obj, Mapping):  # a free-form table (controller.params): None if unset
+            return obj.get(part)
         obj = getattr(obj, part)
     return obj
 
@@ -389,8 +373,6 @@ def run_key(scenario: Scenario, seed: int) -> str:
     The scenario's ``source`` (where it was read from) and ``seed`` fields are not part
     of the key, so the key does not depend on the working directory.
     """
-    from reachpark.config import config_hash
-
     scen = dataclasses.replace(scenario, source="", seed=0)
     return config_hash([config_hash(scen.to_dict()), int(seed)])
 
@@ -471,8 +453,6 @@ class Study:
         A point whose overrides fail validation yields runs with ``config=None`` and
         the error message (recorded as failed rows, not raised).
         """
-        from reachpark.config import config_hash
-
         pts = self.points() if points is None else points
         for label, base in zip(self.scenario_labels, self.scenarios, strict=True):
             for i, point in enumerate(pts):
@@ -492,6 +472,25 @@ class Study:
 
 
 # --------------------------------------------------------------------- loading
+def _is_table(scenario: Scenario, name: str) -> bool:
+    try:
+        return isinstance(parameter_value(scenario, name), Mapping)
+    except AttributeError:  # below an optional section that is not set
+        return False
+
+
+class _Leaves:
+    """The dotted names that are values, not tables, in a study's sections: the
+    parameters, and the keys of free-form tables (``controller.params.k_lat``)."""
+
+    def __init__(self, valid: list[str], scenario: Scenario) -> None:
+        self.valid = set(valid)
+        self.tables = {n for n in valid if _is_table(scenario, n)}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.valid or str(name).rpartition(".")[0] in self.tables
+
+
 def _check_name(label: str, section: str, name: str, valid: list[str], scenario: Scenario) -> None:
     if name in ("seed", "source", "name"):
         raise ConfigError(
@@ -505,6 +504,8 @@ def _check_name(label: str, section: str, name: str, valid: list[str], scenario:
             check_names(scenario, [name])
         except ConfigError as exc:
             raise ConfigError(f"{label}: {section}: {exc}") from None
+        if isinstance(parameter_value(scenario, name.rsplit(".", 1)[0]), Mapping):
+            return  # a key of a free-form table (controller.params.k_lat)
         raise ConfigError(f"{label}: {section}.{name}: not a parameter of the run")
 
 
@@ -702,7 +703,7 @@ def _tune_section(
     if not isinstance(params_tbl, Mapping) or not params_tbl:
         raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
     params: list[TuneParameter] = []
-    for name, spec in flatten(params_tbl, set(valid)).items():
+    for name, spec in flatten(params_tbl, _Leaves(valid, base)).items():
         _check_name(label, "tune.parameters", name, valid, base)
         params.append(_tune_parameter(label, name, spec, base))
     objective = _objective_section(label, data.get("objective", {}))
@@ -788,17 +789,16 @@ def _parameters_section(
     if not isinstance(par_tbl, Mapping):
         raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
     params: list[ParameterSpec] = []
-    for key, spec in flatten(par_tbl, set(valid)).items():
+    for key, spec in flatten(par_tbl, _Leaves(valid, base)).items():
         _check_name(label, "parameters", key, valid, base)
         if key in overrides:
             raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
         values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
         if key == "disturbance.profile":
             for v in values:
-                if v not in DisturbanceConfig.PROFILES:
+                if v not in DISTURBANCE_PROFILES and v not in DEPRECATED_PROFILES:
                     raise ConfigError(
-                        f"{label}: parameters.{key} = {v!r}: expected one of "
-                        f"{', '.join(map(repr, DisturbanceConfig.PROFILES))}"
+                        f"{label}: parameters.{key} = {v!r}: {DISTURBANCE_PROFILES.expected()}"
                     )
         params.append(ParameterSpec(key, values, kind))
     return tuple(params)
@@ -837,8 +837,26 @@ def _metrics(label: str, metrics: Any) -> tuple[str, ...] | None:
     return tuple(dict.fromkeys(metrics))
 
 
+def _plugins(label: str, specs: Any, base: FsPath, extra: Sequence[str]) -> tuple[str, ...]:
+    """Load the study's ``plugins`` (and ``extra`` ones, e.g. the CLI's ``--plugin``)."""
+    if isinstance(specs, str):
+        specs = [specs]
+    if not isinstance(specs, list):
+        raise ConfigError(
+            f"{label}: plugins = {specs!r}: expected a list of module names or .py files"
+        )
+    try:
+        return load_plugins([*extra, *specs], base)
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+
+
 def study_from_mapping(
-    data: Mapping[str, Any], *, source: str = "", base_dir: str | FsPath | None = None
+    data: Mapping[str, Any],
+    *,
+    source: str = "",
+    base_dir: str | FsPath | None = None,
+    plugins: Sequence[str] = (),
 ) -> Study:
     """Build and validate a :class:`Study` from a parsed study file.
 
@@ -849,7 +867,10 @@ def study_from_mapping(
     source : str
         Label used in error messages (the file name).
     base_dir : path, optional
-        Directory that relative scenario paths are resolved against.
+        Directory that relative scenario and plugin paths are resolved against.
+    plugins : sequence of str
+        Plugins to load besides the file's ``plugins`` (:mod:`reachpark.plugins`);
+        every scenario of the study records both, so that worker processes load them.
 
     Raises
     ------
@@ -859,12 +880,14 @@ def study_from_mapping(
     label = source or "<study>"
     name, desc = _labels(label, data, source)
     base = FsPath(base_dir) if base_dir is not None else FsPath(".")
+    loaded = _plugins(label, data.get("plugins", []), base, plugins)
     labels, raw = _load_scenarios(label, data.get("scenarios"), base)
+    raw = [with_plugins(s, loaded) for s in raw]
     valid = parameter_names(raw[0])
     ov_tbl = data.get("overrides", {})
     if not isinstance(ov_tbl, Mapping):
         raise ConfigError(f"{label}: overrides = {ov_tbl!r}: expected a table")
-    overrides = flatten(ov_tbl, set(valid))
+    overrides = flatten(ov_tbl, _Leaves(valid, raw[0]))
     for key in overrides:
         _check_name(label, "overrides", key, valid, raw[0])
     scenarios: list[Scenario] = []
@@ -900,13 +923,15 @@ def study_from_mapping(
     )
 
 
-def load_study(path: str | FsPath) -> Study:
+def load_study(path: str | FsPath, *, plugins: Sequence[str] = ()) -> Study:
     """Read and validate a study file.
 
     Parameters
     ----------
     path : path
         A TOML study file (see the module documentation for the schema).
+    plugins : sequence of str
+        Plugins to load besides the file's own ``plugins`` (:mod:`reachpark.plugins`).
 
     Returns
     -------
@@ -921,8 +946,8 @@ def load_study(path: str | FsPath) -> Study:
     Examples
     --------
     >>> study = load_study("examples/sweep_horizon_rate.toml")  # doctest: +SKIP
-    >>> study.n_runs  # doctest: +SKIP
-    320
+    >>> study.n_runs  # 2 scenarios x 4 horizons x 3 rate limits x 10 seeds  # doctest: +SKIP
+    240
     """
     p = FsPath(path)
     try:
@@ -935,4 +960,4 @@ def load_study(path: str | FsPath) -> Study:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML ({exc})") from None
-    return study_from_mapping(data, source=str(p), base_dir=p.parent)
+    return study_from_mapping(data, source=str(p), base_dir=p.parent, plugins=plugins)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from reachpark.config import config_hash
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError, OutputError
 from reachpark.limits import MAX_RUNS, check_runs
 from reachpark.planning.pipeline import Planner
@@ -45,6 +46,7 @@ from reachpark.studies.study import KNOWN_METRICS, RunSpec, Study
 
 __all__ = [
     "HEAD_COLUMNS",
+    "PLAN_COLUMNS",
     "STATUS_COLUMNS",
     "SetStore",
     "SweepResult",
@@ -67,7 +69,10 @@ HEAD_COLUMNS = ("run_key", "scenario", "point", "seed")
 #: Outcome columns (then come the metrics, then ``run_wall_s`` and ``run_cpu_s``).
 STATUS_COLUMNS = ("status", "success", "message")
 _TAIL_COLUMNS = ("run_wall_s", "run_cpu_s")
-_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message"))
+_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message", "plan_method"))
+#: Columns every row carries whatever metrics the study selects: the planning stage
+#: that planned the run and whether it is a fallback.
+PLAN_COLUMNS = ("plan_method", "plan_fallback")
 _SHARE_MODES = ("auto", "file", "object")
 
 
@@ -261,7 +266,7 @@ def _base_row(spec: RunSpec) -> dict[str, Any]:
 def _error_row(spec: RunSpec, message: str, metrics: Sequence[str] | None) -> dict[str, Any]:
     row = _base_row(spec)
     row.update(status="error", success=False, message=message)
-    for m in metrics or ():
+    for m in dict.fromkeys((*PLAN_COLUMNS, *(metrics or ()))):
         row[m] = None
     row["run_wall_s"] = 0.0
     row["run_cpu_s"] = 0.0
@@ -290,7 +295,7 @@ def execute_run(task: _Task) -> dict[str, Any]:
         logger.debug("run %s raised", spec.run_key, exc_info=True)
         row.update(status="error", success=False, message=f"{type(exc).__name__}: {exc}")
     if task.metrics is not None:
-        for m in task.metrics:
+        for m in dict.fromkeys((*PLAN_COLUMNS, *task.metrics)):
             row[m] = _scalar(metrics.get(m))
     else:
         for m, v in metrics.items():
@@ -635,18 +640,21 @@ class SweepResult:
         return _arrow_table(self.rows, self.columns)
 
     def to_pandas(self):
-        """The rows as a :class:`pandas.DataFrame` (needs pandas)."""
-        import pandas as pd
+        """The rows as a :class:`pandas.DataFrame` (needs pandas: the ``dataframe``
+        extra), in run order: scenario, point, seed."""
+        return dataframe(list(self.rows), columns=list(self.columns))
 
-        return pd.DataFrame(list(self.rows), columns=list(self.columns))
+    to_dataframe = to_pandas
 
     def write(self, path: str | FsPath) -> None:
         """Write the rows to a ``.csv`` or ``.parquet`` file."""
         write_results(self.rows, path)
 
     def summary(self, metrics: Sequence[str] | None = None) -> list[dict[str, Any]]:
-        """Per scenario and point: the parameters, run counts and the median and
-        interquartile range over seeds of each metric (runs that raised excluded)."""
+        """Per scenario and point: the parameters, run counts (``runs``, ``completed``,
+        ``failed``, ``errors``, ``fallbacks``: runs planned by a fallback stage) and the
+        median and interquartile range over seeds of each metric, over the completed runs
+        only (a run that failed, collided or raised would otherwise pull the medians)."""
         ms = (
             list(metrics)
             if metrics is not None
@@ -662,8 +670,10 @@ class SweepResult:
             entry["runs"] = len(rows)
             entry["completed"] = sum(r.get("status") == "completed" for r in rows)
             entry["errors"] = sum(r.get("status") == "error" for r in rows)
+            entry["failed"] = entry["runs"] - entry["completed"] - entry["errors"]
+            entry["fallbacks"] = sum(r.get("plan_fallback") is True for r in rows)
             for m in ms:
-                vals = [as_float(r.get(m)) for r in rows if r.get("status") != "error"]
+                vals = [as_float(r.get(m)) for r in rows if r.get("status") == "completed"]
                 vals = [v for v in vals if v is not None and math.isfinite(v)]
                 if vals:
                     q1, med, q3 = np.percentile(vals, [25, 50, 75])
