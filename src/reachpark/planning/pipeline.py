@@ -436,14 +436,18 @@ _VEHICLE_SETS: OrderedDict[str, ReachableSet] = OrderedDict()
 
 
 def vehicle_reachable_set(
-    vehicle: Any, clothoid: Any, config: ReachableConfig, cache_dir: FsPath | None
+    vehicle: Any,
+    clothoid: Any,
+    config: ReachableConfig,
+    cache_dir: FsPath | None,
+    cache_io: tuple[Callable[..., Any], Callable[..., Any]],
 ) -> ReachableSet | None:
     """The vehicle's S_r (:func:`~reachpark.planning.reachable.compute_vehicle_reachable_set`),
     from memory, the cache directory, or computed (and then stored in both): every
     new lot of this vehicle runs only the collision pass. None without a cache
-    directory when it is not in memory (a single lot computes its own, smaller S_r)."""
-    from reachpark.cache import load_cached, store_cached
-
+    directory when it is not in memory (a single lot computes its own, smaller S_r).
+    ``cache_io``: the cache's ``(load_cached, store_cached)`` (:mod:`reachpark.cache`)."""
+    load_cached, store_cached = cache_io
     key = config_hash(vehicle_reachable_params(vehicle, clothoid, config))
     with _CONTEXTS_LOCK:
         vs = _VEHICLE_SETS.get(key)
@@ -569,7 +573,8 @@ class Planner:
             check_reachable(self.lot, self.vehicle, config)  # size preflight
             vs = None
             if on_vehicle_grid(self.lot, self.vehicle, config):  # S_r: once per vehicle
-                vs = vehicle_reachable_set(self.vehicle, cl, config, self.cache_dir)
+                io = (load_cached, store_cached)
+                vs = vehicle_reachable_set(self.vehicle, cl, config, self.cache_dir, io)
             rs = compute_reachable_set_for_lot(
                 self.lot, self.vehicle, cl, config, progress=self._progress, vehicle_set=vs
             )

@@ -548,25 +548,25 @@ def compute_reachable_set_for_lot(
             reach &= mask
             free &= mask
     seconds = time.perf_counter() - t1
+    stats = _stats(shape, seconds, t_setup, backend, mode, given is None)
+    logger.info(
+        "reachable set %s: |S_r| = %d, |S_cfr| = %d of %d in %.3f s",
+        *(shape, int(reach.sum()), int(free.sum()), stats["grid_points"], seconds),
+    )
+    return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
+
+
+def _stats(shape, seconds, t_setup, backend, mode, computed) -> dict[str, Any]:
     n = int(np.prod(shape))
-    stats = {
+    return {
         "seconds": seconds,
         "setup_seconds": t_setup,
         "grid_points": n,
         "rollouts_per_s": n / seconds if seconds > 0 else float("inf"),
         "backend": backend,
         "mode": mode,
-        "reachable_from": "computed" if given is None else "vehicle",
+        "reachable_from": "computed" if computed else "vehicle",
     }
-    logger.info(
-        "reachable set %s: |S_r| = %d, |S_cfr| = %d of %d in %.3f s",
-        shape,
-        int(reach.sum()),
-        int(free.sum()),
-        n,
-        seconds,
-    )
-    return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
 
 
 def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes):
