@@ -153,7 +153,9 @@ def _check_params(name: str, factory: ControllerFactory, params: dict[str, Any])
         ) from None
 
 
-def make_controller(name: str, vehicle: VehicleParams, config: ControllerConfig) -> Any:
+def make_controller(
+    name: str, vehicle: VehicleParams, config: ControllerConfig
+) -> Any:
     """Build the registered controller ``name`` with ``config.params`` as keyword
     arguments.
 

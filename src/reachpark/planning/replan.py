@@ -140,7 +140,9 @@ class Replanner:
         self.cache_dir = cache_dir
         self.replans: list[Replan] = []
 
-    def __call__(self, pose: Sequence[float], objects: Sequence[NDArray[np.float64]]) -> Replan:
+    def __call__(
+        self, pose: Sequence[float], objects: Sequence[NDArray[np.float64]]
+    ) -> Replan:
         """A verified path from ``pose`` ``(x, y, psi)`` (parking frame) to the goal
         around ``objects`` (outlines ``(n, 2)``, parking frame)."""
         t0 = time.perf_counter()
@@ -169,22 +171,14 @@ class Replanner:
             v = verify_plan(r.path, lot, vehicle, pcfg, local_start=0)
             if v.ok:
                 return Replan(
-                    True,
-                    ReplanStatus.CLOTHOID,
-                    "clothoid from the present pose",
-                    r.path,
-                    0,
+                    True, ReplanStatus.CLOTHOID, "clothoid from the present pose", r.path, 0,
                     "clothoid",
                 )
         planner = Planner(scen.with_start_pose(pose), cache_dir=self.cache_dir)
         plan = planner.plan()
         if plan.success and plan.path is not None:
             return Replan(
-                True,
-                ReplanStatus.PLANNED,
-                f"planned around {len(objects)} object(s)",
-                plan.path,
-                plan.local_start,
-                plan.method,
+                True, ReplanStatus.PLANNED, f"planned around {len(objects)} object(s)",
+                plan.path, plan.local_start, plan.method,
             )
         return Replan(False, ReplanStatus.FAILED, f"no plan around the objects: {plan.message}")

@@ -287,6 +287,7 @@ class DisturbanceConfig:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+
 #: ``disturbance.profile`` names: the built-in profiles of
 #: :meth:`DisturbanceConfig.profile`, then registered ones, each a
 #: :class:`DisturbanceConfig`, a mapping of its fields, or a callable returning either
@@ -314,7 +315,6 @@ def _registered_profile(
         f"disturbance.profile = {name!r}: its registered entry {entry!r} is not a "
         "DisturbanceConfig, a mapping of its fields or a callable returning one"
     )
-
 
 @dataclass(frozen=True)
 class EKFConfig:
@@ -510,7 +510,9 @@ class ObjectEvent:
                 f"ObjectEvent.polygon = {self.polygon!r}: expected at least three finite "
                 "(x, y) vertices"
             )
-        area2 = sum(pts[i][0] * pts[i - 1][1] - pts[i - 1][0] * pts[i][1] for i in range(len(pts)))
+        area2 = sum(
+            pts[i][0] * pts[i - 1][1] - pts[i - 1][0] * pts[i][1] for i in range(len(pts))
+        )
         if area2 == 0.0:
             raise ConfigError(
                 f"ObjectEvent.polygon = {list(pts)!r}: expected a polygon with positive area"
@@ -658,5 +660,6 @@ class SimulationConfig:
         for name, cls in (("perception", PerceptionConfig), ("monitor", MonitorConfig)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(
-                    f"SimulationConfig.{name} = {getattr(self, name)!r}: expected a {cls.__name__}"
+                    f"SimulationConfig.{name} = {getattr(self, name)!r}: expected a "
+                    f"{cls.__name__}"
                 )

@@ -530,10 +530,7 @@ class TrackingLoop:
     def _switch(self, res: Any, t: float, mp: float) -> None:
         """Track the replanned path ``res.path`` from here on."""
         ff = compute_feedforward(
-            res.path,
-            self.vehicle,
-            self.cfg,
-            local_start=res.local_start,
+            res.path, self.vehicle, self.cfg, local_start=res.local_start,
             initial_steer=self.car.steer,
         )
         if not ff.success:
@@ -666,9 +663,7 @@ class TrackingLoop:
         mets.update(self.watch.metrics(logs["t"], logs["x"], logs["y"], logs["psi"]))  # type: ignore[union-attr]
         hits = mets["object_contacts"]
         if hits and status in (
-            TrackingStatus.PARKED,
-            TrackingStatus.OFF_GOAL,
-            TrackingStatus.NOT_AT_REST,
+            TrackingStatus.PARKED, TrackingStatus.OFF_GOAL, TrackingStatus.NOT_AT_REST
         ):
             return TrackingStatus.COLLISION, f"touched an object at {hits} samples; {msg}"
         return status, msg

@@ -95,12 +95,12 @@ class Watch:
         if not self._approaching(pose, steer, direction, length, ahead, objs):
             return False
         clear = self._last
-        self.stops.append({"t": t, "x": float(pose[0]), "y": float(pose[1]), "clearance_m": clear})
+        self.stops.append(
+            {"t": t, "x": float(pose[0]), "y": float(pose[1]), "clearance_m": clear}
+        )
         log.info(
             "stop for an object at t = %.2f s: clearance %.3f m ahead < margin %.3f m",
-            t,
-            clear,
-            self.config.margin,
+            t, clear, self.config.margin,
         )
         self._still_since = None
         return True
@@ -178,10 +178,7 @@ class Watch:
 
     # ------------------------------------------------------------------ afterwards
     def metrics(
-        self,
-        t: NDArray[np.float64],
-        x: NDArray[np.float64],
-        y: NDArray[np.float64],
+        self, t: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64],
         psi: NDArray[np.float64],
     ) -> dict[str, Any]:
         """``stops_for_objects``, ``replans``, ``replan_latency_ms_median``,
@@ -201,7 +198,9 @@ class Watch:
         return {
             "stops_for_objects": len(self.stops),
             "replans": len(self.replans),
-            "replans_succeeded": sum(r["status"] in ("clothoid", "planned") for r in self.replans),
+            "replans_succeeded": sum(
+                r["status"] in ("clothoid", "planned") for r in self.replans
+            ),
             "replan_latency_ms_median": float(np.median(lat)) if lat else math.nan,
             "min_clearance_m": float(clear.min()) if np.isfinite(clear).any() else math.nan,
             "object_contacts": int(np.count_nonzero(clear <= 0.0)),

@@ -138,7 +138,9 @@ def parameter_names(scenario: Scenario) -> list[str]:
     Every leaf of the scenario tree (:func:`reachpark.config.dotted_fields`) except
     ``seed``, ``source`` and ``name`` plus ``disturbance.profile`` (a profile name).
     """
-    names = [n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")]
+    names = [
+        n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")
+    ]
     return names + [n for n in _EXTRA_PARAMETERS if n not in names]
 
 
