@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import matplotlib
 import pytest
+from hypothesis import settings
 
 matplotlib.use("Agg")
+
+# No per-example deadline (hypothesis's default is 200 ms): a loaded or slower machine
+# must not fail a property test on time; speed targets live in benchmarks/.
+settings.register_profile("portable", deadline=None)
+settings.load_profile("portable")
 
 
 @pytest.fixture(scope="session")

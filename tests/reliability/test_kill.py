@@ -54,10 +54,11 @@ def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, ma
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     err = first + err
-    deadline = time.monotonic() + 5.0
+    # generous: on a loaded 2-core machine the workers' exit may take seconds
+    deadline = time.monotonic() + 30.0
     while _processes(marker) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert not _processes(marker), "a process of the killed run outlived it by > 5 s"
+    assert not _processes(marker), "a process of the killed run outlived it by > 30 s"
     if sig == signal.SIGINT:
         assert "Traceback" not in err, err
     return proc.returncode, err

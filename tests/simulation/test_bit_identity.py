@@ -1,86 +1,123 @@
-"""Regression bits of the closed loop: the same inputs give the same bits.
+"""Closed-loop regression values: two promises, tested separately.
 
-A few log samples, column sums and the RMSEs of seeded runs, stored as exact float hex
-strings in ``tests/data/tracking_bits.json``. They guard refactors of the tracking
-loop, the plant and the planners: a change of behaviour shows here first. Defaults
-only (estimator "none", plant vehicle = nominal, no delays).
+1. **Same machine, same inputs: the same bits.** A seeded closed loop run twice in
+   this process and once in a second process gives the same hash of every float of its
+   log and metrics (:func:`tracking_reference.log_digest`). This is the determinism
+   promise; it is exact because nothing differs between the runs.
+2. **Across machines: the committed reference values to stated tolerances**
+   (``tests/data/tracking_reference.json``, :data:`tracking_reference.TOLERANCES`:
+   positions 1e-9 m, angles 1e-9 rad, RMSEs 1e-9 relative, status and sample count
+   exact). CPUs differ in the last bits of floating-point results (about 1e-12
+   relative here), so exact bits are no promise across machines; the tolerances are a
+   thousand times that, and still six orders of magnitude below what a change of
+   controller, plant or plan moves these values by, so the references stay a
+   behaviour guard: an intended change of the numerics fails here, and the
+   references are then regenerated (say why in the commit)::
 
-After an intended change of behaviour, regenerate the file and say why in the commit::
+       python tests/simulation/tracking_reference.py --regen
 
-    REACHPARK_REGENERATE=1 python -m pytest tests/simulation/test_bit_identity.py -m ""
+   :func:`test_references_hold_against_last_bit_differences` perturbs the references
+   in their last bits (as another CPU would) and by more than the tolerances (as a
+   change of behaviour would) and checks that the first passes and the second fails.
+
+Defaults only (estimator "none", plant vehicle = nominal, no delays).
 """
 
 from __future__ import annotations
 
-import json
+import math
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from synthetic_paths import parking_path
+import tracking_reference as tr
 
-from reachpark.simulation import DisturbanceConfig, track
-from reachpark.vehicle import VehicleParams
-
-DATA = Path(__file__).parent.parent / "data" / "tracking_bits.json"
-REGENERATE = os.environ.get("REACHPARK_REGENERATE") == "1"
-COLUMNS = ("x", "y", "psi", "steer", "steer_cmd")
+import reachpark
 
 
-def _record(r) -> dict:
-    log = r.log
-    n = len(log["t"])
-    idx = sorted({0, n // 7, n // 3, n // 2, (2 * n) // 3, n - 1})
-    out = {"status": str(r.status), "n": n, "idx": idx}
-    for col in COLUMNS:
-        out[col] = [float(log[col][i]).hex() for i in idx]
-    out["sum_x"] = float(np.sum(log["x"])).hex()
-    out["sum_steer"] = float(np.sum(log["steer"])).hex()
-    out["rmse_lat"] = float(r.metrics["rmse_lat_m"]).hex()
-    out["rmse_psi"] = float(r.metrics["rmse_psi_rad"]).hex()
-    return out
+@pytest.fixture(scope="module")
+def references():
+    return tr.load_references()
 
 
-def _check(key: str, r) -> None:
-    got = _record(r)
-    if REGENERATE:
-        data = json.loads(DATA.read_text()) if DATA.exists() else {}
-        data[key] = got
-        DATA.write_text(json.dumps(dict(sorted(data.items())), indent=1) + "\n")
-        return
-    ref = json.loads(DATA.read_text())[key]
-    assert got["status"] == ref["status"] == "parked"
-    assert got["n"] == ref["n"]
-    for col in COLUMNS:
-        assert got[col] == ref[col], col
-    for k in ("sum_x", "sum_steer", "rmse_lat", "rmse_psi"):
-        assert got[k] == ref[k], k
+@pytest.fixture(scope="module")
+def synthetic_runs():
+    """Each synthetic case run once for the module (several tests compare it)."""
+    return {key: tr.run_case(key) for key in tr.SYNTHETIC}
 
 
-@pytest.mark.parametrize("n_cusps", [1, 3])
-@pytest.mark.parametrize("profile", ["paper", "noisy"])
-def test_synthetic_paths_bit_for_bit(n_cusps, profile):
-    veh = VehicleParams()
-    path, ls = parking_path(n_cusps, veh)
-    r = track(
-        path, vehicle=veh, local_start=ls, disturbance=DisturbanceConfig.profile(profile), seed=3
-    )
-    _check(f"synthetic-{n_cusps}/{profile}", r)
+def _agree(key, result, references):
+    got = tr.record(result)
+    assert got["status"] == "parked"
+    errors = tr.compare(got, references[key])
+    assert not errors, f"{key}: {errors}"
+
+
+@pytest.mark.parametrize("key", tr.SYNTHETIC)
+def test_synthetic_paths_match_references(key, synthetic_runs, references):
+    _agree(key, synthetic_runs[key], references)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("profile", ["paper", "noisy", "none"])
-def test_7m_bottom_seed0_bit_for_bit(planners, profile):
-    sc = planners["7m-bottom"].scenario
-    pl = planners["7m-bottom"].plan()
-    r = track(
-        pl.path,
-        vehicle=sc.vehicle,
-        controller=sc.controller,
-        plant=sc.plant,
-        disturbance=DisturbanceConfig.profile(profile),
-        seed=0,
-        local_start=pl.local_start,
+@pytest.mark.parametrize("key", tr.PLANNED)
+def test_7m_bottom_seed0_matches_references(key, planners, references):
+    _agree(key, tr.run_case(key, planners["7m-bottom"].plan), references)
+
+
+def test_same_inputs_same_bits_in_this_process_and_another(synthetic_runs):
+    """One case again in this process and in a fresh one: every bit of the log equal."""
+    key = "synthetic-3/noisy"
+    first = tr.log_digest(synthetic_runs[key])
+    assert tr.log_digest(tr.run_case(key)) == first
+    src = str(Path(reachpark.__file__).resolve().parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([src, env.get("PYTHONPATH", "")])
+    out = subprocess.run(
+        [sys.executable, str(Path(tr.__file__)), "--digest", key],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
     )
-    _check(f"7m-bottom/{profile}", r)
+    assert out.stdout.split() == [key, first]
+
+
+def _nudged(ref: dict, ulps: int) -> dict:
+    """``ref`` with every float moved by ``ulps`` units in the last place (alternating
+    signs), as the same run on another CPU may give."""
+    out = dict(ref)
+    sign = 1
+    for k in tr.TOLERANCES:
+        vals = np.atleast_1d(np.asarray(ref[k], dtype=float)).copy()
+        for i, v in enumerate(vals):
+            for _ in range(ulps):
+                v = np.nextafter(v, sign * math.inf)
+            vals[i] = v
+            sign = -sign
+        out[k] = vals.tolist() if isinstance(ref[k], list) else float(vals[0])
+    return out
+
+
+def test_references_hold_against_last_bit_differences(synthetic_runs, references):
+    for key, res in synthetic_runs.items():
+        got, ref = tr.record(res), references[key]
+        # another CPU: the last bits differ (4096 ulps is about the 1e-12 relative
+        # seen across CPUs): still agreed
+        for ulps in (1, 64, 4096):
+            assert not tr.compare(got, _nudged(ref, ulps)), (key, ulps)
+        # a change of behaviour: a sample moved by a micrometre, an RMSE by 1e-6
+        # relative, the loop stopping one step later: each is caught
+        errors = tr.compare(got, dict(ref, y=[ref["y"][0] + 1e-6, *ref["y"][1:]]))
+        assert len(errors) == 1 and errors[0].startswith("y[0]"), errors
+        assert tr.compare(got, dict(ref, rmse_psi=ref["rmse_psi"] * (1 + 1e-6)))
+        assert tr.compare(got, dict(ref, n=ref["n"] + 1))
+
+
+def test_reference_file_covers_every_case(references):
+    assert sorted(references) == sorted(tr.CASES)
+    for ref in references.values():
+        assert ref["status"] == "parked" and len(ref["idx"]) == 6
