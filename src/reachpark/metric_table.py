@@ -112,6 +112,8 @@ METRICS: tuple[Metric, ...] = (
     _m("final_steer_rad", "final steering", "rad", _Z, "run"),
     _m("time_to_park_s", "time to park", "s", _L, "run row"),
     _m("plan_success", "plan found", "", _H, "plan"),
+    _m("plan_method", "planning stage", "", _N, "plan row"),
+    _m("plan_fallback", "planned by a fallback stage", "", _N, "plan row"),
     _m("plan_gear_shifts", "planned gear shifts", "", _L, "plan row"),
     _m("candidates_tried", "candidates tried", "", _L, "plan"),
     _m("n_reachable", "reachable poses", "", _N, "plan"),
