@@ -25,8 +25,8 @@ from __future__ import annotations
 import argparse
 
 import reachpark
+from reachpark.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.presets import PAPER_METHOD, PAPER_WAY
-from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.simulation.metrics import nearest_point_rmse
 
 SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")

@@ -37,7 +37,20 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
     ),
-    ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
+    (
+        "model",
+        (
+            "path",
+            "lot",
+            "distance_field",
+            "world",
+            "scenario",
+            "presets",
+            "tpcap",
+            "limits",
+            "paper_reference",
+        ),
+    ),
     ("planning", ("planning", "cache")),
     ("control", ("control",)),
     ("simulation", ("simulation",)),
@@ -56,7 +69,6 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
-        ("studies.plots", "reports.paper_reference"),
     }
 )
 

@@ -24,7 +24,7 @@ import math
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import TYPE_CHECKING, Any
@@ -42,6 +42,7 @@ if TYPE_CHECKING:
 __all__ = [
     "RUN_FILES",
     "TRAJECTORY_COLUMNS",
+    "FigureWriter",
     "RunRecord",
     "atomic_path",
     "check_run_dir_target",
@@ -253,7 +254,14 @@ def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str])
             w.writerow([f"{v:.6g}" if isinstance(v, float | np.floating) else int(v) for v in row])
 
 
-def _write_run_files(result: SimulationResult, out: FsPath, figures: bool) -> list[str]:
+#: What draws the figures of a run into a directory and returns their paths (e.g.
+#: :func:`reachpark.reports.plots.save_run_figures`): file formats never draw.
+FigureWriter = Callable[["SimulationResult", FsPath], Iterable[FsPath]]
+
+
+def _write_run_files(
+    result: SimulationResult, out: FsPath, figures: FigureWriter | None
+) -> list[str]:
     from reachpark import __version__
 
     names = ["plan.json"]
@@ -262,9 +270,7 @@ def _write_run_files(result: SimulationResult, out: FsPath, figures: bool) -> li
         write_trajectory_csv(result.tracking, out / "trajectory.csv")
         names.append("trajectory.csv")
     if figures:
-        from reachpark.reports import plots
-
-        names.extend(p.name for p in plots.save_run_figures(result, out))
+        names.extend(FsPath(p).name for p in figures(result, out))
     metrics = {
         "format": "reachpark.metrics/1",
         "scenario": result.scenario.name,
@@ -314,15 +320,23 @@ def check_run_dir_target(out: FsPath) -> set[str]:
 
 
 def save_simulation(
-    result: SimulationResult, out_dir: str | os.PathLike[str], *, figures: bool = True
+    result: SimulationResult,
+    out_dir: str | os.PathLike[str],
+    *,
+    figures: FigureWriter | None = None,
 ) -> list[FsPath]:
     """Write ``plan.json``, ``trajectory.csv``, ``metrics.json`` (and figures) of a run.
+
+    ``figures(result, directory)``, when given, draws the run's figures into the
+    directory the files are written to and returns their paths (the command line passes
+    :func:`reachpark.reports.plots.save_run_figures`); they are part of the run like
+    its other files.
 
     The files are written into a temporary directory next to ``out_dir`` first; a new
     ``out_dir`` is that directory renamed into place. In an existing run directory the
     new files replace the old ones, and the files of the earlier run that this one
-    does not write (its trajectory when this run failed to plan, its figures under
-    ``figures=False``) are removed, so the directory always holds one run. A directory
+    does not write (its trajectory when this run failed to plan, its figures without
+    ``figures``) are removed, so the directory always holds one run. A directory
     that is not empty and holds no run is refused. ``metrics.json`` records the SHA-256
     of every other file (checked by :func:`read_run_dir`).
 
@@ -333,6 +347,11 @@ def save_simulation(
     OutputError
         ``out_dir`` is a file, or a non-empty directory that is not a run directory.
     """
+    if figures and not callable(figures):
+        raise ConfigError(
+            f"figures = {figures!r}: expected None or a callable figures(result, directory) "
+            "that draws the run's figures (reachpark.reports.plots.save_run_figures)"
+        )
     out = FsPath(out_dir)
     stale = check_run_dir_target(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -159,3 +159,24 @@ def test_animation_needs_a_log(failed_plan, tmp_path):
         animate_run(res, tmp_path / "a.gif")
     files = plots.save_run_figures(res, tmp_path)
     assert [p.name for p in files] == ["plan.png"]
+
+
+def test_save_simulation_writes_the_figures_the_caller_draws(sim_result, tmp_path):
+    from reachpark.io import read_run_dir, save_simulation
+
+    out = tmp_path / "run"
+    written = save_simulation(sim_result, out, figures=plots.save_run_figures)
+    names = {p.name for p in written}
+    assert {"plan.png", "tracking.png", "steering.png", "errors.png", "metrics.json"} <= names
+    assert "plan.png" in read_run_dir(out).metrics["files"]  # digests checked on read
+    save_simulation(sim_result, out)  # the same run without figures: the old ones go
+    assert not (out / "plan.png").exists()
+
+
+def test_save_simulation_refuses_a_flag_for_figures(sim_result, tmp_path):
+    from reachpark.errors import ConfigError
+    from reachpark.io import save_simulation
+
+    with pytest.raises(ConfigError, match="figures = True: expected None or a callable"):
+        save_simulation(sim_result, tmp_path / "run", figures=True)
+    assert not (tmp_path / "run").exists()

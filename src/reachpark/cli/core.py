@@ -398,8 +398,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if args.out:
         from reachpark.frames import simulation_in_frame
+        from reachpark.reports.plots import save_run_figures
 
-        save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+        draw = None if args.no_figures else save_run_figures
+        save_simulation(simulation_in_frame(res, frame), args.out, figures=draw)
     planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
         f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "

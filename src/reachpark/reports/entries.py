@@ -57,7 +57,7 @@ class ReportEntry:
         Unique run name (``"7m-bottom"``, ``"7m-bottom-no-standstill"``).
     scenario : str
         Scenario name (matches the keys of
-        :data:`reachpark.reports.paper_reference.PAPER_RESULTS` for the paper's cases).
+        :data:`reachpark.paper_reference.PAPER_RESULTS` for the paper's cases).
     variant : str
         ``""`` for the main run, else a short description (e.g.
         ``"no standstill steering"``).

@@ -26,7 +26,7 @@ or later, on a written report (``report.json`` keeps what is needed to render it
     add_sections("reports", [sweep_section])
 
 Module layout: :mod:`~reachpark.reports.entries` (data of the runs),
-:mod:`~reachpark.reports.results` and :mod:`~reachpark.reports.paper_reference` (the
+:mod:`~reachpark.reports.results` and :mod:`~reachpark.paper_reference` (the
 comparison with the paper), :mod:`~reachpark.reports.table` (the table model),
 :mod:`~reachpark.reports.sections` (the content), :mod:`~reachpark.reports.render`
 (the Jinja2 templates), :mod:`~reachpark.reports.files` (CSV and state files).
@@ -45,6 +45,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import ConfigError
+from reachpark.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports.entries import (
     FIGURE_CAPTIONS,
     VARIANT_NO_STANDSTILL,
@@ -62,7 +63,6 @@ from reachpark.reports.files import (
     write_state,
     write_text,
 )
-from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports.render import prose, render_html, render_markdown
 from reachpark.reports.results import TABLE_METRICS, paper_comparison, ratio, results_text
 from reachpark.reports.sections import Figure, Section, builtin_sections, report_facts

@@ -6,6 +6,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
+from reachpark.paper_reference import paper_values
 from reachpark.presets import PAPER_WAY
 from reachpark.reports.entries import VARIANT_NO_STANDSTILL, VARIANT_PAPER_WAY, ReportEntry
 from reachpark.reports.labels import (
@@ -15,7 +16,6 @@ from reachpark.reports.labels import (
     parameter_label,
     parameter_value,
 )
-from reachpark.reports.paper_reference import paper_values
 from reachpark.reports.table import Cell, Table, format_ratio, format_value
 
 __all__ = [

@@ -16,6 +16,7 @@ from typing import Any
 from markupsafe import Markup
 
 from reachpark.errors import ConfigError
+from reachpark.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.presets import PAPER_WAY_UNSTATED
 from reachpark.reports.entries import (
     FIGURE_CAPTIONS,
@@ -33,7 +34,6 @@ from reachpark.reports.labels import (
     parameter_value,
     run_label,
 )
-from reachpark.reports.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import (
     TABLE_METRICS,

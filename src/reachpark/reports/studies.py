@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from reachpark.metric_table import names
-from reachpark.reports.paper_reference import PAPER_METHOD
+from reachpark.paper_reference import PAPER_METHOD
 
 __all__ = [
     "CONTROLLERS",
@@ -53,7 +53,7 @@ ROW_METRICS: tuple[str, ...] = names("row")
 
 
 def paper_method_scenario(scen: Any) -> Any:
-    """``scen`` with the paper's method (:data:`~reachpark.reports.paper_reference.
+    """``scen`` with the paper's method (:data:`~reachpark.paper_reference.
     PAPER_METHOD`: cost-J selection, two circles, the paper's curvature law, no
     smoother)."""
     return scen.with_overrides(dict(PAPER_METHOD))

@@ -8,8 +8,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.reports import style
-from reachpark.reports.paper_reference import PAPER_RESULTS
 from reachpark.reports.plots import plot_reachable_set
 from reachpark.reports.studies import CONTROLLER_PROFILES, CONTROLLERS, rows_where
 

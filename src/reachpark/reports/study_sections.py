@@ -19,8 +19,8 @@ from typing import Any
 from markupsafe import Markup
 
 from reachpark.errors import ConfigError
+from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.reports.entries import ReportEntry
-from reachpark.reports.paper_reference import PAPER_RESULTS
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import final_position_error
 from reachpark.reports.sections import Figure, Section

@@ -382,7 +382,7 @@ def robustness_curves(
     >>> c["p50"], round(c["cross_p50"], 6)
     ([0.01, 0.03], 2.0)
     """
-    from reachpark.reports.paper_reference import PAPER_RESULTS
+    from reachpark.paper_reference import PAPER_RESULTS
 
     ok = [r for r in _ok(rows) if r.get(parameter) is not None]
     out = []
