@@ -64,7 +64,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
         ("cache", "io"),
-        ("io", "reports.plots"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
