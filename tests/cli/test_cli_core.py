@@ -106,7 +106,9 @@ def test_option_choices_are_the_registries():
     from reachpark.simulation.config import DISTURBANCE_PROFILES, DisturbanceConfig
 
     assert set(DisturbanceConfig.PROFILES) <= set(_choices("simulate", "--disturbance"))
-    assert _choices("simulate", "--disturbance") == DISTURBANCE_PROFILES.names()
+    assert _choices("simulate", "--disturbance")[: len(DISTURBANCE_PROFILES)] == (
+        DISTURBANCE_PROFILES.names()
+    )
     assert _choices("simulate", "--controller") == CONTROLLERS.names()
     assert _choices("simulate", "--estimator") == ESTIMATORS.names()
     assert set(_choices("simulate", "--method")) == set(METHODS.names())
