@@ -49,7 +49,20 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
     ),
-    ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
+    (
+        "model",
+        (
+            "path",
+            "lot",
+            "distance_field",
+            "world",
+            "scenario",
+            "presets",
+            "tpcap",
+            "limits",
+            "paper_reference",
+        ),
+    ),
     ("planning", ("planning", "cache")),
     ("control", ("control",)),
     ("simulation", ("simulation",)),
@@ -63,12 +76,10 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
         ("cache", "io"),
-        ("io", "reports.plots"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
-        ("studies.plots", "reports.paper_reference"),
     }
 )
 
