@@ -71,7 +71,7 @@ def report(group: str, rows: list[tuple[str, str, list[tuple[str, int]]]], budge
         )
     for label, status, qq in rows:
         stops = [(s, e) for s, e in qq if s in ("expansion_limit", "time_limit")]
-        if stops or status != "planned":
+        if stops or not status.startswith("planned"):
             print(f"  {label}: plan {status}; queries {qq}")
 
 

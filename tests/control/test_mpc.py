@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
-from reachpark.control.mpc import _QP
+from reachpark.control.mpc import _QP, _osqp_problem
 from reachpark.errors import ConfigError
 from reachpark.vehicle import VehicleParams
 
@@ -177,3 +178,18 @@ def test_dead_time_is_validated_and_lengthens_the_preview():
         MPCConfig(max_dead_time=-0.1)
     with pytest.raises(ConfigError, match="identify_dead_time"):
         MPCConfig(identify_dead_time="yes")
+
+
+def test_osqp_stops_on_iterations_not_on_time():
+    """OSQP's stopping rule is counted work: its time limit is off (osqp 1.x: 1e10 s;
+    0.6: 0 = none) and the rho adaptation runs every fixed number of iterations (its
+    default adapts on the measured setup time), so that a step's solution does not
+    depend on machine load."""
+    cfg = MPCConfig()
+    eye = sp.csc_matrix(np.eye(2))
+    prob = _osqp_problem(eye, np.zeros(2), eye, -np.ones(2), np.ones(2), cfg)
+    st = prob.settings
+    assert st.max_iter == cfg.max_iter
+    assert st.adaptive_rho_interval > 0
+    limit = getattr(st, "time_limit", 0.0)
+    assert limit == 0.0 or limit >= 1e9

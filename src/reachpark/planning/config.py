@@ -394,11 +394,15 @@ class HybridAStarConfig:
         Budget of node expansions per query: the search's stopping rule, counted work,
         so that a query gives the same result at any machine load (status
         ``"expansion_limit"`` when it is spent). Default 20000, which replaced the
-        former 1.0 s wall-clock limit with the same plans as before on an idle machine:
-        on the paper's six scenarios the solved queries use at most 6126 expansions
+        former 1.0 s wall-clock limit with the same plans as before on an idle machine.
+        The solved queries use at most 6126 expansions on the paper's six scenarios
         (goal set 5961 and ``cost_j`` 6126 on 6m-top, ``PAPER_METHOD`` 4962, direct
-        2031), and the one failing query exhausts its search space after 19714
-        (``cost_j``'s first candidate on 6m-top) (``benchmarks/bench_budgets.py``).
+        2031; the one failing query, ``cost_j``'s first candidate on 6m-top, exhausts
+        its search space after 19714), 13422 on the built-in TPCAP cases (direct on
+        "parallel") and 16571 on the 390 random aisle starts of
+        ``benchmarks/bench_planning.py`` (``cost_j``; goal set 5811, direct 7811),
+        where 4 of 417 queries spend the budget (``cost_j`` candidates on the 6.0 m
+        aisle, each followed by one that plans) (``benchmarks/bench_budgets.py``).
         The direct method has the same budget.
     wall_time_limit_s : float or None
         Optional outer guard on the wall-clock time of one query's search [s] (the
