@@ -63,7 +63,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "paper_reference",
         ),
     ),
-    ("planning", ("planning", "cache")),
+    ("planning", ("planning",)),
     ("control", ("control",)),
     ("simulation", ("simulation",)),
     ("api", ("", "frames", "io")),
@@ -75,7 +75,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("cache", "io"),
+        ("planning.cache", "io"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
@@ -86,7 +86,7 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
 #: Import circles (strongly connected components of more than one module).
 MAX_CIRCLES = 3
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 122
+MAX_LOCAL_IMPORTS = 120
 
 
 def module_name(path: Path) -> str:

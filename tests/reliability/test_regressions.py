@@ -15,9 +15,9 @@ import pytest
 from reliability_helpers import snapshot, study_file
 
 import reachpark
-from reachpark.cache import cache_path, load_cached, store_cached
 from reachpark.errors import ConfigError, OutputError
 from reachpark.io import atomic_path, output_lock, read_run_dir, write_plan_json
+from reachpark.planning.cache import cache_path, load_cached, store_cached
 from reachpark.studies import load_study, read_results, run_sweep, run_tuning
 
 _COARSE_OV = {

@@ -54,6 +54,7 @@ from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot
 from reachpark.path import Path
+from reachpark.planning.cache import load_cached, store_cached
 from reachpark.planning.clothoid import RolloutResult, rollout
 from reachpark.planning.goal_set import GoalSet
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, HybridAStarResult
@@ -503,9 +504,7 @@ class Planner:
                 self.rs_source = "memory"
             return rs
         t0 = time.perf_counter()
-        # the cache (reachpark.cache): unreadable files are recomputed, writes atomic
-        from reachpark.cache import load_cached, store_cached
-
+        # the cache (reachpark.planning.cache): unreadable files are recomputed, writes atomic
         if self.cache_dir is not None:
             rs = load_cached(self.cache_dir, key)
             if rs is not None:

@@ -20,12 +20,9 @@ import logging
 import os
 import zipfile
 from pathlib import Path as FsPath
-from typing import TYPE_CHECKING
 
 from reachpark.errors import CacheMismatchError, ReachparkError
-
-if TYPE_CHECKING:  # pragma: no cover
-    from reachpark.planning.reachable import ReachableSet
+from reachpark.planning.reachable import ReachableSet
 
 __all__ = ["cache_path", "load_cached", "store_cached"]
 
@@ -64,8 +61,6 @@ def _check(rs: ReachableSet, key: str) -> None:
 def load_cached(directory: str | os.PathLike[str], key: str) -> ReachableSet | None:
     """The cached set with ``key``, or None (no file, or a file that cannot be used:
     logged and removed)."""
-    from reachpark.planning.reachable import ReachableSet
-
     path = cache_path(directory, key)
     if not path.is_file():
         return None
