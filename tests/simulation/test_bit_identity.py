@@ -1,7 +1,7 @@
 """Closed-loop regression values: two promises, tested separately.
 
-1. **Same machine, same inputs: the same bits.** A seeded closed loop run twice in
-   this process and once in a second process gives the same hash of every float of its
+1. **Same machine, same inputs: the same bits.** A seeded closed loop run in this
+   process and again in a second process gives the same hash of every float of its
    log and metrics (:func:`tracking_reference.log_digest`). This is the determinism
    promise; it is exact because nothing differs between the runs.
 2. **Across machines: the committed reference values to stated tolerances**
@@ -68,10 +68,10 @@ def test_7m_bottom_seed0_matches_references(key, planners, references):
 
 
 def test_same_inputs_same_bits_in_this_process_and_another(synthetic_runs):
-    """One case again in this process and in a fresh one: every bit of the log equal."""
-    key = "synthetic-3/noisy"
+    """One case run here and again in a fresh process: every bit of the log equal
+    (``tests/reliability/test_determinism.py`` repeats runs within one process)."""
+    key = "synthetic-1/paper"
     first = tr.log_digest(synthetic_runs[key])
-    assert tr.log_digest(tr.run_case(key)) == first
     src = str(Path(reachpark.__file__).resolve().parent.parent)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([src, env.get("PYTHONPATH", "")])
