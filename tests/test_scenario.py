@@ -66,3 +66,13 @@ def test_overrides_by_dotted_name():
     )
     with pytest.raises(ConfigError, match="did you mean"):
         apply_overrides(s, {"planner.selection.a5": 1.0})
+
+
+def test_overrides_that_change_a_builtin_lot_rename_it():
+    base = reachpark.load_scenario("7m-bottom")
+    wide = base.with_overrides({"lot.corridor_width": 6.5})
+    assert wide.name == "7m-bottom-modified" and "lot.corridor_width = 6.5" in wide.description
+    assert base.with_overrides({"controller.mpc.horizon": 30}).name == "7m-bottom"
+    assert base.with_overrides({"lot.corridor_width": 7.0}).name == "7m-bottom"  # unchanged lot
+    named = base.with_overrides({"lot.corridor_width": 6.5, "name": "mine"})
+    assert named.name == "mine"

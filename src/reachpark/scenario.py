@@ -21,7 +21,14 @@ from typing import Any
 import numpy as np
 
 from reachpark._validate import check_finite, check_int, check_positive, fail, short_repr
-from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
+from reachpark.config import (
+    anchor,
+    apply_overrides,
+    flatten,
+    from_mapping,
+    to_mapping,
+    unknown_name,
+)
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
@@ -225,13 +232,31 @@ class Scenario:
         return Lot.corridor_lot(self.lot, self.vehicle)
 
     def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
-        """A copy with dotted-name overrides (``{"controller.mpc.horizon": 30}``)."""
+        """A copy with dotted-name overrides (``{"controller.mpc.horizon": 30}``).
+
+        Overrides that change the lot of a built-in scenario also rename it (unless
+        they set ``name``): the result is no longer the scenario of that name.
+
+        Examples
+        --------
+        >>> s = load_scenario("7m-bottom").with_overrides({"lot.corridor_width": 6.5})
+        >>> s.name, s.description
+        ('7m-bottom-modified', '7m-bottom with lot.corridor_width = 6.5')
+        """
         ov = dict(overrides)
         prof = ov.pop("disturbance.profile", None)
         base = self
         if prof is not None:
             base = dataclasses.replace(self, disturbance=_profile(prof))
-        return apply_overrides(base, ov) if ov else base
+        new = apply_overrides(base, ov) if ov else base
+        if new.lot != self.lot and "name" not in ov and self.name in builtin_scenarios():
+            changed = ", ".join(
+                f"{k} = {v!r}" for k, v in flatten(ov).items() if k.startswith("lot")
+            )
+            new = dataclasses.replace(
+                new, name=f"{self.name}-modified", description=f"{self.name} with {changed}"
+            )
+        return new
 
     def to_dict(self) -> dict[str, Any]:
         """Every parameter as plain data (written into every output)."""
