@@ -297,3 +297,27 @@ def test_report_sweep_on_the_command_line(tmp_path, capsys):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and msg in err, err
     assert not (tmp_path / "empty").exists()
+
+
+def test_a_sweep_is_described_as_it_was_run(tmp_path):
+    # MPC only, no estimator, 0.5x to 2x of "harsh": the text says so, and nothing else
+    rows = [
+        {**r, "controller.estimator": "none", "disturbance.profile": "harsh"}
+        for r in _sweep_rows()
+        if r["controller.type"] == "mpc"
+    ]
+    csv = tmp_path / "mpc.csv"
+    write_results(rows, csv)
+    sec = ss.sweep_robustness_section(csv, tmp_path / "rep")
+    intro = re.sub(r"\s+", " ", str(sec.intro))
+    assert "0.5 to 2 times" in intro and "5 times" not in intro.replace("0.5 to", "")
+    assert 'controller "mpc"' in intro and "stanley" not in intro
+    assert 'estimator "none"' in intro and "EKF" not in intro
+    assert '"harsh" profile' in intro and "this project" in intro
+    assert "None" not in intro
+    # a file that does not record the controller: its curves are not "controller None"
+    old = tmp_path / "old.csv"
+    write_results([{k: v for k, v in r.items() if k != "controller.type"} for r in rows], old)
+    sec = ss.sweep_robustness_section(old, tmp_path / "rep2")
+    assert {r[1].text for r in sec.tables[0].body} == {"all runs"}
+    assert "not recorded" in str(sec.intro)

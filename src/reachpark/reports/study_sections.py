@@ -20,6 +20,7 @@ from markupsafe import Markup
 
 from reachpark.errors import ConfigError
 from reachpark.reports.entries import ReportEntry
+from reachpark.reports.labels import PROJECT_PROFILE_NOTE
 from reachpark.reports.paper_reference import PAPER_RESULTS
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import final_position_error
@@ -39,6 +40,7 @@ __all__ = [
     "mean_metric",
     "paper_method_section",
     "robustness_section",
+    "sweep_facts",
     "sweep_robustness_section",
     "tuned_holdout_section",
     "tuned_holdout_table_section",
@@ -236,7 +238,43 @@ def controllers_section(rows: Sequence[Row], figures: Sequence[Figure] = ()) -> 
 
 
 # ------------------------------------------------------------------- robustness
-def robustness_section(curves: Sequence[Row], figures: Sequence[Figure], source: str) -> Section:
+def sweep_facts(rows: Sequence[Row], curves: Sequence[Row]) -> dict[str, Any]:
+    """What the robustness text says about a sweep, from its rows: the swept scales
+    (``scale_min``, ``scale_max``), the ``controllers``, ``estimators`` and ``profiles``
+    recorded in the rows (empty where the file does not record them), ``paper_cases``
+    (the paper's values of the scenarios swept) and ``profile_note``."""
+
+    def values(key: str) -> list[str]:
+        vals = [r.get(key) for r in rows if r.get(key) not in (None, "")]
+        return [DEPRECATED_PROFILES.get(str(v), str(v)) for v in dict.fromkeys(vals)]
+
+    scales = [float(s) for c in curves for s in c["scales"]]
+    scenarios = list(dict.fromkeys(c["scenario"] for c in curves))
+    return {
+        "scale_min": f"{min(scales):g}" if scales else "–",
+        "scale_max": f"{max(scales):g}" if scales else "–",
+        "controllers": values("controller.type"),
+        "estimators": values("controller.estimator"),
+        "profiles": values("disturbance.profile"),
+        "paper_cases": [
+            {
+                "name": s,
+                "lat": PAPER_RESULTS[s]["rmse_lat_m"],
+                "psi": PAPER_RESULTS[s]["rmse_psi_rad"],
+            }
+            for s in scenarios
+            if s in PAPER_RESULTS
+        ],
+        "profile_note": PROJECT_PROFILE_NOTE,
+    }
+
+
+def robustness_section(
+    curves: Sequence[Row],
+    figures: Sequence[Figure],
+    source: str,
+    rows: Sequence[Row] = (),
+) -> Section:
     """Robustness curves of a sweep (:func:`reachpark.studies.plots.robustness_curves`):
     p50 / p95 of the lateral and heading RMSE per disturbance scale and controller, with
     the scale at which they cross the paper's values."""
@@ -273,7 +311,7 @@ def robustness_section(curves: Sequence[Row], figures: Sequence[Figure], source:
     table = Table(columns, body, left=3, notes=[prose_text("robustness_note", n)])
     return Section(
         "Robustness to the disturbance scale",
-        prose("robustness", source, n),
+        prose("robustness", source, n, sweep_facts(rows, curves)),
         figures,
         "robustness",
         [table],
@@ -315,7 +353,7 @@ def sweep_robustness_section(
     out = FsPath(out_dir)
     fig_path = save_figure(plot_robustness(curves), out / "figures" / "robustness.png")
     fig = Figure(fig_path.relative_to(out).as_posix(), prose_text("robustness_caption"))
-    return robustness_section(curves, [fig], src.name)
+    return robustness_section(curves, [fig], src.name, rows)
 
 
 # ------------------------------------------------------- tuned on held-out seeds

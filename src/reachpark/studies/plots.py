@@ -404,7 +404,7 @@ def robustness_curves(
                 out.append(
                     dict(
                         scenario=scen,
-                        controller=str(g),
+                        controller="all runs" if g is None else str(g),
                         metric=key,
                         label=label,
                         scales=xs,

@@ -45,6 +45,7 @@ from reachpark.studies.study import KNOWN_METRICS, RunSpec, Study
 
 __all__ = [
     "HEAD_COLUMNS",
+    "LABEL_COLUMNS",
     "PLAN_COLUMNS",
     "STATUS_COLUMNS",
     "SetStore",
@@ -68,10 +69,29 @@ HEAD_COLUMNS = ("run_key", "scenario", "point", "seed")
 #: Outcome columns (then come the metrics, then ``run_wall_s`` and ``run_cpu_s``).
 STATUS_COLUMNS = ("status", "success", "message")
 _TAIL_COLUMNS = ("run_wall_s", "run_cpu_s")
-_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message", "plan_method"))
+_STRING_COLUMNS = frozenset(
+    (
+        "run_key",
+        "scenario",
+        "status",
+        "message",
+        "plan_method",
+        "controller.type",
+        "controller.estimator",
+        "disturbance.profile",
+    )
+)
 #: Columns every row carries whatever metrics the study selects: the planning stage
 #: that planned the run and whether it is a fallback.
 PLAN_COLUMNS = ("plan_method", "plan_fallback")
+#: Parameters every row carries, varied or not, so that a results file says what its
+#: runs were (a report of it labels them by these).
+LABEL_COLUMNS = (
+    "controller.type",
+    "controller.estimator",
+    "disturbance.profile",
+    "disturbance.scale",
+)
 _SHARE_MODES = ("auto", "file", "object")
 
 
@@ -252,14 +272,29 @@ def _scalar(v: Any) -> Any:
         return str(v)
 
 
-def _base_row(spec: RunSpec) -> dict[str, Any]:
+def _label_values(scen: Scenario | None) -> dict[str, Any]:
+    """The :data:`LABEL_COLUMNS` of a run's configuration (empty if it has none)."""
+    if scen is None:
+        return {}
     return {
+        "controller.type": scen.controller.type,
+        "controller.estimator": scen.controller.estimator,
+        "disturbance.profile": scen.disturbance.name,
+        "disturbance.scale": scen.disturbance.scale,
+    }
+
+
+def _base_row(spec: RunSpec) -> dict[str, Any]:
+    row = {
         "run_key": spec.run_key,
         "scenario": spec.scenario,
         "point": spec.point,
         "seed": spec.seed,
         **{k: _scalar(v) for k, v in spec.params.items()},
     }
+    for k, v in _label_values(spec.config).items():
+        row.setdefault(k, _scalar(v))
+    return row
 
 
 def _error_row(spec: RunSpec, message: str, metrics: Sequence[str] | None) -> dict[str, Any]:
