@@ -91,8 +91,8 @@ class DisturbanceRealisation:
         Plant steps between pose fixes and of their latency.
     odometry_resolution : float
         Metres per encoder tick (0: exact).
-    odometry_window_steps : int
-        Plant steps of the wheel-speed window.
+    odometry_window, odometry_timeout : float
+        Wheel-speed window and standstill timeout [s].
     wheelbase_scale, steer_gain, steer_gain_speed : float
         True wheelbase over nominal; steering gain ``steer_gain + steer_gain_speed |v|``.
     dead_steps : int
@@ -112,7 +112,8 @@ class DisturbanceRealisation:
     pose_every: int = 1
     pose_latency_steps: int = 0
     odometry_resolution: float = 0.0
-    odometry_window_steps: int = 5
+    odometry_window: float = 0.05
+    odometry_timeout: float = 0.5
     wheelbase_scale: float = 1.0
     steer_gain: float = 1.0
     steer_gain_speed: float = 0.0
@@ -157,7 +158,8 @@ def realise(
         pose_every=max(1, round(1.0 / (c.pose_rate * ts))) if c.pose_rate > 0 else 1,
         pose_latency_steps=round(c.pose_latency / ts),
         odometry_resolution=c.odometry_resolution,
-        odometry_window_steps=max(1, round(c.odometry_window / ts)),
+        odometry_window=c.odometry_window,
+        odometry_timeout=c.odometry_timeout,
         wheelbase_scale=1.0 + c.wheelbase_error,
         steer_gain=1.0 + c.steer_gain_error,
         steer_gain_speed=c.steer_gain_speed,
