@@ -28,7 +28,7 @@ from reachpark.cli._common import (
 from reachpark.errors import ConfigError
 from reachpark.metric_table import METRIC, names
 from reachpark.plugins import load_plugins, resolve_plugin
-from reachpark.reports.labels import method_label
+from reachpark.reports.labels import guarded_plan, method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -351,7 +351,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
+    label = method_label(
+        plan.method, plan.fallback, guarded_plan(plan.fallback_reasons, plan.message)
+    )
+    print(f"{scen.name} [planned by {label}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -424,7 +427,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
-    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
+    guarded = guarded_plan(res.plan.fallback_reasons, res.plan.message)
+    planned = method_label(res.plan.method, res.plan.fallback, guarded) if res.plan.success else "-"
     print(
         f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
         f"controller {res.scenario.controller.type}, estimator "

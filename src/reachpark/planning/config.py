@@ -466,8 +466,10 @@ class HybridAStarConfig:
         Goal poses: expansions after the first analytic connection to the goal during
         which the search goes on for a cheaper one (it ends earlier when no open node
         promises less). Default 0: the first connection is taken (the classical
-        Hybrid A*; on the paper's six scenarios a patience of 500 or 2000 found no
-        cheaper one in ``cost_j`` mode).
+        Hybrid A*). In ``cost_j`` mode a patience of 2000 does find cheaper plans: with
+        :data:`reachpark.presets.PAPER_METHOD` it takes 7m-top from 5 gear shifts to 1
+        and 6m-bottom from 5 to 3 (``python benchmarks/bench_paper_method.py --tables
+        1``).
     """
 
     xy_resolution: float = 0.25

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from reachpark.errors import ConfigError
+from reachpark.reports.labels import guarded_plan
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["LotView", "PlanView", "RunView", "lot_view", "plan_view", "run_view"]
@@ -101,6 +102,7 @@ class PlanView:
     scenario_obj: Any = None
     method: str = ""
     fallback: bool = False
+    guarded: bool = False
 
     @property
     def cusps(self) -> NDArray[np.intp]:
@@ -159,6 +161,7 @@ def plan_view(plan: Any) -> PlanView:
         scenario_obj=plan.scenario,
         method=str(getattr(plan, "method", "")),
         fallback=bool(getattr(plan, "fallback", False)),
+        guarded=guarded_plan(getattr(plan, "fallback_reasons", ()), str(plan.message)),
     )
 
 
@@ -202,6 +205,7 @@ def _plan_view_from_dict(d: dict[str, Any]) -> PlanView:
         scenario_obj=scen,
         method=str(d.get("method") or ""),
         fallback=bool(d.get("fallback", False)),
+        guarded=guarded_plan(d.get("fallback_reasons") or (), str(d.get("message", ""))),
     )
 
 

@@ -76,6 +76,9 @@ class ReportEntry:
         ``"reachable"``, ``"extended"``, ``"direct"``; ``""`` if unknown).
     fallback : bool
         ``method`` is a fallback stage, not the one asked for.
+    guarded : bool
+        The optional wall-clock guard stopped a search of the plan (its result depends
+        on machine load).
     """
 
     name: str
@@ -90,6 +93,7 @@ class ReportEntry:
     run_dir: str | None = None
     method: str = ""
     fallback: bool = False
+    guarded: bool = False
 
     @property
     def plan_gear_shifts(self) -> Any:
@@ -176,6 +180,7 @@ def make_entry(
         run_dir=_rel(rd, out) if rd is not None else None,
         method=str(rv.plan.method or rv.metrics.get("plan_method") or ""),
         fallback=bool(rv.plan.fallback or rv.metrics.get("plan_fallback") is True),
+        guarded=rv.plan.guarded,
     )
 
 

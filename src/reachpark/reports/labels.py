@@ -17,6 +17,7 @@ __all__ = [
     "PROJECT_PROFILE_NOTE",
     "differing_parameters",
     "flatten",
+    "guarded_plan",
     "method_label",
     "parameter_label",
     "parameter_value",
@@ -66,8 +67,25 @@ def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def method_label(method: str | None, fallback: bool) -> str:
-    """The planning stage of a run, marked when it is a fallback.
+def guarded_plan(reasons: Any, message: str) -> bool:
+    """Whether the wall-clock guard stopped a search of a plan (a result that depends on
+    machine load): a failed stage's status (``fallback_reasons``) or the plan's message
+    says so.
+
+    Examples
+    --------
+    >>> guarded_plan([{"method": "reachable", "status": "time_limit"}], "planned")
+    True
+    >>> guarded_plan([], "planned: 1 gear shift(s)")
+    False
+    """
+    statuses = [str(r.get("status")) for r in reasons or () if isinstance(r, Mapping)]
+    return "time_limit" in statuses or "wall-clock guard" in str(message)
+
+
+def method_label(method: str | None, fallback: bool, guarded: bool = False) -> str:
+    """The planning stage of a run, marked when it is a fallback, and when the
+    wall-clock guard stopped a search of it (``guarded``: the plan depends on load).
 
     Examples
     --------
@@ -75,12 +93,15 @@ def method_label(method: str | None, fallback: bool) -> str:
     'reachable'
     >>> method_label("extended", True)
     'extended ⚠ fallback'
+    >>> method_label("extended", True, guarded=True)
+    'extended ⚠ fallback ⚠ wall-clock guard'
     >>> method_label("", False)
     '–'
     """
     if not method:
         return "–"
-    return f"{method} {FALLBACK_MARK} fallback" if fallback else str(method)
+    label = f"{method} {FALLBACK_MARK} fallback" if fallback else str(method)
+    return f"{label} {FALLBACK_MARK} wall-clock guard" if guarded else label
 
 
 def parameter_label(key: str) -> str:

@@ -132,8 +132,9 @@ def paper_comparison(entries: Iterable[ReportEntry]) -> list[dict[str, Any]]:
             "name": e.name,
             "variant": e.variant,
             "standstill": STANDSTILL_LABELS[VARIANT_NO_STANDSTILL if e.variant else ""],
-            "method": method_label(e.method, e.fallback),
+            "method": method_label(e.method, e.fallback, e.guarded),
             "fallback": e.fallback,
+            "guarded": e.guarded,
             "deviations": paper_deviations(e.parameters),
             "status": e.status,
             "parameters": e.parameters,
@@ -200,7 +201,8 @@ def results_table(rows: Sequence[dict[str, Any]], notes: Sequence[str] = ()) -> 
         cells += [parameter_value(flat.get(k)) for k in labels]
         if paper_case:
             cells.append(_differs_cell(r))
-        cells.append(Cell(r.get("method") or "–", cls="fail" if r.get("fallback") else ""))
+        marked = r.get("fallback") or r.get("guarded")
+        cells.append(Cell(r.get("method") or "–", cls="fail" if marked else ""))
         cells.append(r["status"])
         for key, _, _ in TABLE_METRICS:
             cells.append(format_value(r[key]))

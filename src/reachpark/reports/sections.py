@@ -149,7 +149,8 @@ def _status(e: ReportEntry) -> Cell:
 
 def _method_cell(e: ReportEntry) -> Cell:
     """The planning stage of a run; a fallback is marked and coloured."""
-    return Cell(method_label(e.method, e.fallback), cls="fail" if e.fallback else "")
+    label = method_label(e.method, e.fallback, e.guarded)
+    return Cell(label, cls="fail" if e.fallback or e.guarded else "")
 
 
 def _ms(v: Any) -> str:
@@ -250,7 +251,7 @@ def planning_section(entries: Sequence[ReportEntry]) -> Section | None:
             cap = Markup("<b>{}</b>: {} gear shift(s), planned by {}").format(
                 _heading(e, keys),
                 format_value(e.plan_gear_shifts),
-                method_label(e.method, e.fallback),
+                method_label(e.method, e.fallback, e.guarded),
             )
             if e.scenario in PAPER_GEAR_SHIFTS:
                 cap += Markup(" (paper: {})").format(PAPER_GEAR_SHIFTS[e.scenario])
@@ -306,7 +307,8 @@ def tracking_section(entries: Sequence[ReportEntry]) -> Section | None:
         shown = {k: format_value(e.metrics.get(k)) for k, _, _ in TABLE_METRICS}
         shown["duration_s"] = format_value(e.metrics.get("duration_s"))
         status = _status(e).text
-        intro = prose("tracking_run", status, e.success, shown, method_label(e.method, e.fallback))
+        planned = method_label(e.method, e.fallback, e.guarded)
+        intro = prose("tracking_run", status, e.success, shown, planned)
         subs.append(Section(head, intro, figs, f"tracking-{slug(e.name)}"))
     if not subs:
         return None
