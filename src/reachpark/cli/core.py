@@ -425,8 +425,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if args.out:
         from reachpark.frames import simulation_in_frame
+        from reachpark.reports.plots import save_run_figures
 
-        save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+        draw = None if args.no_figures else save_run_figures
+        save_simulation(simulation_in_frame(res, frame), args.out, figures=draw)
     guarded = guarded_plan(res.plan.fallback_reasons, res.plan.message)
     planned = method_label(res.plan.method, res.plan.fallback, guarded) if res.plan.success else "-"
     print(
