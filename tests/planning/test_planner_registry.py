@@ -8,6 +8,7 @@ from reachpark.errors import ConfigError
 from reachpark.planning.direct import DirectPlanner
 from reachpark.planning.pipeline import Planner
 from reachpark.planning.registry import METHODS, make_planner, plan, register_method
+from reachpark.scenario import load_scenario
 
 
 def test_builtin_methods():
@@ -44,7 +45,9 @@ def test_registered_method_plans_through_the_entry_point(planners):
 
     register_method("echo", Echo, description="test", options=("flag",))
     try:
-        out = plan(planners["7m-free"].scenario, method="echo", start=(1, 2, 3), flag=1, other=2)
+        out = plan(
+            planners["7m-free"].scenario, method="echo", start=(1, 2, 3), flag=1, cache_dir="x"
+        )
         assert out == "a plan" and calls == [((1, 2, 3), {"flag": 1})]
     finally:
         METHODS.unregister("echo")
@@ -57,3 +60,10 @@ def test_plan_by_method(planners):
     assert p.success and p.method == "reachable" and d.success and d.method == "direct"
     q = plan(pl.scenario, reachable_set=pl.reachable_set, psi_pref_deg=30.0)
     assert q.scenario.planner.selection.psi_pref_deg == 30.0
+
+
+def test_make_planner_refuses_an_option_no_method_takes():
+    with pytest.raises(ConfigError, match=r"unknown options max_expansion, speed; expected one of"):
+        make_planner(load_scenario("7m-free"), "reachable", max_expansion=10, speed=1.0)
+    with pytest.raises(ConfigError, match=r"method='direct'\): unknown option cache_dirs;"):
+        make_planner(load_scenario("7m-free"), "direct", cache_dirs="x")

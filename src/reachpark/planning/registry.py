@@ -124,11 +124,32 @@ def _method(method: str | Method) -> Method:
 def make_planner(scenario: Any, method: str | Method = "reachable", **options: Any) -> Any:
     """The planner of ``method`` bound to ``scenario``.
 
-    Options the method does not take (e.g. ``max_expansions`` for ``"reachable"``,
-    ``cache_dir`` for ``"direct"``) are ignored, so that one set of options serves
-    every method; options that are None are dropped.
+    Options the method does not take but a built-in method does (e.g.
+    ``max_expansions`` for ``"reachable"``, ``cache_dir`` for ``"direct"``) are
+    ignored, so that one set of options serves every method; options that are None are
+    dropped; an option no method takes is refused.
+
+    Raises
+    ------
+    ConfigError
+        An option that neither this method nor a built-in one takes (named in the
+        message).
+
+    Examples
+    --------
+    >>> make_planner(None, "reachable", max_expansion=10)
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: make_planner(method='reachable'): unknown option max_expansion;...
     """
     m = _method(method)
+    known = set(m.options).union(*(_method(b).options for b in METHODS.builtins))
+    unknown = sorted(k for k in options if k not in known)
+    if unknown:
+        raise ConfigError(
+            f"make_planner(method={m.name!r}): unknown option{'s' if len(unknown) > 1 else ''} "
+            f"{', '.join(unknown)}; expected one of {', '.join(sorted(known))}"
+        )
     kw = {k: v for k, v in options.items() if v is not None and k in m.options}
     return m.resolve()(scenario, **dict(m.defaults), **kw)
 
