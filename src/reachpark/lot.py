@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
@@ -41,6 +41,7 @@ __all__ = [
     "ObstacleZone",
     "blocked_geometry",
     "derive_grid_region",
+    "footprint_distance",
     "slot_mouth_x",
 ]
 
@@ -508,3 +509,27 @@ def derive_grid_region(
             x_lo,
         )
     return (float(x_lo), float(by0), float(x_hi), float(by1))
+
+
+def footprint_distance(
+    vehicle: VehicleParams,
+    poses: NDArray[np.float64],
+    objects: Sequence[NDArray[np.float64]],
+) -> NDArray[np.float64]:
+    """Distance [m] of the exact footprint at each pose to the nearest object (0 where
+    they touch or overlap; ``inf`` without objects).
+
+    Examples
+    --------
+    >>> v = VehicleParams()
+    >>> box = np.array([[6.0, -0.5], [7.0, -0.5], [7.0, 0.5], [6.0, 0.5]])
+    >>> d = footprint_distance(v, np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]]), [box])
+    >>> round(float(d[0]), 3), float(d[1])
+    (2.52, 0.0)
+    """
+    p = np.atleast_2d(np.asarray(poses, dtype=float))
+    if not len(objects) or not len(p):
+        return np.full(len(p), np.inf)
+    cars = shapely.polygons(footprint(vehicle, p))
+    obs = shapely.union_all(shapely.polygons([np.asarray(o, dtype=float) for o in objects]))
+    return np.asarray(shapely.distance(cars, obs), dtype=float)

@@ -49,6 +49,7 @@ __all__ = [
     "builtin_scenarios",
     "check_geometry",
     "check_scenario",
+    "event_parameters",
     "event_scenarios",
     "load_scenario",
     "scenario_from_mapping",
@@ -231,6 +232,9 @@ class Scenario:
         base = self
         if prof is not None:
             base = dataclasses.replace(self, disturbance=_profile(prof))
+        events = {k: ov.pop(k) for k in list(ov) if k.startswith("events.")}
+        if events:
+            base = dataclasses.replace(base, events=_override_events(base.events, events))
         return apply_overrides(base, ov) if ov else base
 
     def to_dict(self) -> dict[str, Any]:
@@ -353,6 +357,29 @@ def _events(events: Any) -> tuple[ObjectEvent, ...]:
         if not isinstance(e, dict):
             raise ConfigError(f"events[{i}] = {e!r}: expected a table")
         out.append(from_mapping(ObjectEvent, e, f"events[{i}]"))
+    return tuple(out)
+
+
+def event_parameters(events: tuple[ObjectEvent, ...]) -> list[str]:
+    """Dotted names of the events' scalar parameters (``events.0.t``, ``events.0.dx``,
+    ...): what a study may vary."""
+    return [f"events.{i}.{f}" for i in range(len(events)) for f in ("t", "until", "dx", "dy")]
+
+
+def _override_events(
+    events: tuple[ObjectEvent, ...], overrides: dict[str, Any]
+) -> tuple[ObjectEvent, ...]:
+    """``events`` with dotted overrides ``events.<i>.<field>``, validated."""
+    out = list(events)
+    for key, value in overrides.items():
+        parts = key.split(".")
+        if len(parts) != 3 or not parts[1].isdigit():
+            raise ConfigError(f"{key}: expected events.<index>.<field> (events.0.t)")
+        i, name = int(parts[1]), parts[2]
+        if i >= len(out):
+            raise ConfigError(f"{key}: no such event (the scenario has {len(out)})")
+        data = {**to_mapping(out[i]), name: value}
+        out[i] = from_mapping(ObjectEvent, data, f"events.{i}")
     return tuple(out)
 
 

@@ -13,10 +13,11 @@ from hypothesis import strategies as st
 
 import reachpark
 from reachpark.errors import ConfigError
+from reachpark.lot import footprint_distance
 from reachpark.planning.replan import Replan, ReplanStatus, with_objects
 from reachpark.scenario import event_scenarios, load_scenario, scenario_from_mapping
 from reachpark.simulation.config import MonitorConfig, ObjectEvent, PerceptionConfig
-from reachpark.simulation.monitor import SafetyMonitor, footprint_clearance
+from reachpark.simulation.monitor import SafetyMonitor
 from reachpark.simulation.perception import Perception, objects_at
 from reachpark.simulation.watch import Action, Watch
 from reachpark.vehicle import VehicleParams
@@ -105,7 +106,7 @@ def test_footprint_clearance_closed_form(gap, y, half):
     gap between the front bumper and the box's near face."""
     front = V.length - V.rear_overhang
     cx = front + gap + half
-    d = footprint_clearance(V, np.zeros((1, 3)), [np.asarray(box(cx, y, half))])
+    d = footprint_distance(V, np.zeros((1, 3)), [np.asarray(box(cx, y, half))])
     assert d[0] == pytest.approx(gap, abs=1e-9)
 
 
@@ -120,7 +121,7 @@ def test_footprint_clearance_against_shapely_polygons(x, y, psi, ox, oy):
     local = ((xr, -hw), (xf, -hw), (xf, hw), (xr, hw))
     car = shapely.Polygon([(x + c * a - s * b, y + s * a + c * b) for a, b in local])
     obj = np.asarray(box(ox, oy, 0.4))
-    d = footprint_clearance(V, np.array([[x, y, psi]]), [obj])[0]
+    d = footprint_distance(V, np.array([[x, y, psi]]), [obj])[0]
     assert d == pytest.approx(car.distance(shapely.Polygon(obj)), abs=1e-9)
 
 
@@ -207,7 +208,7 @@ def _touched(run, scen):
         objs = objects_at(scen.parking_events(), float(log["t"][i]))
         if objs:
             p = np.array([[log["x"][i], log["y"][i], log["psi"][i]]])
-            hits += int(footprint_clearance(scen.vehicle, p, objs)[0] <= 0.0)
+            hits += int(footprint_distance(scen.vehicle, p, objs)[0] <= 0.0)
     return hits
 
 
@@ -243,3 +244,24 @@ def test_no_events_no_watch():
     s2 = dataclasses.replace(s, events=(ObjectEvent(polygon=box(8, 0)),))
     assert make_watch(s2.with_overrides({"simulation.monitor.enabled": False}), None) is None
     assert make_watch(s2, None) is not None
+
+
+def test_studies_vary_when_and_where_an_object_appears(tmp_path):
+    from reachpark.studies.study import load_study, parameter_names
+
+    s = load_scenario("7m-bottom-box")
+    assert {"events.0.t", "events.0.dx", "events.0.dy"} <= set(parameter_names(s))
+    s2 = s.with_overrides({"events.0.t": 2.5, "events.0.dx": -0.5})
+    (e,) = s2.events
+    assert e.t == 2.5 and e.outline(2.5)[0][0] == pytest.approx(s.events[0].polygon[0][0] - 0.5)
+    with pytest.raises(ConfigError, match=r"events\.3\.t: no such event"):
+        s.with_overrides({"events.3.t": 1.0})
+    with pytest.raises(ConfigError, match=r"events\.0\.until = 0\.5"):
+        s.with_overrides({"events.0.until": 0.5})
+    f = tmp_path / "study.toml"
+    f.write_text(
+        'scenarios = ["7m-bottom-box"]\nseeds = [0]\n'
+        '[parameters]\n"events.0.t" = [1.0, 4.0]\n'
+    )
+    study = load_study(f)
+    assert len(list(study.runs())) == 2

@@ -28,10 +28,10 @@ import numpy as np
 import shapely
 from numpy.typing import NDArray
 
-from reachpark.lot import ObstacleZone
+from reachpark.lot import ObstacleZone, footprint_distance
 from reachpark.path import Path
 from reachpark.planning.clothoid import rollout
-from reachpark.planning.pipeline import Planner
+from reachpark.planning.pipeline import Planner, lot_context
 from reachpark.planning.verify import verify_plan
 from reachpark.scenario import Scenario
 from reachpark.vehicle import footprint
@@ -139,6 +139,7 @@ class Replanner:
         self.clearance = float(clearance)
         self.cache_dir = cache_dir
         self.replans: list[Replan] = []
+        self._lot = lot_context(scenario).lot  # the lot's structures, shared and cached
 
     def __call__(
         self, pose: Sequence[float], objects: Sequence[NDArray[np.float64]]
@@ -163,17 +164,18 @@ class Replanner:
         # the objects grown by the clearance, less the car's own footprint (grown by
         # half its distance from them): the car stopped closer than the clearance
         keep = here.buffer(0.5 * near, quad_segs=2)
-        scen = with_objects(self.scenario, _grown(objects, self.clearance, keep))
-        pcfg = scen.planner
-        lot = scen.build_lot()
+        grown = _grown(objects, self.clearance, keep)
+        pcfg = self.scenario.planner
         r = rollout(pose, vehicle, pcfg.clothoid)
-        if r.success:
-            v = verify_plan(r.path, lot, vehicle, pcfg, local_start=0)
-            if v.ok:
+        if r.success and verify_plan(r.path, self._lot, vehicle, pcfg, local_start=0).ok:
+            # the lot as planned (its cached structures), then the objects alone
+            fine = r.path.resample(pcfg.verify_step).poses
+            if not grown or float(footprint_distance(vehicle, fine, grown).min()) > 0.0:
                 return Replan(
                     True, ReplanStatus.CLOTHOID, "clothoid from the present pose", r.path, 0,
                     "clothoid",
                 )
+        scen = with_objects(self.scenario, grown)
         planner = Planner(scen.with_start_pose(pose), cache_dir=self.cache_dir)
         plan = planner.plan()
         if plan.success and plan.path is not None:

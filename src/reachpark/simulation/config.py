@@ -473,6 +473,9 @@ class ObjectEvent:
         Its velocity ``(vx, vy)`` [m/s] (a moving object; default at rest).
     name : str
         A label for logs and figures.
+    dx, dy : float
+        A shift of the outline [m] (so that a study can vary where the object is:
+        ``events.0.dx``).
 
     Examples
     --------
@@ -490,6 +493,8 @@ class ObjectEvent:
     polygon: tuple[tuple[float, float], ...] = ()
     velocity: tuple[float, float] = (0.0, 0.0)
     name: str = "object"
+    dx: float = 0.0
+    dy: float = 0.0
 
     def __post_init__(self) -> None:
         t = check_positive("ObjectEvent", "t", self.t, allow_zero=True)
@@ -530,6 +535,8 @@ class ObjectEvent:
         object.__setattr__(self, "velocity", vel)
         if not isinstance(self.name, str):
             raise ConfigError(f"ObjectEvent.name = {self.name!r}: expected a string")
+        for name in ("dx", "dy"):
+            object.__setattr__(self, name, check_finite("ObjectEvent", name, getattr(self, name)))
 
     def active(self, t: float) -> bool:
         """Whether the object is in the lot at time ``t``."""
@@ -539,7 +546,8 @@ class ObjectEvent:
         """Its outline at time ``t`` (moved by ``velocity`` since it appeared)."""
         dt = max(t - self.t, 0.0)
         vx, vy = self.velocity
-        return tuple((x + vx * dt, y + vy * dt) for x, y in self.polygon)
+        ox, oy = self.dx + vx * dt, self.dy + vy * dt
+        return tuple((x + ox, y + oy) for x, y in self.polygon)
 
 
 @dataclass(frozen=True)

@@ -15,38 +15,13 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
+from reachpark.lot import footprint_distance
 from reachpark.simulation.config import MonitorConfig
-from reachpark.vehicle import VehicleParams, footprint
+from reachpark.vehicle import VehicleParams
 
-__all__ = ["SafetyMonitor", "footprint_clearance"]
-
-
-def footprint_clearance(
-    vehicle: VehicleParams,
-    poses: NDArray[np.float64],
-    objects: Sequence[NDArray[np.float64]],
-) -> NDArray[np.float64]:
-    """Distance [m] of the exact footprint at each pose to the nearest object (0 where
-    they touch or overlap; ``inf`` without objects).
-
-    Examples
-    --------
-    >>> from reachpark.vehicle import VehicleParams
-    >>> v = VehicleParams()
-    >>> box = np.array([[6.0, -0.5], [7.0, -0.5], [7.0, 0.5], [6.0, 0.5]])
-    >>> d = footprint_clearance(v, np.array([[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]]), [box])
-    >>> round(float(d[0]), 3), float(d[1])
-    (2.52, 0.0)
-    """
-    p = np.atleast_2d(np.asarray(poses, dtype=float))
-    if not len(objects) or not len(p):
-        return np.full(len(p), np.inf)
-    cars = shapely.polygons(footprint(vehicle, p))
-    obs = shapely.union_all(shapely.polygons([np.asarray(o, dtype=float) for o in objects]))
-    return np.asarray(shapely.distance(cars, obs), dtype=float)
+__all__ = ["SafetyMonitor", "footprint_distance"]
 
 
 class SafetyMonitor:
@@ -101,7 +76,7 @@ class SafetyMonitor:
     ) -> float:
         """Least clearance of the footprint at ``poses`` to ``objects`` (and remember the
         least ever seen in :attr:`min_clearance`)."""
-        d = footprint_clearance(self.vehicle, poses, objects)
+        d = footprint_distance(self.vehicle, poses, objects)
         m = float(d.min()) if d.size else math.inf
         self.min_clearance = min(self.min_clearance, m)
         return m

@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from reachpark.lot import footprint_distance
 from reachpark.simulation.config import MonitorConfig, ObjectEvent, PerceptionConfig
-from reachpark.simulation.monitor import SafetyMonitor, footprint_clearance
+from reachpark.simulation.monitor import SafetyMonitor
 from reachpark.simulation.perception import Perception, objects_at
 from reachpark.vehicle import VehicleParams
 
@@ -191,7 +192,7 @@ class Watch:
         for i in idx:
             objs = objects_at(self.events, float(t[i]))
             if objs:
-                clear[i] = footprint_clearance(
+                clear[i] = footprint_distance(
                     self.vehicle, np.array([[x[i], y[i], psi[i]]]), objs
                 )[0]
         lat = [r["latency_s"] * 1e3 for r in self.replans]

@@ -68,7 +68,7 @@ from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
 from reachpark.metric_table import known_metrics
 from reachpark.plugins import load_plugins
-from reachpark.scenario import Scenario, load_scenario, with_plugins
+from reachpark.scenario import Scenario, event_parameters, load_scenario, with_plugins
 from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
 __all__ = [
@@ -139,9 +139,12 @@ def parameter_names(scenario: Scenario) -> list[str]:
     ``seed``, ``source`` and ``name`` plus ``disturbance.profile`` (a profile name).
     """
     names = [
-        n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")
+        n
+        for n in dotted_fields(scenario)
+        if n not in ("seed", "source", "name", "plugins", "events")
     ]
-    return names + [n for n in _EXTRA_PARAMETERS if n not in names]
+    extra = [*_EXTRA_PARAMETERS, *event_parameters(scenario.events)]
+    return names + [n for n in extra if n not in names]
 
 
 def parameter_value(scenario: Scenario, name: str) -> Any:
@@ -151,6 +154,9 @@ def parameter_value(scenario: Scenario, name: str) -> Any:
         return scenario.disturbance.name
     obj: Any = scenario
     for part in name.split("."):
+        if isinstance(obj, tuple) and part.isdigit():  # events.0.t
+            obj = obj[int(part)]
+            continue
         if isinstance(obj, Mapping):  # a free-form table (controller.params): None if unset
             return obj.get(part)
         obj = getattr(obj, part)
