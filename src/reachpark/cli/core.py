@@ -27,6 +27,7 @@ from reachpark.cli._common import (
 )
 from reachpark.errors import ConfigError
 from reachpark.metric_table import METRIC, names
+from reachpark.plugins import load_plugins, resolve_plugin
 from reachpark.reports.labels import method_label
 
 if TYPE_CHECKING:
@@ -47,7 +48,25 @@ def _read_config(cfg: str) -> dict[str, Any]:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
     from reachpark.config import flatten
 
+    plugins = data.pop("plugins", [])
+    if plugins:  # loaded here, before the names they register are used
+        try:
+            load_plugins(plugins, FsPath(cfg).parent)
+        except ConfigError as exc:
+            raise CliError(f"--config {cfg}: {exc}") from None
     return flatten(data)
+
+
+def _config_plugins(cfg: str | None) -> tuple[str, ...]:
+    """The plugins a ``--config`` file names (normalised; loaded by ``_read_config``)."""
+    if not cfg:
+        return ()
+    try:
+        specs = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8")).get("plugins", [])
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return ()  # reported by _read_config
+    specs = [specs] if isinstance(specs, str) else specs
+    return tuple(resolve_plugin(p, FsPath(cfg).parent) for p in specs)
 
 
 def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
@@ -68,7 +87,12 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
     from reachpark.scenario import with_plugins
 
-    return with_plugins(_load(args, overrides), tuple(getattr(args, "plugins", ()) or ()))
+    scen = _load(args, overrides)
+    plugins = (
+        *(getattr(args, "plugins", ()) or ()),
+        *_config_plugins(getattr(args, "config", None)),
+    )
+    return with_plugins(scen, plugins)
 
 
 def _load(args: argparse.Namespace, overrides: dict[str, Any] | None):
@@ -398,8 +422,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if args.out:
         from reachpark.frames import simulation_in_frame
+        from reachpark.reports.plots import save_run_figures
 
-        save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+        draw = None if args.no_figures else save_run_figures
+        save_simulation(simulation_in_frame(res, frame), args.out, figures=draw)
     planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
         f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
