@@ -17,7 +17,19 @@ the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
 lateral_rate,heading_rate`` switches disturbance fields of the profile off (an
-ablation: which disturbance sets the error).
+ablation: which disturbance sets the error); ``--dist KEY=VALUE`` sets one (repeatable),
+e.g. ``--profiles mild --dist odometry_resolution=0.04`` (wheel ticks of 4 cm alone) or
+``--dist steer_dead_time=0.1 --no-dead-time`` (a dead time the controller is not told;
+it identifies it).
+
+``--effects``: which real-car effect costs what. On the "mild" profile, each effect of
+the "production" profile alone (wheel ticks, the unknown EPS dead time, the
+localisation's rate, latency, noise and bias, the true car's calibration errors), then
+all of them together ("production"), the controller told nothing (default estimator
+``"auto"``, dead time identified online); :func:`effect_rows` returns the rows (one per
+case and effect) for a report. The sweep axes of these effects are ordinary dotted
+parameters (``disturbance.odometry_resolution``, ``disturbance.steer_dead_time``, ...),
+so a study file can vary them.
 
 Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
 and speed scale (no sensor, no estimator: what an ideal estimator would give), and
@@ -47,6 +59,7 @@ import shapely
 import reachpark
 from reachpark.io import write_trajectory_csv
 from reachpark.simulation import DisturbanceConfig, TrackingLoop
+from reachpark.simulation.config import PRODUCTION
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
     "7m-bottom": (0.02, 0.006),
@@ -179,15 +192,91 @@ def run_case(
     dead_time=True,
     pool=None,
     zero=(),
+    extra=None,
 ):
     dist = DisturbanceConfig.profile(profile, scale=scale)
     if zero:
         dist = dataclasses.replace(dist, **dict.fromkeys(zero, 0.0))
+    if extra:
+        dist = dataclasses.replace(dist, **extra)
     cfg = controller_for(sc, dist, estimator, dead_time)
     args = [(name, plan, sc, cfg, dist, seed, out, estimator == "truth") for seed in seeds]
     if pool is None:
         return [run_seed(*a) for a in args]
     return list(pool.map(run_seed, *zip(*args, strict=True)))
+
+
+#: The effects of the "production" profile, each a set of its fields, added to "mild".
+EFFECTS: dict[str, tuple[str, ...]] = {
+    "wheel ticks 2 cm": ("odometry_resolution",),
+    "EPS dead time 80 ms (unknown)": ("steer_dead_time",),
+    "localisation 10 Hz, 80 ms late, noise, bias": (
+        "pose_rate",
+        "pose_latency",
+        "pose_std_xy",
+        "pose_std_psi",
+        "pose_bias_xy",
+        "pose_bias_psi",
+    ),
+    "wheelbase +2 %, steering gain -3 %, play 0.2 deg": (
+        "wheelbase_error",
+        "steer_gain_error",
+        "backlash",
+    ),
+}
+
+
+def effect_profiles() -> list[tuple[str, DisturbanceConfig]]:
+    """``(label, profile)``: "mild", each effect alone on it, then all ("production")."""
+    mild = DisturbanceConfig.profile("mild")
+    out = [("none added (mild)", mild)]
+    for label, keys in EFFECTS.items():
+        out.append((label, dataclasses.replace(mild, **{k: PRODUCTION[k] for k in keys})))
+    out.append(("all together (production)", DisturbanceConfig.profile("production")))
+    return out
+
+
+def effect_rows(cases=("7m-bottom", "6m-bottom"), seeds=range(5), jobs=1, out=None):
+    """Rows of the table "which real-car effect costs what": per case and effect (see
+    :func:`effect_profiles`) the :func:`summarise` figures over ``seeds``, the
+    controller told nothing (estimator ``"auto"``, dead time identified)."""
+    tmp = tempfile.TemporaryDirectory() if out is None else None
+    where = FsPath(out if out is not None else tmp.name)
+    pool = ProcessPoolExecutor(jobs) if jobs > 1 else None
+    rows = []
+    try:
+        for name in cases:
+            sc = reachpark.load_scenario(name)
+            plan = reachpark.plan(sc)
+            cfg = dataclasses.replace(sc.controller, estimator="auto")
+            for label, dist in effect_profiles():
+                args = [(name, plan, sc, cfg, dist, s, where) for s in seeds]
+                if pool is None:
+                    res = [run_seed(*a) for a in args]
+                else:
+                    res = list(pool.map(run_seed, *zip(*args, strict=True)))
+                rows.append({"case": name, "effect": label, **summarise(res)})
+    finally:
+        if pool is not None:
+            pool.shutdown()
+        if tmp is not None:
+            tmp.cleanup()
+    return rows
+
+
+def print_effects(rows) -> None:
+    hdr = (
+        f"{'case':<10} {'effect':<48} {'p95 lat':>8} {'p95 psi':>8} {'max lat':>8} "
+        f"{'p95 fpos':>8} {'p95 fdeg':>8} {'coll':>4} {'fail':>4}"
+    )
+    print(hdr)
+    print("-" * len(hdr))
+    for r in rows:
+        print(
+            f"{r['case']:<10} {r['effect']:<48} {r['p95_rmse_lat_m']:8.4f} "
+            f"{r['p95_rmse_psi_rad']:8.4f} {r['max_lat_m']:8.4f} {r['p95_final_pos_m']:8.4f} "
+            f"{r['p95_final_psi_deg']:8.3f} {r['collisions']:4d} {r['not_parked']:4d}"
+        )
 
 
 def summarise(rows) -> dict[str, float]:
@@ -221,6 +310,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scale", type=float, default=1.0)
     ap.add_argument("--out", default=None, help="keep the CSV files and summary.json here")
     ap.add_argument("--floor", action="store_true", help="print the Pareto floor and exit")
+    ap.add_argument("--effects", action="store_true", help="print which real-car effect costs what")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes over the seeds")
     ap.add_argument(
         "--set",
@@ -236,6 +326,13 @@ def main(argv: list[str] | None = None) -> int:
         help="switch these disturbance fields off (comma-separated), e.g. lateral_rate",
     )
     ap.add_argument(
+        "--dist",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="set a disturbance field of the profile, e.g. odometry_resolution=0.02",
+    )
+    ap.add_argument(
         "--no-dead-time",
         action="store_true",
         help="do not tell the controller the profile's steering dead time",
@@ -246,12 +343,22 @@ def main(argv: list[str] | None = None) -> int:
     for f in (f for f in args.zero.split(",") if f):
         if f not in known:
             ap.error(f"--zero {f!r}: not a disturbance field ({', '.join(sorted(known))})")
+    extra = {}
+    for item in args.dist:
+        key, sep, value = item.partition("=")
+        if not sep or key.strip() not in known:
+            ap.error(f"--dist {item!r}: expected FIELD=VALUE with a disturbance field")
+        extra[key.strip()] = float(value)
     overrides = {}
     for item in args.set:
         key, sep, value = item.partition("=")
         if not sep:
             ap.error(f"--set {item!r}: expected KEY=VALUE")
         overrides[key.strip()] = tomllib.loads(f"v = {value}")["v"]
+    if args.effects:
+        cases = tuple(args.cases.split(","))
+        print_effects(effect_rows(cases, seeds, args.jobs, args.out))
+        return 0
     if args.floor:
         for prof in args.profiles.split(","):
             dist = DisturbanceConfig.profile(prof, scale=args.scale)
@@ -294,12 +401,15 @@ def main(argv: list[str] | None = None) -> int:
                     not args.no_dead_time,
                     pool,
                     tuple(f for f in args.zero.split(",") if f),
+                    extra,
                 )
                 s = summarise(rows)
                 summary[f"{name}/{prof}/{est}"] = s
                 lat, psi = TARGETS.get(name, (math.nan, math.nan))
                 f = 1.5 if prof == "mismatch" else 1.0
-                target = f"<= {f * lat:.3f} m / {f * psi:.4f} rad" if prof != "paper" else ""
+                target = f"<= {f * lat:.3f} m / {f * psi:.4f} rad" if prof != "mild" else ""
+                if prof == "production":
+                    target = "<= 0.030 m / 0.0120 rad, max 0.10 m, final 0.05 m / 1 deg"
                 print(
                     f"{name:<10} {prof:<9} {est:<4} {s['p95_rmse_lat_m']:8.4f} "
                     f"{s['p95_rmse_psi_rad']:8.4f} {s['max_lat_m']:8.4f} "

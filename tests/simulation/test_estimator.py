@@ -129,3 +129,50 @@ def test_ekf_config_validation():
         EKFConfig(pose_std_xy=0.0)
     with pytest.raises(ConfigError, match=r"EKFConfig\.heading_rate_psd"):
         EKFConfig(heading_rate_psd=-1.0)
+
+
+# ------------------------------------------------------------ the default: "auto"
+def test_auto_estimator_is_the_ekf_when_fixes_are_sparse_or_late():
+    from reachpark.control import ControllerConfig
+    from reachpark.simulation.estimator import resolve_estimator
+
+    assert ControllerConfig().estimator == "auto"
+    picks = {
+        name: resolve_estimator(
+            "auto",
+            DisturbanceConfig.profile(name).pose_rate,
+            DisturbanceConfig.profile(name).pose_latency,
+            0.01,
+        )
+        for name in ("none", "mild", "noisy", "harsh", "mismatch", "production")
+    }
+    assert picks == {
+        "none": "none",
+        "mild": "none",
+        "noisy": "none",
+        "harsh": "ekf",
+        "mismatch": "ekf",
+        "production": "ekf",
+    }
+    assert resolve_estimator("auto", 100.0, 0.0, 0.01) == "none"  # one fix per step
+    assert resolve_estimator("ekf", 0.0, 0.0, 0.01) == "ekf"
+    assert resolve_estimator("none", 10.0, 0.1, 0.01) == "none"
+
+
+def test_production_profile_stacks_every_effect():
+    d = DisturbanceConfig.profile("production")
+    for f in (
+        "odometry_resolution",
+        "steer_dead_time",
+        "pose_rate",
+        "pose_latency",
+        "pose_bias_xy",
+        "wheelbase_error",
+        "steer_gain_error",
+        "backlash",
+        "steer_offset",
+        "lateral_rate",
+    ):
+        assert getattr(d, f) != 0.0, f
+    assert d.odometry_resolution == 0.02 and d.steer_dead_time == 0.08
+    assert d.pose_rate == 10.0 and d.pose_latency == 0.08

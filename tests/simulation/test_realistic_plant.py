@@ -186,7 +186,11 @@ def test_stepper_equals_track_and_guards_its_use():
     assert r.status == TrackingStatus.PARKED and json.dumps(r.status) == '"parked"'
     assert r.stats["estimator"] == "ekf" and r.stats["estimator_fixes"] > 0
     # the estimator is what the controller acted on: far better than the raw fixes
-    raw = track(path, vehicle=VEH, disturbance=dist, seed=2, local_start=ls)
+    raw_cfg = ControllerConfig(estimator="none")
+    raw = track(path, vehicle=VEH, controller=raw_cfg, disturbance=dist, seed=2, local_start=ls)
+    # the default, "auto", picks the EKF for these sparse, late fixes
+    auto = track(path, vehicle=VEH, disturbance=dist, seed=2, local_start=ls)
+    assert auto.stats["estimator"] == "ekf" and np.array_equal(auto.log["x"], r.log["x"])
     assert r.metrics["pose_error_rms_xy_m"] < 0.5 * raw.metrics["pose_error_rms_xy_m"]
 
 

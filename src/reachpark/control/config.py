@@ -585,7 +585,9 @@ class ControllerConfig:
         Pose the controller acts on, a name of
         :data:`reachpark.control.registry.ESTIMATORS`: ``"none"`` the latest raw pose
         fix (held between fixes), ``"ekf"`` the pose EKF of
-        :mod:`reachpark.simulation.estimator` (tuned by ``plant.ekf``).
+        :mod:`reachpark.simulation.estimator` (tuned by ``plant.ekf``), ``"auto"``
+        (default) the EKF when the pose fixes are sparse (fewer than one per plant
+        step) or late, else the raw fix.
 
     Examples
     --------
@@ -609,7 +611,7 @@ class ControllerConfig:
     align_tolerance: float = 0.002
     align_timeout: float = 5.0
     max_deviation: float = 1.0
-    estimator: str = "none"
+    estimator: str = "auto"
 
     def __post_init__(self) -> None:
         o = "ControllerConfig"

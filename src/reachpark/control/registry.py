@@ -91,6 +91,9 @@ ESTIMATORS: Registry[EstimatorFactory] = Registry(
     "estimator",
     "controller.estimator",
     builtins={
+        # "auto": the loop picks "ekf" when pose fixes are sparse or late, else "none"
+        # (reachpark.simulation.estimator.resolve_estimator); built alone: a held fix
+        "auto": "reachpark.simulation.estimator:held_fix",
         "none": "reachpark.simulation.estimator:held_fix",
         "ekf": "reachpark.simulation.estimator:PoseEKF",
     },

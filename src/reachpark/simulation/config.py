@@ -168,7 +168,14 @@ class DisturbanceConfig:
     backlash: float = 0.0
     name: str = "custom"
 
-    PROFILES: ClassVar[tuple[str, ...]] = ("mild", "noisy", "none", "harsh", "mismatch")
+    PROFILES: ClassVar[tuple[str, ...]] = (
+        "mild",
+        "noisy",
+        "none",
+        "harsh",
+        "mismatch",
+        "production",
+    )
 
     def __post_init__(self) -> None:
         o = "DisturbanceConfig"
@@ -265,6 +272,7 @@ class DisturbanceConfig:
             backlash=math.radians(0.5),
         )
         table: dict[str, dict[str, Any]] = {
+            "production": PRODUCTION,
             "mild": mild,
             "noisy": {**mild, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
             "harsh": harsh,
@@ -284,6 +292,31 @@ class DisturbanceConfig:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+
+#: The "production" profile: every plant effect at a realistic value at once (sources in
+#: :mod:`reachpark.simulation.disturbance`).
+PRODUCTION: dict[str, Any] = {
+    # process and calibration, as "mild": wheel misalignment, tyre radius, drift
+    "steer_offset": math.radians(0.5),
+    "speed_scale": 0.03,
+    "lateral_rate": 0.02,
+    "heading_rate": 0.01,
+    "hold_time": 0.1,
+    # localisation: 10 Hz, 80 ms late, 2 cm / 0.3 deg noise, 2 cm / 0.2 deg slow bias
+    "pose_rate": 10.0,
+    "pose_latency": 0.08,
+    "pose_std_xy": 0.02,
+    "pose_std_psi": math.radians(0.3),
+    "pose_bias_xy": 0.02,
+    "pose_bias_psi": math.radians(0.2),
+    # wheel-speed sensor: 2 cm per edge
+    "odometry_resolution": 0.02,
+    # the true car: wheelbase +2 %, steering gain -3 %, 80 ms EPS dead time, 0.2 deg play
+    "wheelbase_error": 0.02,
+    "steer_gain_error": -0.03,
+    "steer_dead_time": 0.08,
+    "backlash": math.radians(0.2),
+}
 
 #: ``disturbance.profile`` names: the built-in profiles of
 #: :meth:`DisturbanceConfig.profile`, then registered ones, each a

@@ -24,25 +24,40 @@ time, backlash), rates, latencies or resolutions: it is the knob of robustness c
 
 Profiles (uniform bounds are half-widths; Gaussian values are standard deviations):
 
-==========  =========================================================================
-name        content
-==========  =========================================================================
-"none"      no disturbance at all.
-"mild"      steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
-            speed scale error U(+-3 %), once per run (wheel slip / tyre radius);
-            process disturbance on the lateral position rate, perpendicular to the
-            heading, U(+-0.02 m/s), and on the heading rate U(+-0.01 rad/s), both held
-            for 0.1 s then redrawn (road unevenness, tyre forces the kinematic model
-            ignores). Process disturbances act only while the vehicle moves: a car
-            standing on its brakes does not drift.
-"noisy"     "mild" plus measurement noise on the pose fed to the controller:
-            U(+-1 cm) on x and y, U(+-0.2 deg) on psi, drawn at every plant step.
-"harsh"     steering offset U(+-1.5 deg), speed scale U(+-10 %), lateral rate
-            U(+-0.05 m/s), heading rate U(+-0.03 rad/s), held 0.2 s; pose fixes at
-            20 Hz, 50 ms late, with Gaussian noise of 2 cm (x, y) and 0.5 deg (psi).
-"mismatch"  "harsh" plus a true car that is not the model: wheelbase +3 %, steering
-            gain -5 %, 60 ms steering dead time, 0.5 deg steering backlash.
-==========  =========================================================================
+============  =========================================================================
+name          content
+============  =========================================================================
+"none"        no disturbance at all.
+"mild"        steering offset U(+-0.5 deg), drawn once per run (wheel misalignment);
+              speed scale error U(+-3 %), once per run (wheel slip / tyre radius);
+              process disturbance on the lateral position rate, perpendicular to the
+              heading, U(+-0.02 m/s), and on the heading rate U(+-0.01 rad/s), both held
+              for 0.1 s then redrawn (road unevenness, tyre forces the kinematic model
+              ignores). Process disturbances act only while the vehicle moves: a car
+              standing on its brakes does not drift.
+"noisy"       "mild" plus measurement noise on the pose fed to the controller:
+              U(+-1 cm) on x and y, U(+-0.2 deg) on psi, drawn at every plant step.
+"harsh"       steering offset U(+-1.5 deg), speed scale U(+-10 %), lateral rate
+              U(+-0.05 m/s), heading rate U(+-0.03 rad/s), held 0.2 s; pose fixes at
+              20 Hz, 50 ms late, with Gaussian noise of 2 cm (x, y) and 0.5 deg (psi).
+"mismatch"    "harsh" plus a true car that is not the model: wheelbase +3 %, steering
+              gain -5 %, 60 ms steering dead time, 0.5 deg steering backlash.
+"production"  every effect at once, at values typical of a series car
+              (:data:`~reachpark.simulation.config.PRODUCTION`): the process and
+              calibration errors of "mild"; wheel ticks of 2 cm (an ABS tone wheel
+              of 48 teeth, both edges counted, 96 per turn of a 205/55 R16 tyre of
+              1.99 m circumference: 2.07 cm); an 80 ms steering dead time (CAN
+              cycles of 10-20 ms each way plus the EPS's own filtering; the middle
+              of the 50-100 ms commonly quoted for series EPS, unknown to the
+              controller); localisation at 10 Hz, 80 ms late (a camera or GNSS
+              pipeline: exposure, processing, bus), Gaussian noise 2 cm / 0.3 deg
+              and a slowly varying bias of 2 cm / 0.2 deg (map misalignment);
+              wheelbase +2 % (the effective wheelbase of a tyre with slip angles),
+              steering gain -3 %, 0.2 deg steering play. These are typical
+              figures chosen by this project, not measurements of one car; the
+              controller is told none of them (the default estimator ``"auto"``
+              picks the EKF for the sparse, late fixes).
+============  =========================================================================
 """
 
 from __future__ import annotations

@@ -48,6 +48,7 @@ __all__ = [
     "PoseEstimator",
     "held_fix",
     "make_estimator",
+    "resolve_estimator",
 ]
 
 Fix = tuple[int, float, float, float]
@@ -265,6 +266,22 @@ class PoseEKF:
 def held_fix(vehicle: VehicleParams, config: EKFConfig, ts: float) -> HeldFix:
     """The factory of ``controller.estimator = "none"`` (its arguments are unused)."""
     return HeldFix()
+
+
+def resolve_estimator(name: str, pose_rate: float, pose_latency: float, ts: float) -> str:
+    """The estimator ``"auto"`` stands for: ``"ekf"`` when pose fixes are sparse
+    (``pose_rate`` below one per plant step ``ts``) or late (``pose_latency > 0``),
+    else ``"none"``; any other name unchanged.
+
+    Examples
+    --------
+    >>> resolve_estimator("auto", 10.0, 0.08, 0.01), resolve_estimator("auto", 0.0, 0.0, 0.01)
+    ('ekf', 'none')
+    """
+    if name != "auto":
+        return name
+    sparse = pose_rate > 0.0 and round(1.0 / (pose_rate * ts)) > 1
+    return "ekf" if sparse or pose_latency > 0.0 else "none"
 
 
 def make_estimator(

@@ -102,7 +102,7 @@ from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.config import GoalTolerance
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
-from reachpark.simulation.estimator import PoseEstimator, make_estimator
+from reachpark.simulation.estimator import PoseEstimator, make_estimator, resolve_estimator
 from reachpark.simulation.outcome import TrackingStatus, judge_stop
 from reachpark.simulation.plant import Plant, PlantConfig
 from reachpark.simulation.progress import SegmentTrack, demand_accel, speed_demand
@@ -237,10 +237,12 @@ class TrackingLoop:
         true_car = pcfg.vehicle if pcfg.vehicle is not None else vehicle
         self.car = car if car is not None else Plant(true_car, pcfg, dist, pose0, initial_steer)
         self.sensors = Sensors(dist, ts)
+        dc = self.dcfg
+        self.estimator_name = resolve_estimator(cfg.estimator, dc.pose_rate, dc.pose_latency, ts)
         self.estimator = (
             estimator
             if estimator is not None
-            else make_estimator(cfg.estimator, vehicle, pcfg.ekf, ts)
+            else make_estimator(self.estimator_name, vehicle, pcfg.ekf, ts)
         )
         self.offsets = OffsetEstimator(cfg.mpc, vehicle, ts)
         # an estimator with its own offset / scale estimates replaces the RLS fit
@@ -601,7 +603,7 @@ class TrackingLoop:
             "steer_offset_est": self.offsets.offset,
             "speed_scale_true": dist.speed_scale,
             "speed_scale_est": self.offsets.scale,
-            "estimator": self.cfg.estimator,
+            "estimator": self.estimator_name,
             "disturbance": self.dcfg.name,
             "disturbance_scale": self.dcfg.scale,
             "seed": self.seed,
