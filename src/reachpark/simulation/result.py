@@ -51,6 +51,8 @@ class Phase(IntEnum):
     STOP = 1
     ALIGN = 2
     DONE = 3
+    #: stopped for an object (the safety monitor): brake, wait, replan
+    HOLD = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +92,13 @@ class TrackingResult:
     metrics: dict[str, Any]
     stats: dict[str, Any] = field(default_factory=dict)
     feedforward: Feedforward | None = None
+
+    def __repr__(self) -> str:
+        """One line: status, steps logged and the lateral RMSE."""
+        n = len(next(iter(self.log.values()))) if self.log else 0
+        rmse = self.metrics.get("rmse_lat_m")
+        tail = f", rmse_lat_m {rmse:.4g}" if isinstance(rmse, int | float) else ""
+        return f"<TrackingResult {self.status}: {n} steps{tail}>"
 
     def log_table(self) -> dict[str, NDArray[np.float64]]:
         """The log's :data:`LOG_COLUMNS`, in exactly that order."""

@@ -11,19 +11,26 @@ from typing import Any
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
 from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
+from reachpark.planning.replan import Replanner
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
+from reachpark.simulation.watch import Watch
 
 __all__ = ["SimulationResult", "simulate"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
 METRIC_KEYS: tuple[str, ...] = names("run")
+
+
+#: Metrics shown by ``repr(SimulationResult)``.
+_REPR_METRICS = ("rmse_lat_m", "rmse_psi_rad", "final_lat_m", "final_psi_rad", "wall_s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,6 +65,35 @@ class SimulationResult:
     plan: Plan
     tracking: TrackingResult | None
     metrics: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        """One line: outcome, scenario, controller, seed and the headline metrics.
+
+        Examples
+        --------
+        >>> r = SimulationResult(True, "completed", "ok", Scenario(name="7m-free"), None,
+        ...                      None, {"controller": "mpc", "rmse_lat_m": 0.0046})
+        >>> r
+        <SimulationResult completed: 7m-free, controller mpc, seed 0, rmse_lat_m 0.0046>
+        """
+        m = self.metrics
+        shown = [f"{k} {m[k]:.4g}" for k in _REPR_METRICS if isinstance(m.get(k), int | float)]
+        head = (
+            f"{self.status}: {self.scenario.name}, controller "
+            f"{m.get('controller', self.scenario.controller.type)}, seed {self.scenario.seed}"
+        )
+        return f"<SimulationResult {', '.join([head, *shown])}>"
+
+    __str__ = __repr__
+
+    def to_pandas(self):
+        """The closed-loop log as a :class:`pandas.DataFrame`, one row per plant step
+        (columns :data:`reachpark.simulation.tracking.LOG_COLUMNS`; needs pandas, the
+        ``dataframe`` extra). A run whose planning failed has no log (an empty frame).
+        """
+        return dataframe(self.tracking.log_table() if self.tracking is not None else {})
+
+    to_dataframe = to_pandas
 
     def plot(self, kind: str = "tracking", **kwargs: Any):
         """Figures of the run (delegates to :mod:`reachpark.reports.plots`)."""
@@ -198,13 +234,25 @@ def simulate(
         return SimulationResult(
             False, plan.status, f"planning failed: {plan.message}", scen, plan, None, base
         )
+    tr = _track(scen, plan, lateral, cache_dir)
+    metrics = {**base, **tr.metrics, "controller": label}
+    metrics["wall_s"] = time.perf_counter() - t0
+    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
+    status = "completed" if tr.success else tr.status
+    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _track(
+    scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
+) -> TrackingResult:
+    """The closed loop of a planned scenario (its events watched, if any)."""
     lot = plan.lot
     vehicle = scen.vehicle
 
     def collision_check(poses):
         return lot.footprint_free(poses, vehicle)
 
-    tr = track(
+    return track(
         plan.path,
         vehicle=vehicle,
         controller=scen.controller,
@@ -216,9 +264,15 @@ def simulate(
         lateral=lateral,
         goal=tuple(float(g) for g in plan.goal),
         goal_tolerance=scen.simulation.goal_tolerance,
+        watch=_watch(scen, cache_dir),
     )
-    metrics = {**base, **tr.metrics, "controller": label}
-    metrics["wall_s"] = time.perf_counter() - t0
-    metrics["tracking_wall_s"] = tr.metrics.get("wall_s")
-    status = "completed" if tr.success else tr.status
-    return SimulationResult(tr.success, status, tr.message, scen, plan, tr, metrics)
+
+
+def _watch(scen: Scenario, cache_dir: str | FsPath | None) -> Watch | None:
+    """The watch over the scenario's events (None without events or monitor)."""
+    events = scen.parking_events()
+    mon = scen.simulation.monitor
+    if not events or not mon.enabled:
+        return None
+    replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
+    return Watch(events, scen.vehicle, scen.simulation.perception, mon, replanner)
