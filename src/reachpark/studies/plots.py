@@ -382,7 +382,7 @@ def robustness_curves(
     >>> c["p50"], round(c["cross_p50"], 6)
     ([0.01, 0.03], 2.0)
     """
-    from reachpark.reports.paper_reference import PAPER_RESULTS
+    from reachpark.paper_reference import PAPER_RESULTS
 
     ok = [r for r in _ok(rows) if r.get(parameter) is not None]
     out = []
@@ -404,7 +404,7 @@ def robustness_curves(
                 out.append(
                     dict(
                         scenario=scen,
-                        controller=str(g),
+                        controller="all runs" if g is None else str(g),
                         metric=key,
                         label=label,
                         scales=xs,
