@@ -21,7 +21,14 @@ from typing import Any
 import numpy as np
 
 from reachpark._validate import check_finite, check_int, check_positive, fail, short_repr
-from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
+from reachpark.config import (
+    anchor,
+    apply_overrides,
+    flatten,
+    from_mapping,
+    to_mapping,
+    unknown_name,
+)
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
@@ -49,6 +56,7 @@ __all__ = [
     "builtin_scenarios",
     "check_geometry",
     "check_scenario",
+    "event_parameters",
     "event_scenarios",
     "load_scenario",
     "scenario_from_mapping",
@@ -225,13 +233,34 @@ class Scenario:
         return Lot.corridor_lot(self.lot, self.vehicle)
 
     def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
-        """A copy with dotted-name overrides (``{"controller.mpc.horizon": 30}``)."""
+        """A copy with dotted-name overrides (``{"controller.mpc.horizon": 30}``).
+
+        Overrides that change the lot of a built-in scenario also rename it (unless
+        they set ``name``): the result is no longer the scenario of that name.
+
+        Examples
+        --------
+        >>> s = load_scenario("7m-bottom").with_overrides({"lot.corridor_width": 6.5})
+        >>> s.name, s.description
+        ('7m-bottom-modified', '7m-bottom with lot.corridor_width = 6.5')
+        """
         ov = dict(overrides)
         prof = ov.pop("disturbance.profile", None)
         base = self
         if prof is not None:
             base = dataclasses.replace(self, disturbance=_profile(prof))
-        return apply_overrides(base, ov) if ov else base
+        events = {k: ov.pop(k) for k in list(ov) if k.startswith("events.")}
+        if events:
+            base = dataclasses.replace(base, events=_override_events(base.events, events))
+        new = apply_overrides(base, ov) if ov else base
+        if new.lot != self.lot and "name" not in ov and self.name in builtin_scenarios():
+            changed = ", ".join(
+                f"{k} = {v!r}" for k, v in flatten(ov).items() if k.startswith("lot")
+            )
+            new = dataclasses.replace(
+                new, name=f"{self.name}-modified", description=f"{self.name} with {changed}"
+            )
+        return new
 
     def to_dict(self) -> dict[str, Any]:
         """Every parameter as plain data (written into every output)."""
@@ -353,6 +382,29 @@ def _events(events: Any) -> tuple[ObjectEvent, ...]:
         if not isinstance(e, dict):
             raise ConfigError(f"events[{i}] = {e!r}: expected a table")
         out.append(from_mapping(ObjectEvent, e, f"events[{i}]"))
+    return tuple(out)
+
+
+def event_parameters(events: tuple[ObjectEvent, ...]) -> list[str]:
+    """Dotted names of the events' scalar parameters (``events.0.t``, ``events.0.dx``,
+    ...): what a study may vary."""
+    return [f"events.{i}.{f}" for i in range(len(events)) for f in ("t", "until", "dx", "dy")]
+
+
+def _override_events(
+    events: tuple[ObjectEvent, ...], overrides: dict[str, Any]
+) -> tuple[ObjectEvent, ...]:
+    """``events`` with dotted overrides ``events.<i>.<field>``, validated."""
+    out = list(events)
+    for key, value in overrides.items():
+        parts = key.split(".")
+        if len(parts) != 3 or not parts[1].isdigit():
+            raise ConfigError(f"{key}: expected events.<index>.<field> (events.0.t)")
+        i, name = int(parts[1]), parts[2]
+        if i >= len(out):
+            raise ConfigError(f"{key}: no such event (the scenario has {len(out)})")
+        data = {**to_mapping(out[i]), name: value}
+        out[i] = from_mapping(ObjectEvent, data, f"events.{i}")
     return tuple(out)
 
 
