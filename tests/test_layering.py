@@ -49,8 +49,21 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
     ),
-    ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
-    ("planning", ("planning", "cache")),
+    (
+        "model",
+        (
+            "path",
+            "lot",
+            "distance_field",
+            "world",
+            "scenario",
+            "presets",
+            "tpcap",
+            "limits",
+            "paper_reference",
+        ),
+    ),
+    ("planning", ("planning",)),
     ("control", ("control",)),
     ("simulation", ("simulation",)),
     ("api", ("", "frames", "io")),
@@ -62,20 +75,18 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("cache", "io"),
-        ("io", "reports.plots"),
+        ("planning.cache", "io"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
-        ("studies.plots", "reports.paper_reference"),
     }
 )
 
 #: Import circles (strongly connected components of more than one module).
 MAX_CIRCLES = 3
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 122
+MAX_LOCAL_IMPORTS = 120
 
 
 def module_name(path: Path) -> str:
