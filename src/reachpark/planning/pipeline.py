@@ -447,7 +447,7 @@ def vehicle_reachable_set(
     from memory, the cache directory, or computed (and then stored in both): every
     new lot of this vehicle runs only the collision pass. None without a cache
     directory when it is not in memory (a single lot computes its own, smaller S_r).
-    ``cache_io``: the cache's ``(load_cached, store_cached)`` (:mod:`reachpark.cache`)."""
+    ``cache_io``: the cache's ``(load_cached, store_cached)`` (:mod:`reachpark.planning.cache`)."""
     load_cached, store_cached = cache_io
     key = config_hash(vehicle_reachable_params(vehicle, clothoid, config))
     with _CONTEXTS_LOCK:
