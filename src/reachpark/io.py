@@ -44,11 +44,14 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "RunRecord",
     "atomic_path",
+    "check_metrics",
     "check_run_dir_target",
     "file_digest",
+    "number_text",
     "output_lock",
     "read_run_dir",
     "read_trajectory_csv",
+    "safe_name",
     "save_simulation",
     "write_json",
     "write_plan_json",
@@ -78,6 +81,37 @@ TRAJECTORY_COLUMNS = (
     "e_lat",
     "e_psi",
 )
+
+
+#: Characters a name keeps in a file name; every other one becomes ``-``.
+_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-")
+
+
+def safe_name(text: str) -> str:
+    """The one way a name (of a run, scenario, study, section) becomes a file name.
+
+    The result is a single path component inside the directory it is joined to (no
+    ``/``, no ``..``, no leading dot or dash, ASCII letters, digits, ``.``, ``_`` and
+    ``-`` only, at most 120 characters) and distinct names give distinct results: a
+    name that is already safe is kept as it is, any other gets the first 8 hex digits
+    of its SHA-256 appended (``a/b`` and ``a b`` no longer share ``a-b``).
+
+    Examples
+    --------
+    >>> safe_name("7m-bottom")
+    '7m-bottom'
+    >>> safe_name("a/b"), safe_name("a b")
+    ('a-b-c14cddc0', 'a-b-c8687a08')
+    >>> safe_name("../../etc")
+    'etc-74ccf3c5'
+    """
+    text = str(text)
+    kept = "".join(c if c in _NAME_CHARS else "-" for c in text)
+    kept = kept.lstrip(".-")[:120]
+    if kept == text and kept:
+        return kept
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    return f"{kept.rstrip('.-')}-{digest}" if kept.rstrip(".-") else f"n-{digest}"
 
 
 def _umask() -> int:
@@ -238,6 +272,28 @@ def write_plan_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     write_json(doc, path)
 
 
+def number_text(v: Any) -> str:
+    """The text of a number in every file reachpark writes: exact round trip.
+
+    Floats are written as their shortest ``repr`` (``float(number_text(v)) == v`` for
+    every finite float, and ``nan`` / ``inf`` / ``-inf`` as such), integers and
+    booleans as integers, so a coordinate of 3.46e6 m keeps every bit instead of the
+    six digits of ``%g`` (32 cm at that distance from the origin).
+
+    Examples
+    --------
+    >>> number_text(3456789.0123456789), number_text(np.float32(0.1)), number_text(True)
+    ('3456789.012345679', '0.10000000149011612', '1')
+    >>> float(number_text(0.1 + 0.2)) == 0.1 + 0.2
+    True
+    """
+    if isinstance(v, bool | np.bool_):
+        return str(int(v))
+    if isinstance(v, int | np.integer):
+        return str(int(v))
+    return repr(float(v))
+
+
 def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str]) -> None:
     """Write the closed-loop log, one row per plant step (heading unwrapped)."""
     columns = TRAJECTORY_COLUMNS
@@ -250,7 +306,7 @@ def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str])
         w = csv.writer(f)
         w.writerow(columns)
         for row in zip(*cols, strict=True):
-            w.writerow([f"{v:.6g}" if isinstance(v, float | np.floating) else int(v) for v in row])
+            w.writerow([number_text(v) for v in row])
 
 
 def _write_run_files(result: SimulationResult, out: FsPath, figures: bool) -> list[str]:
@@ -291,6 +347,10 @@ def _read_metrics(path: FsPath) -> dict[str, Any] | None:
 def check_run_dir_target(out: FsPath) -> set[str]:
     """Files of an earlier run in ``out`` that a new run replaces.
 
+    Only files this module writes are ever replaced or removed: the run files, the
+    figures, and a file ``metrics.json`` lists only while its digest is still the one
+    recorded there (a file the user put there or edited under a listed name is kept).
+
     Raises
     ------
     OutputError
@@ -309,8 +369,13 @@ def check_run_dir_target(out: FsPath) -> set[str]:
     listed = old.get("files")
     owned = set(RUN_FILES) | set(_RUN_FIGURES)
     if isinstance(listed, dict):
-        owned |= {n for n in listed if isinstance(n, str) and "/" not in n and n != ".."}
-    return {n for n in owned if (out / n).is_file()}
+        for n, digest in listed.items():
+            if not isinstance(n, str) or n in owned or safe_name(n) != n:
+                continue
+            f = out / n
+            if f.is_file() and not f.is_symlink() and file_digest(f) == digest:
+                owned.add(n)
+    return {n for n in owned if (out / n).is_file() and not (out / n).is_symlink()}
 
 
 def save_simulation(
@@ -319,12 +384,13 @@ def save_simulation(
     """Write ``plan.json``, ``trajectory.csv``, ``metrics.json`` (and figures) of a run.
 
     The files are written into a temporary directory next to ``out_dir`` first; a new
-    ``out_dir`` is that directory renamed into place. In an existing run directory the
-    new files replace the old ones, and the files of the earlier run that this one
-    does not write (its trajectory when this run failed to plan, its figures under
-    ``figures=False``) are removed, so the directory always holds one run. A directory
-    that is not empty and holds no run is refused. ``metrics.json`` records the SHA-256
-    of every other file (checked by :func:`read_run_dir`).
+    ``out_dir`` is that directory renamed into place. An existing run directory is
+    swapped: it is renamed aside, the new one renamed into place, and the files there
+    that are no run's (see :func:`check_run_dir_target`) moved over, so a failure at
+    any step leaves the old run (or the new one) whole, and the directory always holds
+    one run. A directory that is not empty and holds no run is refused.
+    ``metrics.json`` records the SHA-256 of every other file (checked by
+    :func:`read_run_dir`).
 
     Returns the paths written.
 
@@ -340,21 +406,37 @@ def save_simulation(
     try:
         names = _write_run_files(result, tmp, figures)
         os.chmod(tmp, 0o777 & ~_umask())
-        try:
-            os.rename(tmp, out)  # a new (or empty) directory: one atomic step
-        except OSError:
-            # metrics.json goes first and comes back last: a crash in between leaves
-            # a directory that read_run_dir refuses, never a mixed run.
-            (out / "metrics.json").unlink(missing_ok=True)
-            for n in stale - set(names):
-                (out / n).unlink(missing_ok=True)
-            for n in names:
-                os.replace(tmp / n, out / n)
-            tmp.rmdir()
+        if out.is_dir() and any(out.iterdir()):
+            _swap_run_dir(tmp, out, stale | set(names))
+        else:
+            os.replace(tmp, out)  # a new (or empty) directory: one atomic step
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return [out / n for n in names]
+
+
+def _swap_run_dir(new: FsPath, out: FsPath, replaced: set[str]) -> None:
+    """Put the run directory ``new`` in place of the run directory ``out``; the files
+    of ``out`` not in ``replaced`` (the user's) move into it."""
+    for f in out.iterdir():
+        if f.name not in replaced and f.is_file() and not f.is_symlink():
+            os.link(f, new / f.name)  # the user's file, in both until the swap
+    keep = [f.name for f in out.iterdir() if f.name not in replaced]
+    if any(not (new / n).exists() for n in keep):  # a directory or a link: keep it all
+        raise OutputError(
+            f"{out}: holds {', '.join(sorted(n for n in keep if not (new / n).exists()))} "
+            "besides the run; refusing to replace it: choose a new or empty directory"
+        )
+    old = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    os.rename(out, old / "run")
+    try:
+        os.rename(new, out)
+    except BaseException:
+        os.rename(old / "run", out)
+        old.rmdir()
+        raise
+    shutil.rmtree(old, ignore_errors=True)
 
 
 @dataclass(frozen=True)
@@ -418,6 +500,65 @@ def read_trajectory_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     return {name: data[:, j] for j, name in enumerate(header)}
 
 
+#: Keys of ``metrics.json`` and the types a reader relies on (``bool`` is checked
+#: before numbers: JSON ``true`` is no metric value).
+_METRIC_TYPES: dict[str, tuple[type, ...]] = {
+    "format": (str,),
+    "scenario": (str,),
+    "success": (bool,),
+    "status": (str,),
+    "message": (str,),
+    "collision_free": (bool,),
+    "plan_success": (bool,),
+    "parameters": (dict,),
+    "files": (dict,),
+}
+
+
+def check_metrics(doc: dict[str, Any], where: str | os.PathLike[str]) -> None:
+    """Check the types of a ``metrics.json`` document before anything reads it.
+
+    ``"success": "no"`` must never show as a success, and a metric that is a string
+    never as a number: ``success``, ``collision_free`` and ``plan_success`` are JSON
+    booleans, ``format``, ``scenario``, ``status`` and ``message`` strings, and every
+    other top-level value a number, ``null`` (not finite), a string, a list or a table.
+    ``format`` is ``reachpark.metrics/1``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key, its value and the type expected.
+
+    Examples
+    --------
+    >>> check_metrics({"format": "reachpark.metrics/1", "success": "no"}, "metrics.json")
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: metrics.json: success = 'no': expected true or false ...
+    """
+    fmt = doc.get("format")
+    if fmt != "reachpark.metrics/1":
+        raise ConfigError(
+            f"{where}: format = {fmt!r}: expected 'reachpark.metrics/1' (not a metrics file "
+            "of 'reachpark simulate')"
+        )
+    if "success" not in doc:
+        raise ConfigError(f"{where}: success: missing (a damaged or edited file; run it again)")
+    for key, types in _METRIC_TYPES.items():
+        v = doc.get(key)
+        if key not in doc or (v is None and key not in ("success", "format")):
+            continue
+        ok = isinstance(v, types) and (bool in types or not isinstance(v, bool))
+        if not ok:
+            what = "true or false" if bool in types else f"a JSON {types[0].__name__}"
+            raise ConfigError(
+                f"{where}: {key} = {v!r}: expected {what} (a damaged or edited file; run it again)"
+            )
+    for key, v in doc.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{where}: {key} = {v!r}: expected a finite number or null")
+
+
 def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
     """Read a run directory written by :func:`save_simulation`.
 
@@ -435,6 +576,7 @@ def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
         raise ConfigError(f"{p}: not a directory")
     plan = _read_json(p, "plan.json")
     metrics = _read_json(p, "metrics.json")
+    check_metrics(metrics, p / "metrics.json")
     listed = metrics.get("files")
     if isinstance(listed, dict):
         for name, digest in listed.items():

@@ -8,7 +8,10 @@ of running for minutes and dying on an allocation or filling the machine.
   default, or ``$REACHPARK_MEMORY_LIMIT_GIB`` (the command line's ``--force`` lifts it
   for the job it is given to);
 * :data:`MAX_RUNS` -- runs of one sweep (each run is 1-2 s of CPU);
-* :data:`MAX_LOT_EXTENT_M` -- the size of a lot (a parking lot, not a country).
+* :data:`MAX_LOT_EXTENT_M` -- the size of a lot (a parking lot, not a country);
+* :data:`MAX_WORLD_COORDINATE_M` -- the distance of a world lot from its frame's
+  origin at which a double still keeps millimetres (map coordinates such as UTM are
+  far inside it).
 """
 
 from __future__ import annotations
@@ -17,18 +20,31 @@ import math
 import os
 from typing import Any
 
+import numpy as np
+
 from reachpark.errors import ConfigError
 
 __all__ = [
     "MAX_LOT_EXTENT_M",
+    "MAX_MPC_WORK",
+    "MAX_PATH_SAMPLES",
+    "MAX_ROLLOUT_STEPS",
     "MAX_RUNS",
+    "MAX_SIM_STEPS",
+    "MAX_WORLD_COORDINATE_M",
     "MEMORY_LIMIT_GIB",
+    "cells",
     "check_lot_extent",
     "check_memory",
     "check_mpc_horizon",
+    "check_planning",
     "check_reachable",
     "check_reachable_grid",
     "check_runs",
+    "check_scenario",
+    "check_tracking",
+    "check_work",
+    "check_world_coordinates",
     "format_bytes",
     "memory_limit",
 ]
@@ -39,6 +55,21 @@ MEMORY_LIMIT_GIB = 4.0
 MAX_RUNS = 100_000
 #: Largest extent of a lot [m].
 MAX_LOT_EXTENT_M = 1000.0
+#: Largest world coordinate of a lot [m]: a double's spacing there is 2 mm (at 1e15 m
+#: it is 0.125 m).
+MAX_WORLD_COORDINATE_M = 1e13
+#: Steps of one clothoid rollout at most (30 m at 0.02 m: 1,500).
+MAX_ROLLOUT_STEPS = 100_000
+#: Samples of one path check at most (a 100 m path at 5 cm: 2,000).
+MAX_PATH_SAMPLES = 10_000_000
+#: Plant steps of one closed-loop run at most (120 s at 10 ms: 12,000).
+MAX_SIM_STEPS = 10_000_000
+#: MPC horizon x control steps of one run at most (25 x 12,000 = 3e5 by default).
+MAX_MPC_WORK = 1.5e7
+#: Length of the longest path a plan may have, per metre of the lot's extent.
+_PATH_LENGTH_PER_EXTENT = 10.0
+#: Bytes per cell of Hybrid A*'s search grid (cost and closed flag).
+_BYTES_PER_SEARCH_CELL = 9
 #: Bytes per grid pose of a reachable set (two boolean masks).
 _BYTES_PER_POSE = 2
 #: CPU seconds of one closed-loop run (for the work estimate of a sweep).
@@ -104,11 +135,13 @@ def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False)
         360.0 / steps[2] + 1,
     )
     what = f"planner.reachable.resolution = {steps}"
-    if max(rough) > 1e7:
-        check_reachable_grid(tuple(int(r) for r in rough), what, force=force)
-    df_cells = ((xmax - xmin) / config.df_resolution + 1) * (
-        (ymax - ymin) / config.df_resolution + 1
-    )
+    if not max(rough) <= 1e7:  # also inf / nan (a step of 1e-320): never int() them
+        check_memory(
+            f"{what}: a grid of {rough[0]:.3g} x {rough[1]:.3g} x {rough[2]:.3g} poses",
+            _BYTES_PER_POSE * math.prod(rough),
+            force=force,
+        )
+    df_cells = cells(xmax - xmin, config.df_resolution) * cells(ymax - ymin, config.df_resolution)
     check_memory(
         f"planner.reachable.df_resolution = {config.df_resolution!r}: a distance field of "
         f"{df_cells:.3g} cells",
@@ -119,11 +152,122 @@ def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False)
     check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
-def check_mpc_horizon(horizon: int, *, force: bool = False) -> None:
+def cells(extent: float, step: float) -> float:
+    """Samples of ``extent`` at ``step`` (+1), as a float: ``inf`` for a step so small
+    that the quotient overflows, never an ``int(inf)``."""
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        n = float(np.float64(extent) / np.float64(step)) + 1.0
+    return n if math.isfinite(n) else math.inf
+
+
+def check_work(what: str, units: float, limit: str, unit: str, *, force: bool = False) -> None:
+    """Raise :class:`ConfigError` when a job's count of ``unit`` exceeds the limit
+    named ``limit`` (a constant of this module, named in the message)."""
+    bound = float(globals()[limit])
+    if force or units <= bound:
+        return
+    raise ConfigError(
+        f"{what}: {units:.3g} {unit}, more than the limit reachpark.limits.{limit} = "
+        f"{bound:.3g}: expected a coarser step or a shorter job"
+    )
+
+
+def check_mpc_horizon(horizon: int, *, force: bool = False, n_steps: float = 12_000) -> None:
     """Refuse an MPC horizon whose QP set-up (a dense cost matrix of the 4 N + 3
-    variables) does not fit."""
+    variables) does not fit, or whose solves over ``n_steps`` control steps exceed
+    :data:`MAX_MPC_WORK` (horizon x steps: 25 x 12,000 by default)."""
     nv = 4 * int(horizon) + 3
-    check_memory(f"controller.mpc.horizon = {horizon}", 8.0 * nv * nv, force=force)
+    what = f"controller.mpc.horizon = {horizon}"
+    check_memory(what, 8.0 * nv * nv, force=force)
+    check_work(
+        f"{what} over {n_steps:.3g} control steps",
+        float(horizon) * n_steps,
+        "MAX_MPC_WORK",
+        "horizon-steps of QP solves",
+        force=force,
+    )
+
+
+def check_tracking(scenario: Any, *, force: bool = False) -> None:
+    """Preflight of a closed-loop run: the plant's steps (``plant.max_duration /
+    plant.ts``, each logged) and the MPC's horizon (memory and work)."""
+    plant = scenario.plant
+    steps = cells(plant.max_duration, plant.ts)
+    check_work(
+        f"plant.ts = {plant.ts!r} with plant.max_duration = {plant.max_duration!r}",
+        steps,
+        "MAX_SIM_STEPS",
+        "plant steps",
+        force=force,
+    )
+    check_mpc_horizon(scenario.controller.mpc.horizon, force=force, n_steps=steps)
+
+
+def check_planning(scenario: Any, lot: Any, *, force: bool = False) -> None:
+    """Preflight of planning ``scenario`` on ``lot`` (its parking-frame geometry): the
+    clothoid rollouts' steps, the samples of every path check, Hybrid A*'s search grid
+    and distance field, and the reachable set's grid and distance field.
+
+    Examples
+    --------
+    >>> from reachpark.scenario import load_scenario
+    >>> s = load_scenario("7m-free", {"planner.clothoid.step": 1e-9})
+    >>> check_planning(s, s.build_lot())
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: planner.clothoid.step = 1e-09: ... rollout steps, more than ...
+    """
+    pc = scenario.planner
+    xmin, ymin, xmax, ymax = (float(b) for b in lot.bounds)
+    extent = max(xmax - xmin, ymax - ymin)
+    cl = pc.clothoid
+    for name in ("step", "plan_step"):
+        check_work(
+            f"planner.clothoid.{name} = {getattr(cl, name)!r}: a rollout of "
+            f"planner.clothoid.max_length = {cl.max_length!r} m",
+            cells(cl.max_length, getattr(cl, name)),
+            "MAX_ROLLOUT_STEPS",
+            "rollout steps",
+            force=force,
+        )
+    ha = pc.hybrid_astar
+    path_len = _PATH_LENGTH_PER_EXTENT * extent + cl.max_length
+    for what, step in (
+        ("planner.verify_step", pc.verify_step),
+        ("planner.hybrid_astar.collision_step", ha.collision_step),
+        ("planner.hybrid_astar.path_step", ha.path_step),
+    ):
+        check_work(
+            f"{what} = {step!r}: a path of up to {path_len:.3g} m",
+            cells(path_len, step),
+            "MAX_PATH_SAMPLES",
+            "samples",
+            force=force,
+        )
+    nxy = cells(xmax - xmin, ha.xy_resolution) * cells(ymax - ymin, ha.xy_resolution)
+    nyaw = cells(2 * math.pi, ha.yaw_resolution)
+    check_memory(
+        f"planner.hybrid_astar.xy_resolution = {ha.xy_resolution!r}, "
+        f"planner.hybrid_astar.yaw_resolution = "
+        f"{ha.yaw_resolution!r}: a search grid of {nxy:.3g} x {nyaw:.3g} cells",
+        _BYTES_PER_SEARCH_CELL * nxy * nyaw + 8.0 * nxy,
+        force=force,
+    )
+    res = ha.distance_field_resolution
+    check_memory(
+        f"planner.hybrid_astar.distance_field_resolution = {res!r}: a distance field of "
+        f"{cells(xmax - xmin, res) * cells(ymax - ymin, res):.3g} cells",
+        8.0 * cells(xmax - xmin, res) * cells(ymax - ymin, res),
+        force=force,
+    )
+    check_reachable(lot, scenario.vehicle, pc.reachable, force=force)
+
+
+def check_scenario(scenario: Any, lot: Any = None, *, force: bool = False) -> None:
+    """The one preflight of a run: :func:`check_planning` and :func:`check_tracking`
+    (``lot`` default ``scenario.build_lot()``)."""
+    check_planning(scenario, scenario.build_lot() if lot is None else lot, force=force)
+    check_tracking(scenario, force=force)
 
 
 def check_runs(n_runs: int, what: str, *, max_runs: int | None = MAX_RUNS) -> None:
@@ -147,3 +291,33 @@ def check_lot_extent(bounds: Any, what: str) -> None:
         raise ConfigError(
             f"{what}: spans {extent:.4g} m; expected a lot of at most {MAX_LOT_EXTENT_M:g} m"
         )
+
+
+def check_world_coordinates(coords: Any, what: str) -> None:
+    """Refuse world coordinates (any nested sequence of numbers) farther than
+    :data:`MAX_WORLD_COORDINATE_M` from the origin, where a double loses centimetres.
+
+    Examples
+    --------
+    >>> check_world_coordinates([5e5, 5e6], "lot")
+    >>> check_world_coordinates([1e15, 1e15], "lot.origin")
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: lot.origin: world coordinates up to 1e+15 m; expected at most ...
+    """
+    flat = [abs(float(v)) for v in _flat(coords)]
+    far = max(flat, default=0.0)
+    if math.isfinite(far) and far <= MAX_WORLD_COORDINATE_M:
+        return
+    raise ConfigError(
+        f"{what}: world coordinates up to {far:.4g} m; expected at most "
+        f"{MAX_WORLD_COORDINATE_M:.4g} m (a double's spacing at {far:.4g} m is "
+        f"{math.ulp(far):.3g} m, so planned poses would lose their centimetres): give "
+        "the lot relative to a nearer origin"
+    )
+
+
+def _flat(coords: Any) -> list[Any]:
+    if isinstance(coords, list | tuple):
+        return [v for c in coords for v in _flat(c)]
+    return [coords]

@@ -190,6 +190,8 @@ class Scenario:
         """A copy with dotted-name overrides (``{"controller.mpc.horizon": 30}``)."""
         ov = dict(overrides)
         prof = ov.pop("disturbance.profile", None)
+        if isinstance(ov.get("disturbance"), str):  # ``disturbance = "harsh"``, as in files
+            prof = ov.pop("disturbance")
         base = self
         if prof is not None:
             base = dataclasses.replace(self, disturbance=_profile(prof))

@@ -59,6 +59,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 from shapely.geometry import Polygon, box
 
+from reachpark import limits
 from reachpark._validate import check_finite, check_positive, fail
 from reachpark.errors import ConfigError
 from reachpark.geometry import SE2, wrap_angle
@@ -351,6 +352,19 @@ class WorldLotParams:
             raise fail(o, "origin", repr(self.origin), "[x, y]")
         ox, oy = check_finite(o, "origin[0]", org[0]), check_finite(o, "origin[1]", org[1])
         object.__setattr__(self, "origin", (ox, oy))
+        self._check_far()
+
+    def _check_far(self) -> None:
+        """Every world coordinate (origin + table coordinates) keeps centimetres."""
+        table = [p for ob in self.obstacles for p in ob.polygon]
+        table += list(self.slot_corners or ()) + list(self.boundary or ())
+        if self.goal is not None:
+            table.append((self.goal.x, self.goal.y))
+        reach = max((abs(v) for p in table for v in p), default=0.0)
+        limits.check_world_coordinates(
+            [abs(self.origin[0]) + reach, abs(self.origin[1]) + reach],
+            f"lot.origin = {list(self.origin)!r} and the lot's coordinates",
+        )
 
     def goal_pose(self, vehicle: VehicleParams) -> NDArray[np.float64]:
         """The goal pose in this table's coordinates (without ``origin``)."""

@@ -64,6 +64,15 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 
 
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
+    """The scenario of a command, past the preflight of its steps, grids and horizon."""
+    from reachpark.limits import check_scenario
+
+    scen = _load_scenario(args, overrides)
+    check_scenario(scen, force=bool(getattr(args, "force", False)))
+    return scen
+
+
+def _load_scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
     from reachpark.scenario import load_scenario
 
     ov = dict(overrides or {})

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 import tomllib
 from collections.abc import Callable, Sequence
@@ -23,6 +24,22 @@ __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
 _COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
+
+
+#: What argparse takes for a negative number rather than an option: ``-1``, ``-.5``,
+#: and also the comma lists ``-1,2,40`` (poses) and ``-1e3`` (its own pattern only
+#: knows ``-1`` and ``-1.5``), so ``--start -1,2,40`` reads a value.
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,eE+\-]*$")
+
+
+def _negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let ``parser`` and its subcommands read ``-1,2,40`` as a value (none of them has
+    an option that looks like a number)."""
+    parser._negative_number_matcher = _NEGATIVE_VALUE
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _negative_values(sub)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         mod.register(sub)
     _light_scenarios_listing(sub)
+    _negative_values(parser)
     return parser
 
 

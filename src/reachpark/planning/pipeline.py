@@ -449,6 +449,7 @@ class Planner:
         )
         self.context = lot_context(scenario)
         self.lot = self.context.lot
+        limits.check_planning(scenario, self.lot)  # steps, grids: before any work
         self.vehicle = scenario.vehicle
         self.cache_dir = FsPath(cache_dir) if cache_dir is not None else None
         self._progress = progress

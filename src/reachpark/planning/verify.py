@@ -16,14 +16,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from reachpark.errors import ConfigError
 from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.vehicle import VehicleParams
 
 if TYPE_CHECKING:
-    from reachpark.scenario import PlannerConfig
+    from reachpark.planning.pipeline import Plan
+    from reachpark.scenario import PlannerConfig, Scenario
 
-__all__ = ["Verification", "verify_path", "verify_plan"]
+__all__ = ["Verification", "check_plan_scenario", "verify_path", "verify_plan"]
 
 
 @dataclass(frozen=True)
@@ -145,3 +147,51 @@ def verify_plan(
         eps_psi=planner.clothoid.eps_psi,
         local_start=local_start,
     )
+
+
+def check_plan_scenario(plan: Plan, scenario: Scenario) -> None:
+    """Refuse to track ``plan`` in ``scenario`` unless it was planned for the same lot,
+    vehicle and goal (in the parking frame, as planned).
+
+    A plan of another lot would be tracked past that lot's obstacles, and one of
+    another vehicle with a body and steering limit it was not planned for.
+
+    Raises
+    ------
+    ConfigError
+        The plan is in the world frame (a copy made by ``Plan.in_frame("world")``), or
+        its scenario's lot (geometry, goal, origin) or vehicle differ from
+        ``scenario``'s.
+
+    Examples
+    --------
+    >>> from reachpark.scenario import load_scenario
+    >>> from types import SimpleNamespace
+    >>> a, b = load_scenario("7m-free"), load_scenario("7m-top")
+    >>> check_plan_scenario(SimpleNamespace(scenario=a, frame="parking"), a)
+    >>> check_plan_scenario(SimpleNamespace(scenario=a, frame="parking"), b)
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: plan: planned for the lot of scenario '7m-free', not the lot...
+    """
+    own = plan.scenario
+    if plan.frame != "parking":
+        raise ConfigError(
+            f"plan: frame = {plan.frame!r}: expected a plan in the parking frame (as "
+            "planned; Plan.in_frame('world') copies are for output only)"
+        )
+    for what, mine, theirs in (
+        ("lot", own.lot, scenario.lot),
+        ("vehicle", own.vehicle, scenario.vehicle),
+    ):
+        if mine != theirs:
+            detail = (
+                "its obstacles, slot or goal differ"
+                if what == "lot"
+                else "its dimensions or steering limits differ"
+            )
+            raise ConfigError(
+                f"plan: planned for the {what} of scenario {own.name!r}, not the {what} of "
+                f"{scenario.name!r} ({detail}); plan this scenario, or track the plan in "
+                "its own scenario"
+            )

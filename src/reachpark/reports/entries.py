@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark.io import safe_name
+
 __all__ = [
     "FIGURE_CAPTIONS",
     "VARIANT_NO_STANDSTILL",
@@ -91,9 +93,10 @@ def _variant_of(parameters: Mapping[str, Any]) -> str:
 
 
 def slug(text: str) -> str:
-    """A file-name and anchor-safe form of ``text`` (``"7m bottom"`` -> ``"7m-bottom"``)."""
-    out = "".join(c if c.isalnum() or c in "-_." else "-" for c in text.strip())
-    return out.strip("-") or "run"
+    """A file-name and anchor-safe form of ``text``, distinct for distinct names
+    (:func:`reachpark.io.safe_name`: ``"7m-bottom"`` is kept, ``"a/b"`` and ``"a b"``
+    become ``a-b-`` and two different digests)."""
+    return safe_name(text)
 
 
 def make_entry(

@@ -13,6 +13,7 @@ from reachpark._validate import check_bool, check_int, check_scenario, check_typ
 from reachpark.errors import ConfigError
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
+from reachpark.planning.verify import check_plan_scenario
 from reachpark.scenario import Scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
@@ -105,7 +106,7 @@ def _check_arguments(
             f"planner = {planner!r}: expected a planner of reachpark.planning.registry "
             "(an object with .plan()) or None"
         )
-    limits.check_mpc_horizon(scenario.controller.mpc.horizon)
+    limits.check_tracking(scenario)  # the plant's steps, the MPC's horizon
 
 
 def simulate(
@@ -160,7 +161,9 @@ def simulate(
                 scen.controller, standstill_steering=standstill_steering
             ),
         )
-    if plan is None:
+    if plan is not None:
+        check_plan_scenario(plan, scen)
+    else:
         pl = planner or Planner(scen, reachable_set=reachable_set, cache_dir=cache_dir)
         plan = pl.plan()
     base = {
@@ -177,7 +180,7 @@ def simulate(
         return SimulationResult(
             False, plan.status, f"planning failed: {plan.message}", scen, plan, None, base
         )
-    lot = plan.lot
+    lot = scen.build_lot()  # the run's own lot, never the plan's
     vehicle = scen.vehicle
 
     def collision_check(poses):
