@@ -31,6 +31,7 @@ from reachpark.planning.config import (
     SelectionConfig,
     SmootherConfig,
 )
+from reachpark.simulation.config import SimulationConfig
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.plant import PlantConfig
 from reachpark.vehicle import VehicleParams
@@ -145,6 +146,7 @@ class Scenario:
     disturbance: DisturbanceConfig = field(
         default_factory=lambda: DisturbanceConfig.profile("paper")
     )
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
     seed: int = 0
     source: str = ""
 
@@ -219,6 +221,7 @@ _SCHEMA_TOP = (
     "controller",
     "plant",
     "disturbance",
+    "simulation",
     "seed",
 )
 
