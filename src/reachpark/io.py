@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import hashlib
+import io
 import json
 import math
 import os
@@ -33,6 +34,7 @@ import numpy as np
 
 from reachpark.config import to_mapping
 from reachpark.errors import ConfigError, OutputError
+from reachpark.limits import read_input_text
 
 if TYPE_CHECKING:
     from reachpark.planning.pipeline import Plan
@@ -47,6 +49,7 @@ __all__ = [
     "check_metrics",
     "check_run_dir_target",
     "file_digest",
+    "fresh_directory",
     "number_text",
     "output_lock",
     "read_run_dir",
@@ -239,6 +242,108 @@ def output_lock(path: str | os.PathLike[str]) -> Iterator[None]:
         os.close(fd)
 
 
+@contextlib.contextmanager
+def fresh_directory(
+    out: str | os.PathLike[str], *, marker: str, what: str, force: bool = False
+) -> Iterator[FsPath]:
+    """A fresh temporary directory to write the output directory ``out`` into, swapped
+    in when the writer succeeds and removed when it fails.
+
+    ``out`` must be new, empty, or an output of the same kind (it holds ``marker``,
+    e.g. ``report.json``); a non-empty directory of something else is refused unless
+    ``force``. The swap merges: what ``out`` held and the new output does not write
+    (inputs, the user's files, subdirectories) is carried over (hard links, or moved
+    after the swap), so nothing is deleted; files of the same name are replaced. One
+    writer at a time (:func:`output_lock`), so two commands never mix their outputs; a
+    reader sees the old directory or the new one.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, another process writes it, or it is a non-empty directory
+        without ``marker`` (and not ``force``).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "rep"
+    >>> d.mkdir(); _ = (d / "report.json").write_text("{}"); _ = (d / "mine.txt").write_text("x")
+    >>> with fresh_directory(d, marker="report.json", what="report") as tmp:
+    ...     _ = (tmp / "report.json").write_text("{}")
+    ...     _ = (tmp / "index.html").write_text("<html>")
+    >>> sorted(p.name for p in d.iterdir())
+    ['index.html', 'mine.txt', 'report.json']
+    """
+    out = FsPath(os.path.abspath(out))
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a directory; expected a {what} directory")
+    if out.is_dir() and any(out.iterdir()) and not (out / marker).is_file() and not force:
+        raise OutputError(
+            f"{out}: a non-empty directory that holds no {what} (no {marker}); refusing to "
+            f"write into it (its files of the same names would be replaced): choose a new "
+            "or empty directory, or --force"
+        )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):
+        tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+        try:
+            yield tmp
+            os.chmod(tmp, 0o777 & ~_umask())
+            _merge_swap(tmp, out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+
+
+def _carry_over(old: FsPath, new: FsPath, rel: FsPath, moves: list[FsPath]) -> None:
+    """Link into ``new`` every file of ``old`` that ``new`` lacks (recursively);
+    directories ``new`` lacks are listed in ``moves`` (moved after the swap)."""
+    for entry in old.iterdir():
+        target = new / entry.name
+        if entry.is_symlink() or not (entry.is_file() or entry.is_dir()):
+            if not target.exists() and not target.is_symlink():
+                moves.append(rel / entry.name)
+        elif entry.is_dir():
+            if target.is_dir() and not target.is_symlink():
+                _carry_over(entry, target, rel / entry.name, moves)
+            elif not target.exists():
+                moves.append(rel / entry.name)
+        elif not target.exists():
+            try:
+                os.link(entry, target)
+            except OSError:
+                shutil.copy2(entry, target)
+
+
+def _merge_swap(new: FsPath, out: FsPath) -> None:
+    cwd = FsPath.cwd()
+    if out.exists() and (out == cwd or out in cwd.parents):
+        # never rename the working directory away: swap entry by entry instead
+        for entry in sorted(new.iterdir()):
+            if entry.is_dir() and not entry.is_symlink():
+                _merge_swap(entry, out / entry.name)
+            else:
+                os.replace(entry, out / entry.name)
+        new.rmdir()
+        return
+    if not out.exists():
+        os.rename(new, out)
+        return
+    moves: list[FsPath] = []
+    _carry_over(out, new, FsPath(), moves)
+    aside = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    os.rename(out, aside / "d")
+    try:
+        os.rename(new, out)
+    except BaseException:
+        os.rename(aside / "d", out)
+        aside.rmdir()
+        raise
+    for rel in moves:  # the old directory's own subdirectories and links
+        os.rename(aside / "d" / rel, out / rel)
+    shutil.rmtree(aside, ignore_errors=True)
+
+
 def _clean(obj: Any) -> Any:
     obj = to_mapping(obj)
     if isinstance(obj, float) and not math.isfinite(obj):
@@ -338,7 +443,7 @@ def _write_run_files(result: SimulationResult, out: FsPath, figures: bool) -> li
 
 def _read_metrics(path: FsPath) -> dict[str, Any] | None:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_input_text(path, "MAX_DATA_BYTES"))
     except (OSError, UnicodeDecodeError, ValueError):
         return None
     return doc if isinstance(doc, dict) else None
@@ -451,7 +556,7 @@ class RunRecord:
 
 def _read_json(p: FsPath, name: str) -> dict[str, Any]:
     try:
-        doc = json.loads((p / name).read_text(encoding="utf-8"))
+        doc = json.loads(read_input_text(p / name, "MAX_DATA_BYTES"))
     except FileNotFoundError:
         raise ConfigError(f"{p}: not a reachpark run directory (missing {name})") from None
     except UnicodeDecodeError:
@@ -476,8 +581,8 @@ def read_trajectory_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """
     p = FsPath(path)
     try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+        text = read_input_text(p, "MAX_DATA_BYTES")
+        rows = list(csv.reader(io.StringIO(text, newline="")))
     except UnicodeDecodeError:
         raise ConfigError(f"{p}: not a trajectory file (not UTF-8 text)") from None
     except csv.Error as exc:

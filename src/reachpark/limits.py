@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import math
 import os
+import stat
 from typing import Any
-
-import numpy as np
 
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "MAX_DATA_BYTES",
+    "MAX_INPUT_BYTES",
     "MAX_LOT_EXTENT_M",
     "MAX_MPC_WORK",
     "MAX_PATH_SAMPLES",
@@ -47,6 +48,8 @@ __all__ = [
     "check_world_coordinates",
     "format_bytes",
     "memory_limit",
+    "read_input",
+    "read_input_text",
 ]
 
 #: Default limit of one estimated allocation [GiB].
@@ -58,6 +61,10 @@ MAX_LOT_EXTENT_M = 1000.0
 #: Largest world coordinate of a lot [m]: a double's spacing there is 2 mm (at 1e15 m
 #: it is 0.125 m).
 MAX_WORLD_COORDINATE_M = 1e13
+#: Largest input file of parameters (a scenario, study, --config, TPCAP case) [bytes].
+MAX_INPUT_BYTES = 16 * 2**20
+#: Largest input file of data (results, trajectories, run and report files) [bytes].
+MAX_DATA_BYTES = 2**30
 #: Steps of one clothoid rollout at most (30 m at 0.02 m: 1,500).
 MAX_ROLLOUT_STEPS = 100_000
 #: Samples of one path check at most (a 100 m path at 5 cm: 2,000).
@@ -155,8 +162,7 @@ def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False)
 def cells(extent: float, step: float) -> float:
     """Samples of ``extent`` at ``step`` (+1), as a float: ``inf`` for a step so small
     that the quotient overflows, never an ``int(inf)``."""
-    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        n = float(np.float64(extent) / np.float64(step)) + 1.0
+    n = float(extent) / float(step) + 1.0  # a float quotient overflows to inf
     return n if math.isfinite(n) else math.inf
 
 
@@ -321,3 +327,63 @@ def _flat(coords: Any) -> list[Any]:
     if isinstance(coords, list | tuple):
         return [v for c in coords for v in _flat(c)]
     return [coords]
+
+
+def read_input(path: str | os.PathLike[str], limit: str = "MAX_INPUT_BYTES") -> bytes:
+    """The bytes of an input file, read with a size limit (the constant named
+    ``limit``), never from a special file.
+
+    A FIFO, a device (``/dev/zero``, ``/dev/stdin``) or a directory is refused before
+    anything is read (a FIFO is opened without blocking), and so is a file larger than
+    the limit, whether its size says so or it grows while being read.
+
+    Raises
+    ------
+    ConfigError
+        Not a regular file, or larger than the limit (both named in the message).
+    OSError
+        The file cannot be opened or read.
+
+    Examples
+    --------
+    >>> read_input("/dev/zero")
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: /dev/zero: not a regular file (a character device); ...
+    """
+    bound = int(globals()[limit])
+    fd = os.open(os.fspath(path), os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            kind = (
+                "a directory"
+                if stat.S_ISDIR(mode)
+                else "a FIFO"
+                if stat.S_ISFIFO(mode)
+                else "a character device"
+                if stat.S_ISCHR(mode)
+                else "a special file"
+            )
+            raise ConfigError(f"{path}: not a regular file ({kind}); expected a file to read")
+        chunks, size = [], 0
+        while size <= bound:
+            chunk = os.read(fd, min(1 << 20, bound + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    finally:
+        os.close(fd)
+    if size > bound:
+        raise ConfigError(
+            f"{path}: larger than the limit reachpark.limits.{limit} = "
+            f"{format_bytes(bound)}; expected a smaller file"
+        )
+    return b"".join(chunks)
+
+
+def read_input_text(path: str | os.PathLike[str], limit: str = "MAX_INPUT_BYTES") -> str:
+    """:func:`read_input` decoded as UTF-8 (a ``UnicodeDecodeError`` for other
+    bytes, as :meth:`pathlib.Path.read_text` raises it)."""
+    return read_input(path, limit).decode("utf-8")

@@ -23,6 +23,7 @@ from reachpark._validate import check_finite, check_int, check_positive, fail
 from reachpark.config import anchor, apply_overrides, from_mapping, to_mapping, unknown_name
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
+from reachpark.limits import read_input_text
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
 from reachpark.planning.config import (
     ClothoidConfig,
@@ -338,7 +339,7 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
         path = FsPath(name)
         label = str(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            text = read_input_text(path)
         except OSError as exc:
             raise ScenarioError(f"{label}: cannot read scenario file ({exc.strerror})") from None
         except UnicodeDecodeError as exc:

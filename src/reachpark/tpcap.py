@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.geometry import wrap_angle
+from reachpark.limits import read_input_text
 from reachpark.vehicle import VehicleParams, footprint
 from reachpark.world import SlotClass, WorldGoal, WorldLotParams, WorldObstacle, classify_slot
 
@@ -177,7 +178,7 @@ def read_tpcap(path: str | FsPath) -> tuple[TpcapCase, str, str]:
     if p.is_file() or "/" in str(path) or str(path).endswith(".csv"):
         label = str(p)
         try:
-            text = p.read_text(encoding="utf-8")
+            text = read_input_text(p)
         except OSError as exc:
             raise ScenarioError(f"{label}: cannot read TPCAP case ({exc.strerror})") from None
         except UnicodeDecodeError:

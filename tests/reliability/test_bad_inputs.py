@@ -9,6 +9,7 @@ Each API row asserts the :class:`reachpark.ReachparkError` subclass and its mess
 from __future__ import annotations
 
 import re
+import sqlite3
 from dataclasses import dataclass, field
 
 import pytest
@@ -165,6 +166,18 @@ BAD_STUDIES: list[tuple[str, str | bytes, str]] = [
         "[tune.objective]\nweights = {nope = 1.0}\n",
         r"weights\.nope: unknown metric",
     ),
+    (
+        "tune-weight-negative",
+        _S + '[tune.parameters]\n"controller.mpc.q_lat" = {low = 1.0, high = 5.0}\n'
+        "[tune.objective]\nweights = {rmse_lat_m = -1.0}\n",
+        r"weights\.rmse_lat_m = -1\.0: expected a weight >= 0",
+    ),
+    (
+        "tune-weight-all-zero",
+        _S + '[tune.parameters]\n"controller.mpc.q_lat" = {low = 1.0, high = 5.0}\n'
+        "[tune.objective]\nweights = {rmse_lat_m = 0.0, rmse_psi_rad = 0}\n",
+        r"expected at least one weight > 0",
+    ),
     ("not-toml", "scenarios = [\n", r"invalid TOML"),
     ("not-utf8", b"\xff\xfescenarios = []\n", r"not a UTF-8 text file"),
 ]
@@ -210,7 +223,7 @@ _OTHER_RESULTS = (
 )
 _RUN = {
     "plan.json": '{"format": "reachpark.plan/1", "success": true}',
-    "metrics.json": '{"format": "reachpark.metrics/1", "status": "completed"}',
+    "metrics.json": '{"format": "reachpark.metrics/1", "success": true, "status": "completed"}',
 }
 
 
@@ -347,7 +360,7 @@ OTHER_ROWS: list[Row] = [
         r"trajectory\.csv was changed or comes from another run",
         files={
             **_run_dir("d", **{"trajectory.csv": "t,x,y,psi\n0,0,0,0\n"}),
-            "d/metrics.json": '{"format": "reachpark.metrics/1", '
+            "d/metrics.json": '{"format": "reachpark.metrics/1", "success": true, '
             '"files": {"trajectory.csv": "00"}}',
         },
     ),
@@ -357,7 +370,7 @@ OTHER_ROWS: list[Row] = [
         r"trajectory\.csv of this run is missing",
         files={
             **_run_dir("d"),
-            "d/metrics.json": '{"format": "reachpark.metrics/1", '
+            "d/metrics.json": '{"format": "reachpark.metrics/1", "success": true, '
             '"files": {"trajectory.csv": "00"}}',
         },
     ),
@@ -562,7 +575,156 @@ HOLDOUT_ROWS = [
     ),
 ]
 
-ROWS = _scenario_rows() + _config_rows() + _study_rows() + OTHER_ROWS + HOLDOUT_ROWS
+
+def _foreign_sqlite() -> bytes:
+    """The bytes of an SQLite database of another application (one table)."""
+    con = sqlite3.connect(":memory:")
+    con.execute("CREATE TABLE accounts (id INTEGER PRIMARY KEY, name TEXT)")
+    con.execute("INSERT INTO accounts (name) VALUES ('mine')")
+    con.commit()
+    data = con.serialize()
+    con.close()
+    return bytes(data)
+
+
+#: Issue 23: an output that is an input, tuned values no tuner chose, a foreign database.
+ROUND_TWO_ROWS = [
+    *(
+        Row(
+            f"out-is-input-{cmd}",
+            argv,
+            pat,
+            files={"s.toml": _GOOD_STUDY, "b.toml": _BEST, "c.toml": "[plant]\n"},
+        )
+        for cmd, argv, pat in (
+            (
+                "tune",
+                ("tune", "s.toml", "--trials", "1", "--out", "s.toml"),
+                r"--out s\.toml: is the input STUDY",
+            ),
+            (
+                "tune-storage",
+                ("tune", "s.toml", "--trials", "1", "--storage", "sqlite:///s.toml"),
+                r"--storage s\.toml: is the input STUDY",
+            ),
+            ("sweep", ("sweep", "s.toml", "--out", "s.toml"), r"--out s\.toml: is the input STUDY"),
+            (
+                "holdout-best",
+                ("holdout", "s.toml", "--best", "b.toml", "--out", "b.toml"),
+                r"--out b\.toml: is the input --best",
+            ),
+            (
+                "plan-config",
+                ("plan", "7m-free", "--config", "c.toml", "--out", "c.toml"),
+                r"--out c\.toml: is the input --config",
+            ),
+            (
+                "plan-scenario",
+                ("plan", "c.toml", "--plot", "./c.toml"),
+                r"--plot \./c\.toml: is the input SCENARIO",
+            ),
+            (
+                "rollout",
+                ("rollout", "7m-free", "8,2,40", "--config", "c.toml", "--out", "c.toml"),
+                r"is the input --config",
+            ),
+        )
+    ),
+    Row(
+        "report-out-is-run",
+        ("report", "r", "--out", "r"),
+        r"--out r: is the input RUN_DIR r",
+        files=_run_dir("r"),
+    ),
+    *(
+        Row(
+            f"holdout-best-{bid}",
+            (*_HOLD, "--best", "b.toml"),
+            rf"b\.toml: controller\.mpc\.q_lat = {pat}",
+            files={"s.toml": _GOOD_STUDY, "b.toml": f"[controller.mpc]\nq_lat = {value}\n"},
+        )
+        for bid, value, pat in (
+            ("nan", "nan", r"nan: expected a finite number"),
+            ("inf", "inf", r"inf: expected a finite number"),
+            ("above", "51.0", r"51\.0: expected a value of the tuning range \[1\.0, 50\.0\]"),
+            ("below", "-3", r"-3: expected a value of the tuning range"),
+            ("string", '"3"', r"'3': expected a finite number"),
+            ("bool", "true", r"True: expected a finite number"),
+        )
+    ),
+    Row(
+        "report-out-not-a-report",
+        ("report", "r", "--out", "mine"),
+        r"mine: a non-empty directory that holds no report \(no report\.json\)",
+        files={**_run_dir("r"), "mine/index.html": "<p>mine</p>"},
+    ),
+    Row(
+        "report-out-dot-not-a-report",
+        ("report", "r", "--out", "."),
+        r"a non-empty directory that holds no report",
+        files={**_run_dir("r"), "index.html": "<p>mine</p>", "summary.md": "mine"},
+    ),
+    Row(
+        "reproduce-out-not-a-report",
+        ("reproduce", "--out", "mine"),
+        r"mine: a non-empty directory that holds no report",
+        files={"mine/figures/x.png": b"\x89PNG", "mine/runs/a/plan.json": "{}"},
+    ),
+    *(
+        Row(f"special-file-{cmd}", argv, r"/dev/zero: not a regular file \(a character device\)")
+        for cmd, argv in (
+            ("config", ("plan", "7m-free", "--config", "/dev/zero")),
+            ("scenario", ("rollout", "/dev/zero", "8,2,40")),
+            ("tpcap", ("plan", "--tpcap", "/dev/zero")),
+            ("study", ("sweep", "/dev/zero")),
+        )
+    ),
+    Row(
+        "special-file-directory",
+        ("plan", "7m-free", "--config", "d.toml"),
+        r"d\.toml: not a regular file \(a directory\)",
+        files={"d.toml/x": "x"},
+    ),
+    Row(
+        "tune-storage-foreign-db",
+        ("tune", "s.toml", "--trials", "1", "--workers", "0", "--storage", "sqlite:///other.db"),
+        r"other\.db is a database of another application \(tables accounts\)",
+        files={"s.toml": _GOOD_STUDY, "other.db": _foreign_sqlite()},
+    ),
+    Row(
+        "report-metrics-success-string",
+        ("report", "r", "--out", "rep"),
+        r"r/metrics\.json: success = 'no': expected true or false",
+        files=_run_dir(
+            "r", **{"metrics.json": '{"format": "reachpark.metrics/1", "success": "no"}'}
+        ),
+    ),
+    Row(
+        "report-metrics-status-number",
+        ("report", "r", "--out", "rep"),
+        r"status = 5: expected a JSON str",
+        files=_run_dir(
+            "r",
+            **{"metrics.json": '{"format": "reachpark.metrics/1", "success": true, "status": 5}'},
+        ),
+    ),
+    Row(
+        "report-metrics-nan",
+        ("report", "r", "--out", "rep"),
+        r"rmse_lat_m = nan: expected a finite number or null",
+        files=_run_dir(
+            "r",
+            **{
+                "metrics.json": '{"format": "reachpark.metrics/1", "success": true, '
+                '"rmse_lat_m": NaN}'
+            },
+        ),
+    ),
+]
+
+ROWS = (
+    _scenario_rows() + _config_rows() + _study_rows() + OTHER_ROWS + HOLDOUT_ROWS + ROUND_TWO_ROWS
+)
 
 
 def test_catalogue_size():

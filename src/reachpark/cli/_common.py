@@ -12,7 +12,10 @@ from reachpark.errors import ConfigError
 
 __all__ = [
     "FIGURE_SUFFIXES",
+    "INPUT_ARGUMENTS",
+    "OUTPUT_ARGUMENTS",
     "CliError",
+    "check_outputs_not_inputs",
     "default_cache_dir",
     "figure_path",
     "out_file",
@@ -58,6 +61,79 @@ def parse_pose_deg(text: str, what: str = "pose") -> tuple[float, float, float]:
     """Parse ``"X,Y,PSI_DEG"`` into ``(x, y, psi_rad)``."""
     x, y, psi = parse_floats(text, 3, f"{what} (X,Y,PSI_DEG)")
     return (x, y, math.radians(psi))
+
+
+#: Arguments (``argparse`` destinations) that name files or directories a command
+#: reads, and those it writes; one rule for every command: an output is never an input.
+INPUT_ARGUMENTS = (
+    "scenario",
+    "config",
+    "tpcap",
+    "study",
+    "studies",
+    "best",
+    "sweep",
+    "holdout",
+    "run_dirs",
+    "storage",
+)
+OUTPUT_ARGUMENTS = ("out", "plot", "runs", "storage")
+
+
+def _paths(value: object) -> list[str]:
+    items = value if isinstance(value, list | tuple) else [value]
+    out = []
+    for v in items:
+        if isinstance(v, str) and v:
+            out.append(v[len("sqlite:///") :] if v.startswith("sqlite:///") else v)
+    return out
+
+
+def _same(a: str, b: str) -> bool:
+    pa, pb = FsPath(a), FsPath(b)
+    try:
+        if pa.exists() and pb.exists():
+            return os.path.samefile(pa, pb)
+    except OSError:
+        return False
+    return os.path.abspath(pa) == os.path.abspath(pb)
+
+
+def check_outputs_not_inputs(args: object) -> None:
+    """Refuse a command whose output (``--out``, ``--plot``, ``--runs``, a SQLite
+    ``--storage``) is one of its inputs (the scenario, study or ``--config`` file, a
+    run directory, ``--best``, ``--sweep``, ``--holdout``): writing it would destroy
+    what the command reads. Inputs are the files (and run directories) that exist (a
+    built-in scenario name is none); they are compared by file identity, links
+    included.
+
+    Raises
+    ------
+    CliError
+        Naming both arguments and the path.
+    """
+    inputs = [
+        (name, p)
+        for name in INPUT_ARGUMENTS
+        for p in _paths(getattr(args, name, None))
+        if name != "storage" and (FsPath(p).is_dir() if name == "run_dirs" else FsPath(p).is_file())
+    ]
+    storage = _paths(getattr(args, "storage", None))
+    for oname in OUTPUT_ARGUMENTS:
+        outs = storage if oname == "storage" else _paths(getattr(args, oname, None))
+        for out in outs:
+            for iname, inp in inputs:
+                if _same(out, inp):
+                    flag = "--" + oname.replace("_", "-")
+                    what = (
+                        iname.upper()
+                        if iname in ("scenario", "study", "studies")
+                        else ("RUN_DIR" if iname == "run_dirs" else "--" + iname)
+                    )
+                    raise CliError(
+                        f"{flag} {out}: is the input {what} {inp}; writing it would destroy "
+                        "what the command reads: choose another output"
+                    )
 
 
 def default_cache_dir() -> FsPath:

@@ -26,6 +26,7 @@ from reachpark.cli._common import (
     progress_bar,
 )
 from reachpark.errors import ConfigError
+from reachpark.limits import check_scenario, read_input_text
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -36,7 +37,7 @@ __all__ = ["register"]
 def _read_config(cfg: str) -> dict[str, Any]:
     """The dotted overrides of a ``--config`` file."""
     try:
-        data = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8"))
+        data = tomllib.loads(read_input_text(cfg))
     except OSError as exc:
         raise CliError(f"--config {cfg}: cannot read ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
@@ -65,8 +66,6 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
     """The scenario of a command, past the preflight of its steps, grids and horizon."""
-    from reachpark.limits import check_scenario
-
     scen = _load_scenario(args, overrides)
     check_scenario(scen, force=bool(getattr(args, "force", False)))
     return scen

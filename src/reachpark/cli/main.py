@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from importlib import resources
 
 from reachpark import __version__
+from reachpark.cli._common import check_outputs_not_inputs
 from reachpark.errors import ReachparkError
 
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
@@ -121,6 +122,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
+        check_outputs_not_inputs(args)
         return int(args.func(args) or 0)
     except ReachparkError as exc:
         print(f"reachpark {args.command}: error: {exc}", file=sys.stderr)

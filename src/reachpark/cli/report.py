@@ -4,7 +4,6 @@ of any set of ``reachpark simulate --out`` run directories)."""
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 from pathlib import Path as FsPath
 
@@ -18,8 +17,6 @@ def _progress(line: str) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from reachpark.reports.reproduce import reproduce
-
     if args.jobs < 1:
         raise CliError(f"--jobs = {args.jobs}: expected an integer >= 1")
     cache = None if args.no_cache else default_cache_dir()
@@ -27,8 +24,24 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         _check_sweep(args.sweep)
     if args.holdout is not None:
         _check_holdout(args.holdout)
-    res = reproduce(
-        args.out,
+    from reachpark.io import fresh_directory
+
+    with fresh_directory(args.out, marker="report.json", what="report", force=args.force) as tmp:
+        res = _reproduce_into(tmp, args, cache)
+    print(res.table_text())
+    print(
+        f"report: {FsPath(args.out) / res.index_html.name} ({len(res.entries)} runs, "
+        f"{res.wall_s:.1f} s)"
+    )
+    return 0 if res.success else 1
+
+
+def _reproduce_into(out: FsPath, args: argparse.Namespace, cache: FsPath | None):
+    """Everything of ``reproduce`` written into ``out`` (the fresh directory)."""
+    from reachpark.reports.reproduce import reproduce
+
+    return reproduce(
+        out,
         seed=args.seed,
         jobs=args.jobs,
         progress=_progress,
@@ -37,9 +50,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         sweep=args.sweep,
         holdout=args.holdout,
     )
-    print(res.table_text())
-    print(f"report: {res.index_html} ({len(res.entries)} runs, {res.wall_s:.1f} s)")
-    return 0 if res.success else 1
 
 
 def _check_sweep(path: str) -> None:
@@ -128,19 +138,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "of 'reachpark simulate --out DIR')"
             )
         records.append(read_run_dir(p))
-    created = not out.exists()
-    try:
-        extra = _extra_sections(args, out) or None
+    from reachpark.io import fresh_directory
+
+    # written into a fresh directory, swapped in whole: nothing left of a failed report,
+    # and a directory that holds no report is not written into without --force
+    with fresh_directory(out, marker="report.json", what="report", force=args.force) as tmp:
+        extra = _extra_sections(args, tmp) or None
         built = build_report(
-            records, out, title=args.title, cache_dir=default_cache_dir(), extra=extra
+            records, tmp, title=args.title, cache_dir=default_cache_dir(), extra=extra
         )
-    except BaseException:
-        if created:  # leave nothing behind of a report that was not written
-            shutil.rmtree(out, ignore_errors=True)
-        raise
     print(built.table_text())
     n = len(records)
-    print(f"report: {built.html} ({n} run{'' if n == 1 else 's'})")
+    print(f"report: {out / built.html.name} ({n} run{'' if n == 1 else 's'})")
     return 0
 
 
@@ -179,6 +188,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "robustness curves (nothing is run for them; default: no robustness section)",
     )
     _holdout_arg(p)
+    _force_arg(p)
     p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser(
@@ -201,6 +211,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     _holdout_arg(p)
     p.add_argument("--title", default="reachpark report", help="title of the report")
+    _force_arg(p)
     p.set_defaults(func=_cmd_report)
 
 
@@ -210,4 +221,13 @@ def _holdout_arg(p: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="comparison file of 'reachpark holdout STUDY ... --out FILE': add the "
         "section 'Tuned controllers on held-out seeds' (nothing is run for it)",
+    )
+
+
+def _force_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="write into a non-empty --out that holds no report (its files of the same "
+        "names are replaced; nothing else is removed)",
     )

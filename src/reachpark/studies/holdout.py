@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from reachpark.errors import ConfigError
+from reachpark.limits import read_input_text
 from reachpark.studies.study import (
     ParameterSpec,
     Study,
@@ -308,7 +309,7 @@ def best_from_toml(study: Study, path: str | FsPath) -> StoredBest:
 
     p = FsPath(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_input_text(p))
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
@@ -323,7 +324,30 @@ def best_from_toml(study: Study, path: str | FsPath) -> StoredBest:
             )
     if not params:
         raise ConfigError(f"{p}: no parameters (expected those of 'reachpark tune --out')")
+    for q in study.tune.parameters if study.tune is not None else ():
+        if q.name in params:
+            _check_tuned_value(p, q, params[q.name])
     return StoredBest(params=params, source=str(p))
+
+
+def _check_tuned_value(where: FsPath, q: Any, v: Any) -> None:
+    """A tuned value of ``--best``: a finite number of the parameter's type inside its
+    tuning range (a value the tuner could not have chosen is no tuning result)."""
+    if q.kind == "categorical":
+        if v not in q.choices:
+            raise ConfigError(f"{where}: {q.name} = {v!r}: expected one of {list(q.choices)!r}")
+        return
+    ok = not isinstance(v, bool) and isinstance(v, int | float) and math.isfinite(v)
+    if ok and q.kind == "int":
+        ok = float(v).is_integer()
+    if not ok:
+        what = "an integer" if q.kind == "int" else "a finite number"
+        raise ConfigError(f"{where}: {q.name} = {v!r}: expected {what}")
+    if not q.contains(v):
+        raise ConfigError(
+            f"{where}: {q.name} = {v!r}: expected a value of the tuning range "
+            f"[{q.low!r}, {q.high!r}] of the study"
+        )
 
 
 def holdout_study(
@@ -503,7 +527,7 @@ def read_holdout(path: str | FsPath) -> list[dict[str, Any]]:
     """
     p = FsPath(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_input_text(p, "MAX_DATA_BYTES")
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read ({exc.strerror})") from None
     except UnicodeDecodeError:

@@ -62,6 +62,7 @@ import numpy as np
 
 from reachpark.config import check_names, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
+from reachpark.limits import read_input_text
 from reachpark.scenario import Scenario, load_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.run import METRIC_KEYS
@@ -680,7 +681,16 @@ def _objective_section(label: str, obj: Any) -> dict[str, Any]:
                     f"{label}: tune.objective.weights.{m}: unknown metric; "
                     f"{_closest(m, KNOWN_METRICS)}"
                 )
-            _num(label, f"tune.objective.weights.{m}", v)
+            if _num(label, f"tune.objective.weights.{m}", v) < 0:
+                raise ConfigError(
+                    f"{label}: tune.objective.weights.{m} = {v!r}: expected a weight >= 0 "
+                    "(the objective is minimised: a negative weight rewards a worse metric)"
+                )
+        if not any(float(v) > 0 for v in w.values()):
+            raise ConfigError(
+                f"{label}: tune.objective.weights = {dict(w)!r}: expected at least one "
+                "weight > 0 (with every weight 0 each trial costs the same)"
+            )
         out["weights"] = tuple((str(m), float(v)) for m, v in w.items())
     for k in ("failure_penalty", "collision_penalty"):
         if k in obj:
@@ -926,7 +936,7 @@ def load_study(path: str | FsPath) -> Study:
     """
     p = FsPath(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = read_input_text(p)
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read study file ({exc.strerror})") from None
     except UnicodeDecodeError as exc:

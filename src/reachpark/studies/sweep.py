@@ -35,7 +35,7 @@ import numpy as np
 
 from reachpark.config import config_hash
 from reachpark.errors import ConfigError, OutputError
-from reachpark.limits import MAX_RUNS, check_runs
+from reachpark.limits import MAX_RUNS, check_runs, read_input_text
 from reachpark.planning.pipeline import Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.scenario import Scenario
@@ -337,7 +337,7 @@ def _read_csv(path: FsPath) -> tuple[list[dict[str, Any]], bool]:
     Every row written ends with a line terminator, so text after the last newline is
     an incomplete row; a row with fewer fields than the header is dropped too.
     """
-    text = path.read_text(encoding="utf-8")
+    text = read_input_text(path, "MAX_DATA_BYTES")
     cut = not text.endswith("\n")
     if cut:
         text = text[: text.rfind("\n") + 1]

@@ -28,6 +28,7 @@ import logging
 import math
 import os
 import socket
+import sqlite3
 import time
 import warnings
 from collections.abc import Callable, Mapping
@@ -293,8 +294,30 @@ def _check_sqlite(url: str) -> None:
         with path.open("rb") as fh:
             if fh.read(16) != b"SQLite format 3\x00":
                 raise ConfigError(f"storage = {url!r}: {path} is not an SQLite database")
+        _check_optuna_tables(url, path)
     elif not os.access(path.parent, os.W_OK):
         raise ConfigError(f"storage = {url!r}: directory {path.parent} is not writable")
+
+
+def _check_optuna_tables(url: str, path: FsPath) -> None:
+    """Refuse an SQLite database of another application: Optuna would add its tables
+    to it (the database is opened read-only to look)."""
+    try:
+        con = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
+        try:
+            tables = {
+                r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type='table'")
+            }
+        finally:
+            con.close()
+    except sqlite3.Error as exc:
+        raise ConfigError(f"storage = {url!r}: {path}: cannot read the database ({exc})") from None
+    if tables and "studies" not in tables:
+        raise ConfigError(
+            f"storage = {url!r}: {path} is a database of another application (tables "
+            f"{', '.join(sorted(tables)[:5])}), not an Optuna storage; refusing to add "
+            "Optuna's tables to it: choose another --storage"
+        )
 
 
 def _open_storage(optuna: Any, url: str | None) -> Any:
