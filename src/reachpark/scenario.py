@@ -289,6 +289,9 @@ def check_geometry(scen: Scenario) -> None:
     is outside the lot or its footprint collides."""
     from reachpark.limits import check_lot_extent
 
+    if isinstance(scen.lot, CorridorLotParams):  # before building its parked cars
+        p = scen.lot
+        check_lot_extent((0.0, 0.0, p.slot_length + p.corridor_width, p.corridor_length), "lot")
     lot = scen.build_lot()
     check_lot_extent(lot.bounds, "lot")  # size preflight: a lot, not a country
     pose = scen.start_pose

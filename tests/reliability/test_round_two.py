@@ -350,3 +350,174 @@ def test_api_plan_and_simulate_run_the_preflight():
     slow = load_scenario("7m-free", {"controller.mpc.horizon": 5000})
     with pytest.raises(ConfigError, match="MAX_MPC_WORK"):
         reachpark.simulate(slow)
+
+
+# ------------------------------------------------------- damaged report state
+@given(
+    st.dictionaries(
+        st.sampled_from(["format", "title", "intro", "meta", "entries", "sections"]),
+        _JSON
+        | st.lists(
+            st.dictionaries(
+                st.sampled_from(
+                    [
+                        "name",
+                        "scenario",
+                        "success",
+                        "title",
+                        "figures",
+                        "tables",
+                        "subsections",
+                        "metrics",
+                    ]
+                ),
+                _JSON,
+                max_size=4,
+            ),
+            max_size=2,
+        ),
+        max_size=6,
+    )
+)
+@_FAST
+def test_damaged_report_state_is_one_clear_error(tmp_path_factory, doc):
+    from reachpark.reports.files import read_state
+
+    out = tmp_path_factory.mktemp("rep")
+    (out / "report.json").write_text(json.dumps(doc), encoding="utf-8")
+    try:
+        _state, entries, sections = read_state(out)
+    except ConfigError as exc:
+        assert "report.json" in str(exc) and "\n" not in str(exc)
+        return
+    assert all(isinstance(e.name, str) for e in entries)
+    assert all(isinstance(s.title, str) for s in sections)
+
+
+# ------------------------------------------------------------ the environment
+def test_numba_threads_zero_is_one_line(tmp_path):
+    from reliability_helpers import env
+    from reliability_helpers import reachpark as proc
+
+    for bad in ("0", "-2", "many"):
+        p = proc("rollout", "7m-free", "8,2,40", cwd=tmp_path, env=env(NUMBA_NUM_THREADS=bad))
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 2, err
+        assert err.strip().splitlines() == [
+            f"reachpark: error: NUMBA_NUM_THREADS = {bad!r}: expected an integer >= 1 (or unset it)"
+        ]
+
+
+@pytest.mark.parametrize(
+    "extra",
+    [
+        {"LC_ALL": "C", "LANG": "C", "PYTHONIOENCODING": "ascii"},
+        {"PYTHONIOENCODING": "latin-1", "LC_ALL": "POSIX"},
+        {"NUMBA_CACHE_DIR": "/proc/no-such-dir", "HOME": "/proc/no-such-home"},
+    ],
+    ids=["ascii", "latin-1", "unwritable-homes"],
+)
+def test_environment_variations_never_trace_back(tmp_path, extra):
+    from reliability_helpers import env
+    from reliability_helpers import reachpark as proc
+
+    p = proc("scenarios", cwd=tmp_path, env=env(**extra))
+    out, err = p.communicate(timeout=600)
+    assert p.returncode == 0 and "Traceback" not in err, err
+    assert "7m-free" in out
+    p = proc("rollout", "7m-free", "8,2,40", "--out", "r.json", cwd=tmp_path, env=env(**extra))
+    out, err = p.communicate(timeout=600)
+    assert p.returncode == 0 and "Traceback" not in err, err
+    assert json.loads((tmp_path / "r.json").read_text(encoding="utf-8"))["success"] is True
+
+
+def test_custom_controller_returning_nan_is_a_failed_run(free_plan):
+    from reachpark.control.lateral import LateralCommand
+    from reachpark.control.registry import register_controller, unregister_controller
+
+    class NaNSteer:
+        def __init__(self, vehicle, config):
+            self.dt, self.horizon = config.mpc.dt, 0
+
+        def reset(self):
+            pass
+
+        def command(self, request):
+            return LateralCommand(steer=float("nan"), source="nan")
+
+    register_controller("nan_steer", NaNSteer)
+    try:
+        scen = load_scenario("7m-free", {**_COARSE, "controller.type": "nan_steer"})
+        res = reachpark.simulate(scen, plan=free_plan, disturbance="none")
+    finally:
+        unregister_controller("nan_steer")
+    assert not res.success and res.status == "diverged"
+    assert "returned steer = nan" in res.message
+
+
+# ------------------------------------------------------------- size limits
+def test_inputs_are_read_with_a_size_limit(cli, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("reachpark.limits.MAX_INPUT_BYTES", 100)
+    Path("big.toml").write_text("# padding\n" * 20, encoding="utf-8")
+    code, _, err = cli("plan", "7m-free", "--config", "big.toml")
+    assert code == 2 and "larger than the limit reachpark.limits.MAX_INPUT_BYTES" in err
+
+
+def test_a_fifo_is_refused_without_blocking(cli, tmp_path, monkeypatch):
+    import os
+
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo("pipe.toml")
+    code, _, err = cli("plan", "7m-free", "--config", "pipe.toml")
+    assert code == 2 and "pipe.toml: not a regular file (a FIFO)" in err
+
+
+# ------------------------------------------------- output directories: no mixing
+def test_report_into_a_directory_being_written_is_refused(cli, tmp_path, monkeypatch):
+    from reachpark.io import output_lock
+
+    monkeypatch.chdir(tmp_path)
+    _run_dir(tmp_path / "r", {"format": "reachpark.metrics/1", "success": True})
+    with output_lock(Path(tmp_path / "rep").resolve()):
+        code, _, err = cli("report", "r", "--out", "rep")
+    assert code == 2 and "another process" in err and not (tmp_path / "rep").exists()
+
+
+def test_fresh_directory_keeps_what_it_did_not_write(tmp_path, monkeypatch):
+    """An existing report directory: the new files replace theirs, everything else
+    (inputs, the user's files and folders) is still there; a failed writer leaves the
+    old directory as it was."""
+    from reachpark.io import fresh_directory
+
+    rep = tmp_path / "rep"
+    (rep / "figures").mkdir(parents=True)
+    (rep / "runs" / "a").mkdir(parents=True)
+    for name, text in {
+        "report.json": "old",
+        "index.html": "old",
+        "robustness.csv": "input",
+        "figures/mine.png": "user",
+        "figures/7m-free-plan.png": "old",
+        "runs/a/plan.json": "user run",
+    }.items():
+        (rep / name).write_text(text, encoding="utf-8")
+    before = {p.relative_to(rep): p.read_text() for p in rep.rglob("*") if p.is_file()}
+    with pytest.raises(RuntimeError), fresh_directory(rep, marker="report.json", what="r") as t:
+        (t / "index.html").write_text("half", encoding="utf-8")
+        raise RuntimeError("the writer failed")
+    after = {p.relative_to(rep): p.read_text() for p in rep.rglob("*") if p.is_file()}
+    assert after == before
+    monkeypatch.chdir(rep)  # also when the output is the working directory
+    with fresh_directory(".", marker="report.json", what="r") as t:
+        for name in ("report.json", "index.html", "figures/7m-free-plan.png"):
+            (t / name).parent.mkdir(exist_ok=True)
+            (t / name).write_text("new", encoding="utf-8")
+    now = {p.relative_to(rep): p.read_text() for p in rep.rglob("*") if p.is_file()}
+    assert now == {
+        **before,
+        Path("report.json"): "new",
+        Path("index.html"): "new",
+        Path("figures/7m-free-plan.png"): "new",
+    }
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # no temporary left

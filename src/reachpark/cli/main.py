@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import re
 import sys
 import tomllib
@@ -19,7 +20,7 @@ from importlib import resources
 
 from reachpark import __version__
 from reachpark.cli._common import check_outputs_not_inputs
-from reachpark.errors import ReachparkError
+from reachpark.errors import ConfigError, ReachparkError
 
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
@@ -110,8 +111,34 @@ def _light_scenarios_listing(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=listing)
 
 
+def _check_environment() -> None:
+    """Settings of the environment that would fail deep inside a library: refused in
+    one line before anything imports it. Output that the terminal's encoding cannot
+    show (a non-UTF-8 locale) is written with replacement characters, never a
+    traceback."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="replace")
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and threads.strip():
+        try:
+            ok = int(threads) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ConfigError(
+                f"NUMBA_NUM_THREADS = {threads!r}: expected an integer >= 1 (or unset it)"
+            )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 failed result, 2 bad input)."""
+    try:
+        _check_environment()
+    except ReachparkError as exc:
+        print(f"reachpark: error: {exc}", file=sys.stderr)
+        return 2
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

@@ -122,7 +122,10 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "arguments, or --out a directory written by 'reachpark reproduce' or "
                 "'reachpark report')"
             )
-        built = add_sections(out, _extra_sections(args, out))
+        from reachpark.io import output_lock
+
+        with output_lock(out):  # one writer: two commands never mix their outputs
+            built = add_sections(out, _extra_sections(args, out))
         added = [f for f in (args.sweep, args.holdout) if f is not None]
         print(f"report: {built.html} (sections of {' and '.join(added)} added)")
         return 0

@@ -18,6 +18,7 @@ from typing import Any
 from markupsafe import Markup
 
 from reachpark.errors import ConfigError
+from reachpark.limits import read_input_text
 from reachpark.reports.entries import ReportEntry
 from reachpark.reports.sections import Figure, Section
 from reachpark.reports.table import Cell, Table
@@ -201,11 +202,60 @@ def read_state(out: FsPath) -> tuple[dict[str, Any], list[ReportEntry], list[Sec
     """
     path = out / REPORT_STATE
     try:
-        state = json.loads(path.read_text(encoding="utf-8"))
+        state = json.loads(read_input_text(path, "MAX_DATA_BYTES"))
     except FileNotFoundError:
         raise ConfigError(f"{out}: not a reachpark report (no {REPORT_STATE})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}: invalid JSON ({exc})") from None
-    entries = [ReportEntry(**e) for e in state.pop("entries", [])]
-    sections = [section_from_state(s) for s in state.pop("sections", [])]
+    _check_state(state, path)
+    try:
+        entries = [ReportEntry(**e) for e in state.pop("entries", [])]
+        sections = [section_from_state(s) for s in state.pop("sections", [])]
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise ConfigError(
+            f"{path}: a damaged report state ({type(exc).__name__}: {exc}); write the report again"
+        ) from None
     return state, entries, sections
+
+
+#: Top-level keys of ``report.json`` and their JSON types.
+_STATE_TYPES: dict[str, tuple[type, ...]] = {
+    "format": (str,),
+    "title": (str,),
+    "intro": (str, type(None)),
+    "meta": (dict,),
+    "entries": (list,),
+    "sections": (list,),
+}
+_ENTRY_FIELDS = {f.name: f for f in dataclasses.fields(ReportEntry)}
+
+
+def _check_state(state: Any, path: FsPath) -> None:
+    """The shape of a ``report.json`` before anything is built from it: a damaged or
+    edited file is one clear error, never a traceback deep in the renderer."""
+    if not isinstance(state, dict):
+        raise ConfigError(f"{path}: expected a JSON object, got {type(state).__name__}")
+    if state.get("format", "reachpark.report/1") != "reachpark.report/1":
+        raise ConfigError(f"{path}: format = {state['format']!r}: expected 'reachpark.report/1'")
+    for key, types in _STATE_TYPES.items():
+        if key in state and not isinstance(state[key], types):
+            raise ConfigError(
+                f"{path}: {key} = {state[key]!r:.60}: expected a JSON {types[0].__name__}"
+            )
+    for i, e in enumerate(state.get("entries", [])):
+        bad = not isinstance(e, dict) or not isinstance(e.get("name"), str)
+        bad = bad or not isinstance(e.get("scenario"), str)
+        bad = bad or any(k not in _ENTRY_FIELDS for k in e)
+        bad = bad or not isinstance(e.get("success", False), bool)
+        if bad:
+            raise ConfigError(
+                f"{path}: entries[{i}] = {e!r:.60}: expected a run of the report (name, "
+                "scenario, success, ...)"
+            )
+    for i, sec in enumerate(state.get("sections", [])):
+        if not isinstance(sec, dict) or not isinstance(sec.get("title"), str):
+            raise ConfigError(
+                f"{path}: sections[{i}] = {sec!r:.60}: expected a section with a title"
+            )

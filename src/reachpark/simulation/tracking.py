@@ -380,6 +380,10 @@ class TrackingLoop:
             c0 = time.thread_time()
             cmd = self.lateral.command(req)
             self.cpu_ms.append((time.thread_time() - c0) * 1e3)
+            if not math.isfinite(cmd.steer):  # a custom controller's NaN: a failed run
+                msg = f"the lateral controller returned steer = {cmd.steer!r} at t = {t:.2f} s"
+                self._finish(TrackingStatus.DIVERGED, f"{msg}; expected a finite angle")
+                return True
             self._record(cmd)
             self.steer_cmd = cmd.steer
         return False
