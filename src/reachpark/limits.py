@@ -39,15 +39,15 @@ __all__ = [
     "check_memory",
     "check_mpc_horizon",
     "check_planning",
-    "check_reachable",
     "check_reachable_grid",
+    "check_reachable_steps",
     "check_runs",
-    "check_scenario",
     "check_tracking",
     "check_work",
     "check_world_coordinates",
     "format_bytes",
     "memory_limit",
+    "preflight",
     "read_input",
     "read_input_text",
 ]
@@ -128,13 +128,12 @@ def check_reachable_grid(shape: tuple[int, int, int], what: str, *, force: bool 
     )
 
 
-def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False) -> None:
-    """Refuse a reachable-set job on ``lot`` with ``config`` (a ReachableConfig) whose
-    grid does not fit in memory; the axes are only built once their lengths are known
-    to be sane."""
-    from reachpark.planning.reachable import grid_axes
-
-    xmin, ymin, xmax, ymax = (float(b) for b in lot.bounds)
+def check_reachable_steps(bounds: Any, config: Any, *, force: bool = False) -> None:
+    """Refuse the steps of a reachable-set grid (``config``, a ReachableConfig) on a lot
+    of ``bounds`` whose grid or distance field cannot fit in memory, before the grid's
+    axes are built (a step of 1e-320 gives an infinite count, never an ``int(inf)``);
+    :func:`reachpark.planning.reachable.check_reachable` then checks the exact grid."""
+    xmin, ymin, xmax, ymax = (float(b) for b in bounds)
     steps = (config.resolution_x, config.resolution_y, config.resolution_psi_deg)
     rough = (
         (xmax - xmin) / steps[0] + 1,
@@ -155,8 +154,6 @@ def check_reachable(lot: Any, vehicle: Any, config: Any, *, force: bool = False)
         8.0 * df_cells,
         force=force,
     )
-    xs, ys, ps = grid_axes(lot, vehicle, config)
-    check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
 def cells(extent: float, step: float) -> float:
@@ -266,10 +263,10 @@ def check_planning(scenario: Any, lot: Any, *, force: bool = False) -> None:
         8.0 * cells(xmax - xmin, res) * cells(ymax - ymin, res),
         force=force,
     )
-    check_reachable(lot, scenario.vehicle, pc.reachable, force=force)
+    check_reachable_steps(lot.bounds, pc.reachable, force=force)
 
 
-def check_scenario(scenario: Any, lot: Any = None, *, force: bool = False) -> None:
+def preflight(scenario: Any, lot: Any = None, *, force: bool = False) -> None:
     """The one preflight of a run: :func:`check_planning` and :func:`check_tracking`
     (``lot`` default ``scenario.build_lot()``)."""
     check_planning(scenario, scenario.build_lot() if lot is None else lot, force=force)

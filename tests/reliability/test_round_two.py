@@ -331,14 +331,14 @@ def test_preflight_refuses_before_any_work(cli, tmp_path, monkeypatch, name, val
 def test_preflight_of_any_tiny_step_is_a_clear_refusal(name, value):
     """Any tiny step: the scenario loads (or is refused by its own range check), and
     the preflight either passes or refuses with a ConfigError, never int(inf)."""
-    from reachpark.limits import check_scenario
+    from reachpark.limits import preflight
 
     try:
         scen = load_scenario("7m-free", {name: value})
     except ConfigError:
         return
     try:
-        check_scenario(scen)
+        preflight(scen)
     except ConfigError as exc:
         assert _named(name).rsplit(".", 1)[1] in str(exc)
 

@@ -25,8 +25,10 @@ from reachpark.cli._common import (
     parse_pose_deg,
     progress_bar,
 )
-from reachpark.errors import ConfigError
-from reachpark.limits import check_scenario, read_input_text
+from reachpark.errors import ConfigError, ScenarioError
+from reachpark.limits import preflight, read_input_text
+from reachpark.metric_table import METRIC, names
+from reachpark.reports.labels import method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -51,7 +53,6 @@ def _read_config(cfg: str) -> dict[str, Any]:
 
 def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
     """``scen`` with overrides; an error names ``label`` (the file they come from)."""
-    from reachpark.errors import ScenarioError
     from reachpark.scenario import check_geometry
 
     if not ov:
@@ -65,13 +66,16 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 
 
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
-    """The scenario of a command, past the preflight of its steps, grids and horizon."""
-    scen = _load_scenario(args, overrides)
-    check_scenario(scen, force=bool(getattr(args, "force", False)))
+    """The scenario of a command (its plugins loaded), past the preflight of its
+    steps, grids and horizon."""
+    from reachpark.scenario import with_plugins
+
+    scen = with_plugins(_load(args, overrides), tuple(getattr(args, "plugins", ()) or ()))
+    preflight(scen, force=bool(getattr(args, "force", False)))
     return scen
 
 
-def _load_scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
+def _load(args: argparse.Namespace, overrides: dict[str, Any] | None):
     from reachpark.scenario import load_scenario
 
     ov = dict(overrides or {})
@@ -173,7 +177,7 @@ def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None,
     """Refuse a grid that does not fit in memory before computing it (``--force``)."""
     import dataclasses
 
-    from reachpark.limits import check_reachable
+    from reachpark.planning.reachable import check_reachable
 
     cfg = scen.planner.reachable
     if res is not None:
@@ -188,7 +192,6 @@ def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None,
 
 def _cmd_reachable(args: argparse.Namespace) -> int:
     import reachpark
-    from reachpark.errors import ConfigError
 
     args.out = out_file(args.out, "--out", (".npz",))
     args.plot = figure_path(args.plot)
@@ -281,7 +284,8 @@ def _planner(scen: Scenario, args: argparse.Namespace, method: str = "reachable"
         method,
         cache_dir=None if args.no_cache else default_cache_dir(),
         progress=progress_bar(f"reachable set {scen.name}"),
-        time_limit_s=getattr(args, "time_limit", None),
+        max_expansions=getattr(args, "max_expansions", None),
+        wall_time_limit_s=getattr(args, "time_limit", None),
     )
 
 
@@ -326,7 +330,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name}: {plan.message}")
+    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -354,22 +358,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0 if plan.success else 1
 
 
-METRIC_ROWS = (
-    ("rmse_lat_m", "lateral RMSE", "m"),
-    ("rmse_psi_rad", "orientation RMSE", "rad"),
-    ("max_lat_m", "lateral max", "m"),
-    ("max_psi_rad", "orientation max", "rad"),
-    ("final_long_m", "final longitudinal", "m"),
-    ("final_lat_m", "final lateral", "m"),
-    ("final_psi_rad", "final heading", "rad"),
-    ("gear_shifts", "gear shifts", ""),
-    ("collision_free", "collision free", ""),
-    ("max_steer_rate_rad_s", "max steering rate", "rad/s"),
-    ("duration_s", "duration", "s"),
-    ("mpc_solve_ms_median", "MPC solve median", "ms"),
-    ("mpc_solve_ms_p99", "MPC solve p99", "ms"),
-    ("mpc_failures", "MPC failures", ""),
-    ("wall_s", "wall time", "s"),
+METRIC_ROWS: tuple[tuple[str, str, str], ...] = tuple(
+    (n, METRIC[n].label, METRIC[n].unit) for n in names("cli")
 )
 
 
@@ -383,11 +373,6 @@ def print_metrics(metrics: dict[str, Any], file: Any = None) -> None:
         else:
             txt = str(v)
         print(f"  {label:20s} {txt:>10s} {unit}", file=f)
-
-
-#: The named disturbance profiles (:attr:`reachpark.simulation.disturbance.
-#: DisturbanceConfig.PROFILES`; listed here so that building the parser stays light).
-DISTURBANCE_PROFILES = ("paper", "noisy", "harsh", "mismatch", "none")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -418,9 +403,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from reachpark.frames import simulation_in_frame
 
         save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
+    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
     print(
-        f"{scen.name} (seed {res.scenario.seed}, disturbance "
-        f"{res.scenario.disturbance.name}): {res.status}: {res.message}"
+        f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
+        f"controller {res.scenario.controller.type}, estimator "
+        f"{res.scenario.controller.estimator}, planned by {planned}): "
+        f"{res.status}: {res.message}"
     )
     print_metrics(res.metrics)
     if args.out:
@@ -469,15 +457,27 @@ def _scenario_arguments(q: argparse.ArgumentParser, tpcap: bool | str = False) -
         help="frame of the outputs (and of --start); default the frame the scenario is given in",
     )
     q.add_argument(
+        "--max-expansions",
+        type=int,
+        metavar="N",
+        help="node-expansion budget of the direct Hybrid A* query (default "
+        "planner.hybrid_astar.max_expansions)",
+    )
+    q.add_argument(
         "--time-limit",
         type=float,
         metavar="S",
-        help="time budget of the direct Hybrid A* query [s]",
+        help="optional wall-clock guard of the direct Hybrid A* query [s] (off by default; "
+        "a plan it stops depends on machine load)",
     )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the core subcommands."""
+    """Add the core subcommands (the choices of their options from the registries)."""
+    from reachpark.control.registry import CONTROLLERS, ESTIMATORS
+    from reachpark.planning.config import BODY_MODELS
+    from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
+
     p = sub.add_parser("scenarios", help="list the built-in scenarios")
     p.add_argument("--json", action="store_true", help="print each one's full geometry")
     p.set_defaults(func=_cmd_scenarios)
@@ -485,7 +485,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("reachable-set", help="compute S_r and S_cfr of a scenario's lot")
     _scenario_arguments(p, tpcap="only")
     p.add_argument("--resolution", metavar="DX,DY,DPSI_DEG")
-    p.add_argument("--body", choices=("circles2", "circles3", "circles4", "exact"))
+    p.add_argument("--body", choices=BODY_MODELS.names(), help=f"body model ({BODY_MODELS.param})")
     p.add_argument("--out", metavar="FILE.npz")
     p.add_argument("--plot", metavar="FILE.png")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -515,16 +515,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("simulate", help="plan and track on the disturbed plant")
     _scenario_arguments(p, tpcap=True)
     p.add_argument("--seed", type=int)
-    p.add_argument("--disturbance", choices=DISTURBANCE_PROFILES, help="named profile")
+    p.add_argument(
+        "--disturbance",
+        choices=[*DISTURBANCE_PROFILES.names(), *DEPRECATED_PROFILES],
+        help="named profile (bounds of this project's choice; 'paper' is a deprecated alias "
+        "of 'mild')",
+    )
     p.add_argument(
         "--controller",
-        metavar="NAME",
-        help="lateral controller, a name of reachpark.control.registry.CONTROLLERS "
-        "(mpc, lqr, stanley, pure_pursuit; controller.type, default the scenario's)",
+        choices=CONTROLLERS.names(),
+        help="lateral controller (controller.type, default the scenario's; a controller of "
+        "one's own once registered by an installed package or --plugin)",
     )
     p.add_argument(
         "--estimator",
-        choices=("none", "ekf"),
+        choices=ESTIMATORS.names(),
         help="state estimator (controller.estimator; default the scenario's, none)",
     )
     p.add_argument(

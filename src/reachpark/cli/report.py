@@ -8,6 +8,7 @@ import sys
 from pathlib import Path as FsPath
 
 from reachpark.cli._common import CliError, default_cache_dir
+from reachpark.errors import ReachparkError
 
 __all__ = ["register"]
 
@@ -62,7 +63,6 @@ def _check_sweep(path: str) -> None:
 
 
 def _check_holdout(path: str) -> None:
-    from reachpark.errors import ReachparkError
     from reachpark.studies.holdout import read_holdout
 
     if not FsPath(path).is_file():
@@ -90,7 +90,6 @@ def _extra_sections(args: argparse.Namespace, out: FsPath) -> list:
 
 
 def _sweep_section(path: str, out: FsPath):
-    from reachpark.errors import ReachparkError
     from reachpark.reports.study_sections import sweep_robustness_section
 
     try:
@@ -100,7 +99,7 @@ def _sweep_section(path: str, out: FsPath):
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from reachpark.io import read_run_dir
+    from reachpark.io import fresh_directory, output_lock, read_run_dir
     from reachpark.reports.html import add_sections, build_report
 
     if args.sweep is not None:
@@ -122,8 +121,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "arguments, or --out a directory written by 'reachpark reproduce' or "
                 "'reachpark report')"
             )
-        from reachpark.io import output_lock
-
         with output_lock(out):  # one writer: two commands never mix their outputs
             built = add_sections(out, _extra_sections(args, out))
         added = [f for f in (args.sweep, args.holdout) if f is not None]
@@ -141,8 +138,6 @@ def _cmd_report(args: argparse.Namespace) -> int:
                 "of 'reachpark simulate --out DIR')"
             )
         records.append(read_run_dir(p))
-    from reachpark.io import fresh_directory
-
     # written into a fresh directory, swapped in whole: nothing left of a failed report,
     # and a directory that holds no report is not written into without --force
     with fresh_directory(out, marker="report.json", what="report", force=args.force) as tmp:

@@ -48,11 +48,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from reachpark import limits
-from reachpark._validate import check_finite, check_scenario, check_type
+from reachpark._validate import check_finite, check_type
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
+from reachpark.limits import check_planning
 from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.planning.clothoid import RolloutResult, rollout
@@ -61,6 +61,7 @@ from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, Hybr
 from reachpark.planning.reachable import (
     ReachableConfig,
     ReachableSet,
+    check_reachable,
     compute_reachable_set_for_lot,
     grid_axes,
     reachable_params,
@@ -68,7 +69,7 @@ from reachpark.planning.reachable import (
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
 from reachpark.planning.verify import Verification, verify_path, verify_plan
-from reachpark.scenario import Scenario
+from reachpark.scenario import Scenario, check_scenario
 
 __all__ = [
     "LotContext",
@@ -105,6 +106,21 @@ class PlanStatus(StrEnum):
     NO_CANDIDATE_REACHABLE = "no_candidate_reachable"
     NO_PATH = "no_path"
     VERIFICATION_FAILED = "verification_failed"
+    #: the optional wall-clock guard ``planner.hybrid_astar.wall_time_limit_s`` stopped
+    #: a Hybrid A* query of the stage (off by default: searches stop on counted work)
+    TIME_LIMIT = "time_limit"
+
+
+def _query_stats(ga: HybridAStarResult) -> dict[str, Any]:
+    """One Hybrid A* query's entry of ``Plan.stats["hybrid_astar"]``."""
+    return {**to_mapping(ga.stats), "status": str(ga.status)}
+
+
+def _failed_status(ctx: _StageContext) -> PlanStatus:
+    """A failed reachable stage's status: ``TIME_LIMIT`` if the wall-clock guard stopped
+    one of its Hybrid A* queries, else ``NO_CANDIDATE_REACHABLE``."""
+    hit = any(q.get("status") == "time_limit" for q in ctx.stats.get("hybrid_astar", ()))
+    return PlanStatus.TIME_LIMIT if hit else PlanStatus.NO_CANDIDATE_REACHABLE
 
 
 def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
@@ -449,7 +465,7 @@ class Planner:
         )
         self.context = lot_context(scenario)
         self.lot = self.context.lot
-        limits.check_planning(scenario, self.lot)  # steps, grids: before any work
+        check_planning(scenario, self.lot)  # steps, grids: before any work
         self.vehicle = scenario.vehicle
         self.cache_dir = FsPath(cache_dir) if cache_dir is not None else None
         self._progress = progress
@@ -490,7 +506,7 @@ class Planner:
                 self.rs_source = "cache"
         if rs is None:
             cl = self.scenario.planner.clothoid
-            limits.check_reachable(self.lot, self.vehicle, config)  # size preflight
+            check_reachable(self.lot, self.vehicle, config)  # size preflight
             rs = compute_reachable_set_for_lot(
                 self.lot, self.vehicle, cl, config, progress=self._progress
             )
@@ -615,9 +631,17 @@ class Planner:
             if p.success:
                 timing = dict(p.timing_s)
                 timing["total"] = time.perf_counter() - t_all
+                guarded = [r["method"] for r in reasons if r["status"] == PlanStatus.TIME_LIMIT]
+                msg = p.message
+                if guarded:
+                    msg += (
+                        f"; fallback after the wall-clock guard stopped {', '.join(guarded)} "
+                        "(a result that depends on machine load)"
+                    )
                 return replace(
-                    p, timing_s=timing, fallback=bool(reasons), fallback_reasons=tuple(reasons)
-                )
+                    p, message=msg, timing_s=timing, fallback=bool(reasons),
+                    fallback_reasons=tuple(reasons),
+                )  # fmt: skip
             reasons.append({"method": name, "status": str(p.status), "message": p.message})
             first = first or p
         assert first is not None  # the method itself always runs
@@ -783,7 +807,7 @@ class Planner:
         ga = self._global(scen.start_pose, gs, accept=accept, tie_break=tie)
         inner = ctx.timing["local"] + ctx.timing["verification"] - t_inner0
         ctx.timing["global"] += time.perf_counter() - t0 - inner
-        ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
+        ctx.stats["hybrid_astar"].append(_query_stats(ga))
         tried = 1 + ga.stats.rejected
         if ga.success and ga.path is not None:
             p = found.get(id(ga.path))
@@ -799,7 +823,7 @@ class Planner:
         if reasons:
             detail += "; " + "; ".join(reasons[:2])
         return self._result(
-            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+            scen, _failed_status(ctx),
             f"no pose of {label} (|S_cfr| = {rs.n_collision_free}) could be reached: {detail}",
             timing=ctx.timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
             global_result=ga, stats=ctx.stats, candidates_tried=tried,
@@ -837,7 +861,7 @@ class Planner:
             ga = None
             if not np.allclose(start_pose, inter, atol=1e-9):
                 ga = self._global(start_pose, inter, final_direction=-1)
-                ctx.stats["hybrid_astar"].append(to_mapping(ga.stats))
+                ctx.stats["hybrid_astar"].append(_query_stats(ga))
                 last_ga = ga
             timing["global"] += time.perf_counter() - t0
             if ga is not None and not ga.success:
@@ -858,7 +882,7 @@ class Planner:
             reasons.append(f"candidate {tried}: verification: {out}")
             failed.append(inter)
         return self._result(
-            scen, PlanStatus.NO_CANDIDATE_REACHABLE,
+            scen, _failed_status(ctx),
             f"none of the {tried} best intermediate poses of S_cfr "
             f"(|S_cfr| = {rs.n_collision_free}) could be reached: {'; '.join(reasons[:3])}",
             timing=timing, t_all=ctx.t_all, method=ctx.method, reachable_set=rs,
@@ -903,6 +927,11 @@ class Planner:
             f"shift(s), {path.length:.2f} m, intermediate pose ({inter[0]:.2f}, "
             f"{inter[1]:.2f}, {math.degrees(inter[2]):.0f} deg){which}"
         )
+        if _failed_status(ctx) == PlanStatus.TIME_LIMIT:
+            msg += (
+                "; the wall-clock guard stopped an earlier Hybrid A* query (a result that "
+                "depends on machine load)"
+            )
         return self._result(
             scen, PlanStatus.PLANNED, msg, success=True, path=path, stage=stage,
             intermediate=np.asarray(inter, dtype=float), candidates_tried=tried,

@@ -22,6 +22,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from reachpark import limits
 from reachpark._validate import check_in
 from reachpark.config import config_hash, to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
@@ -36,6 +37,7 @@ __all__ = [
     "BodyModel",
     "ReachableConfig",
     "ReachableSet",
+    "check_reachable",
     "compute_reachable_set_for_lot",
     "grid_axes",
 ]
@@ -235,6 +237,19 @@ class ReachableSet:
         from reachpark.reports import plots
 
         return plots.plot_reachable_set(self, lot=lot, kind=kind, ax=ax, **kwargs)
+
+
+def check_reachable(
+    lot: Lot, vehicle: VehicleParams, config: ReachableConfig, *, force: bool = False
+) -> None:
+    """Refuse a reachable-set job on ``lot`` with ``config`` whose grid does not fit in
+    memory (size preflight, :mod:`reachpark.limits`); the axes are only built once their
+    lengths are known to be sane."""
+    limits.check_reachable_steps(lot.bounds, config, force=force)
+    steps = (config.resolution_x, config.resolution_y, config.resolution_psi_deg)
+    what = f"planner.reachable.resolution = {steps}"
+    xs, ys, ps = grid_axes(lot, vehicle, config)
+    limits.check_reachable_grid((len(xs), len(ys), len(ps)), what, force=force)
 
 
 def reachable_params(

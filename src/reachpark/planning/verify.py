@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,7 +22,6 @@ from reachpark.path import Path
 from reachpark.vehicle import VehicleParams
 
 if TYPE_CHECKING:
-    from reachpark.planning.pipeline import Plan
     from reachpark.scenario import PlannerConfig, Scenario
 
 __all__ = ["Verification", "check_plan_scenario", "verify_path", "verify_plan"]
@@ -149,7 +148,7 @@ def verify_plan(
     )
 
 
-def check_plan_scenario(plan: Plan, scenario: Scenario) -> None:
+def check_plan_scenario(plan: Any, scenario: Scenario) -> None:
     """Refuse to track ``plan`` in ``scenario`` unless it was planned for the same lot,
     vehicle and goal (in the parking frame, as planned).
 
