@@ -9,6 +9,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import reachpark as _package
+
 #: Reachable sets on a coarse grid (a fraction of a second).
 COARSE = textwrap.dedent(
     """
@@ -23,9 +25,12 @@ SRC = str(Path(__file__).resolve().parents[2] / "src")
 
 
 def env(**extra: str) -> dict[str, str]:
-    """The environment of a ``reachpark`` subprocess (this source tree first)."""
+    """The environment of a ``reachpark`` subprocess: the same reachpark as this
+    process (this source tree first when the tests run on it, the installed package
+    when they run against an installed wheel)."""
     e = dict(os.environ)
-    e["PYTHONPATH"] = SRC + os.pathsep + e.get("PYTHONPATH", "")
+    if Path(_package.__file__).resolve().is_relative_to(Path(SRC).resolve()):
+        e["PYTHONPATH"] = SRC + os.pathsep + e.get("PYTHONPATH", "")
     e.update(extra)
     return e
 

@@ -452,7 +452,7 @@ def test_custom_controller_returning_nan_is_a_failed_run(free_plan):
     finally:
         unregister_controller("nan_steer")
     assert not res.success and res.status == "diverged"
-    assert "returned steer = nan" in res.message
+    assert "steer command nan at t = " in res.message
 
 
 # ------------------------------------------------------------- size limits
@@ -521,3 +521,37 @@ def test_fresh_directory_keeps_what_it_did_not_write(tmp_path, monkeypatch):
         Path("figures/7m-free-plan.png"): "new",
     }
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # no temporary left
+
+
+# ------------------------------------------------------------ a cut sweep row
+def test_sweep_row_cut_by_a_full_disk_is_not_resumed_as_complete(tmp_path, monkeypatch):
+    """A row cut without its line end (a full disk) is dropped, recomputed, and never
+    completed by the rows appended after it."""
+    from reliability_helpers import study_file
+
+    from reachpark.studies import load_study, read_results, run_sweep
+
+    calls = []
+
+    class _R:
+        success, status, message = True, "completed", "fake"
+
+        def __init__(self, seed):
+            self.metrics = {"rmse_lat_m": 0.001 * (seed + 1), "rmse_psi_rad": 0.0}
+
+    def fake(scenario, *, seed=None, **kw):
+        calls.append(seed)
+        return _R(seed)
+
+    monkeypatch.setattr("reachpark.simulation.run.simulate", fake)
+    study = load_study(study_file(tmp_path / "s.toml", 'scenarios = ["7m-free"]\nseeds = 3\n'))
+    out = tmp_path / "r.csv"
+    run_sweep(study, out=out, progress=False)
+    lines = out.read_text(encoding="utf-8").splitlines(keepends=True)
+    # the last row cut in its last field (all fields there, no line end)
+    out.write_text("".join(lines[:-1]) + lines[-1].rstrip("\r\n")[:-2], encoding="utf-8")
+    calls.clear()
+    run_sweep(study, out=out, progress=False)
+    rows = read_results(out)
+    assert len(calls) == 1 and len(rows) == 3
+    assert sorted(r["rmse_lat_m"] for r in rows) == pytest.approx([0.001, 0.002, 0.003])

@@ -401,8 +401,7 @@ class TrackingLoop:
             cmd = self.lateral.command(req)
             self.cpu_ms.append((time.thread_time() - c0) * 1e3)
             if not math.isfinite(cmd.steer):  # a custom controller's NaN: a failed run
-                msg = f"the lateral controller returned steer = {cmd.steer!r} at t = {t:.2f} s"
-                self._finish(TrackingStatus.DIVERGED, f"{msg}; expected a finite angle")
+                self._finish(TrackingStatus.DIVERGED, f"steer command {cmd.steer} at t = {t:.2f} s")
                 return True
             self._record(cmd)
             self.steer_cmd = cmd.steer

@@ -13,6 +13,7 @@ finished run, and a re-run skips every run already recorded (by ``run_key``).
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import csv
 import dataclasses
 import io
@@ -557,10 +558,20 @@ class _Journal:
                 w.writerows(self._jrows)
         else:
             if self._fh is None:
+                _trim_cut_row(self.csv_path)
                 self._fh = self.csv_path.open("a", newline="", encoding="utf-8")
                 self._writer = csv.DictWriter(self._fh, fieldnames=self._header)
-            self._writer.writerow(row)
-            self._fh.flush()
+            end = os.fstat(self._fh.fileno()).st_size
+            try:
+                self._writer.writerow(row)
+                self._fh.flush()
+            except OSError:  # disk full: no part of the row may stay (or complete later)
+                with contextlib.suppress(OSError):
+                    self._fh.close()
+                self._fh = self._writer = None
+                with contextlib.suppress(OSError):
+                    os.truncate(self.csv_path, end)
+                raise
 
     def close(self) -> None:
         if self._fh is not None:
@@ -1100,3 +1111,18 @@ def _run_sweep(
         out=str(out) if out is not None else None,
         stats=stats,
     )
+
+
+def _trim_cut_row(path: FsPath) -> None:
+    """Cut a row that a crash or a full disk left without its line end, before rows are
+    appended after it (they would complete it into a line that reads as a run)."""
+    size = path.stat().st_size
+    with path.open("rb+") as fh:
+        start = max(0, size - (1 << 16))
+        fh.seek(start)
+        tail = fh.read()
+        if not tail or tail.endswith(b"\n"):
+            return
+        cut = tail.rfind(b"\n")
+        if cut >= 0:
+            fh.truncate(start + cut + 1)
