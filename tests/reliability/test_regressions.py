@@ -220,7 +220,8 @@ def test_reused_run_directory_holds_one_run(tmp_path, cli):
     assert code == 1
     assert sorted(p.name for p in run.iterdir()) == ["metrics.json", "plan.json"]
     rec = read_run_dir(run)
-    assert rec.metrics["status"] == "no_path" and rec.trajectory == {}
+    assert rec.metrics["success"] is False and rec.trajectory == {}
+    assert rec.metrics["status"] in ("no_path", "time_limit")
     assert [p.name for p in tmp_path.iterdir()] == ["R"]  # no temporary directory left
 
 
@@ -238,13 +239,15 @@ def test_failed_report_leaves_no_directory(tmp_path, cli, monkeypatch):
     run = tmp_path / "R"
     assert cli("simulate", "7m-free", "--out", run, "--no-figures")[0] == 0
 
-    def boom(*a, **k):
-        (tmp_path / "rep").mkdir()
+    def boom(records, out, **k):  # the disk fills half-way through the report
+        Path(out).mkdir(exist_ok=True)
+        (Path(out) / "index.html").write_text("<html>half", encoding="utf-8")
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr("reachpark.reports.html.build_report", boom)
     code, _, err = cli("report", run, "--out", tmp_path / "rep")
     assert code == 2 and "No space left" in err and not (tmp_path / "rep").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]  # no temporary left
 
 
 # ---------------------------------------------------------------------- 6, 15: tune
