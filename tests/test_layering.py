@@ -32,13 +32,38 @@ ROOT = Path(reachpark.__file__).parent
 #: Layers from the bottom up, each with the dotted prefixes (below ``reachpark``) of its
 #: modules. The package root (``reachpark/__init__.py``, the lazy public API) is ``api``.
 LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("base", ("errors", "_validate", "config", "geometry", "metric_table", "registry", "plugins")),
+    (
+        "base",
+        (
+            "errors",
+            "_validate",
+            "config",
+            "geometry",
+            "metric_table",
+            "registry",
+            "plugins",
+            "dataframe",
+        ),
+    ),
     (
         "configs",
         ("vehicle", "planning.config", "control.config", "control.registry", "simulation.config"),
     ),
-    ("model", ("path", "lot", "distance_field", "world", "scenario", "presets", "tpcap", "limits")),
-    ("planning", ("planning", "cache")),
+    (
+        "model",
+        (
+            "path",
+            "lot",
+            "distance_field",
+            "world",
+            "scenario",
+            "presets",
+            "tpcap",
+            "limits",
+            "paper_reference",
+        ),
+    ),
+    ("planning", ("planning",)),
     ("control", ("control",)),
     ("simulation", ("simulation",)),
     ("api", ("", "frames", "io")),
@@ -50,20 +75,18 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("cache", "io"),
-        ("io", "reports.plots"),
+        ("planning.cache", "io"),
         ("planning.pipeline", "frames"),
         ("planning.pipeline", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
-        ("studies.plots", "reports.paper_reference"),
     }
 )
 
 #: Import circles (strongly connected components of more than one module).
 MAX_CIRCLES = 3
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 122
+MAX_LOCAL_IMPORTS = 120
 
 
 def module_name(path: Path) -> str:

@@ -28,7 +28,8 @@ from reachpark.cli._common import (
 from reachpark.errors import ConfigError, ScenarioError
 from reachpark.limits import preflight, read_input_text
 from reachpark.metric_table import METRIC, names
-from reachpark.reports.labels import method_label
+from reachpark.plugins import load_plugins, resolve_plugin
+from reachpark.reports.labels import guarded_plan, method_label
 
 if TYPE_CHECKING:
     from reachpark.scenario import Scenario
@@ -48,7 +49,25 @@ def _read_config(cfg: str) -> dict[str, Any]:
         raise CliError(f"--config {cfg}: invalid TOML ({exc})") from None
     from reachpark.config import flatten
 
+    plugins = data.pop("plugins", [])
+    if plugins:  # loaded here, before the names they register are used
+        try:
+            load_plugins(plugins, FsPath(cfg).parent)
+        except ConfigError as exc:
+            raise CliError(f"--config {cfg}: {exc}") from None
     return flatten(data)
+
+
+def _config_plugins(cfg: str | None) -> tuple[str, ...]:
+    """The plugins a ``--config`` file names (normalised; loaded by ``_read_config``)."""
+    if not cfg:
+        return ()
+    try:
+        specs = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8")).get("plugins", [])
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return ()  # reported by _read_config
+    specs = [specs] if isinstance(specs, str) else specs
+    return tuple(resolve_plugin(p, FsPath(cfg).parent) for p in specs)
 
 
 def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
@@ -70,7 +89,12 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
     steps, grids and horizon."""
     from reachpark.scenario import with_plugins
 
-    scen = with_plugins(_load(args, overrides), tuple(getattr(args, "plugins", ()) or ()))
+    scen = _load(args, overrides)
+    plugins = (
+        *(getattr(args, "plugins", ()) or ()),
+        *_config_plugins(getattr(args, "config", None)),
+    )
+    scen = with_plugins(scen, plugins)
     preflight(scen, force=bool(getattr(args, "force", False)))
     return scen
 
@@ -330,7 +354,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from reachpark.reports import plots
 
         plots.save_plan_figure(out, args.plot)
-    print(f"{scen.name} [planned by {method_label(plan.method, plan.fallback)}]: {plan.message}")
+    label = method_label(
+        plan.method, plan.fallback, guarded_plan(plan.fallback_reasons, plan.message)
+    )
+    print(f"{scen.name} [planned by {label}]: {plan.message}")
     if plan.fallback:
         failed = ", ".join(f"{r['method']} ({r['status']})" for r in plan.fallback_reasons)
         print(f"fallback: planned by {plan.method} after {failed}")
@@ -401,9 +428,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     )
     if args.out:
         from reachpark.frames import simulation_in_frame
+        from reachpark.reports.plots import save_run_figures
 
-        save_simulation(simulation_in_frame(res, frame), args.out, figures=not args.no_figures)
-    planned = method_label(res.plan.method, res.plan.fallback) if res.plan.success else "-"
+        draw = None if args.no_figures else save_run_figures
+        save_simulation(simulation_in_frame(res, frame), args.out, figures=draw)
+    guarded = guarded_plan(res.plan.fallback_reasons, res.plan.message)
+    planned = method_label(res.plan.method, res.plan.fallback, guarded) if res.plan.success else "-"
     print(
         f"{scen.name} (seed {res.scenario.seed}, disturbance {res.scenario.disturbance.name}, "
         f"controller {res.scenario.controller.type}, estimator "

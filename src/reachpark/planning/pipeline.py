@@ -55,6 +55,7 @@ from reachpark.geometry import wrap_angle
 from reachpark.limits import check_planning
 from reachpark.lot import Lot
 from reachpark.path import Path
+from reachpark.planning.cache import load_cached, store_cached
 from reachpark.planning.clothoid import RolloutResult, rollout
 from reachpark.planning.goal_set import GoalSet
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, HybridAStarResult
@@ -200,6 +201,14 @@ class Plan:
     frame: str = "parking"
     fallback: bool = False
     fallback_reasons: tuple[dict[str, str], ...] = ()
+
+    def __repr__(self) -> str:
+        """One line: status, method, scenario, path length and gear shifts."""
+        length = f", {self.path.length:.2f} m" if self.path is not None else ""
+        return (
+            f"<Plan {self.status}: {self.scenario.name}, method {self.method}{length}, "
+            f"{self.gear_shifts} gear shifts>"
+        )
 
     @property
     def vehicle(self):
@@ -497,9 +506,7 @@ class Planner:
                 self.rs_source = "memory"
             return rs
         t0 = time.perf_counter()
-        # the cache (reachpark.cache): unreadable files are recomputed, writes atomic
-        from reachpark.cache import load_cached, store_cached
-
+        # the cache (reachpark.planning.cache): unreadable files are recomputed, writes atomic
         if self.cache_dir is not None:
             rs = load_cached(self.cache_dir, key)
             if rs is not None:

@@ -171,7 +171,14 @@ class DisturbanceConfig:
     backlash: float = 0.0
     name: str = "custom"
 
-    PROFILES: ClassVar[tuple[str, ...]] = ("mild", "noisy", "none", "harsh", "mismatch")
+    PROFILES: ClassVar[tuple[str, ...]] = (
+        "mild",
+        "noisy",
+        "none",
+        "harsh",
+        "mismatch",
+        "production",
+    )
 
     def __post_init__(self) -> None:
         o = "DisturbanceConfig"
@@ -268,6 +275,7 @@ class DisturbanceConfig:
             backlash=math.radians(0.5),
         )
         table: dict[str, dict[str, Any]] = {
+            "production": PRODUCTION,
             "mild": mild,
             "noisy": {**mild, "meas_xy": 0.01, "meas_psi": math.radians(0.2)},
             "harsh": harsh,
@@ -287,6 +295,31 @@ class DisturbanceConfig:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+
+#: The "production" profile: every plant effect at a realistic value at once (sources in
+#: :mod:`reachpark.simulation.disturbance`).
+PRODUCTION: dict[str, Any] = {
+    # process and calibration, as "mild": wheel misalignment, tyre radius, drift
+    "steer_offset": math.radians(0.5),
+    "speed_scale": 0.03,
+    "lateral_rate": 0.02,
+    "heading_rate": 0.01,
+    "hold_time": 0.1,
+    # localisation: 10 Hz, 80 ms late, 2 cm / 0.3 deg noise, 2 cm / 0.2 deg slow bias
+    "pose_rate": 10.0,
+    "pose_latency": 0.08,
+    "pose_std_xy": 0.02,
+    "pose_std_psi": math.radians(0.3),
+    "pose_bias_xy": 0.02,
+    "pose_bias_psi": math.radians(0.2),
+    # wheel-speed sensor: 2 cm per edge
+    "odometry_resolution": 0.02,
+    # the true car: wheelbase +2 %, steering gain -3 %, 80 ms EPS dead time, 0.2 deg play
+    "wheelbase_error": 0.02,
+    "steer_gain_error": -0.03,
+    "steer_dead_time": 0.08,
+    "backlash": math.radians(0.2),
+}
 
 #: ``disturbance.profile`` names: the built-in profiles of
 #: :meth:`DisturbanceConfig.profile`, then registered ones, each a
@@ -473,6 +506,9 @@ class ObjectEvent:
         Its velocity ``(vx, vy)`` [m/s] (a moving object; default at rest).
     name : str
         A label for logs and figures.
+    dx, dy : float
+        A shift of the outline [m] (so that a study can vary where the object is:
+        ``events.0.dx``).
 
     Examples
     --------
@@ -490,6 +526,8 @@ class ObjectEvent:
     polygon: tuple[tuple[float, float], ...] = ()
     velocity: tuple[float, float] = (0.0, 0.0)
     name: str = "object"
+    dx: float = 0.0
+    dy: float = 0.0
 
     def __post_init__(self) -> None:
         t = check_positive("ObjectEvent", "t", self.t, allow_zero=True)
@@ -530,6 +568,8 @@ class ObjectEvent:
         object.__setattr__(self, "velocity", vel)
         if not isinstance(self.name, str):
             raise ConfigError(f"ObjectEvent.name = {self.name!r}: expected a string")
+        for name in ("dx", "dy"):
+            object.__setattr__(self, name, check_finite("ObjectEvent", name, getattr(self, name)))
 
     def active(self, t: float) -> bool:
         """Whether the object is in the lot at time ``t``."""
@@ -539,7 +579,8 @@ class ObjectEvent:
         """Its outline at time ``t`` (moved by ``velocity`` since it appeared)."""
         dt = max(t - self.t, 0.0)
         vx, vy = self.velocity
-        return tuple((x + vx * dt, y + vy * dt) for x, y in self.polygon)
+        ox, oy = self.dx + vx * dt, self.dy + vy * dt
+        return tuple((x + ox, y + oy) for x, y in self.polygon)
 
 
 @dataclass(frozen=True)

@@ -64,12 +64,12 @@ from typing import Any
 
 import numpy as np
 
-from reachpark.config import check_names, dotted_fields, flatten, unknown_name
+from reachpark.config import check_names, config_hash, dotted_fields, flatten, unknown_name
 from reachpark.errors import ConfigError
 from reachpark.limits import read_input_text
 from reachpark.metric_table import known_metrics
 from reachpark.plugins import load_plugins
-from reachpark.scenario import Scenario, load_scenario, with_plugins
+from reachpark.scenario import Scenario, event_parameters, load_scenario, with_plugins
 from reachpark.simulation.config import DEPRECATED_PROFILES, DISTURBANCE_PROFILES
 
 __all__ = [
@@ -139,8 +139,13 @@ def parameter_names(scenario: Scenario) -> list[str]:
     Every leaf of the scenario tree (:func:`reachpark.config.dotted_fields`) except
     ``seed``, ``source`` and ``name`` plus ``disturbance.profile`` (a profile name).
     """
-    names = [n for n in dotted_fields(scenario) if n not in ("seed", "source", "name", "plugins")]
-    return names + [n for n in _EXTRA_PARAMETERS if n not in names]
+    names = [
+        n
+        for n in dotted_fields(scenario)
+        if n not in ("seed", "source", "name", "plugins", "events")
+    ]
+    extra = [*_EXTRA_PARAMETERS, *event_parameters(scenario.events)]
+    return names + [n for n in extra if n not in names]
 
 
 def parameter_value(scenario: Scenario, name: str) -> Any:
@@ -150,6 +155,9 @@ def parameter_value(scenario: Scenario, name: str) -> Any:
         return scenario.disturbance.name
     obj: Any = scenario
     for part in name.split("."):
+        if isinstance(obj, tuple) and part.isdigit():  # events.0.t
+            obj = obj[int(part)]
+            continue
         if isinstance(obj, Mapping):  # a free-form table (controller.params): None if unset
             return obj.get(part)
         obj = getattr(obj, part)
@@ -372,8 +380,6 @@ def run_key(scenario: Scenario, seed: int) -> str:
     The scenario's ``source`` (where it was read from) and ``seed`` fields are not part
     of the key, so the key does not depend on the working directory.
     """
-    from reachpark.config import config_hash
-
     scen = dataclasses.replace(scenario, source="", seed=0)
     return config_hash([config_hash(scen.to_dict()), int(seed)])
 
@@ -454,8 +460,6 @@ class Study:
         A point whose overrides fail validation yields runs with ``config=None`` and
         the error message (recorded as failed rows, not raised).
         """
-        from reachpark.config import config_hash
-
         pts = self.points() if points is None else points
         for label, base in zip(self.scenario_labels, self.scenarios, strict=True):
             for i, point in enumerate(pts):
@@ -475,6 +479,25 @@ class Study:
 
 
 # --------------------------------------------------------------------- loading
+def _is_table(scenario: Scenario, name: str) -> bool:
+    try:
+        return isinstance(parameter_value(scenario, name), Mapping)
+    except AttributeError:  # below an optional section that is not set
+        return False
+
+
+class _Leaves:
+    """The dotted names that are values, not tables, in a study's sections: the
+    parameters, and the keys of free-form tables (``controller.params.k_lat``)."""
+
+    def __init__(self, valid: list[str], scenario: Scenario) -> None:
+        self.valid = set(valid)
+        self.tables = {n for n in valid if _is_table(scenario, n)}
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.valid or str(name).rpartition(".")[0] in self.tables
+
+
 def _check_name(label: str, section: str, name: str, valid: list[str], scenario: Scenario) -> None:
     if name in ("seed", "source", "name"):
         raise ConfigError(
@@ -696,7 +719,7 @@ def _tune_section(
     if not isinstance(params_tbl, Mapping) or not params_tbl:
         raise ConfigError(f"{label}: tune.parameters: expected a table of at least one parameter")
     params: list[TuneParameter] = []
-    for name, spec in flatten(params_tbl, set(valid)).items():
+    for name, spec in flatten(params_tbl, _Leaves(valid, base)).items():
         _check_name(label, "tune.parameters", name, valid, base)
         params.append(_tune_parameter(label, name, spec, base))
     objective = _objective_section(label, data.get("objective", {}))
@@ -782,7 +805,7 @@ def _parameters_section(
     if not isinstance(par_tbl, Mapping):
         raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
     params: list[ParameterSpec] = []
-    for key, spec in flatten(par_tbl, set(valid)).items():
+    for key, spec in flatten(par_tbl, _Leaves(valid, base)).items():
         _check_name(label, "parameters", key, valid, base)
         if key in overrides:
             raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
@@ -880,7 +903,7 @@ def study_from_mapping(
     ov_tbl = data.get("overrides", {})
     if not isinstance(ov_tbl, Mapping):
         raise ConfigError(f"{label}: overrides = {ov_tbl!r}: expected a table")
-    overrides = flatten(ov_tbl, set(valid))
+    overrides = flatten(ov_tbl, _Leaves(valid, raw[0]))
     for key in overrides:
         _check_name(label, "overrides", key, valid, raw[0])
     scenarios: list[Scenario] = []
@@ -939,8 +962,8 @@ def load_study(path: str | FsPath, *, plugins: Sequence[str] = ()) -> Study:
     Examples
     --------
     >>> study = load_study("examples/sweep_horizon_rate.toml")  # doctest: +SKIP
-    >>> study.n_runs  # doctest: +SKIP
-    320
+    >>> study.n_runs  # 2 scenarios x 4 horizons x 3 rate limits x 10 seeds  # doctest: +SKIP
+    240
     """
     p = FsPath(path)
     try:

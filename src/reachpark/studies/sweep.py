@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from reachpark.config import config_hash
+from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError, OutputError
 from reachpark.limits import MAX_RUNS, check_runs, read_input_text
 from reachpark.planning.pipeline import Planner
@@ -46,6 +47,7 @@ from reachpark.studies.study import KNOWN_METRICS, RunSpec, Study
 
 __all__ = [
     "HEAD_COLUMNS",
+    "LABEL_COLUMNS",
     "PLAN_COLUMNS",
     "STATUS_COLUMNS",
     "SetStore",
@@ -69,10 +71,29 @@ HEAD_COLUMNS = ("run_key", "scenario", "point", "seed")
 #: Outcome columns (then come the metrics, then ``run_wall_s`` and ``run_cpu_s``).
 STATUS_COLUMNS = ("status", "success", "message")
 _TAIL_COLUMNS = ("run_wall_s", "run_cpu_s")
-_STRING_COLUMNS = frozenset(("run_key", "scenario", "status", "message", "plan_method"))
+_STRING_COLUMNS = frozenset(
+    (
+        "run_key",
+        "scenario",
+        "status",
+        "message",
+        "plan_method",
+        "controller.type",
+        "controller.estimator",
+        "disturbance.profile",
+    )
+)
 #: Columns every row carries whatever metrics the study selects: the planning stage
 #: that planned the run and whether it is a fallback.
 PLAN_COLUMNS = ("plan_method", "plan_fallback")
+#: Parameters every row carries, varied or not, so that a results file says what its
+#: runs were (a report of it labels them by these).
+LABEL_COLUMNS = (
+    "controller.type",
+    "controller.estimator",
+    "disturbance.profile",
+    "disturbance.scale",
+)
 _SHARE_MODES = ("auto", "file", "object")
 
 
@@ -253,14 +274,29 @@ def _scalar(v: Any) -> Any:
         return str(v)
 
 
-def _base_row(spec: RunSpec) -> dict[str, Any]:
+def _label_values(scen: Scenario | None) -> dict[str, Any]:
+    """The :data:`LABEL_COLUMNS` of a run's configuration (empty if it has none)."""
+    if scen is None:
+        return {}
     return {
+        "controller.type": scen.controller.type,
+        "controller.estimator": scen.controller.estimator,
+        "disturbance.profile": scen.disturbance.name,
+        "disturbance.scale": scen.disturbance.scale,
+    }
+
+
+def _base_row(spec: RunSpec) -> dict[str, Any]:
+    row = {
         "run_key": spec.run_key,
         "scenario": spec.scenario,
         "point": spec.point,
         "seed": spec.seed,
         **{k: _scalar(v) for k, v in spec.params.items()},
     }
+    for k, v in _label_values(spec.config).items():
+        row.setdefault(k, _scalar(v))
+    return row
 
 
 def _error_row(spec: RunSpec, message: str, metrics: Sequence[str] | None) -> dict[str, Any]:
@@ -650,10 +686,11 @@ class SweepResult:
         return _arrow_table(self.rows, self.columns)
 
     def to_pandas(self):
-        """The rows as a :class:`pandas.DataFrame` (needs pandas)."""
-        import pandas as pd
+        """The rows as a :class:`pandas.DataFrame` (needs pandas: the ``dataframe``
+        extra), in run order: scenario, point, seed."""
+        return dataframe(list(self.rows), columns=list(self.columns))
 
-        return pd.DataFrame(list(self.rows), columns=list(self.columns))
+    to_dataframe = to_pandas
 
     def write(self, path: str | FsPath) -> None:
         """Write the rows to a ``.csv`` or ``.parquet`` file."""
@@ -661,8 +698,9 @@ class SweepResult:
 
     def summary(self, metrics: Sequence[str] | None = None) -> list[dict[str, Any]]:
         """Per scenario and point: the parameters, run counts (``runs``, ``completed``,
-        ``errors``, ``fallbacks``: runs planned by a fallback stage) and the median and
-        interquartile range over seeds of each metric (runs that raised excluded)."""
+        ``failed``, ``errors``, ``fallbacks``: runs planned by a fallback stage) and the
+        median and interquartile range over seeds of each metric, over the completed runs
+        only (a run that failed, collided or raised would otherwise pull the medians)."""
         ms = (
             list(metrics)
             if metrics is not None
@@ -678,9 +716,10 @@ class SweepResult:
             entry["runs"] = len(rows)
             entry["completed"] = sum(r.get("status") == "completed" for r in rows)
             entry["errors"] = sum(r.get("status") == "error" for r in rows)
+            entry["failed"] = entry["runs"] - entry["completed"] - entry["errors"]
             entry["fallbacks"] = sum(r.get("plan_fallback") is True for r in rows)
             for m in ms:
-                vals = [as_float(r.get(m)) for r in rows if r.get("status") != "error"]
+                vals = [as_float(r.get(m)) for r in rows if r.get("status") == "completed"]
                 vals = [v for v in vals if v is not None and math.isfinite(v)]
                 if vals:
                     q1, med, q3 = np.percentile(vals, [25, 50, 75])
