@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+import numpy as np
+
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
@@ -252,8 +254,9 @@ def _track(
     lot = scen.build_lot()  # the run's own lot, never the plan's
     vehicle = scen.vehicle
 
-    def collision_check(poses):
-        return lot.footprint_free(poses, vehicle)
+    def collision_check(poses):  # a non-finite pose (a controller's NaN) is nowhere free
+        ok = np.isfinite(poses).all(axis=-1)
+        return lot.footprint_free(np.where(ok[..., None], poses, 0.0), vehicle) & ok
 
     return track(
         plan.path,

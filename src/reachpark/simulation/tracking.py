@@ -402,9 +402,6 @@ class TrackingLoop:
             c0 = time.thread_time()
             cmd = self.lateral.command(req)
             self.cpu_ms.append((time.thread_time() - c0) * 1e3)
-            if not math.isfinite(cmd.steer):  # a custom controller's NaN: a failed run
-                self._finish(TrackingStatus.DIVERGED, f"steer command {cmd.steer} at t = {t:.2f} s")
-                return True
             self._record(cmd)
             self.steer_cmd = cmd.steer
         return False
