@@ -157,7 +157,7 @@ def test_the_cli_summaries_name_the_fallback(fallback_config, tmp_path, capsys):
     code = main(["simulate", "6m-bottom", "--config", str(fallback_config), "--out", str(out)])
     first = capsys.readouterr().out.splitlines()[0]
     assert code in (0, 1)
-    assert "controller mpc" in first and "estimator none" in first
+    assert "controller mpc" in first and "estimator auto" in first  # the defaults
     assert "disturbance mild" in first and FALLBACK_MARK in first
     # the run directory says it too, and a report of it marks it
     rep = rh.build_report([rh.make_entry(_read(out), tmp_path / "rep", kinds=())], tmp_path / "rep")
