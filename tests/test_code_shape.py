@@ -100,7 +100,6 @@ def test_no_private_name_imported_across_modules():
 #: shrinks).
 MAX_MODULE_LINES = 800
 LONG_MODULES = {
-    "planning/pipeline.py",
     "reports/plots.py",
     "studies/study.py",
     "studies/sweep.py",

@@ -36,12 +36,9 @@ from __future__ import annotations
 import logging
 import math
 import os
-import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
-from enum import StrEnum
+from dataclasses import dataclass, replace
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -49,22 +46,22 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from reachpark._validate import check_finite, check_type
-from reachpark.config import config_hash, to_mapping
+from reachpark.config import to_mapping
 from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.planning.cache import load_cached, store_cached
 from reachpark.planning.clothoid import RolloutResult, rollout
-from reachpark.planning.goal_set import GoalSet
-from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig, HybridAStarResult
+from reachpark.planning.context import LOT_CACHE_SIZE, LotContext, clear_lot_cache, lot_context
+from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarResult
+from reachpark.planning.plan import PLAN_FORMAT, Plan, PlanStatus, check_endpoints
 from reachpark.planning.reachable import (
     ReachableConfig,
     ReachableSet,
     check_reachable,
     compute_reachable_set_for_lot,
     grid_axes,
-    reachable_params,
 )
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
@@ -72,6 +69,8 @@ from reachpark.planning.verify import Verification, verify_path, verify_plan
 from reachpark.scenario import Scenario, check_scenario
 
 __all__ = [
+    "LOT_CACHE_SIZE",
+    "PLAN_FORMAT",
     "LotContext",
     "Plan",
     "PlanStatus",
@@ -86,29 +85,9 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-PLAN_FORMAT = "reachpark.plan/1"
 
 #: Circle covers Hybrid A* falls back to when the configured one collides at an end pose.
 _FALLBACK_BODIES = ("circles3", "circles2", "circles6", "circles8")
-
-#: How many lots' precomputed structures :func:`lot_context` keeps.
-LOT_CACHE_SIZE = 8
-
-
-class PlanStatus(StrEnum):
-    """Outcome of a plan (a ``str``: JSON and comparisons see the value)."""
-
-    PLANNED = "planned"
-    ALREADY_PARKED = "already_parked"
-    START_IN_COLLISION = "start_in_collision"
-    GOAL_IN_COLLISION = "goal_in_collision"
-    EMPTY_REACHABLE_SET = "empty_reachable_set"
-    NO_CANDIDATE_REACHABLE = "no_candidate_reachable"
-    NO_PATH = "no_path"
-    VERIFICATION_FAILED = "verification_failed"
-    #: the optional wall-clock guard ``planner.hybrid_astar.wall_time_limit_s`` stopped
-    #: a Hybrid A* query of the stage (off by default: searches stop on counted work)
-    TIME_LIMIT = "time_limit"
 
 
 def _query_stats(ga: HybridAStarResult) -> dict[str, Any]:
@@ -142,272 +121,6 @@ def new_timing() -> dict[str, float]:
         ("reachable_set", "selection", "global", "smoothing", "local", "verification", "total"),
         0.0,
     )
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """A start-to-goal parking plan.
-
-    Attributes
-    ----------
-    success, status, message
-        Outcome; ``status`` is a :class:`PlanStatus`.
-    path : Path or None
-        The joined path (global stage, then the local reverse maneuver).
-    stage : ndarray of str or None
-        ``"global"`` or ``"local"`` per sample.
-    start, intermediate, goal : ndarray
-        Poses ``(x, y, psi)``.
-    gear_shifts : int
-        Direction changes along the whole path (the one at the intermediate pose
-        included).
-    candidates_tried : int
-        How many ranked intermediate poses were tried.
-    timing_s : dict
-        Seconds per stage: ``reachable_set``, ``selection``, ``global``, ``smoothing``
-        (:mod:`reachpark.planning.smoother`), ``local``, ``verification``, ``total``.
-    method : str
-        The stage that produced the plan: ``"reachable"`` (the reachable-set
-        pipeline), ``"extended"`` (its two-maneuver fallback) or ``"direct"`` (Hybrid A*
-        straight to the goal, :mod:`reachpark.planning.direct`).
-    fallback : bool
-        The plan comes from a fallback stage, not from the method asked for.
-    fallback_reasons : tuple of dict
-        ``{"method", "status", "message"}`` of every stage that failed before.
-    frame : str
-        ``"parking"`` (as planned) or ``"world"`` (a copy made by :meth:`in_frame`).
-    """
-
-    success: bool
-    status: str
-    message: str
-    scenario: Scenario
-    lot: Lot
-    path: Path | None
-    stage: NDArray[np.str_] | None
-    start: NDArray[np.float64]
-    intermediate: NDArray[np.float64] | None
-    goal: NDArray[np.float64]
-    gear_shifts: int
-    candidates_tried: int
-    timing_s: dict[str, float]
-    reachable_set: ReachableSet | None = None
-    global_result: HybridAStarResult | None = None
-    local_result: RolloutResult | None = None
-    verification: Verification | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
-    method: str = "reachable"
-    frame: str = "parking"
-    fallback: bool = False
-    fallback_reasons: tuple[dict[str, str], ...] = ()
-
-    def __repr__(self) -> str:
-        """One line: status, method, scenario, path length and gear shifts."""
-        length = f", {self.path.length:.2f} m" if self.path is not None else ""
-        return (
-            f"<Plan {self.status}: {self.scenario.name}, method {self.method}{length}, "
-            f"{self.gear_shifts} gear shifts>"
-        )
-
-    @property
-    def vehicle(self):
-        """The vehicle of the plan's scenario."""
-        return self.scenario.vehicle
-
-    @property
-    def local_start(self) -> int | None:
-        """Index of the first sample of the local (clothoid) stage."""
-        if self.stage is None:
-            return None
-        idx = np.flatnonzero(self.stage == "local")
-        return int(idx[0]) if len(idx) else None
-
-    @property
-    def body_model(self) -> str:
-        """Body model of the reachable set's collision test (of the Hybrid A* search
-        for a direct plan)."""
-        if self.method == "direct":
-            return self.scenario.planner.hybrid_astar.body
-        return self.scenario.planner.reachable.body
-
-    @property
-    def selection_mode(self) -> str | None:
-        """How the end of the global stage was chosen (None for a direct plan)."""
-        if self.method == "direct":
-            return None
-        if self.method == "extended":
-            return "goal_set"
-        return self.scenario.planner.selection.mode
-
-    def in_frame(self, frame: str) -> Plan:
-        """This plan with poses, path and lot in ``frame`` (``"world"`` or
-        ``"parking"``); see :func:`reachpark.frames.plan_in_frame`."""
-        from reachpark.frames import plan_in_frame
-
-        return plan_in_frame(self, frame)
-
-    def to_dict(self, frame: str | None = None) -> dict[str, Any]:
-        """The ``reachpark.plan/1`` JSON document (SI units, radians).
-
-        Parameters
-        ----------
-        frame : {"parking", "world"}, optional
-            Frame of every pose, path and polygon; default the plan's own
-            (``"parking"`` as planned). The document's ``"frame"`` key names it.
-        """
-        if frame is not None and frame != self.frame:
-            return self.in_frame(frame).to_dict()
-        path: dict[str, Any] = {
-            "s": [],
-            "x": [],
-            "y": [],
-            "psi": [],
-            "kappa": [],
-            "direction": [],
-            "stage": [],
-        }
-        if self.path is not None and self.stage is not None:
-            path = {**self.path.to_dict(), "stage": [str(s) for s in self.stage]}
-        t = {
-            k: float(self.timing_s.get(k, 0.0))
-            for k in ("reachable_set", "selection", "global", "smoothing", "local", "total")
-        }
-        return {
-            "format": PLAN_FORMAT,
-            "frame": self.frame,
-            "method": self.method,
-            "selection_mode": self.selection_mode,
-            "fallback": bool(self.fallback),
-            "fallback_reasons": [dict(r) for r in self.fallback_reasons],
-            "scenario": self.scenario.name,
-            "success": bool(self.success),
-            "status": str(self.status),
-            "message": self.message,
-            "vehicle": self.scenario.vehicle.to_dict(),
-            "body_model": self.body_model,
-            "global_body_model": self.scenario.planner.hybrid_astar.body,
-            "restricted_areas": self.lot.to_dict()["restricted_areas"],
-            "lot": self.lot.to_dict(),
-            "start": [float(v) for v in self.start],
-            "intermediate": None
-            if self.intermediate is None
-            else [float(v) for v in self.intermediate],
-            "goal": [float(v) for v in self.goal],
-            "gear_shifts": int(self.gear_shifts),
-            "candidates_tried": int(self.candidates_tried),
-            "timing_s": t,
-            "stats": to_mapping(self.stats),
-            "parameters": self.scenario.to_dict(),
-            "path": path,
-        }
-
-    def plot(self, ax: Any = None, **kwargs: Any):
-        """Plot like the paper's Fig. 7 (delegates to :mod:`reachpark.reports.plots`)."""
-        from reachpark.reports import plots
-
-        return plots.plot_plan(self, ax=ax, **kwargs)
-
-
-def check_endpoints(
-    scenario: Scenario, lot: Lot, vehicle: Any
-) -> tuple[PlanStatus, str, Path | None] | None:
-    """What every method checks before planning: ``(status, message, path)`` when the
-    start pose collides (or lies outside the lot), the goal footprint collides, or the
-    start is already at the goal within the local planner's tolerances (a one-sample
-    path); None when planning may go on."""
-    start = scenario.start_pose
-    cl = scenario.planner.clothoid
-    if not (lot.contains_pose(start) and lot.footprint_free(start[None], vehicle)[0]):
-        return (
-            PlanStatus.START_IN_COLLISION,
-            "the start pose collides with a restricted area or lies outside the lot",
-            None,
-        )
-    if not lot.footprint_free(np.zeros((1, 3)), vehicle)[0]:
-        return (
-            PlanStatus.GOAL_IN_COLLISION,
-            "the goal footprint (the parked pose) collides with a restricted area",
-            None,
-        )
-    dxy = math.hypot(start[0], start[1])
-    dpsi = abs(float(wrap_angle(start[2])))
-    if dxy <= math.hypot(cl.eps_y, cl.x_stop) and dpsi <= cl.eps_psi:
-        path = Path(
-            np.zeros(1), start[:1], start[1:2], start[2:3], np.zeros(1), np.full(1, -1, np.int8)
-        )
-        msg = (
-            f"already parked: the start is {dxy:.3f} m and {math.degrees(dpsi):.2f} deg "
-            "off the goal"
-        )
-        return PlanStatus.ALREADY_PARKED, msg, path
-    return None
-
-
-class LotContext:
-    """What every plan on one lot and vehicle reuses, computed on first use.
-
-    The lot's geometry, the Hybrid A* planners (per configuration), reachable sets and
-    goal sets (by key). Shared by every :class:`Planner` on the same lot (see
-    :func:`lot_context`).
-    """
-
-    def __init__(self, scenario: Scenario) -> None:
-        self.lot = scenario.build_lot()
-        self.vehicle = scenario.vehicle
-        self._hastar: dict[HybridAStarConfig, HybridAStar] = {}
-        self.reachable_sets: dict[str, ReachableSet] = {}
-        self.goal_sets: dict[str, GoalSet] = {}
-        self.keys: dict[tuple[Any, ReachableConfig], str] = {}
-
-    def hybrid_astar(self, config: HybridAStarConfig) -> HybridAStar:
-        """The Hybrid A* planner of this lot with ``config`` (built once)."""
-        ha = self._hastar.get(config)
-        if ha is None:
-            ha = self._hastar[config] = HybridAStar(self.lot, self.vehicle, config)
-        return ha
-
-    def reachable_key(self, clothoid: Any, config: ReachableConfig) -> str:
-        """The key of the reachable set of this lot for these parameters."""
-        k = (clothoid, config)
-        if k not in self.keys:
-            self.keys[k] = config_hash(reachable_params(self.lot, self.vehicle, clothoid, config))
-        return self.keys[k]
-
-    def goal_set(self, rs: ReachableSet, reverse_cost: float, name: str) -> GoalSet:
-        """The goal set of ``rs`` (built once per set and cost)."""
-        k = f"{rs.key}:{reverse_cost:g}"
-        if k not in self.goal_sets:
-            self.goal_sets[k] = GoalSet.from_reachable_set(rs, reverse_cost=reverse_cost, name=name)
-        return self.goal_sets[k]
-
-
-_CONTEXTS: OrderedDict[str, LotContext] = OrderedDict()
-_CONTEXTS_LOCK = threading.Lock()
-
-
-def lot_context(scenario: Scenario) -> LotContext:
-    """The :class:`LotContext` of a scenario's lot and vehicle, from a bounded LRU
-    (:data:`LOT_CACHE_SIZE` lots) keyed by the hash of the lot's and the vehicle's
-    parameters."""
-    key = config_hash({"lot": scenario.lot, "vehicle": scenario.vehicle})
-    with _CONTEXTS_LOCK:
-        ctx = _CONTEXTS.get(key)
-        if ctx is not None:
-            _CONTEXTS.move_to_end(key)
-            return ctx
-    ctx = LotContext(scenario)
-    with _CONTEXTS_LOCK:
-        _CONTEXTS[key] = ctx
-        while len(_CONTEXTS) > LOT_CACHE_SIZE:
-            _CONTEXTS.popitem(last=False)
-    return ctx
-
-
-def clear_lot_cache() -> None:
-    """Forget every cached :class:`LotContext` (and so the reachable sets held in
-    memory); later plans read the on-disk cache or compute again."""
-    with _CONTEXTS_LOCK:
-        _CONTEXTS.clear()
 
 
 def _extended_config(lot: Lot, vehicle: Any, cfg: ReachableConfig, depth: float):
