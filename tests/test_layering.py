@@ -76,8 +76,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
         ("planning.cache", "io"),
-        ("planning.pipeline", "frames"),
-        ("planning.pipeline", "reports.plots"),
+        ("planning.plan", "frames"),
+        ("planning.plan", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
     }
