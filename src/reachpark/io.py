@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import hashlib
+import io
 import json
 import math
 import os
@@ -33,6 +34,7 @@ import numpy as np
 
 from reachpark.config import to_mapping
 from reachpark.errors import ConfigError, OutputError
+from reachpark.limits import read_input_text
 
 if TYPE_CHECKING:
     from reachpark.planning.pipeline import Plan
@@ -45,11 +47,15 @@ __all__ = [
     "FigureWriter",
     "RunRecord",
     "atomic_path",
+    "check_metrics",
     "check_run_dir_target",
     "file_digest",
+    "fresh_directory",
+    "number_text",
     "output_lock",
     "read_run_dir",
     "read_trajectory_csv",
+    "safe_name",
     "save_simulation",
     "write_json",
     "write_plan_json",
@@ -79,6 +85,37 @@ TRAJECTORY_COLUMNS = (
     "e_lat",
     "e_psi",
 )
+
+
+#: Characters a name keeps in a file name; every other one becomes ``-``.
+_NAME_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789._-")
+
+
+def safe_name(text: str) -> str:
+    """The one way a name (of a run, scenario, study, section) becomes a file name.
+
+    The result is a single path component inside the directory it is joined to (no
+    ``/``, no ``..``, no leading dot or dash, ASCII letters, digits, ``.``, ``_`` and
+    ``-`` only, at most 120 characters) and distinct names give distinct results: a
+    name that is already safe is kept as it is, any other gets the first 8 hex digits
+    of its SHA-256 appended (``a/b`` and ``a b`` no longer share ``a-b``).
+
+    Examples
+    --------
+    >>> safe_name("7m-bottom")
+    '7m-bottom'
+    >>> safe_name("a/b"), safe_name("a b")
+    ('a-b-c14cddc0', 'a-b-c8687a08')
+    >>> safe_name("../../etc")
+    'etc-74ccf3c5'
+    """
+    text = str(text)
+    kept = "".join(c if c in _NAME_CHARS else "-" for c in text)
+    kept = kept.lstrip(".-")[:120]
+    if kept == text and kept:
+        return kept
+    digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    return f"{kept.rstrip('.-')}-{digest}" if kept.rstrip(".-") else f"n-{digest}"
 
 
 def _umask() -> int:
@@ -206,6 +243,108 @@ def output_lock(path: str | os.PathLike[str]) -> Iterator[None]:
         os.close(fd)
 
 
+@contextlib.contextmanager
+def fresh_directory(
+    out: str | os.PathLike[str], *, marker: str, what: str, force: bool = False
+) -> Iterator[FsPath]:
+    """A fresh temporary directory to write the output directory ``out`` into, swapped
+    in when the writer succeeds and removed when it fails.
+
+    ``out`` must be new, empty, or an output of the same kind (it holds ``marker``,
+    e.g. ``report.json``); a non-empty directory of something else is refused unless
+    ``force``. The swap merges: what ``out`` held and the new output does not write
+    (inputs, the user's files, subdirectories) is carried over (hard links, or moved
+    after the swap), so nothing is deleted; files of the same name are replaced. One
+    writer at a time (:func:`output_lock`), so two commands never mix their outputs; a
+    reader sees the old directory or the new one.
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, another process writes it, or it is a non-empty directory
+        without ``marker`` (and not ``force``).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "rep"
+    >>> d.mkdir(); _ = (d / "report.json").write_text("{}"); _ = (d / "mine.txt").write_text("x")
+    >>> with fresh_directory(d, marker="report.json", what="report") as tmp:
+    ...     _ = (tmp / "report.json").write_text("{}")
+    ...     _ = (tmp / "index.html").write_text("<html>")
+    >>> sorted(p.name for p in d.iterdir())
+    ['index.html', 'mine.txt', 'report.json']
+    """
+    out = FsPath(os.path.abspath(out))
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a directory; expected a {what} directory")
+    if out.is_dir() and any(out.iterdir()) and not (out / marker).is_file() and not force:
+        raise OutputError(
+            f"{out}: a non-empty directory that holds no {what} (no {marker}); refusing to "
+            f"write into it (its files of the same names would be replaced): choose a new "
+            "or empty directory, or --force"
+        )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with output_lock(out):
+        tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
+        try:
+            yield tmp
+            os.chmod(tmp, 0o777 & ~_umask())
+            _merge_swap(tmp, out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+
+
+def _carry_over(old: FsPath, new: FsPath, rel: FsPath, moves: list[FsPath]) -> None:
+    """Link into ``new`` every file of ``old`` that ``new`` lacks (recursively);
+    directories ``new`` lacks are listed in ``moves`` (moved after the swap)."""
+    for entry in old.iterdir():
+        target = new / entry.name
+        if entry.is_symlink() or not (entry.is_file() or entry.is_dir()):
+            if not target.exists() and not target.is_symlink():
+                moves.append(rel / entry.name)
+        elif entry.is_dir():
+            if target.is_dir() and not target.is_symlink():
+                _carry_over(entry, target, rel / entry.name, moves)
+            elif not target.exists():
+                moves.append(rel / entry.name)
+        elif not target.exists():
+            try:
+                os.link(entry, target)
+            except OSError:
+                shutil.copy2(entry, target)
+
+
+def _merge_swap(new: FsPath, out: FsPath) -> None:
+    cwd = FsPath.cwd()
+    if out.exists() and (out == cwd or out in cwd.parents):
+        # never rename the working directory away: swap entry by entry instead
+        for entry in sorted(new.iterdir()):
+            if entry.is_dir() and not entry.is_symlink():
+                _merge_swap(entry, out / entry.name)
+            else:
+                os.replace(entry, out / entry.name)
+        new.rmdir()
+        return
+    if not out.exists():
+        os.rename(new, out)
+        return
+    moves: list[FsPath] = []
+    _carry_over(out, new, FsPath(), moves)
+    aside = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    os.rename(out, aside / "d")
+    try:
+        os.rename(new, out)
+    except BaseException:
+        os.rename(aside / "d", out)
+        aside.rmdir()
+        raise
+    for rel in moves:  # the old directory's own subdirectories and links
+        os.rename(aside / "d" / rel, out / rel)
+    shutil.rmtree(aside, ignore_errors=True)
+
+
 def _clean(obj: Any) -> Any:
     obj = to_mapping(obj)
     if isinstance(obj, float) and not math.isfinite(obj):
@@ -239,6 +378,28 @@ def write_plan_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     write_json(doc, path)
 
 
+def number_text(v: Any) -> str:
+    """The text of a number in every file reachpark writes: exact round trip.
+
+    Floats are written as their shortest ``repr`` (``float(number_text(v)) == v`` for
+    every finite float, and ``nan`` / ``inf`` / ``-inf`` as such), integers and
+    booleans as integers, so a coordinate of 3.46e6 m keeps every bit instead of the
+    six digits of ``%g`` (32 cm at that distance from the origin).
+
+    Examples
+    --------
+    >>> number_text(3456789.0123456789), number_text(np.float32(0.1)), number_text(True)
+    ('3456789.012345679', '0.10000000149011612', '1')
+    >>> float(number_text(0.1 + 0.2)) == 0.1 + 0.2
+    True
+    """
+    if isinstance(v, bool | np.bool_):
+        return str(int(v))
+    if isinstance(v, int | np.integer):
+        return str(int(v))
+    return repr(float(v))
+
+
 def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str]) -> None:
     """Write the closed-loop log, one row per plant step (heading unwrapped)."""
     columns = TRAJECTORY_COLUMNS
@@ -251,7 +412,7 @@ def write_trajectory_csv(tracking: TrackingResult, path: str | os.PathLike[str])
         w = csv.writer(f)
         w.writerow(columns)
         for row in zip(*cols, strict=True):
-            w.writerow([f"{v:.6g}" if isinstance(v, float | np.floating) else int(v) for v in row])
+            w.writerow([number_text(v) for v in row])
 
 
 #: What draws the figures of a run into a directory and returns their paths (e.g.
@@ -288,7 +449,7 @@ def _write_run_files(
 
 def _read_metrics(path: FsPath) -> dict[str, Any] | None:
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_input_text(path, "MAX_DATA_BYTES"))
     except (OSError, UnicodeDecodeError, ValueError):
         return None
     return doc if isinstance(doc, dict) else None
@@ -296,6 +457,10 @@ def _read_metrics(path: FsPath) -> dict[str, Any] | None:
 
 def check_run_dir_target(out: FsPath) -> set[str]:
     """Files of an earlier run in ``out`` that a new run replaces.
+
+    Only files this module writes are ever replaced or removed: the run files, the
+    figures, and a file ``metrics.json`` lists only while its digest is still the one
+    recorded there (a file the user put there or edited under a listed name is kept).
 
     Raises
     ------
@@ -315,8 +480,13 @@ def check_run_dir_target(out: FsPath) -> set[str]:
     listed = old.get("files")
     owned = set(RUN_FILES) | set(_RUN_FIGURES)
     if isinstance(listed, dict):
-        owned |= {n for n in listed if isinstance(n, str) and "/" not in n and n != ".."}
-    return {n for n in owned if (out / n).is_file()}
+        for n, digest in listed.items():
+            if not isinstance(n, str) or n in owned or safe_name(n) != n:
+                continue
+            f = out / n
+            if f.is_file() and not f.is_symlink() and file_digest(f) == digest:
+                owned.add(n)
+    return {n for n in owned if (out / n).is_file() and not (out / n).is_symlink()}
 
 
 def save_simulation(
@@ -333,12 +503,13 @@ def save_simulation(
     its other files.
 
     The files are written into a temporary directory next to ``out_dir`` first; a new
-    ``out_dir`` is that directory renamed into place. In an existing run directory the
-    new files replace the old ones, and the files of the earlier run that this one
-    does not write (its trajectory when this run failed to plan, its figures without
-    ``figures``) are removed, so the directory always holds one run. A directory
-    that is not empty and holds no run is refused. ``metrics.json`` records the SHA-256
-    of every other file (checked by :func:`read_run_dir`).
+    ``out_dir`` is that directory renamed into place. An existing run directory is
+    swapped: it is renamed aside, the new one renamed into place, and the files there
+    that are no run's (see :func:`check_run_dir_target`) moved over, so a failure at
+    any step leaves the old run (or the new one) whole, and the directory always holds
+    one run. A directory that is not empty and holds no run is refused.
+    ``metrics.json`` records the SHA-256 of every other file (checked by
+    :func:`read_run_dir`).
 
     Returns the paths written.
 
@@ -359,21 +530,37 @@ def save_simulation(
     try:
         names = _write_run_files(result, tmp, figures)
         os.chmod(tmp, 0o777 & ~_umask())
-        try:
-            os.rename(tmp, out)  # a new (or empty) directory: one atomic step
-        except OSError:
-            # metrics.json goes first and comes back last: a crash in between leaves
-            # a directory that read_run_dir refuses, never a mixed run.
-            (out / "metrics.json").unlink(missing_ok=True)
-            for n in stale - set(names):
-                (out / n).unlink(missing_ok=True)
-            for n in names:
-                os.replace(tmp / n, out / n)
-            tmp.rmdir()
+        if out.is_dir() and any(out.iterdir()):
+            _swap_run_dir(tmp, out, stale | set(names))
+        else:
+            os.replace(tmp, out)  # a new (or empty) directory: one atomic step
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return [out / n for n in names]
+
+
+def _swap_run_dir(new: FsPath, out: FsPath, replaced: set[str]) -> None:
+    """Put the run directory ``new`` in place of the run directory ``out``; the files
+    of ``out`` not in ``replaced`` (the user's) move into it."""
+    for f in out.iterdir():
+        if f.name not in replaced and f.is_file() and not f.is_symlink():
+            os.link(f, new / f.name)  # the user's file, in both until the swap
+    keep = [f.name for f in out.iterdir() if f.name not in replaced]
+    if any(not (new / n).exists() for n in keep):  # a directory or a link: keep it all
+        raise OutputError(
+            f"{out}: holds {', '.join(sorted(n for n in keep if not (new / n).exists()))} "
+            "besides the run; refusing to replace it: choose a new or empty directory"
+        )
+    old = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    os.rename(out, old / "run")
+    try:
+        os.rename(new, out)
+    except BaseException:
+        os.rename(old / "run", out)
+        old.rmdir()
+        raise
+    shutil.rmtree(old, ignore_errors=True)
 
 
 @dataclass(frozen=True)
@@ -388,7 +575,7 @@ class RunRecord:
 
 def _read_json(p: FsPath, name: str) -> dict[str, Any]:
     try:
-        doc = json.loads((p / name).read_text(encoding="utf-8"))
+        doc = json.loads(read_input_text(p / name, "MAX_DATA_BYTES"))
     except FileNotFoundError:
         raise ConfigError(f"{p}: not a reachpark run directory (missing {name})") from None
     except UnicodeDecodeError:
@@ -413,8 +600,8 @@ def read_trajectory_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """
     p = FsPath(path)
     try:
-        with p.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+        text = read_input_text(p, "MAX_DATA_BYTES")
+        rows = list(csv.reader(io.StringIO(text, newline="")))
     except UnicodeDecodeError:
         raise ConfigError(f"{p}: not a trajectory file (not UTF-8 text)") from None
     except csv.Error as exc:
@@ -437,6 +624,65 @@ def read_trajectory_csv(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     return {name: data[:, j] for j, name in enumerate(header)}
 
 
+#: Keys of ``metrics.json`` and the types a reader relies on (``bool`` is checked
+#: before numbers: JSON ``true`` is no metric value).
+_METRIC_TYPES: dict[str, tuple[type, ...]] = {
+    "format": (str,),
+    "scenario": (str,),
+    "success": (bool,),
+    "status": (str,),
+    "message": (str,),
+    "collision_free": (bool,),
+    "plan_success": (bool,),
+    "parameters": (dict,),
+    "files": (dict,),
+}
+
+
+def check_metrics(doc: dict[str, Any], where: str | os.PathLike[str]) -> None:
+    """Check the types of a ``metrics.json`` document before anything reads it.
+
+    ``"success": "no"`` must never show as a success, and a metric that is a string
+    never as a number: ``success``, ``collision_free`` and ``plan_success`` are JSON
+    booleans, ``format``, ``scenario``, ``status`` and ``message`` strings, and every
+    other top-level value a number, ``null`` (not finite), a string, a list or a table.
+    ``format`` is ``reachpark.metrics/1``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key, its value and the type expected.
+
+    Examples
+    --------
+    >>> check_metrics({"format": "reachpark.metrics/1", "success": "no"}, "metrics.json")
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: metrics.json: success = 'no': expected true or false ...
+    """
+    fmt = doc.get("format")
+    if fmt != "reachpark.metrics/1":
+        raise ConfigError(
+            f"{where}: format = {fmt!r}: expected 'reachpark.metrics/1' (not a metrics file "
+            "of 'reachpark simulate')"
+        )
+    if "success" not in doc:
+        raise ConfigError(f"{where}: success: missing (a damaged or edited file; run it again)")
+    for key, types in _METRIC_TYPES.items():
+        v = doc.get(key)
+        if key not in doc or (v is None and key not in ("success", "format")):
+            continue
+        ok = isinstance(v, types) and (bool in types or not isinstance(v, bool))
+        if not ok:
+            what = "true or false" if bool in types else f"a JSON {types[0].__name__}"
+            raise ConfigError(
+                f"{where}: {key} = {v!r}: expected {what} (a damaged or edited file; run it again)"
+            )
+    for key, v in doc.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"{where}: {key} = {v!r}: expected a finite number or null")
+
+
 def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
     """Read a run directory written by :func:`save_simulation`.
 
@@ -454,6 +700,7 @@ def read_run_dir(path: str | os.PathLike[str]) -> RunRecord:
         raise ConfigError(f"{p}: not a directory")
     plan = _read_json(p, "plan.json")
     metrics = _read_json(p, "metrics.json")
+    check_metrics(metrics, p / "metrics.json")
     listed = metrics.get("files")
     if isinstance(listed, dict):
         for name, digest in listed.items():

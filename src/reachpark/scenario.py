@@ -31,6 +31,7 @@ from reachpark.config import (
 )
 from reachpark.control.config import ControllerConfig
 from reachpark.errors import ConfigError, ScenarioError
+from reachpark.limits import read_input_text
 from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
 from reachpark.planning.config import (
     ClothoidConfig,
@@ -246,6 +247,8 @@ class Scenario:
         """
         ov = dict(overrides)
         prof = ov.pop("disturbance.profile", None)
+        if isinstance(ov.get("disturbance"), str):  # ``disturbance = "harsh"``, as in files
+            prof = ov.pop("disturbance")
         base = self
         if prof is not None:
             base = dataclasses.replace(self, disturbance=_profile(prof))
@@ -413,6 +416,9 @@ def check_geometry(scen: Scenario) -> None:
     is outside the lot or its footprint collides."""
     from reachpark.limits import check_lot_extent
 
+    if isinstance(scen.lot, CorridorLotParams):  # before building its parked cars
+        p = scen.lot
+        check_lot_extent((0.0, 0.0, p.slot_length + p.corridor_width, p.corridor_length), "lot")
     lot = scen.build_lot()
     check_lot_extent(lot.bounds, "lot")  # size preflight: a lot, not a country
     pose = scen.start_pose
@@ -472,7 +478,7 @@ def load_scenario(name_or_path: str | FsPath, overrides: dict[str, Any] | None =
         label = str(path)
         base_dir: FsPath | None = path.parent
         try:
-            text = path.read_text(encoding="utf-8")
+            text = read_input_text(path)
         except OSError as exc:
             raise ScenarioError(f"{label}: cannot read scenario file ({exc.strerror})") from None
         except UnicodeDecodeError as exc:

@@ -25,7 +25,8 @@ from reachpark.cli._common import (
     parse_pose_deg,
     progress_bar,
 )
-from reachpark.errors import ConfigError
+from reachpark.errors import ConfigError, ScenarioError
+from reachpark.limits import preflight, read_input_text
 from reachpark.metric_table import METRIC, names
 from reachpark.plugins import load_plugins, resolve_plugin
 from reachpark.reports.labels import guarded_plan, method_label
@@ -39,7 +40,7 @@ __all__ = ["register"]
 def _read_config(cfg: str) -> dict[str, Any]:
     """The dotted overrides of a ``--config`` file."""
     try:
-        data = tomllib.loads(FsPath(cfg).read_text(encoding="utf-8"))
+        data = tomllib.loads(read_input_text(cfg))
     except OSError as exc:
         raise CliError(f"--config {cfg}: cannot read ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
@@ -71,7 +72,6 @@ def _config_plugins(cfg: str | None) -> tuple[str, ...]:
 
 def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
     """``scen`` with overrides; an error names ``label`` (the file they come from)."""
-    from reachpark.errors import ScenarioError
     from reachpark.scenario import check_geometry
 
     if not ov:
@@ -85,6 +85,8 @@ def _with_config(scen: Scenario, ov: dict[str, Any], label: str) -> Scenario:
 
 
 def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None):
+    """The scenario of a command (its plugins loaded), past the preflight of its
+    steps, grids and horizon."""
     from reachpark.scenario import with_plugins
 
     scen = _load(args, overrides)
@@ -92,7 +94,9 @@ def _scenario(args: argparse.Namespace, overrides: dict[str, Any] | None = None)
         *(getattr(args, "plugins", ()) or ()),
         *_config_plugins(getattr(args, "config", None)),
     )
-    return with_plugins(scen, plugins)
+    scen = with_plugins(scen, plugins)
+    preflight(scen, force=bool(getattr(args, "force", False)))
+    return scen
 
 
 def _load(args: argparse.Namespace, overrides: dict[str, Any] | None):
@@ -212,7 +216,6 @@ def _reachable_preflight(scen: Scenario, res: tuple[float, float, float] | None,
 
 def _cmd_reachable(args: argparse.Namespace) -> int:
     import reachpark
-    from reachpark.errors import ConfigError
 
     args.out = out_file(args.out, "--out", (".npz",))
     args.plot = figure_path(args.plot)

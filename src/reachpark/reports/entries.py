@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark.io import safe_name
 from reachpark.presets import PAPER_WAY
 from reachpark.reports.labels import flatten
 
@@ -115,9 +116,10 @@ _NAME_SUFFIX = {VARIANT_NO_STANDSTILL: "-no-standstill", VARIANT_PAPER_WAY: "-pa
 
 
 def slug(text: str) -> str:
-    """A file-name and anchor-safe form of ``text`` (``"7m bottom"`` -> ``"7m-bottom"``)."""
-    out = "".join(c if c.isalnum() or c in "-_." else "-" for c in text.strip())
-    return out.strip("-") or "run"
+    """A file-name and anchor-safe form of ``text``, distinct for distinct names
+    (:func:`reachpark.io.safe_name`: ``"7m-bottom"`` is kept, ``"a/b"`` and ``"a b"``
+    become ``a-b-`` and two different digests)."""
+    return safe_name(text)
 
 
 def make_entry(
