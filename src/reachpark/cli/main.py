@@ -11,19 +11,38 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
+import re
 import sys
 import tomllib
 from collections.abc import Callable, Sequence
 from importlib import resources
 
 from reachpark import __version__
-from reachpark.errors import ReachparkError
+from reachpark.cli._common import check_outputs_not_inputs
+from reachpark.errors import ConfigError, ReachparkError
 from reachpark.plugins import load_plugins
 
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
 _COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
+
+
+#: What argparse takes for a negative number rather than an option: ``-1``, ``-.5``,
+#: and also the comma lists ``-1,2,40`` (poses) and ``-1e3`` (its own pattern only
+#: knows ``-1`` and ``-1.5``), so ``--start -1,2,40`` reads a value.
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,eE+\-]*$")
+
+
+def _negative_values(parser: argparse.ArgumentParser) -> None:
+    """Let ``parser`` and its subcommands read ``-1,2,40`` as a value (none of them has
+    an option that looks like a number)."""
+    parser._negative_number_matcher = _NEGATIVE_VALUE
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _negative_values(sub)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -54,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
             raise
         mod.register(sub)
     _light_scenarios_listing(sub)
+    _negative_values(parser)
     return parser
 
 
@@ -100,6 +120,27 @@ def _light_scenarios_listing(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=listing)
 
 
+def _check_environment() -> None:
+    """Settings of the environment that would fail deep inside a library: refused in
+    one line before anything imports it. Output that the terminal's encoding cannot
+    show (a non-UTF-8 locale) is written with replacement characters, never a
+    traceback."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="replace")
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and threads.strip():
+        try:
+            ok = int(threads) >= 1
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ConfigError(
+                f"NUMBA_NUM_THREADS = {threads!r}: expected an integer >= 1 (or unset it)"
+            )
+
+
 def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     """``argv`` without its ``--plugin X`` / ``--plugin=X`` options, and the X's (taken
     out before parsing, so that the plugins' names are valid choices of every option).
@@ -126,6 +167,11 @@ def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 failed result, 2 bad input)."""
+    try:
+        _check_environment()
+    except ReachparkError as exc:
+        print(f"reachpark: error: {exc}", file=sys.stderr)
+        return 2
     argv, specs = _take_plugins(sys.argv[1:] if argv is None else argv)
     try:
         plugins = load_plugins(specs)
@@ -143,6 +189,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
+        check_outputs_not_inputs(args)
         return int(args.func(args) or 0)
     except ReachparkError as exc:
         print(f"reachpark {args.command}: error: {exc}", file=sys.stderr)

@@ -8,6 +8,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+import numpy as np
+
 from reachpark import limits
 from reachpark._validate import check_bool, check_int, check_type
 from reachpark.control.lateral import LateralController
@@ -17,6 +19,7 @@ from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
 from reachpark.planning.reachable import ReachableSet
 from reachpark.planning.replan import Replanner
+from reachpark.planning.verify import check_plan_scenario
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
@@ -127,7 +130,7 @@ def _check_arguments(
             f"planner = {planner!r}: expected a planner of reachpark.planning.registry "
             "(an object with .plan()) or None"
         )
-    limits.check_mpc_horizon(scenario.controller.mpc.horizon)
+    limits.check_tracking(scenario)  # the plant's steps, the MPC's horizon
 
 
 def _with_controller(
@@ -214,7 +217,9 @@ def simulate(
                 scen.controller, standstill_steering=standstill_steering
             ),
         )
-    if plan is None:
+    if plan is not None:
+        check_plan_scenario(plan, scen)
+    else:
         pl = planner or Planner(scen, reachable_set=reachable_set, cache_dir=cache_dir)
         plan = pl.plan()
     base = {
@@ -246,11 +251,12 @@ def _track(
     scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
 ) -> TrackingResult:
     """The closed loop of a planned scenario (its events watched, if any)."""
-    lot = plan.lot
+    lot = scen.build_lot()  # the run's own lot, never the plan's
     vehicle = scen.vehicle
 
-    def collision_check(poses):
-        return lot.footprint_free(poses, vehicle)
+    def collision_check(poses):  # a non-finite pose (a controller's NaN) is nowhere free
+        ok = np.isfinite(poses).all(axis=-1)
+        return lot.footprint_free(np.where(ok[..., None], poses, 0.0), vehicle) & ok
 
     return track(
         plan.path,
