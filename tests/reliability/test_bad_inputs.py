@@ -424,10 +424,16 @@ OTHER_ROWS: list[Row] = [
         files={"h.toml": _HUGE},
     ),
     # --- tune
-    Row(
+    Row(  # --trials 0 exports the stored best trial: without a storage, nothing to export
         "tune-trials-0",
         ("tune", "s.toml", "--trials", "0"),
-        r"--trials 0: expected a number >= 1",
+        r"no tuning results \(s\.optuna\.db does not exist\)",
+        files={"s.toml": _GOOD_STUDY},
+    ),
+    Row(
+        "tune-trials-negative",
+        ("tune", "s.toml", "--trials", "-2"),
+        r"--trials",
         files={"s.toml": _GOOD_STUDY},
     ),
     Row(
