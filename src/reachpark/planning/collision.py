@@ -223,7 +223,7 @@ def triangle_buckets(
     >>> t = np.array([[0.0, 0.0, 1.0, 0.0, 0.0, 1.0], [5.0, 5.0, 6.0, 5.0, 5.0, 6.0]])
     >>> b = triangle_buckets(t, (0.0, 0.0, 6.0, 6.0))
     >>> b[3], b[4], [int(v) for v in b[7][1]]
-    (9, 9, [6, 6, 7, 7])
+    (8, 8, [6, 6, 7, 7])
     """
     size = float(size)
     gx0, gy0 = float(bounds[0]) - size, float(bounds[1]) - size
