@@ -18,9 +18,11 @@ VEH = VehicleParams()
 def _run(ctl: str, nominal: float, true: float) -> dict:
     path, ls = parking_path(1, VEH)
     cfg = ControllerConfig(type=ctl)
+    # told the dead time (or told none) and not identifying it online: the
+    # identification has its own tests below
     cfg = dataclasses.replace(
         cfg,
-        mpc=dataclasses.replace(cfg.mpc, steer_dead_time=nominal),
+        mpc=dataclasses.replace(cfg.mpc, steer_dead_time=nominal, identify_dead_time=False),
         lqr=dataclasses.replace(cfg.lqr, steer_dead_time=nominal),
     )
     dist = DisturbanceConfig(steer_dead_time=true, name="late")
@@ -47,6 +49,7 @@ def test_knowing_the_dead_time_reduces_the_tracking_error(ctl):
     # knows it still tracks as if there were none
     path, ls = parking_path(1, VEH)
     cfg = ControllerConfig(type=ctl)
+    cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, identify_dead_time=False))
     r = track(
         path,
         vehicle=VEH,
