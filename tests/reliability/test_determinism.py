@@ -8,6 +8,11 @@ children pinned to one core, so that the work gets a fraction of it) and compare
 outputs exactly, timings aside. They assert nothing about time: a stop on the wall
 clock (the former 1.0 s limit of Hybrid A*) changes the 6m-top plan under this load,
 which is what they would catch.
+
+They load the machine on purpose (busy children, this process pinned to one core):
+under pytest-xdist they run in the ``machine`` group, on one worker, one after another,
+so that two sets of busy children never run at once and the kill tests (the same
+group) never run beside them.
 """
 
 from __future__ import annotations
@@ -25,6 +30,8 @@ from typing import Any
 import pytest
 
 from reachpark.studies import load_study, run_sweep
+
+pytestmark = pytest.mark.xdist_group("machine")
 
 SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
 
@@ -132,10 +139,11 @@ def test_closed_loop_identical_alone_and_beside_busy_processes(cli, tmp_path) ->
     assert "rmse_lat_m" in scrub(m_alone) and "path" in scrub(p_alone)  # kept by the scrub
 
 
+#: Two runs (one per parameter value), so that each of the two workers gets one.
 SWEEP = """
 name = "determinism"
 scenarios = ["6m-bottom"]
-seeds = 2
+seeds = 1
 [parameters]
 "controller.mpc.horizon" = [15, 25]
 """
@@ -152,11 +160,14 @@ def test_sweep_rows_identical_on_one_and_two_workers_under_load(tmp_path) -> Non
     st = load_study(path)
     one = run_sweep(st, progress=False)  # in this process
     assert one.success, one.message
-    with busy(4, pin=False), ProcessPoolExecutor(max_workers=2) as ex:
+    # two busy children beside the two workers, not pinned: on a 2-core machine each
+    # worker gets about half a core (more children load the whole machine, and so the
+    # tests of the other pytest-xdist worker, without a different promise to check)
+    with busy(2, pin=False), ProcessPoolExecutor(max_workers=2) as ex:
         two = run_sweep(st, executor=ex, progress=False)
     assert two.success, two.message
     a, b = _rows(one.rows), _rows(two.rows)
-    assert len(a) == 4 and a.keys() == b.keys()
+    assert len(a) == 2 and a.keys() == b.keys()
     for key in a:
         assert same(a[key], b[key]), key
     assert {r["status"] for r in one.rows} == {"completed"}

@@ -1,5 +1,15 @@
 """Kill tests: a sweep and a tune killed (SIGINT, SIGKILL) at random moments, then
-resumed; and processes planning at once on one cold cache."""
+resumed; and processes planning at once on one cold cache.
+
+Each random moment and each round of racing processes costs a few process starts and
+closed-loop runs, so the default runs two moments per signal and command and four
+rounds; ``REACHPARK_TESTS_THOROUGH=1`` runs six moments and ten rounds.
+
+These tests own their processes (they kill them, then require every process of the
+killed run to be gone within 30 s): under pytest-xdist they run in the ``machine``
+group, on one worker, one after another and never beside the busy children of the
+determinism tests (the same group).
+"""
 
 from __future__ import annotations
 
@@ -10,11 +20,19 @@ import uuid
 from pathlib import Path
 
 import pytest
-from reliability_helpers import env, reachpark, study_file
+from reliability_helpers import env, reachpark, repetitions, study_file
 
 from reachpark.studies import read_results
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("machine")]
+
+#: Seeds of the random kill moments: moment ``i`` of ``n`` falls in the ``i``-th of
+#: ``n`` equal parts of the first :data:`WINDOW_S` seconds, so that the default two
+#: moments still cover the early and the late half.
+MOMENTS = list(range(repetitions(2, 6)))
+WINDOW_S = 6.0
+#: Rounds of four processes planning on one cold cache.
+ROUNDS = repetitions(4, 10)
 
 SWEEP = """
 scenarios = ["7m-free"]
@@ -45,12 +63,18 @@ def _processes(marker: str) -> list[int]:
     return pids
 
 
-def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, marker: str):
+def _moment(seed: int, rng: random.Random) -> float:
+    """A random moment in the ``seed``-th part of the window (see :data:`MOMENTS`)."""
+    part = WINDOW_S / len(MOMENTS)
+    return rng.uniform(seed * part, (seed + 1) * part)
+
+
+def _kill_at_random(argv: list[str], cwd: Path, sig: int, moment: float, marker: str):
     proc = reachpark(*argv, cwd=cwd, env=env(RELIABILITY_RUN=marker))
     # the command's first line (once the interpreter has started and imported the
     # command: a Ctrl-C during start-up is Python's own), then a random moment
     first = proc.stderr.readline()
-    time.sleep(rng.uniform(0.0, 6.0))
+    time.sleep(moment)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     err = first + err
@@ -71,7 +95,7 @@ def _finish(argv: list[str], cwd: Path) -> str:
     return out
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_sweep_killed_and_resumed(tmp_path, sig, seed):
     rng = random.Random(seed)
@@ -88,7 +112,7 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    _kill_at_random(argv, tmp_path, sig, rng, marker)
+    _kill_at_random(argv, tmp_path, sig, _moment(seed, rng), marker)
     out = tmp_path / "r.csv"
     before = {r["run_key"]: r for r in read_results(out)} if out.exists() else {}
     assert len(before) <= 6
@@ -103,7 +127,7 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp or lock
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_tune_killed_and_resumed(tmp_path, sig, seed):
     import optuna
@@ -122,7 +146,7 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    code, _ = _kill_at_random(argv, tmp_path, sig, rng, marker)
+    code, _ = _kill_at_random(argv, tmp_path, sig, _moment(seed, rng), marker)
     url = f"sqlite:///{tmp_path / 't.optuna.db'}"
 
     def trials():
@@ -158,14 +182,14 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
 
 
 def test_concurrent_planners_on_a_cold_cache(tmp_path):
-    """4 processes plan at once on one fresh cache directory, 10 rounds: every one
-    succeeds, one cache file per key, no temporary file left."""
+    """4 processes plan at once on one fresh cache directory, :data:`ROUNDS` rounds:
+    every one succeeds, one cache file per key, no temporary file left."""
     cfg = tmp_path / "c.toml"
     cfg.write_text(
         "[planner.reachable]\nresolution_x = 0.2\nresolution_y = 0.2\nresolution_psi_deg = 2\n",
         encoding="utf-8",
     )
-    for r in range(10):
+    for r in range(ROUNDS):
         cache = tmp_path / f"cache{r}"
         procs = [
             reachpark(

@@ -13,6 +13,10 @@ from pathlib import Path
 
 import pytest
 
+#: On one pytest-xdist worker: one browser for the module, not one on every worker that
+#: gets one of its tests.
+pytestmark = pytest.mark.xdist_group("browser")
+
 REPORT = Path(__file__).resolve().parents[2] / "reports" / "index.html"
 WIDTH, HEIGHT = 1280, 900
 

@@ -49,6 +49,11 @@ def synthetic_runs():
     return {key: tr.run_case(key) for key in tr.SYNTHETIC}
 
 
+#: The tests of :func:`synthetic_runs` on one pytest-xdist worker: the four runs are
+#: made once, not once on every worker that gets one of these tests.
+on_synthetic_runs = pytest.mark.xdist_group("synthetic_runs")
+
+
 def _agree(key, result, references):
     got = tr.record(result)
     assert got["status"] == "parked"
@@ -56,6 +61,7 @@ def _agree(key, result, references):
     assert not errors, f"{key}: {errors}"
 
 
+@on_synthetic_runs
 @pytest.mark.parametrize("key", tr.SYNTHETIC)
 def test_synthetic_paths_match_references(key, synthetic_runs, references):
     _agree(key, synthetic_runs[key], references)
@@ -67,6 +73,7 @@ def test_7m_bottom_seed0_matches_references(key, planners, references):
     _agree(key, tr.run_case(key, planners["7m-bottom"].plan), references)
 
 
+@on_synthetic_runs
 def test_same_inputs_same_bits_in_this_process_and_another(synthetic_runs):
     """One case run here and again in a fresh process: every bit of the log equal
     (``tests/reliability/test_determinism.py`` repeats runs within one process)."""
@@ -102,6 +109,7 @@ def _nudged(ref: dict, ulps: int) -> dict:
     return out
 
 
+@on_synthetic_runs
 def test_references_hold_against_last_bit_differences(synthetic_runs, references):
     for key, res in synthetic_runs.items():
         got, ref = tr.record(res), references[key]

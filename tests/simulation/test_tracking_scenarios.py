@@ -27,22 +27,37 @@ def plans():
     return out
 
 
-def _run(plans, name):
-    sc, pl = plans[name]
-    lot, veh = pl.lot, sc.vehicle
-    return track(
-        pl.path,
-        vehicle=veh,
-        local_start=pl.local_start,
-        seed=0,
-        collision_check=lambda p: lot.footprint_free(p, veh),
-    )
+@pytest.fixture(scope="module")
+def runs(plans):
+    """Each plan tracked once for the module (seed 0): name -> tracking result."""
+    done = {}
+
+    def run(name):
+        if name not in done:
+            sc, pl = plans[name]
+            lot, veh = pl.lot, sc.vehicle
+            done[name] = track(
+                pl.path,
+                vehicle=veh,
+                local_start=pl.local_start,
+                seed=0,
+                collision_check=lambda p: lot.footprint_free(p, veh),
+            )
+        return done[name]
+
+    return run
+
+
+#: The tests of :func:`plans` and :func:`runs` on one pytest-xdist worker: each plan is
+#: made and tracked once, not once on every worker that gets one of these tests.
+on_shared_runs = pytest.mark.xdist_group("tracking_scenarios")
 
 
 @pytest.mark.slow
+@on_shared_runs
 @pytest.mark.parametrize("name", NAMES)
-def test_paper_targets_except_orientation(plans, name):
-    r = _run(plans, name)
+def test_paper_targets_except_orientation(plans, runs, name):
+    r = runs(name)
     m = r.metrics
     lat, _ = TARGETS[name]
     assert r.status == "parked", r.message
@@ -58,9 +73,10 @@ def test_paper_targets_except_orientation(plans, name):
 
 
 @pytest.mark.slow
+@on_shared_runs
 @pytest.mark.parametrize("name", NAMES)
-def test_paper_orientation_target(plans, name):
-    r = _run(plans, name)
+def test_paper_orientation_target(runs, name):
+    r = runs(name)
     assert r.metrics["rmse_psi_rad"] <= TARGETS[name][1]
 
 
