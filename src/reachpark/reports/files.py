@@ -56,11 +56,24 @@ def write_text(path: str | os.PathLike[str], text: str) -> FsPath:
     return p
 
 
+#: The columns before the metrics (a metric of the same name is not repeated).
+_HEAD = (
+    "run",
+    "scenario",
+    "variant",
+    *_CSV_LABELS.values(),
+    "method",
+    "fallback",
+    "success",
+    "status",
+)
+
+
 def _metric_columns(entries: Sequence[ReportEntry]) -> list[str]:
     cols: list[str] = []
     for e in entries:
         for k, v in e.metrics.items():
-            if k not in cols and not isinstance(v, dict | list):
+            if k not in cols and k not in _HEAD and not isinstance(v, dict | list):
                 cols.append(k)
     for must in ("n_reachable", "n_collision_free", "plan_gear_shifts", "gear_shifts"):
         if must not in cols:
@@ -76,17 +89,13 @@ def write_metrics_csv(entries: Sequence[ReportEntry], path: str | os.PathLike[st
     """One row per run: ``run, scenario, variant``, the labelling parameters (``controller,
     estimator, disturbance_profile``), the planning stage (``method``), whether it is a
     fallback (``fallback``), ``success, status``, then every metric (the union over the
-    runs, in first-seen order; planning time per stage ``plan_time_*_s``,
+    runs, in first-seen order, each column once; planning time per stage ``plan_time_*_s``,
     ``n_reachable`` = |S_r|, ``n_collision_free`` = |S_cfr|, ``plan_gear_shifts``,
     ``gear_shifts`` included)."""
     cols = _metric_columns(entries)
     buf = io.StringIO()
     w = csv.writer(buf)
-    labels = list(_CSV_LABELS)
-    w.writerow(
-        ["run", "scenario", "variant", *_CSV_LABELS.values(), "method", "fallback"]
-        + ["success", "status", *cols]
-    )
+    w.writerow([*_HEAD, *cols])
     for e in entries:
         flat = flatten(e.parameters or {})
         vals = []
@@ -95,7 +104,10 @@ def write_metrics_csv(entries: Sequence[ReportEntry], path: str | os.PathLike[st
             if isinstance(v, float) and not math.isfinite(v):
                 v = None
             vals.append("" if v is None else v)
-        head = [e.name, e.scenario, e.variant, *(_csv_value(flat.get(k)) for k in labels)]
+        # A metric of a head column's name wins (``simulate(controller=obj)`` labels
+        # the run by the object's name, not by ``controller.type``).
+        lab = [_csv_value(e.metrics.get(c, flat.get(k))) for k, c in _CSV_LABELS.items()]
+        head = [e.name, e.scenario, e.variant, *lab]
         w.writerow([*head, e.method, e.fallback, e.success, e.status, *vals])
     return write_text(path, buf.getvalue())
 
