@@ -43,6 +43,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "registry",
             "plugins",
             "dataframe",
+            "notices",
         ),
     ),
     (

@@ -233,7 +233,7 @@ def _cmd_reachable(args: argparse.Namespace) -> int:
             scen,
             resolution=res,
             body=args.body,
-            progress=progress_bar(f"reachable set {scen.name}", not args.json),
+            progress=progress_bar(f"reachable set {scen.name}", not (args.json or args.quiet)),
         )
     except ConfigError as exc:
         raise CliError(str(exc)) from None
@@ -307,7 +307,7 @@ def _planner(scen: Scenario, args: argparse.Namespace, method: str = "reachable"
         scen,
         method,
         cache_dir=None if args.no_cache else default_cache_dir(),
-        progress=progress_bar(f"reachable set {scen.name}"),
+        progress=progress_bar(f"reachable set {scen.name}", not args.quiet),
         max_expansions=getattr(args, "max_expansions", None),
         wall_time_limit_s=getattr(args, "time_limit", None),
     )

@@ -18,12 +18,15 @@ import tomllib
 from collections.abc import Callable, Sequence
 from importlib import resources
 
-from reachpark import __version__
+from reachpark import __version__, notices
 from reachpark.cli._common import check_outputs_not_inputs
 from reachpark.errors import ConfigError, ReachparkError
 from reachpark.plugins import load_plugins
 
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
+
+#: Commands that run numba kernels in this process (a notice before the first compile).
+_NUMERIC_COMMANDS = frozenset({"reachable-set", "rollout", "plan", "simulate", "reproduce"})
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
 _COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
@@ -54,6 +57,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"reachpark {__version__}")
     parser.add_argument(
         "-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)"
+    )
+    parser.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no notices of what takes time and no progress bars (also accepted after "
+        "the subcommand)",
     )
     parser.add_argument(
         "--plugin",
@@ -149,6 +159,11 @@ def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     --------
     >>> _take_plugins(["simulate", "a", "--plugin", "m.py", "--plugin=n"])
     (['simulate', 'a'], ['m.py', 'n'])
+
+    ``--quiet`` after the subcommand moves before it (it is a global option):
+
+    >>> _take_plugins(["plan", "7m-top", "--quiet"])
+    (['--quiet', 'plan', '7m-top'], [])
     """
     rest: list[str] = []
     found: list[str] = []
@@ -160,6 +175,8 @@ def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
             found.append(next(it, ""))
         elif arg.startswith("--plugin="):
             found.append(arg.split("=", 1)[1])
+        elif arg == "--quiet" and rest:  # after the subcommand: as the global option
+            rest.insert(0, arg)
         else:
             rest.append(arg)
     return rest, found
@@ -185,6 +202,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
         format="%(levelname)s %(name)s: %(message)s",
     )
+    handler = None
+    if not args.quiet:
+        handler = notices.enable(sys.stderr, compile_notice=args.command in _NUMERIC_COMMANDS)
+    try:
+        return _run(parser, args)
+    finally:
+        if handler is not None:
+            notices.disable(handler)
+
+
+def _run(parser: argparse.ArgumentParser, args: argparse.Namespace) -> int:
+    """Run the parsed command; exit codes as :func:`main`."""
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return 2

@@ -45,7 +45,7 @@ def _reproduce_into(out: FsPath, args: argparse.Namespace, cache: FsPath | None)
         out,
         seed=args.seed,
         jobs=args.jobs,
-        progress=_progress,
+        progress=None if args.quiet else _progress,
         cache_dir=cache,
         studies=not args.no_studies,
         sweep=args.sweep,

@@ -195,7 +195,7 @@ def _executor(args: argparse.Namespace) -> Iterator[tuple[Executor | None, str]]
 
 
 def _progress(args: argparse.Namespace) -> bool:
-    return not args.no_progress and sys.stderr.isatty()
+    return not (args.no_progress or getattr(args, "quiet", False)) and sys.stderr.isatty()
 
 
 def _cache(args: argparse.Namespace) -> FsPath:

@@ -53,6 +53,7 @@ from reachpark.errors import CacheMismatchError, ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.limits import check_planning
 from reachpark.lot import Lot
+from reachpark.notices import reachable_set_notice
 from reachpark.path import Path
 from reachpark.planning.cache import load_cached, store_cached
 from reachpark.planning.clothoid import RolloutResult, rollout
@@ -67,6 +68,7 @@ from reachpark.planning.reachable import (
     compute_vehicle_reachable_set,
     grid_axes,
     on_vehicle_grid,
+    vehicle_grid_axes,
     vehicle_reachable_params,
 )
 from reachpark.planning.selection import rank_candidates
@@ -151,6 +153,8 @@ def vehicle_reachable_set(
     if vs is None and cache_dir is None:
         return None
     if vs is None:
+        n = math.prod(len(a) for a in vehicle_grid_axes(vehicle, config))
+        reachable_set_notice("the vehicle (once; every later lot runs the collision pass only)", n)
         vs = compute_vehicle_reachable_set(vehicle, clothoid, config)
         if cache_dir is not None:
             store_cached(cache_dir, vs)
@@ -268,6 +272,8 @@ class Planner:
             vs = None
             if on_vehicle_grid(self.lot, self.vehicle, config):  # S_r: once per vehicle
                 vs = vehicle_reachable_set(self.vehicle, cl, config, self.cache_dir)
+            n = math.prod(len(a) for a in grid_axes(self.lot, self.vehicle, config))
+            reachable_set_notice(self.scenario.name, n, collision_only=vs is not None)
             rs = compute_reachable_set_for_lot(
                 self.lot, self.vehicle, cl, config, progress=self._progress, vehicle_set=vs
             )
