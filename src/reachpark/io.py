@@ -440,11 +440,17 @@ def _write_run_files(
         "message": result.message,
         "reachpark_version": __version__,
         **result.metrics,
+        **({"safety_log": log} if (log := _safety_log(result)) else {}),
         "parameters": result.scenario.to_dict(),
         "files": {n: file_digest(out / n) for n in names},
     }
     write_json(metrics, out / "metrics.json")
     return [*names, "metrics.json"]
+
+
+def _safety_log(result: SimulationResult) -> dict[str, Any]:
+    """The safety monitor's stops and replans of a run (empty without events)."""
+    return result.tracking.safety_log if result.tracking is not None else {}
 
 
 def _read_metrics(path: FsPath) -> dict[str, Any] | None:

@@ -13,8 +13,11 @@ from hypothesis import strategies as st
 
 import reachpark
 from reachpark.errors import ConfigError
+from reachpark.io import read_run_dir, save_simulation
 from reachpark.lot import footprint_distance
 from reachpark.planning.replan import Replan, ReplanStatus, with_objects
+from reachpark.reports._data import run_view
+from reachpark.reports.safety_marks import safety_times
 from reachpark.scenario import event_scenarios, load_scenario, scenario_from_mapping
 from reachpark.simulation.config import MonitorConfig, ObjectEvent, PerceptionConfig
 from reachpark.simulation.monitor import SafetyMonitor
@@ -112,8 +115,11 @@ def test_footprint_clearance_closed_form(gap, y, half):
 
 @settings(max_examples=40, deadline=None)
 @given(
-    x=st.floats(-5, 5), y=st.floats(-5, 5), psi=st.floats(-math.pi, math.pi),
-    ox=st.floats(-6, 6), oy=st.floats(-6, 6),
+    x=st.floats(-5, 5),
+    y=st.floats(-5, 5),
+    psi=st.floats(-math.pi, math.pi),
+    ox=st.floats(-6, 6),
+    oy=st.floats(-6, 6),
 )
 def test_footprint_clearance_against_shapely_polygons(x, y, psi, ox, oy):
     c, s = math.cos(psi), math.sin(psi)
@@ -214,7 +220,7 @@ def _touched(run, scen):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["7m-bottom-pedestrian", "7m-bottom-box"])
-def test_the_car_parks_around_objects_and_never_touches_them(name, planners):
+def test_the_car_parks_around_objects_and_never_touches_them(name, planners, tmp_path):
     scen = load_scenario(name)
     plan = planners["7m-bottom"].plan()
     run = reachpark.simulate(scen, plan=plan, seed=0)
@@ -225,6 +231,13 @@ def test_the_car_parks_around_objects_and_never_touches_them(name, planners):
     assert _touched(run, scen) == 0 and m["object_contacts"] == 0
     if name == "7m-bottom-box":
         assert m["stops_for_objects"] >= 1 and m["replans_succeeded"] >= 1
+        # the stops and replans are kept in metrics.json and marked in the figures
+        log = run.tracking.safety_log
+        assert len(log["stops"]) == m["stops_for_objects"]
+        assert len(log["replans"]) == m["replans"]
+        save_simulation(run, tmp_path / "run")
+        rv = run_view(read_run_dir(tmp_path / "run"))
+        assert safety_times(rv) == {k: [e["t"] for e in log[k]] for k in ("stops", "replans")}
 
 
 @pytest.mark.slow
@@ -260,8 +273,7 @@ def test_studies_vary_when_and_where_an_object_appears(tmp_path):
         s.with_overrides({"events.0.until": 0.5})
     f = tmp_path / "study.toml"
     f.write_text(
-        'scenarios = ["7m-bottom-box"]\nseeds = [0]\n'
-        '[parameters]\n"events.0.t" = [1.0, 4.0]\n'
+        'scenarios = ["7m-bottom-box"]\nseeds = [0]\n[parameters]\n"events.0.t" = [1.0, 4.0]\n'
     )
     study = load_study(f)
     assert len(list(study.runs())) == 2

@@ -227,6 +227,9 @@ class RunView:
     message: str
     parameters: dict[str, Any] = field(default_factory=dict)
     label: str = ""
+    #: The safety monitor's log: ``{"stops": [...], "replans": [...]}``, each entry a
+    #: dict with ``t`` [s] (empty for a run without events).
+    safety: dict[str, Any] = field(default_factory=dict)
 
     @property
     def vehicle(self) -> VehicleParams:
@@ -312,6 +315,7 @@ def run_view(run: Any, *, name: str | None = None, label: str = "") -> RunView:
             message=str(run.message),
             parameters=run.scenario.to_dict(),
             label=label,
+            safety=run.tracking.safety_log if run.tracking is not None else {},
         )
         _plan_stage(rv)
         return rv
@@ -322,6 +326,7 @@ def run_view(run: Any, *, name: str | None = None, label: str = "") -> RunView:
             traj.setdefault("segment", _segments_from_direction(traj["direction"]))
         m = dict(run.metrics)
         params = m.pop("parameters", None) or pv.parameters
+        safety = m.pop("safety_log", None)
         rv = RunView(
             name=name or str(m.get("scenario") or pv.scenario or getattr(run, "path", "run")),
             plan=pv,
@@ -332,6 +337,7 @@ def run_view(run: Any, *, name: str | None = None, label: str = "") -> RunView:
             message=str(m.get("message", "")),
             parameters=params,
             label=label,
+            safety=safety if isinstance(safety, dict) else {},
         )
         _plan_stage(rv)
         return rv

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from reachpark.errors import ConfigError
 from reachpark.reports import style
 from reachpark.reports._data import LotView, PlanView, RunView, lot_view, plan_view, run_view
+from reachpark.reports.safety_marks import draw_objects, draw_safety_marks, mark_safety_times
 from reachpark.reports.style import COLORS
 from reachpark.vehicle import VehicleParams, footprint
 
@@ -708,6 +709,7 @@ def _tracking_map(rv: RunView, ax: Any = None, *, title: str | None = None):
                 label="gear shift",
             )
             handles.append(h)
+    handles += draw_objects(ax, rv) + draw_safety_marks(ax, rv)
     h = _pose_marker(ax, pv.goal, COLORS["goal"], "goal", "*")
     if h is not None:
         handles.append(h)
@@ -770,6 +772,7 @@ def _steering(rv: RunView, *, title: str | None = None):
             label="steering limit" if s > 0 else None,
         )
     _mark_cusps(ax, ct, label=True)
+    mark_safety_times(ax, rv, label=True)
     ax.set_ylabel("steering-wheel angle [deg]")
     _side_legend(ax)
     fig.suptitle(title or _run_title(rv, f"steering wheel (steering ratio {ratio:g})"))
@@ -783,6 +786,7 @@ def _steering(rv: RunView, *, title: str | None = None):
             s * rlim, color=COLORS["limit"], lw=0.9, ls="-.", label="rate limit" if s > 0 else None
         )
     _mark_cusps(ax, ct)
+    mark_safety_times(ax, rv)
     ax.set_ylabel("steering-wheel rate\n[deg/s]")
     _side_legend(ax)
     ax = axs[2]
@@ -791,6 +795,7 @@ def _steering(rv: RunView, *, title: str | None = None):
     if "v_des" in tr:
         ax.plot(t, tr["v_des"], color=COLORS["command"], lw=0.8, ls="--", label="demand")
     _mark_cusps(ax, ct)
+    mark_safety_times(ax, rv)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_ylabel("speed [m/s]")
     ax.set_xlabel("time [s]")
@@ -820,6 +825,7 @@ def _errors(rv: RunView, *, title: str | None = None):
         ax.plot(t, tr[key], color=COLORS["actual"], lw=1.0, label=lab)
         ax.axhline(0.0, color="k", lw=0.5)
         _mark_cusps(ax, rv.cusp_times, label=ax is axs[0])
+        mark_safety_times(ax, rv, label=ax is axs[0])
         ax.set_ylabel(("lateral" if key == "e_lat" else "heading") + f" error [{unit}]")
         _side_legend(ax)
     fig.suptitle(title or _run_title(rv, "tracking errors"))

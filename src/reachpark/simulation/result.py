@@ -14,7 +14,14 @@ from reachpark.control.feedforward import Feedforward
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.outcome import TrackingStatus
 
-__all__ = ["EXTRA_COLUMNS", "LOG_COLUMNS", "Phase", "TrackingResult", "loop_metrics"]
+__all__ = [
+    "EXTRA_COLUMNS",
+    "LOG_COLUMNS",
+    "Phase",
+    "TrackingResult",
+    "loop_metrics",
+    "safety_log",
+]
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t",
@@ -100,6 +107,11 @@ class TrackingResult:
         tail = f", rmse_lat_m {rmse:.4g}" if isinstance(rmse, int | float) else ""
         return f"<TrackingResult {self.status}: {n} steps{tail}>"
 
+    @property
+    def safety_log(self) -> dict[str, Any]:
+        """The safety monitor's stops and replans (:func:`safety_log` of :attr:`stats`)."""
+        return safety_log(self.stats)
+
     def log_table(self) -> dict[str, NDArray[np.float64]]:
         """The log's :data:`LOG_COLUMNS`, in exactly that order."""
         return {k: self.log[k] for k in LOG_COLUMNS}
@@ -126,3 +138,20 @@ def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, fl
         "pose_error_rms_xy_m": float(np.sqrt(np.mean(ex * ex + ey * ey))),
         "pose_error_rms_psi_rad": _metrics.rmse(epsi),
     }
+
+
+def safety_log(stats: dict[str, Any]) -> dict[str, Any]:
+    """The safety monitor's log of a run's tracking statistics: ``{"stops": [...],
+    "replans": [...]}`` (empty for a run without events), as ``metrics.json`` keeps it.
+
+    Examples
+    --------
+    >>> safety_log({"stops_for_objects": [{"t": 3.1, "x": 8.0, "y": 1.0}], "replans": []})
+    {'stops': [{'t': 3.1, 'x': 8.0, 'y': 1.0}], 'replans': []}
+    >>> safety_log({"wall_s": 0.5})
+    {}
+    """
+    stops, replans = stats.get("stops_for_objects"), stats.get("replans")
+    if not isinstance(stops, list) and not isinstance(replans, list):
+        return {}
+    return {"stops": list(stops or ()), "replans": list(replans or ())}
