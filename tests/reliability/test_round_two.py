@@ -451,7 +451,8 @@ def test_custom_controller_returning_nan_is_a_failed_run(free_plan):
         res = reachpark.simulate(scen, plan=free_plan, disturbance="none")
     finally:
         unregister_controller("nan_steer")
-    assert not res.success and res.status in ("collision", "diverged", "timeout")
+    assert not res.success and res.status == "controller_failed"
+    assert "NaNSteer returned steering nan" in res.message
 
 
 # ------------------------------------------------------------- size limits

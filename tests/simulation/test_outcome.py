@@ -10,6 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from synthetic_paths import straight_path
 
+from reachpark.control.lateral import LateralCommand
 from reachpark.errors import ConfigError, ReachparkError
 from reachpark.scenario import load_scenario
 from reachpark.simulation import DisturbanceConfig, GoalTolerance, PlantConfig, track
@@ -139,6 +140,38 @@ def test_run_by_timeout():
     assert not r.success and r.status == TrackingStatus.TIMEOUT
     assert "2.0 s" in r.message
     assert r.log["t"][-1] == pytest.approx(2.0, abs=0.011)
+
+
+class _Steer:
+    """A lateral law that returns ``value`` from its ``after``-th command on."""
+
+    dt, horizon = 0.05, 0
+
+    def __init__(self, value: float, after: int) -> None:
+        self.value, self.after, self.calls = value, after, 0
+
+    def reset(self):
+        pass
+
+    def command(self, req):
+        self.calls += 1
+        steer = self.value if self.calls > self.after else float(req.preview.delta_ff[0])
+        return LateralCommand(steer=steer, source="test")
+
+
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("after", [0, 10])
+def test_non_finite_steering_ends_as_controller_failed(value, after):
+    law = _Steer(value, after)
+    r = track(_path(), vehicle=VEH, disturbance=NONE, lateral=law)
+    assert not r.success and r.status == TrackingStatus.CONTROLLER_FAILED
+    assert str(r.status) == "controller_failed"
+    assert f"_Steer returned steering {value!r} at t = " in r.message
+    # the run stops at that command: no later step, and the log holds finite values
+    assert law.calls == after + 1
+    t_fail = float(r.message.split("at t = ")[1].split(" s")[0])
+    assert r.log["t"][-1] == pytest.approx(t_fail, abs=0.006)
+    assert np.isfinite(r.log["steer_cmd"]).all() and np.isfinite(r.log["x"]).all()
 
 
 @pytest.mark.slow

@@ -37,6 +37,8 @@ class TrackingStatus(StrEnum):
     TIMEOUT = "timeout"
     #: the lateral error exceeded ``controller.max_deviation``
     DIVERGED = "diverged"
+    #: the lateral controller returned a non-finite (NaN or infinite) steering command
+    CONTROLLER_FAILED = "controller_failed"
     #: no feedforward could be computed for the plan
     NO_FEEDFORWARD = "no_feedforward"
     #: an object blocks the way for good: the car stands, no plan around it

@@ -11,10 +11,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from reachpark.control.feedforward import Feedforward
+from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.outcome import TrackingStatus
 
-__all__ = ["EXTRA_COLUMNS", "LOG_COLUMNS", "Phase", "TrackingResult", "loop_metrics"]
+__all__ = [
+    "EXTRA_COLUMNS",
+    "LOG_COLUMNS",
+    "Phase",
+    "TrackingResult",
+    "loop_metrics",
+    "piece_errors",
+]
 
 LOG_COLUMNS: tuple[str, ...] = (
     "t",
@@ -126,3 +134,32 @@ def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, fl
         "pose_error_rms_xy_m": float(np.sqrt(np.mean(ex * ex + ey * ey))),
         "pose_error_rms_psi_rad": _metrics.rmse(epsi),
     }
+
+
+def piece_errors(
+    log: dict[str, NDArray[np.float64]], pieces: list[tuple[int, Path]]
+) -> dict[str, NDArray[np.float64]]:
+    """Tracking errors of each logged sample against the plan driven then.
+
+    Parameters
+    ----------
+    log : dict of ndarray
+        The run's log (``x``, ``y``, ``psi``, ``segment``).
+    pieces : list of (int, Path)
+        ``(first sample, plan)``: the first plan from sample 0, each replan from the
+        sample where the loop switched to it.
+
+    Returns
+    -------
+    dict of ndarray
+        :func:`reachpark.simulation.metrics.tracking_errors` of the pieces, joined.
+    """
+    seg = log["segment"].astype(int)
+    ends = [a for a, _ in pieces[1:]] + [len(seg)]
+    parts = [
+        _metrics.tracking_errors(log["x"][a:b], log["y"][a:b], log["psi"][a:b], path, seg[a:b])
+        for (a, path), b in zip(pieces, ends, strict=True)
+    ]
+    if len(parts) == 1:
+        return parts[0]
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}

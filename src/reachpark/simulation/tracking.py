@@ -37,7 +37,8 @@ collision check) the trajectory is free. Otherwise: ``"off_goal"`` / ``"not_at_r
 (completed, but not there or not standing; the message has the errors),
 ``"collision"``, ``"timeout"`` (the simulated duration reached
 ``PlantConfig.max_duration``), ``"diverged"`` (lateral error above
-``ControllerConfig.max_deviation``) or ``"no_feedforward"``. Failures are data:
+``ControllerConfig.max_deviation``), ``"controller_failed"`` (a non-finite steering
+command) or ``"no_feedforward"``. Failures are data:
 :func:`track` raises only on invalid arguments.
 
 Plugging in a controller
@@ -112,6 +113,7 @@ from reachpark.simulation.result import (
     Phase,
     TrackingResult,
     loop_metrics,
+    piece_errors,
 )
 from reachpark.simulation.sensors import Sensors
 from reachpark.simulation.watch import Action, Watch
@@ -403,6 +405,11 @@ class TrackingLoop:
             cmd = self.lateral.command(req)
             self.cpu_ms.append((time.thread_time() - c0) * 1e3)
             self._record(cmd)
+            if not math.isfinite(cmd.steer):
+                who = type(self.lateral).__name__
+                msg = f"{who} returned steering {cmd.steer!r} at t = {t:.2f} s ({cmd.source})"
+                self._finish(TrackingStatus.CONTROLLER_FAILED, msg)
+                return True
             self.steer_cmd = cmd.steer
         return False
 
@@ -598,7 +605,7 @@ class TrackingLoop:
             return TrackingResult(False, self.status, self.message, {}, {}, stats, self.ff)
         status, message = self.status, self.message
         logs = {k: np.asarray(v, dtype=float) for k, v in self._log.items()}
-        logs.update(self._errors(logs))
+        logs.update(piece_errors(logs, self._pieces))
         coll_free: bool | None = None
         if collision_check is not None:
             poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
@@ -669,21 +676,6 @@ class TrackingLoop:
         ):
             return TrackingStatus.COLLISION, f"touched an object at {hits} samples; {msg}"
         return status, msg
-
-    def _errors(self, logs: dict[str, NDArray[np.float64]]) -> dict[str, NDArray[np.float64]]:
-        """Tracking errors of each sample against the plan driven then (a replan
-        starts a new piece)."""
-        seg = logs["segment"].astype(int)
-        ends = [a for a, _ in self._pieces[1:]] + [len(seg)]
-        parts = [
-            _metrics.tracking_errors(
-                logs["x"][a:b], logs["y"][a:b], logs["psi"][a:b], path, seg[a:b]
-            )
-            for (a, path), b in zip(self._pieces, ends, strict=True)
-        ]
-        if len(parts) == 1:
-            return parts[0]
-        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
     def _stats(self, wall: float) -> dict[str, Any]:
         ff, dist = self.ff, self.dist
