@@ -50,3 +50,22 @@ def test_campaign_is_a_thousand_runs_with_distinct_keys():
         r.config is not None and r.config.controller.type == r.params["controller.type"]
         for r in runs
     )
+
+
+def test_ticks_delay_sweep_varies_the_plant_not_the_controller():
+    study = load_study(EXAMPLES / "robustness_ticks_delay.toml")
+    assert study.parameter_names == (
+        "disturbance.odometry_resolution",
+        "disturbance.steer_dead_time",
+    )
+    assert study.n_runs == 2 * 4 * 4 * 5
+    runs = list(study.runs())
+    assert len({r.run_key for r in runs}) == study.n_runs
+    for r in runs:
+        d, c = r.config.disturbance, r.config.controller
+        assert d.odometry_resolution == r.params["disturbance.odometry_resolution"]
+        assert d.steer_dead_time == r.params["disturbance.steer_dead_time"]
+        assert d.name == "mild" and c.estimator == "auto"
+        # the controller is told nothing: it identifies the dead time itself
+        assert c.mpc.steer_dead_time == 0.0 and c.mpc.identify_dead_time
+
