@@ -1,10 +1,21 @@
-"""Shared fixtures of the test suite."""
+"""Shared fixtures of the test suite; the groups of the parallel run
+(``tests/parallel_groups.py``)."""
 
 from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
 
 import matplotlib
 import pytest
 from hypothesis import settings
+
+_TESTS = Path(__file__).resolve().parent
+if str(_TESTS) not in sys.path:  # --import-mode=importlib (the wheel stage of .ci/run)
+    sys.path.insert(0, str(_TESTS))
+
+from parallel_groups import group_of  # noqa: E402
 
 matplotlib.use("Agg")
 
@@ -14,10 +25,38 @@ settings.register_profile("portable", deadline=None)
 settings.load_profile("portable")
 
 
+def _module(item: pytest.Item) -> str | None:
+    try:
+        return item.path.resolve().relative_to(_TESTS).as_posix()
+    except ValueError:  # a doctest of src/reachpark
+        return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Put the tests of ``parallel_groups`` into their ``xdist_group`` (a test's own
+    mark wins)."""
+    for item in items:
+        group = group_of(_module(item), getattr(item, "fixturenames", ()))
+        if group is not None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(group))
+
+
 @pytest.fixture(scope="session")
-def rs_cache(tmp_path_factory: pytest.TempPathFactory):
-    """A session-wide reachable-set cache directory."""
-    return tmp_path_factory.mktemp("rscache")
+def shared_tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A directory of this test run shared by its xdist workers (the run's own
+    temporary directory when it runs in one process)."""
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # each worker's directory lies in the run's one
+    return base
+
+
+@pytest.fixture(scope="session")
+def rs_cache(shared_tmp: Path) -> Path:
+    """A reachable-set cache directory of the whole run (shared by its workers)."""
+    d = shared_tmp / "rscache"
+    d.mkdir(exist_ok=True)
+    return d
 
 
 @pytest.fixture(scope="session")
