@@ -26,8 +26,9 @@ it identifies it).
 the "production" profile alone (wheel ticks, the unknown EPS dead time, the
 localisation's rate, latency, noise and bias, the true car's calibration errors), then
 all of them together ("production"), the controller told nothing (default estimator
-``"auto"``, dead time identified online); :func:`effect_rows` returns the rows (one per
-case and effect) for a report. The sweep axes of these effects are ordinary dotted
+``"auto"``, dead time identified online): the rows of
+:func:`reachpark.studies.effects.effect_rows` (the loop's own metrics; ``--out`` is
+not used). The sweep axes of these effects are ordinary dotted
 parameters (``disturbance.odometry_resolution``, ``disturbance.steer_dead_time``, ...),
 so a study file can vary them.
 
@@ -59,7 +60,7 @@ import shapely
 import reachpark
 from reachpark.io import write_trajectory_csv
 from reachpark.simulation import DisturbanceConfig, TrackingLoop
-from reachpark.simulation.config import PRODUCTION
+from reachpark.studies.effects import effect_rows
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
     "7m-bottom": (0.02, 0.006),
@@ -206,74 +207,17 @@ def run_case(
     return list(pool.map(run_seed, *zip(*args, strict=True)))
 
 
-#: The effects of the "production" profile, each a set of its fields, added to "mild".
-EFFECTS: dict[str, tuple[str, ...]] = {
-    "wheel ticks 2 cm": ("odometry_resolution",),
-    "EPS dead time 80 ms (unknown)": ("steer_dead_time",),
-    "localisation 10 Hz, 80 ms late, noise, bias": (
-        "pose_rate",
-        "pose_latency",
-        "pose_std_xy",
-        "pose_std_psi",
-        "pose_bias_xy",
-        "pose_bias_psi",
-    ),
-    "wheelbase +2 %, steering gain -3 %, play 0.2 deg": (
-        "wheelbase_error",
-        "steer_gain_error",
-        "backlash",
-    ),
-}
-
-
-def effect_profiles() -> list[tuple[str, DisturbanceConfig]]:
-    """``(label, profile)``: "mild", each effect alone on it, then all ("production")."""
-    mild = DisturbanceConfig.profile("mild")
-    out = [("none added (mild)", mild)]
-    for label, keys in EFFECTS.items():
-        out.append((label, dataclasses.replace(mild, **{k: PRODUCTION[k] for k in keys})))
-    out.append(("all together (production)", DisturbanceConfig.profile("production")))
-    return out
-
-
-def effect_rows(cases=("7m-bottom", "6m-bottom"), seeds=range(5), jobs=1, out=None):
-    """Rows of the table "which real-car effect costs what": per case and effect (see
-    :func:`effect_profiles`) the :func:`summarise` figures over ``seeds``, the
-    controller told nothing (estimator ``"auto"``, dead time identified)."""
-    tmp = tempfile.TemporaryDirectory() if out is None else None
-    where = FsPath(out if out is not None else tmp.name)
-    pool = ProcessPoolExecutor(jobs) if jobs > 1 else None
-    rows = []
-    try:
-        for name in cases:
-            sc = reachpark.load_scenario(name)
-            plan = reachpark.plan(sc)
-            cfg = dataclasses.replace(sc.controller, estimator="auto")
-            for label, dist in effect_profiles():
-                args = [(name, plan, sc, cfg, dist, s, where) for s in seeds]
-                if pool is None:
-                    res = [run_seed(*a) for a in args]
-                else:
-                    res = list(pool.map(run_seed, *zip(*args, strict=True)))
-                rows.append({"case": name, "effect": label, **summarise(res)})
-    finally:
-        if pool is not None:
-            pool.shutdown()
-        if tmp is not None:
-            tmp.cleanup()
-    return rows
-
-
 def print_effects(rows) -> None:
     hdr = (
-        f"{'case':<10} {'effect':<48} {'p95 lat':>8} {'p95 psi':>8} {'max lat':>8} "
+        f"{'case':<10} {'effect':<48} {'p50 lat':>8} {'p95 lat':>8} {'p95 psi':>8} {'max lat':>8} "
         f"{'p95 fpos':>8} {'p95 fdeg':>8} {'coll':>4} {'fail':>4}"
     )
     print(hdr)
     print("-" * len(hdr))
     for r in rows:
         print(
-            f"{r['case']:<10} {r['effect']:<48} {r['p95_rmse_lat_m']:8.4f} "
+            f"{r['case']:<10} {r['effect']:<48} {r['p50_rmse_lat_m']:8.4f} "
+            f"{r['p95_rmse_lat_m']:8.4f} "
             f"{r['p95_rmse_psi_rad']:8.4f} {r['max_lat_m']:8.4f} {r['p95_final_pos_m']:8.4f} "
             f"{r['p95_final_psi_deg']:8.3f} {r['collisions']:4d} {r['not_parked']:4d}"
         )
@@ -357,7 +301,12 @@ def main(argv: list[str] | None = None) -> int:
         overrides[key.strip()] = tomllib.loads(f"v = {value}")["v"]
     if args.effects:
         cases = tuple(args.cases.split(","))
-        print_effects(effect_rows(cases, seeds, args.jobs, args.out))
+        pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
+        try:
+            print_effects(effect_rows(cases, seeds, executor=pool))
+        finally:
+            if pool is not None:
+                pool.shutdown()
         return 0
     if args.floor:
         for prof in args.profiles.split(","):

@@ -6,11 +6,14 @@
 * :func:`run_tuning` -- Optuna tuning of the ``[tune]`` section (needs the ``study``
   extra: ``pip install 'reachpark[study]'``);
 * :func:`run_holdout` -- the scenarios' own and the tuned values on held-out seeds;
+* :func:`effect_rows` -- which real-car effect costs what (each effect of the
+  "production" disturbance profile alone, then all together);
 * :mod:`reachpark.studies.plots` -- figures of sweeps and tuning runs.
 """
 
 from __future__ import annotations
 
+from reachpark.studies.effects import effect_rows
 from reachpark.studies.holdout import HoldoutResult, read_holdout, run_holdout, write_holdout
 from reachpark.studies.study import (
     ParameterSpec,
@@ -33,6 +36,7 @@ __all__ = [
     "TuneConfig",
     "TuneParameter",
     "TuningResult",
+    "effect_rows",
     "load_study",
     "read_holdout",
     "read_results",
