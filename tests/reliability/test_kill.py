@@ -90,7 +90,9 @@ def _kill_at_random(argv: list[str], cwd: Path, sig: int, moment: float, marker:
 
 def _finish(argv: list[str], cwd: Path) -> str:
     proc = reachpark(*argv, cwd=cwd)
-    out, err = proc.communicate(timeout=300)
+    # a guard against a hang, not a promise of speed: at load 18 on 2 cores the two
+    # trials of the tune took over 300 s
+    out, err = proc.communicate(timeout=1200)
     assert proc.returncode == 0 and "Traceback" not in err, err
     return out
 
