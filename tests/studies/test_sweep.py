@@ -113,10 +113,11 @@ def test_retry_errors(tmp_path, monkeypatch):
 
 
 # ----------------------------------------------------------------- real runs
+#: Two real runs (one per horizon), so that each of two pool workers gets one.
 REAL = """
 name = "tiny"
 scenarios = ["6m-bottom"]
-seeds = 2
+seeds = 1
 [parameters]
 "controller.mpc.horizon" = [15, 25]
 """
@@ -155,7 +156,7 @@ def test_reachable_set_computed_once_per_lot(tmp_path, monkeypatch):
 
     monkeypatch.setattr(pipeline, "compute_reachable_set_for_lot", counting)
     pipeline.clear_lot_cache()
-    st = load_study(write_study(tmp_path, REAL.replace("seeds = 2", "seeds = 1")))
+    st = load_study(write_study(tmp_path, REAL))
     res = run_sweep(st, progress=False)
     assert res.success, res.message
     assert len(calls) == 1
@@ -181,7 +182,7 @@ def test_process_pool_and_dask_cluster_agree(tmp_path):
     ):
         b = run_sweep(st, executor=client.get_executor(), progress=False)
     assert b.success, b.message
-    assert len(a.rows) == len(b.rows) == 4
+    assert len(a.rows) == len(b.rows) == 2
     _same(_comparable(a.rows), _comparable(b.rows))
     # and the CSV round trip keeps the values
     _same(_comparable(a.rows), _comparable(read_results(tmp_path / "a.csv")))
