@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reachpark.errors import ConfigError
-from reachpark.lot import CorridorLotParams, Lot, ObstacleZone
+from reachpark.lot import CorridorLotParams, Lot, ObstacleZone, mark_intersecting
 from reachpark.vehicle import VehicleParams, body_circles, footprint
 
 V = VehicleParams()
@@ -64,6 +64,43 @@ def test_distance_field_is_a_lower_bound(lot7):
     exact = lot7.clearance(x, y)
     assert np.all(lb <= exact + 1e-9)
     assert np.median(exact - lb) < 0.06  # and a tight one
+
+
+def _polygon(cx, cy, r, n, seed):
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    u = rng.uniform(0.2, 1.0, n)
+    return shapely.make_valid(
+        shapely.Polygon(np.column_stack([cx + r * u * np.cos(t), cy + r * u * np.sin(t)]))
+    )
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(-1, 4),
+            st.floats(-1, 4),
+            st.floats(0.01, 2),
+            st.integers(3, 9),
+            st.integers(0, 999),
+        ),
+        min_size=1,
+        max_size=5,
+    ),
+    st.sampled_from([0.05, 0.1, 0.25]),
+)
+def test_mark_intersecting_equals_the_whole_grid_test(shapes, res):
+    """Testing the points in each part's box marks what testing every point marks
+    (also points exactly on a boundary: the grid and the polygons share coordinates)."""
+    area = shapely.union_all([_polygon(*s) for s in shapes] + [shapely.box(0.0, 0.0, 1.0, 1.0)])
+    gx = -1.5 + res * np.arange(int(7 / res))
+    gy = -1.5 + res * np.arange(int(6 / res))
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    occ = np.zeros(X.shape, dtype=bool)
+    mark_intersecting(occ, area, gx, gy)
+    assert np.array_equal(occ, shapely.intersects_xy(area, X, Y))
+    assert occ.any()
 
 
 def test_obstacle_zone_validation():

@@ -43,6 +43,7 @@ __all__ = [
     "blocked_geometry",
     "derive_grid_region",
     "footprint_distance",
+    "mark_intersecting",
     "slot_mouth_x",
 ]
 
@@ -338,7 +339,7 @@ class Lot:
             grown = shapely.union_all(
                 [a.buffer(h, join_style="mitre") for a in self.restricted_areas]
             )
-            occ |= shapely.contains_xy(grown, X, Y) | shapely.intersects_xy(grown, X, Y)
+            mark_intersecting(occ, grown, gx, gy)
         dist = ndimage.distance_transform_edt(~occ) * resolution
         lb = np.maximum(dist - resolution * math.sqrt(2.0), 0.0)
         lb[occ] = 0.0
@@ -412,6 +413,33 @@ class Lot:
             "slot": coords(self.slot) if self.slot is not None else None,
             "corridor": coords(self.corridor) if self.corridor is not None else None,
         }
+
+
+def mark_intersecting(
+    occ: NDArray[np.bool_], area: shapely.Geometry, gx: NDArray[np.float64], gy: NDArray[np.float64]
+) -> None:
+    """Set ``occ[i, j]`` where the point ``(gx[i], gy[j])`` intersects ``area``
+    (interior or boundary), in place.
+
+    Only the points within the bounding box of each part of ``area`` are tested: no
+    point outside a part's box touches it, so ``occ`` ends as
+    ``occ | shapely.intersects_xy(area, X, Y)`` over the whole grid would make it, at
+    the cost of the boxes. ``gx`` and ``gy`` are increasing.
+
+    Examples
+    --------
+    >>> occ = np.zeros((5, 5), dtype=bool)
+    >>> mark_intersecting(occ, box(1.0, 1.0, 2.0, 3.0), np.arange(5.0), np.arange(5.0))
+    >>> [(int(i), int(j)) for i, j in np.argwhere(occ)]
+    [(1, 1), (1, 2), (1, 3), (2, 1), (2, 2), (2, 3)]
+    """
+    for part in shapely.get_parts(area):
+        x0, y0, x1, y1 = part.bounds
+        i0, i1 = np.searchsorted(gx, x0, "left"), np.searchsorted(gx, x1, "right")
+        j0, j1 = np.searchsorted(gy, y0, "left"), np.searchsorted(gy, y1, "right")
+        if i0 < i1 and j0 < j1:
+            X, Y = np.meshgrid(gx[i0:i1], gy[j0:j1], indexing="ij")
+            occ[i0:i1, j0:j1] |= shapely.intersects_xy(part, X, Y)
 
 
 def _grown(vehicle: VehicleParams, margin: float) -> VehicleParams:
