@@ -16,13 +16,26 @@ if str(_TESTS) not in sys.path:  # --import-mode=importlib (the wheel stage of .
     sys.path.insert(0, str(_TESTS))
 
 from parallel_groups import group_of  # noqa: E402
+from suite_profile import profile  # noqa: E402
 
 matplotlib.use("Agg")
 
 # No per-example deadline (hypothesis's default is 200 ms): a loaded or slower machine
-# must not fail a property test on time; speed targets live in benchmarks/.
+# must not fail a property test on time; speed targets live in benchmarks/. The
+# thorough profile (tests/suite_profile.py) takes five times hypothesis's default
+# examples where a test does not set its own.
 settings.register_profile("portable", deadline=None)
-settings.load_profile("portable")
+settings.register_profile("thorough", deadline=None, max_examples=500)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Load the hypothesis profile of ``$REACHPARK_TEST_PROFILE`` (one clear line when
+    it names no profile)."""
+    try:
+        name = profile()
+    except ValueError as exc:
+        raise pytest.UsageError(str(exc)) from None
+    settings.load_profile("thorough" if name == "thorough" else "portable")
 
 
 def _module(item: pytest.Item) -> str | None:

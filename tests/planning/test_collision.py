@@ -25,10 +25,15 @@ from reachpark.planning.collision import (
 )
 from reachpark.tpcap import load_tpcap
 from reachpark.vehicle import VehicleParams, footprint
+from suite_profile import count
 
 VEH = VehicleParams()
 WS = box(-6.0, -6.0, 6.0, 6.0)
 SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# The three properties checked against shapely on random lots (each example builds a lot,
+# its distance field and thousands of exact footprints): 20 examples in the default
+# run, 60 in the thorough profile (tests/suite_profile.py; CI runs both).
+AGAINST_SHAPELY = settings(SETTINGS, max_examples=count(20, 60))
 
 
 def _convex(cx, cy, r, n, aspect, angle, seed):
@@ -75,7 +80,8 @@ def _poses(lot, seed, n, near_corners=True):
     return p
 
 
-@SETTINGS
+@pytest.mark.thorough
+@AGAINST_SHAPELY
 @given(
     st.lists(obstacle, min_size=1, max_size=5), st.integers(0, 2**31), st.sampled_from([0.0, 0.1])
 )
@@ -94,7 +100,8 @@ def test_exact_test_agrees_with_shapely(obstacles, seed, margin):
         assert np.all(np.minimum(d, gap) < 1e-9)
 
 
-@SETTINGS
+@pytest.mark.thorough
+@AGAINST_SHAPELY
 @given(st.lists(obstacle, min_size=1, max_size=4), st.integers(0, 2**31))
 def test_circle_covers_are_conservative(obstacles, seed):
     lot = _lot(obstacles)
@@ -117,7 +124,8 @@ def _arc_poses(p, kappa, length, ds):
     return np.column_stack([x, y, th])
 
 
-@SETTINGS
+@pytest.mark.thorough
+@AGAINST_SHAPELY
 @given(
     st.lists(obstacle, min_size=1, max_size=4),
     st.integers(0, 2**31),

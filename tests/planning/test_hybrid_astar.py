@@ -26,6 +26,7 @@ from reachpark.planning.hybrid_astar import (
 )
 from reachpark.scenario import load_scenario
 from reachpark.vehicle import VehicleParams, body_circles
+from suite_profile import count
 
 VEH = VehicleParams()
 STATUSES = {
@@ -444,14 +445,18 @@ def test_exact_footprint_verification_failure_is_reported(lot: Lot) -> None:
 
 # ------------------------------------------------------------------------ slow
 @pytest.mark.slow
+@pytest.mark.thorough
 @pytest.mark.parametrize("width", [6.0, 7.0])
 def test_many_random_queries(width: float) -> None:
+    """Random aisle queries (the first 120 of the seeded 400 by default, all 400 in the
+    thorough profile): every plan is checked, at least 37.5 % of the draws are solved."""
     lot_w = Lot.corridor_lot(CorridorLotParams(corridor_width=width), VEH)
     ha = HybridAStar(lot_w, VEH)
     rng = np.random.default_rng(42)
     xc = 4.655 + width / 2
     n_solved = 0
-    for _ in range(400):
+    n_draws = count(120, 400)
+    for _ in range(n_draws):
         h = rng.choice([1.0, -1.0]) * math.pi / 2
         y = rng.uniform(-4.5, 1.8) * np.sign(h)
         start = (xc + rng.uniform(-0.6, 0.6), y, h + rng.uniform(-0.2, 0.2))
@@ -465,7 +470,7 @@ def test_many_random_queries(width: float) -> None:
         else:
             assert res.status in STATUSES - {"solved"}
             assert res.message
-    assert n_solved >= 150
+    assert n_solved >= 0.375 * n_draws  # 150 of 400
 
 
 @pytest.mark.parametrize(
