@@ -39,6 +39,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "_validate",
             "config",
             "geometry",
+            "interpolation",
             "metric_table",
             "registry",
             "plugins",

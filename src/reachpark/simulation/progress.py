@@ -9,6 +9,7 @@ import numpy as np
 
 from reachpark.control.config import ControllerConfig
 from reachpark.control.feedforward import SegmentReference
+from reachpark.interpolation import interp_scalar
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["SegmentTrack", "demand_accel", "speed_demand"]
@@ -32,6 +33,9 @@ class SegmentTrack:
         self.v_prof = np.maximum(ref.v, v_start)
         self.v_cap = ref.v_cap
         self.x_path = ref.x
+        # the profiles as lists: read at one arc length several times per plant step
+        self.v_prof_l = self.v_prof.tolist()
+        self.v_cap_l = ref.v_cap.tolist()
 
     def project(self, px: float, py: float) -> tuple[float, float, float]:
         """(arc length, lateral error, plan heading) of a point; moves the index."""
@@ -79,8 +83,8 @@ def speed_demand(
 ) -> tuple[float, bool]:
     """Magnitude of the speed demand and whether the local (nu x) law applies."""
     lon = cfg.longitudinal
-    sg = seg.s
-    vmag = min(float(np.interp(s, sg, seg.v_cap)), float(np.interp(s, sg, seg.v_prof)))
+    sg = seg.sl
+    vmag = min(interp_scalar(s, sg, seg.v_cap_l), interp_scalar(s, sg, seg.v_prof_l))
     local = seg.local_from is not None and s >= seg.local_from
     if local:
         vmag = min(vmag, lon.nu * max(x_meas, 0.0), vehicle.max_speed)

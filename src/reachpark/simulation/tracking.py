@@ -98,6 +98,7 @@ from reachpark.control.longitudinal import SpeedController
 from reachpark.control.mpc import OffsetEstimator
 from reachpark.control.registry import make_controller
 from reachpark.errors import ConfigError
+from reachpark.interpolation import interp_scalar
 from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.config import GoalTolerance
@@ -421,7 +422,7 @@ class TrackingLoop:
             )
             if seg.local_from is not None:
                 xk = np.interp(sk[:-1], seg.s, seg.x_path) + (
-                    mx - float(np.interp(s_p, seg.s, seg.x_path))
+                    mx - interp_scalar(s_p, seg.sl, seg.xs)
                 )
                 cap = np.where(
                     sk[:-1] >= seg.local_from,
