@@ -277,11 +277,13 @@ class DeadTimeIdentifier:
         us = [command_at(t0 + (m - (nc - 1)) * h + 1e-9) for m in range(nsub + nc)]
         lam = math.exp(-(t - t0) / self._mem)
         sse = self._sse
+        mdu = -du
         for i in range(nc):
             a = a0
-            off = nc - 1 - i
-            for j in range(nsub):
-                a += min(max(h * (us[j + off] - a) / lag, -du), du)
+            # the rate-limited Euler steps (the same doubles as min(max(., -du), du))
+            for u in us[nc - 1 - i : nc - 1 - i + nsub]:
+                d = h * (u - a) / lag
+                a += du if d > du else (mdu if d < mdu else d)
             e = a - angle
             sse[i] = lam * sse[i] + e * e
         best = min(range(nc), key=sse.__getitem__)

@@ -21,8 +21,10 @@ that also estimates the steering offset and the speed scale error exposes them a
   observe the speed scale directly (distance driven against wheel distance), while the
   least-squares fit sees it only through heading increments in curves, where a heading
   disturbance makes it wander (measured: 4 cm position error from a wrong scale).
-  The filter is 5x5: the prediction writes into preallocated arrays, the correction
-  (at the fix rate) uses small numpy arrays.
+  The filter is 5x5: the prediction (every plant step, and over the buffer after a
+  late fix) is one compiled kernel on preallocated arrays, :func:`ekf_predict`, that
+  uses the sparsity of the Jacobian; the correction (at the fix rate) uses small
+  numpy arrays.
 
 The filter's tuning, :class:`EKFConfig`, is ``plant.ekf``: the localisation filter is
 part of the simulated vehicle platform (its sensors and their fusion), the controller
@@ -35,6 +37,7 @@ import math
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from reachpark.control.registry import ESTIMATORS
@@ -46,6 +49,7 @@ __all__ = [
     "HeldFix",
     "PoseEKF",
     "PoseEstimator",
+    "ekf_predict",
     "held_fix",
     "make_estimator",
     "resolve_estimator",
@@ -91,6 +95,64 @@ class HeldFix:
         if self._pose is None:
             raise RuntimeError("HeldFix: no pose fix received yet")
         return self._pose
+
+
+@njit(cache=True)
+def ekf_predict(
+    X: NDArray[np.float64],
+    P: NDArray[np.float64],
+    ds_in: NDArray[np.float64],
+    steer_in: NDArray[np.float64],
+    src: int,
+    k0: int,
+    k1: int,
+    q: NDArray[np.float64],
+    F: NDArray[np.float64],
+    T: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """Predict the ring buffers ``X (n, 5)``, ``P (n, 5, 5)`` over steps ``k0 + 1 ..
+    k1`` from slot ``src`` (the first step's source; then each step's result).
+
+    Step ``j`` (into slot ``j % n``) uses the wheel distance ``ds_in[j %
+    n]`` and steering ``steer_in[j % n]``; ``q`` holds ``(wheelbase, lateral rate psd
+    * ts, heading rate psd * ts, distance std^2, steer std^2, offset walk^2, scale
+    walk^2)``; ``F`` (the Jacobian: the identity but for six entries, written here)
+    and ``T`` are 5x5 work arrays. ``F P F'`` is two BLAS products, as numpy's
+    ``matmul`` forms them (the same doubles as the per-step numpy code before).
+    """
+    n = X.shape[0]
+    l, ql, qpsi, qds2, qst2, qo2, qe2 = q[0], q[1], q[2], q[3], q[4], q[5], q[6]
+    for j in range(k0 + 1, k1 + 1):
+        dst = j % n
+        ds, steer = ds_in[dst], steer_in[dst]
+        x, y, psi, o, e = X[src, 0], X[src, 1], X[src, 2], X[src, 3], X[src, 4]
+        D = (1.0 + e) * ds
+        cs, sn = np.cos(psi), np.sin(psi)
+        dl = steer + o
+        cd = np.cos(dl)
+        kap = np.tan(dl) / l
+        X[dst, 0] = x + D * cs
+        X[dst, 1] = y + D * sn
+        X[dst, 2] = psi + D * kap
+        X[dst, 3] = o
+        X[dst, 4] = e
+        dd = D / (l * cd * cd)
+        F[0, 2], F[0, 4] = -D * sn, ds * cs
+        F[1, 2], F[1, 4] = D * cs, ds * sn
+        F[2, 3], F[2, 4] = dd, ds * kap
+        Pd = P[dst]
+        np.dot(F, P[src], T)
+        np.dot(T, F.T, Pd)
+        if D != 0.0:
+            qt = qds2 * D * D
+            Pd[0, 0] += ql * sn * sn + qt * cs * cs
+            Pd[0, 1] += (qt - ql) * sn * cs
+            Pd[1, 0] = Pd[0, 1]
+            Pd[1, 1] += ql * cs * cs + qt * sn * sn
+            Pd[2, 2] += qpsi + qst2 * dd * dd + qt * kap * kap
+            Pd[3, 3] += qo2 * abs(D)
+            Pd[4, 4] += qe2 * abs(D)
+        src = dst
 
 
 class PoseEKF:
@@ -139,13 +201,18 @@ class PoseEKF:
     def __init__(self, vehicle: VehicleParams, config: EKFConfig, ts: float) -> None:
         c = config
         self.ts = ts
-        self._l = vehicle.wheelbase
-        self._q_lat = c.lateral_rate_psd * ts
-        self._q_psi = c.heading_rate_psd * ts
-        self._q_ds2 = c.distance_std**2
-        self._q_st2 = c.steer_std**2
-        self._q_o2 = c.offset_walk**2
-        self._q_e2 = c.scale_walk**2
+        # the prediction kernel's constants (see ekf_predict)
+        self._q = np.array(
+            [
+                vehicle.wheelbase,
+                c.lateral_rate_psd * ts,
+                c.heading_rate_psd * ts,
+                c.distance_std**2,
+                c.steer_std**2,
+                c.offset_walk**2,
+                c.scale_walk**2,
+            ]
+        )
         self._o_max, self._e_max = c.offset_max, c.scale_max
         self._r = np.diag([c.pose_std_xy**2, c.pose_std_xy**2, c.pose_std_psi**2])
         self._p0 = np.diag([0.0, 0.0, 0.0, c.offset_max**2 / 4.0, c.scale_max**2 / 4.0])
@@ -155,7 +222,8 @@ class PoseEKF:
         self._X = np.zeros((n, 5))
         self._P = np.zeros((n, 5, 5))
         self._stamp = [-1] * n
-        self._inp: list[tuple[float, float]] = [(0.0, 0.0)] * n
+        self._ds = np.zeros(n)
+        self._st = np.zeros(n)
         self._F = np.eye(5)
         self._T = np.empty((5, 5))
         self._steer = 0.0
@@ -185,9 +253,10 @@ class PoseEKF:
         """Predict to step ``k`` with the previous steering and this step's distance,
         then apply ``fix`` (at its time stamp) if one arrived."""
         n = self._n
-        self._inp[k % n] = (odometry[2], self._steer)
+        self._ds[k % n] = odometry[2]
+        self._st[k % n] = self._steer
         if self.k >= 0 and self._stamp[self.k % n] == self.k:
-            self._predict(self.k % n, k % n)
+            self._predict(self.k % n, k - 1, k)
             self._stamp[k % n] = k
         self._steer = odometry[1]
         self.k = k
@@ -198,38 +267,9 @@ class PoseEKF:
             self.offset, self.scale = float(self._X[i, 3]), float(self._X[i, 4])
         return self.state
 
-    def _predict(self, src: int, dst: int) -> None:
-        ds, steer = self._inp[dst]
-        X = self._X
-        x, y, psi, o, e = X[src].tolist()
-        D = (1.0 + e) * ds
-        cs, sn = math.cos(psi), math.sin(psi)
-        dl = steer + o
-        cd = math.cos(dl)
-        kap = math.tan(dl) / self._l
-        X[dst, 0] = x + D * cs
-        X[dst, 1] = y + D * sn
-        X[dst, 2] = psi + D * kap
-        X[dst, 3] = o
-        X[dst, 4] = e
-        F = self._F
-        dd = D / (self._l * cd * cd)
-        F[0, 2], F[0, 4] = -D * sn, ds * cs
-        F[1, 2], F[1, 4] = D * cs, ds * sn
-        F[2, 3], F[2, 4] = dd, ds * kap
-        P = self._P[dst]
-        np.matmul(F, self._P[src], out=self._T)
-        np.matmul(self._T, F.T, out=P)
-        if D != 0.0:
-            ql = self._q_lat
-            qt = self._q_ds2 * D * D
-            P[0, 0] += ql * sn * sn + qt * cs * cs
-            P[0, 1] += (qt - ql) * sn * cs
-            P[1, 0] = P[0, 1]
-            P[1, 1] += ql * cs * cs + qt * sn * sn
-            P[2, 2] += self._q_psi + self._q_st2 * dd * dd + qt * kap * kap
-            P[3, 3] += self._q_o2 * abs(D)
-            P[4, 4] += self._q_e2 * abs(D)
+    def _predict(self, src: int, k0: int, k1: int) -> None:
+        """Predict over steps ``k0 + 1 .. k1`` from buffer slot ``src``."""
+        ekf_predict(self._X, self._P, self._ds, self._st, src, k0, k1, self._q, self._F, self._T)
 
     def _apply(self, fix: Fix) -> None:
         kf, fx, fy, fpsi = fix
@@ -245,8 +285,8 @@ class PoseEKF:
             self._stamp[i] = kf
         else:
             self._correct(i, fx, fy, fpsi)
+        self._predict(i, kf, k)
         for j in range(kf + 1, k + 1):
-            self._predict((j - 1) % n, j % n)
             self._stamp[j % n] = j
         self.fixes += 1
 
