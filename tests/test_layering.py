@@ -44,6 +44,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "registry",
             "plugins",
             "dataframe",
+            "notices",
         ),
     ),
     (
