@@ -23,7 +23,13 @@ extensions = [
     "sphinx.ext.doctest",
     "sphinx.ext.intersphinx",
     "numpydoc",
+    "matplotlib.sphinxext.plot_directive",
 ]
+# Figures drawn from code when the docs build (the sign conventions of a controller).
+plot_include_source = False
+plot_html_show_source_link = False
+plot_html_show_formats = False
+plot_formats = [("png", 110)]
 exclude_patterns = ["_build"]
 html_theme = "alabaster"
 autodoc_default_options = {"members": True, "member-order": "bysource"}
