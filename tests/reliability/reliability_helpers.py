@@ -23,17 +23,6 @@ COARSE = textwrap.dedent(
 
 SRC = str(Path(__file__).resolve().parents[2] / "src")
 
-#: ``REACHPARK_TESTS_THOROUGH=1`` runs the long variants of the repeated tests (more
-#: random kill moments, more rounds of racing processes); the default runs fewer
-#: repetitions of the same checks.
-THOROUGH = os.environ.get("REACHPARK_TESTS_THOROUGH", "") not in ("", "0")
-
-
-def repetitions(default: int, thorough: int) -> int:
-    """How many times a repeated check runs: ``thorough`` with
-    ``REACHPARK_TESTS_THOROUGH=1``, else ``default``."""
-    return thorough if THOROUGH else default
-
 
 def env(**extra: str) -> dict[str, str]:
     """The environment of a ``reachpark`` subprocess: the same reachpark as this

@@ -2,8 +2,10 @@
 resumed; and processes planning at once on one cold cache.
 
 Each random moment and each round of racing processes costs a few process starts and
-closed-loop runs, so the default runs two moments per signal and command and four
-rounds; ``REACHPARK_TESTS_THOROUGH=1`` runs six moments and ten rounds.
+closed-loop runs, so the default profile runs two moments per signal and command and
+four rounds, the thorough one (``REACHPARK_TEST_PROFILE=thorough``, run so in CI,
+``tests/suite_profile.py``) six moments and ten rounds; the default's moments and
+rounds are the first of the thorough ones.
 
 These tests own their processes (they kill them, then require every process of the
 killed run to be gone within 30 s): under pytest-xdist they run in the ``machine``
@@ -20,19 +22,17 @@ import uuid
 from pathlib import Path
 
 import pytest
-from reliability_helpers import env, reachpark, repetitions, study_file
+from reliability_helpers import env, reachpark, study_file
 
 from reachpark.studies import read_results
+from suite_profile import count
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("machine")]
 
-#: Seeds of the random kill moments: moment ``i`` of ``n`` falls in the ``i``-th of
-#: ``n`` equal parts of the first :data:`WINDOW_S` seconds, so that the default two
-#: moments still cover the early and the late half.
-MOMENTS = list(range(repetitions(2, 6)))
-WINDOW_S = 6.0
+#: Seeds of the random kill moments.
+MOMENTS = list(range(count(2, 6)))
 #: Rounds of four processes planning on one cold cache.
-ROUNDS = repetitions(4, 10)
+ROUNDS = count(4, 10)
 
 SWEEP = """
 scenarios = ["7m-free"]
@@ -63,18 +63,12 @@ def _processes(marker: str) -> list[int]:
     return pids
 
 
-def _moment(seed: int, rng: random.Random) -> float:
-    """A random moment in the ``seed``-th part of the window (see :data:`MOMENTS`)."""
-    part = WINDOW_S / len(MOMENTS)
-    return rng.uniform(seed * part, (seed + 1) * part)
-
-
-def _kill_at_random(argv: list[str], cwd: Path, sig: int, moment: float, marker: str):
+def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, marker: str):
     proc = reachpark(*argv, cwd=cwd, env=env(RELIABILITY_RUN=marker))
     # the command's first line (once the interpreter has started and imported the
     # command: a Ctrl-C during start-up is Python's own), then a random moment
     first = proc.stderr.readline()
-    time.sleep(moment)
+    time.sleep(rng.uniform(0.0, 6.0))
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     err = first + err
@@ -97,6 +91,7 @@ def _finish(argv: list[str], cwd: Path) -> str:
     return out
 
 
+@pytest.mark.thorough
 @pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_sweep_killed_and_resumed(tmp_path, sig, seed):
@@ -114,7 +109,7 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    _kill_at_random(argv, tmp_path, sig, _moment(seed, rng), marker)
+    _kill_at_random(argv, tmp_path, sig, rng, marker)
     out = tmp_path / "r.csv"
     before = {r["run_key"]: r for r in read_results(out)} if out.exists() else {}
     assert len(before) <= 6
@@ -129,6 +124,7 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp or lock
 
 
+@pytest.mark.thorough
 @pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_tune_killed_and_resumed(tmp_path, sig, seed):
@@ -148,7 +144,7 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    code, _ = _kill_at_random(argv, tmp_path, sig, _moment(seed, rng), marker)
+    code, _ = _kill_at_random(argv, tmp_path, sig, rng, marker)
     url = f"sqlite:///{tmp_path / 't.optuna.db'}"
 
     def trials():
@@ -183,6 +179,7 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
     assert numbers == sorted(set(numbers))
 
 
+@pytest.mark.thorough
 def test_concurrent_planners_on_a_cold_cache(tmp_path):
     """4 processes plan at once on one fresh cache directory, :data:`ROUNDS` rounds:
     every one succeeds, one cache file per key, no temporary file left."""
