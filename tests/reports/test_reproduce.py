@@ -12,16 +12,10 @@ from reachpark.reports.reproduce import reproduce
 
 
 @pytest.mark.slow
-def test_reproduce_two_scenarios(tmp_path, rs_cache):
-    # the session's set cache (shared with the planners fixture): the sets are not what
-    # this test checks, and each would otherwise be computed again
+def test_reproduce_two_scenarios(tmp_path):
     lines = []
     res = reproduce(
-        tmp_path / "rep",
-        scenarios=["7m-free", "7m-bottom"],
-        progress=lines.append,
-        jobs=1,
-        cache_dir=rs_cache,
+        tmp_path / "rep", scenarios=["7m-free", "7m-bottom"], progress=lines.append, jobs=1
     )
     assert len(lines) == 2 and lines[0].startswith("[1/2] 7m-free")
     names = [e.name for e in res.entries]
@@ -62,14 +56,8 @@ def test_reproduce_two_scenarios(tmp_path, rs_cache):
 
 
 @pytest.mark.slow
-def test_reproduce_process_pool(tmp_path, rs_cache):
-    res = reproduce(
-        tmp_path / "rep",
-        scenarios=["7m-free", "6m-free"],
-        jobs=2,
-        studies=False,
-        cache_dir=rs_cache,
-    )
+def test_reproduce_process_pool(tmp_path):
+    res = reproduce(tmp_path / "rep", scenarios=["7m-free", "6m-free"], jobs=2, studies=False)
     assert [e.name for e in res.entries] == ["7m-free", "6m-free"]
     assert set(res.timings) == {"7m-free", "6m-free"}
     assert res.index_html.is_file()
