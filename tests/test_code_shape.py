@@ -99,12 +99,7 @@ def test_no_private_name_imported_across_modules():
 #: Longest module in src/reachpark [lines], and the modules still over it (this set only
 #: shrinks).
 MAX_MODULE_LINES = 800
-LONG_MODULES = {
-    "reports/plots.py",
-    "studies/study.py",
-    "studies/sweep.py",
-    "studies/tune.py",
-}
+LONG_MODULES: set[str] = set()
 
 
 def test_no_module_over_the_limit():

@@ -20,6 +20,7 @@ import numpy as np
 from reachpark.errors import ConfigError
 from reachpark.reports import style
 from reachpark.reports._data import run_view
+from reachpark.reports.lot_map import draw_lot, draw_path_by_stage, map_limits
 from reachpark.reports.style import COLORS
 from reachpark.vehicle import footprint
 
@@ -70,8 +71,6 @@ def animate_run(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
 
-    from reachpark.reports import plots
-
     rv = run_view(run)
     if not rv.has_trajectory:
         raise ConfigError(f"{rv.name}: no closed-loop log to animate ({rv.status})")
@@ -86,9 +85,9 @@ def animate_run(
     with style.use():
         fig = style.new_figure((4.8, 4.4))
         ax = fig.add_subplot(1, 1, 1)
-        plots.draw_lot(ax, rv.plan.lot, labels=True, legend=False)
-        plots._draw_path_by_stage(ax, rv.plan, lw=2.0, alpha=0.5, zorder=3)
-        plots._map_limits(ax, rv.plan.lot)
+        draw_lot(ax, rv.plan.lot, labels=True, legend=False)
+        draw_path_by_stage(ax, rv.plan, lw=2.0, alpha=0.5, zorder=3)
+        map_limits(ax, rv.plan.lot)
         artists = _moving_artists(ax)
         ax.set_title(title or f"{rv.name}: closed-loop maneuver")
         fig.tight_layout()
