@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from study_helpers import write_study
 
-from reachpark.cli.core import _scenario
+from reachpark.cli.core import args_scenario
 from reachpark.cli.main import main
 from reachpark.studies import load_study
 from reachpark.studies.study import run_key
@@ -48,7 +48,7 @@ def test_the_written_config_reproduces_the_trial(name, tmp_path):
     trial = {(s.scenario, s.seed): s.run_key for s in study.runs(points=[params])}
     for label in study.scenario_labels:
         args = argparse.Namespace(scenario=label, config=str(best), tpcap=None, plugins=())
-        scen = _scenario(args)  # what `reachpark simulate LABEL --config best.toml` runs
+        scen = args_scenario(args)  # what `reachpark simulate LABEL --config best.toml` runs
         for seed in study.seeds[:2]:
             assert run_key(scen, seed) == trial[(label, seed)], (label, seed)
 
@@ -126,7 +126,7 @@ def test_the_best_trial_runs_again_from_its_file(tmp_path, capsys):
     import reachpark
 
     args = argparse.Namespace(scenario="7m-free", config=str(best), tpcap=None, plugins=())
-    res = reachpark.simulate(_scenario(args), seed=0)
+    res = reachpark.simulate(args_scenario(args), seed=0)
     assert res.metrics["controller"] == "proportional"
     assert run_cost({**res.metrics, "status": str(res.status)}, study.tune) == pytest.approx(
         value, rel=1e-5

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import math
 import os
 import sys
@@ -18,6 +20,7 @@ __all__ = [
     "check_outputs_not_inputs",
     "default_cache_dir",
     "figure_path",
+    "handler",
     "out_file",
     "parse_floats",
     "parse_pose_deg",
@@ -183,3 +186,22 @@ def figure_path(text: str | None, what: str = "--plot") -> str | None:
     """``--plot FILE``: a figure format matplotlib knows (``.png`` appended when no
     suffix is given), checked before any work."""
     return out_file(text, what, FIGURE_SUFFIXES)
+
+
+def handler(module: str, name: str) -> Callable[[argparse.Namespace], int]:
+    """A subcommand's handler ``module.name``, imported when it is called (describing
+    the arguments imports nothing numeric; running the subcommand imports its module).
+
+    Examples
+    --------
+    >>> h = handler("reachpark.cli.core", "cmd_plan")
+    >>> h.__name__
+    'cmd_plan'
+    """
+
+    def run(args: argparse.Namespace) -> int:
+        return getattr(importlib.import_module(module), name)(args)
+
+    run.__name__ = run.__qualname__ = name
+    run.__module__ = module
+    return run

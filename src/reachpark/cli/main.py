@@ -26,7 +26,7 @@ from reachpark.plugins import load_plugins
 __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
-_COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
+_COMMAND_MODULES = ("reachpark.cli.commands",)
 
 
 #: What argparse takes for a negative number rather than an option: ``-1``, ``-.5``,

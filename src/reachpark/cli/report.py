@@ -9,15 +9,20 @@ from pathlib import Path as FsPath
 
 from reachpark.cli._common import CliError, default_cache_dir
 from reachpark.errors import ReachparkError
+from reachpark.io import fresh_directory, output_lock, read_run_dir
+from reachpark.reports.html import add_sections, build_report
+from reachpark.reports.reproduce import reproduce
+from reachpark.reports.study_sections import sweep_robustness_section, tuned_holdout_section
+from reachpark.studies.holdout import read_holdout
 
-__all__ = ["register"]
+__all__ = ["cmd_report", "cmd_reproduce"]
 
 
 def _progress(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
+def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise CliError(f"--jobs = {args.jobs}: expected an integer >= 1")
     cache = None if args.no_cache else default_cache_dir()
@@ -25,7 +30,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         _check_sweep(args.sweep)
     if args.holdout is not None:
         _check_holdout(args.holdout)
-    from reachpark.io import fresh_directory
 
     with fresh_directory(args.out, marker="report.json", what="report", force=args.force) as tmp:
         res = _reproduce_into(tmp, args, cache)
@@ -39,7 +43,6 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 def _reproduce_into(out: FsPath, args: argparse.Namespace, cache: FsPath | None):
     """Everything of ``reproduce`` written into ``out`` (the fresh directory)."""
-    from reachpark.reports.reproduce import reproduce
 
     return reproduce(
         out,
@@ -63,7 +66,6 @@ def _check_sweep(path: str) -> None:
 
 
 def _check_holdout(path: str) -> None:
-    from reachpark.studies.holdout import read_holdout
 
     if not FsPath(path).is_file():
         raise CliError(
@@ -77,7 +79,6 @@ def _check_holdout(path: str) -> None:
 
 
 def _holdout_section(path: str, out: FsPath):
-    from reachpark.reports.study_sections import tuned_holdout_section
 
     return tuned_holdout_section(path, out)
 
@@ -90,7 +91,6 @@ def _extra_sections(args: argparse.Namespace, out: FsPath) -> list:
 
 
 def _sweep_section(path: str, out: FsPath):
-    from reachpark.reports.study_sections import sweep_robustness_section
 
     try:
         return sweep_robustness_section(path, out)
@@ -98,9 +98,7 @@ def _sweep_section(path: str, out: FsPath):
         raise CliError(f"--sweep {path}: {exc}") from None
 
 
-def _cmd_report(args: argparse.Namespace) -> int:
-    from reachpark.io import fresh_directory, output_lock, read_run_dir
-    from reachpark.reports.html import add_sections, build_report
+def cmd_report(args: argparse.Namespace) -> int:
 
     if args.sweep is not None:
         _check_sweep(args.sweep)
@@ -149,83 +147,3 @@ def _cmd_report(args: argparse.Namespace) -> int:
     n = len(records)
     print(f"report: {out / built.html.name} ({n} run{'' if n == 1 else 's'})")
     return 0
-
-
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``reproduce`` and ``report`` subcommands."""
-    p = sub.add_parser(
-        "reproduce",
-        help="run everything the paper shows and write the report",
-        description="Reachable sets, plans and closed-loop tracking of the six built-in "
-        "scenarios (and the paper's two tracking cases without standstill steering), "
-        "then index.html, summary.md and metrics.csv in --out.",
-    )
-    p.add_argument(
-        "--out", default="reports", metavar="DIR", help="report directory (default: reports)"
-    )
-    p.add_argument("--seed", type=int, default=0, help="disturbance seed (default 0)")
-    p.add_argument(
-        "--jobs",
-        type=int,
-        default=1,
-        metavar="N",
-        help="worker processes over the scenarios (default 1)",
-    )
-    p.add_argument(
-        "--no-cache", action="store_true", help="compute every reachable set (do not use the cache)"
-    )
-    p.add_argument(
-        "--no-studies",
-        action="store_true",
-        help="leave out the comparison sections (paper's method, estimator, controllers)",
-    )
-    p.add_argument(
-        "--sweep",
-        metavar="FILE",
-        help="results of 'reachpark sweep examples/robustness.toml --out FILE': add its "
-        "robustness curves (nothing is run for them; default: no robustness section)",
-    )
-    _holdout_arg(p)
-    _force_arg(p)
-    p.set_defaults(func=_cmd_reproduce)
-
-    p = sub.add_parser(
-        "report",
-        help="build a report from run directories of 'reachpark simulate --out'",
-        description="A report of run directories; with --sweep FILE also the robustness "
-        "curves of a sweep results file, with --holdout FILE the tuned controllers on "
-        "held-out seeds. With --sweep or --holdout and no RUN_DIR, the sections are added "
-        "to the report already in --out (e.g. the one 'reachpark reproduce' wrote).",
-    )
-    p.add_argument("run_dirs", nargs="*", metavar="RUN_DIR")
-    p.add_argument(
-        "--sweep",
-        metavar="FILE",
-        help="sweep results file (.csv or .parquet) of examples/robustness.toml: add the "
-        "robustness curves (RMSE p50/p95 against disturbance.scale per controller)",
-    )
-    p.add_argument(
-        "--out", default="report", metavar="DIR", help="report directory (default: report)"
-    )
-    _holdout_arg(p)
-    p.add_argument("--title", default="reachpark report", help="title of the report")
-    _force_arg(p)
-    p.set_defaults(func=_cmd_report)
-
-
-def _holdout_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--holdout",
-        metavar="FILE",
-        help="comparison file of 'reachpark holdout STUDY ... --out FILE': add the "
-        "section 'Tuned controllers on held-out seeds' (nothing is run for it)",
-    )
-
-
-def _force_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="write into a non-empty --out that holds no report (its files of the same "
-        "names are replaced; nothing else is removed)",
-    )

@@ -17,137 +17,26 @@ from concurrent.futures import Executor
 from pathlib import Path as FsPath
 from typing import Any
 
-from reachpark.cli._common import CliError, default_cache_dir
-from reachpark.errors import OutputError
+from reachpark.cli._common import CliError, default_cache_dir, out_file
+from reachpark.errors import ConfigError, OutputError
+from reachpark.io import write_text
+from reachpark.limits import MAX_RUNS, check_runs
+from reachpark.studies import load_study, run_sweep, run_tuning
+from reachpark.studies.holdout import (
+    best_from_toml,
+    holdout_study,
+    read_holdout,
+    run_holdout,
+    write_holdout,
+)
+from reachpark.studies.plots import save_sweep_plots, save_tuning_plots
+from reachpark.studies.study import holdout_seed_range
+from reachpark.studies.sweep import check_results_file, process_pool, stop_pool
+from reachpark.studies.tune import best_config_toml, stored_best
 
-__all__ = ["register"]
+__all__ = ["cmd_holdout", "cmd_sweep", "cmd_tune"]
 
 _EXTRA = "install the 'study' extra: pip install 'reachpark[study]'"
-
-
-def register(subparsers: Any) -> None:
-    """Add the ``sweep``, ``tune`` and ``holdout`` subcommands."""
-    p = subparsers.add_parser(
-        "sweep",
-        help="run a parameter sweep of a study file",
-        description="Run every parameter point x seed of a study file as an independent "
-        "simulation, on local processes or a Dask cluster. With --out, rows are written as "
-        "they finish and a re-run skips the runs already recorded.",
-    )
-    p.add_argument("study", metavar="STUDY.toml", help="study file")
-    p.add_argument("--out", metavar="FILE", help="results file (.csv or .parquet); resumable")
-    _executor_args(p)
-    p.add_argument("--plot", metavar="DIR", help="write the sweep's PNG figures to DIR")
-    p.add_argument("--force", action="store_true", help="run a study of more runs than the limit")
-    p.add_argument(
-        "--retry-errors",
-        action="store_true",
-        help="re-run recorded runs that raised instead of skipping them",
-    )
-    p.set_defaults(func=_cmd_sweep)
-
-    t = subparsers.add_parser(
-        "tune",
-        help="tune parameters of a study file with Optuna",
-        description="Optuna tuning of the study's [tune] section over its scenarios and "
-        "seeds. The study is stored (default: SQLite next to the study file), so running "
-        "again continues it; an RDB URL lets several processes share one study.",
-    )
-    t.add_argument("study", metavar="STUDY.toml", help="study file with a [tune] section")
-    t.add_argument(
-        "--trials",
-        type=int,
-        metavar="N",
-        help="trials to run now (0: none, export the stored best trial; required unless "
-        "--show-best)",
-    )
-    t.add_argument(
-        "--show-best",
-        action="store_true",
-        help="run nothing: print (or with --out write) the stored best trial's complete "
-        "configuration, same as --trials 0",
-    )
-    t.add_argument(
-        "--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<study>.optuna.db)"
-    )
-    t.add_argument(
-        "--study-name", metavar="NAME", help="Optuna study name (default: the study file's name)"
-    )
-    t.add_argument(
-        "--out",
-        metavar="FILE.toml",
-        help="write the best trial's complete configuration (the study's plugins and fixed "
-        "overrides, then the best parameters) for 'reachpark simulate SCENARIO --config "
-        "FILE' (default: print it)",
-    )
-    t.add_argument("--timeout", type=float, metavar="S", help="stop starting trials after S s")
-    t.add_argument(
-        "--force-new",
-        action="store_true",
-        help="replace a stored study of that name that was created from another study "
-        "definition (default: refuse it)",
-    )
-    _executor_args(t)
-    t.add_argument("--plot", metavar="DIR", help="write the tuning figures to DIR")
-    t.set_defaults(func=_cmd_tune)
-    _register_holdout(subparsers)
-
-
-def _register_holdout(subparsers: Any) -> None:
-    h = subparsers.add_parser(
-        "holdout",
-        help="compare tuned parameters with the defaults on held-out seeds",
-        description="For each tuning study: run the scenarios' own values and the best "
-        "trial's (from the study's Optuna storage, or --best FILE) on the study's held-out "
-        "seeds ([tune] holdout_seeds, never used by the tuner), and write the comparison "
-        "(one row per study and parameter set) for 'reachpark report --holdout'.",
-    )
-    h.add_argument("studies", nargs="+", metavar="STUDY.toml", help="tuning study files")
-    h.add_argument(
-        "--out", required=True, metavar="FILE.csv", help="comparison file (written atomically)"
-    )
-    h.add_argument(
-        "--runs",
-        metavar="DIR",
-        help="results of the runs, one resumable file per study (default: FILE_runs/ beside --out)",
-    )
-    h.add_argument(
-        "--best",
-        action="append",
-        metavar="FILE.toml",
-        help="tuned values from 'reachpark tune --out' instead of the stored study; once "
-        "per study, in the same order",
-    )
-    h.add_argument(
-        "--seeds", metavar="START:STOP", help="held-out seeds (default: each study's own)"
-    )
-    h.add_argument(
-        "--storage",
-        metavar="URL",
-        help="Optuna storage URL of every study (default sqlite:///<study>.optuna.db)",
-    )
-    _executor_args(h)
-    h.set_defaults(func=_cmd_holdout)
-
-
-def _executor_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--workers",
-        type=int,
-        metavar="N",
-        help="local worker processes (default: the CPU count; 0 = in this process)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="tcp://HOST:PORT",
-        help="run on a Dask distributed cluster (its workers need reachpark)",
-    )
-    p.add_argument(
-        "--cache-dir",
-        metavar="DIR",
-        help="reachable-set cache (default $REACHPARK_CACHE_DIR or the user cache)",
-    )
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _cpu_count() -> int:
@@ -183,7 +72,6 @@ def _executor(args: argparse.Namespace) -> Iterator[tuple[Executor | None, str]]
     if workers == 0:
         yield None, "this process"
         return
-    from reachpark.studies.sweep import process_pool, stop_pool
 
     ex = process_pool(workers)
     try:
@@ -217,10 +105,7 @@ def _table(rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from reachpark.limits import MAX_RUNS, check_runs
-    from reachpark.studies import load_study, run_sweep
-    from reachpark.studies.sweep import check_results_file
+def cmd_sweep(args: argparse.Namespace) -> int:
 
     study = load_study(args.study, plugins=args.plugins or ())
     if not args.force:
@@ -271,15 +156,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.out:
         print(f"results: {args.out}")
     if args.plot:
-        from reachpark.studies.plots import save_sweep_plots
-
         paths = save_sweep_plots(res, args.plot)
         print(f"figures: {len(paths)} PNG files in {args.plot}")
     return 0 if res.success else 1
 
 
-def _cmd_tune(args: argparse.Namespace) -> int:
-    from reachpark.studies import load_study, run_tuning
+def cmd_tune(args: argparse.Namespace) -> int:
 
     try:
         import optuna
@@ -316,8 +198,6 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             force_new=args.force_new,
         )
         if res.status == "interrupted" and ex is not None and args.scheduler is None:
-            from reachpark.studies.sweep import stop_pool
-
             stop_pool(ex)
     print(
         f"study {res.study_name!r} in {res.storage or 'memory'}: {res.n_trials} trials "
@@ -344,8 +224,6 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     else:
         print(res.to_toml(), end="")
     if args.plot:
-        from reachpark.studies.plots import save_tuning_plots
-
         paths = save_tuning_plots(res, args.plot)
         print(f"figures: {len(paths)} PNG files in {args.plot}")
     if res.status == "interrupted":
@@ -356,14 +234,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 def _show_best(args: argparse.Namespace, study: Any) -> int:
     """``tune --show-best`` / ``--trials 0``: the stored best trial, nothing run."""
-    from reachpark.studies.tune import best_config_toml, stored_best
 
     best = stored_best(study, args.storage, args.study_name)
     text = best_config_toml(study, best)
     print(f"best trial {best.best_trial} of {best.n_trials}: objective {best.best_value:.6g}")
     if args.out:
-        from reachpark.io import write_text
-
         write_text(args.out, text)
         print(f"best configuration: {args.out} (reachpark simulate SCENARIO --config {args.out})")
     else:
@@ -374,10 +249,6 @@ def _show_best(args: argparse.Namespace, study: Any) -> int:
 def _holdout_inputs(args: argparse.Namespace) -> list[tuple[Any, Any, tuple[int, ...]]]:
     """Per study: the study, its tuned values and its held-out seeds (all checked
     before any run)."""
-    from reachpark.studies import load_study
-    from reachpark.studies.holdout import best_from_toml
-    from reachpark.studies.study import holdout_seed_range
-    from reachpark.studies.tune import stored_best
 
     if args.best is not None and len(args.best) != len(args.studies):
         raise CliError(
@@ -406,7 +277,6 @@ def _holdout_inputs(args: argparse.Namespace) -> list[tuple[Any, Any, tuple[int,
 
 
 def _holdout_paths(args: argparse.Namespace) -> tuple[FsPath, FsPath]:
-    from reachpark.cli._common import out_file
 
     out = FsPath(out_file(args.out, "--out", (".csv",)) or args.out)
     runs = FsPath(args.runs) if args.runs else out.with_name(out.stem + "_runs")
@@ -415,9 +285,6 @@ def _holdout_paths(args: argparse.Namespace) -> tuple[FsPath, FsPath]:
     if not out.parent.is_dir():
         raise CliError(f"--out {args.out}: no directory {out.parent}")
     if out.is_file() and out.stat().st_size > 0:
-        from reachpark.errors import ConfigError
-        from reachpark.studies.holdout import read_holdout
-
         try:
             read_holdout(out)
         except ConfigError as exc:
@@ -425,9 +292,7 @@ def _holdout_paths(args: argparse.Namespace) -> tuple[FsPath, FsPath]:
     return out, runs
 
 
-def _cmd_holdout(args: argparse.Namespace) -> int:
-    from reachpark.studies.holdout import holdout_study, run_holdout, write_holdout
-    from reachpark.studies.sweep import check_results_file
+def cmd_holdout(args: argparse.Namespace) -> int:
 
     out, runs = _holdout_paths(args)
     inputs = _holdout_inputs(args)

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from reachpark.errors import ConfigError
 from reachpark.reports.labels import guarded_plan
+from reachpark.scenario import scenario_from_mapping
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["LotView", "PlanView", "RunView", "lot_view", "plan_view", "run_view"]
@@ -65,7 +66,6 @@ def _scenario_from_parameters(params: dict[str, Any] | None):
     """Rebuild a scenario from the ``parameters`` of a plan or metrics file (or None)."""
     if not params:
         return None
-    from reachpark.scenario import scenario_from_mapping
 
     data = {k: v for k, v in params.items() if k != "source"}
     try:

@@ -13,7 +13,11 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.io import safe_name
+from reachpark.planning.pipeline import Planner
+from reachpark.planning.reachable import ReachableSet
 from reachpark.presets import PAPER_WAY
+from reachpark.reports import plots
+from reachpark.reports._data import run_view
 from reachpark.reports.labels import flatten
 
 __all__ = [
@@ -153,8 +157,6 @@ def make_entry(
         A reachable-set cache: a run read from files has no reachable set; if its set
         is in the cache, the plan figure shows S_cfr (nothing is computed).
     """
-    from reachpark.reports import plots
-    from reachpark.reports._data import run_view
 
     rv = run_view(run)
     var = _variant_of(rv.parameters) if variant is None else variant
@@ -188,7 +190,6 @@ def make_entry(
 
 def default_name(run: Any, variant: str | None = None) -> str:
     """Default run name: the scenario's, plus ``-no-standstill`` for that variant."""
-    from reachpark.reports._data import run_view
 
     rv = run_view(run)
     var = _variant_of(rv.parameters) if variant is None else variant
@@ -200,9 +201,6 @@ def cached_reachable_set(scenario: Any, cache_dir: str | os.PathLike[str]) -> An
     if scenario is None:
         return None
     try:
-        from reachpark.planning.pipeline import Planner
-        from reachpark.planning.reachable import ReachableSet
-
         key = Planner(scenario).key
         path = FsPath(cache_dir) / f"{key}.npz"
         if path.is_file():

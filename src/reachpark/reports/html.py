@@ -44,8 +44,11 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark import __version__
 from reachpark.errors import ConfigError
 from reachpark.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
+from reachpark.reports import plots
+from reachpark.reports._data import run_view
 from reachpark.reports.entries import (
     FIGURE_CAPTIONS,
     VARIANT_NO_STANDSTILL,
@@ -63,10 +66,12 @@ from reachpark.reports.files import (
     write_state,
     write_text,
 )
+from reachpark.reports.plots import save_figure
 from reachpark.reports.render import prose, render_html, render_markdown
 from reachpark.reports.results import TABLE_METRICS, paper_comparison, ratio, results_text
 from reachpark.reports.sections import Figure, Section, builtin_sections, report_facts
 from reachpark.reports.table import Cell, Table
+from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
     "FIGURE_CAPTIONS",
@@ -211,7 +216,6 @@ class Report:
         if hasattr(image, "savefig"):
             if not name:
                 raise ConfigError("name: required to add a matplotlib figure")
-            from reachpark.reports.plots import save_figure
 
             target = self.fig_dir / (name if FsPath(name).suffix else f"{name}.png")
             save_figure(image, target)
@@ -251,7 +255,6 @@ def _apply_extras(report: Report, extras: Sequence[Any]) -> None:
 
 def _add_comparisons(raw: Mapping[str, list[Any]], out: FsPath) -> None:
     """The standstill-steering comparison figure of each scenario run both ways."""
-    from reachpark.reports import plots
 
     for scen, pairs in raw.items():
         main = [(e, r) for e, r in pairs if not e.variant]
@@ -273,7 +276,6 @@ def _collect_entries(
 ) -> list[ReportEntry]:
     """Report entries of ``records`` (entries as they are; runs get unique names and
     their figures rendered)."""
-    from reachpark.reports._data import run_view
 
     entries: list[ReportEntry] = []
     raw: dict[str, list[Any]] = {}
@@ -315,7 +317,6 @@ def _ordered(builtin: Sequence[Section], added: Sequence[Section]) -> list[Secti
 
 
 def _meta(meta: Mapping[str, Any] | None) -> dict[str, Any]:
-    from reachpark import __version__
 
     info: dict[str, Any] = {
         "reachpark version": __version__,
@@ -367,7 +368,6 @@ def build_report(
     -------
     BuiltReport
     """
-    from reachpark.simulation.run import METRIC_KEYS
 
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -34,11 +34,19 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+import reachpark
 from reachpark.errors import ConfigError
+from reachpark.io import save_simulation
+from reachpark.planning.pipeline import Planner
 from reachpark.presets import PAPER_WAY
+from reachpark.reports import plots, studies, study_sections
+from reachpark.reports.animation import animate_run
 from reachpark.reports.entries import VARIANT_PAPER_WAY, ReportEntry, make_entry
 from reachpark.reports.html import build_report
 from reachpark.reports.results import results_text
+from reachpark.reports.sections import Figure
+from reachpark.reports.study_plots import plot_body_models, plot_controllers
+from reachpark.studies.holdout import read_holdout
 
 __all__ = [
     "PAPER_CASES",
@@ -113,8 +121,6 @@ def comparison_sections(
 ) -> list[Any]:
     """The sections of the comparison runs (and of a robustness sweep file and a
     held-out comparison file of ``reachpark holdout``)."""
-    from reachpark.reports import plots, study_sections
-    from reachpark.reports.sections import Figure
 
     figs = [
         Figure(r["figure"], f"{r['scenario']}: S_cfr of the exact footprint and the two circles")
@@ -125,8 +131,6 @@ def comparison_sections(
     sections.append(study_sections.estimator_section(rows))
     ctrl_figs = []
     if any(r.get("study") == "controllers" and r["scenario"] in PAPER_CASES for r in rows):
-        from reachpark.reports.study_plots import plot_controllers
-
         p = plots.save_figure(plot_controllers(rows), out / "figures" / "controllers.png")
         ctrl_figs.append(Figure(p.relative_to(out).as_posix(), "RMSE per controller and profile"))
     sections.append(study_sections.controllers_section(rows, ctrl_figs))
@@ -187,9 +191,6 @@ def run_scenario(
         The main entry (then the variant's), the study rows
         (:func:`reachpark.reports.studies.study_row`) and the wall time [s].
     """
-    import reachpark
-    from reachpark.io import save_simulation
-    from reachpark.planning.pipeline import Planner
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
@@ -213,8 +214,6 @@ def run_scenario(
     if (animation if animation is not None else sname == _ANIMATION_SCENARIO) and (
         res.tracking is not None
     ):
-        from reachpark.reports.animation import animate_run
-
         p = animate_run(res, out / "figures" / f"{sname}-maneuver.gif")
         entry.figures["animation"] = p.relative_to(out).as_posix()
     rows: list[dict[str, Any]] = []
@@ -231,7 +230,6 @@ def _reachable_figures(
 ) -> None:
     """Draw the reachable-set figures ``which`` (2-D and 3-D) into ``out/figures``
     and add them to ``entry``."""
-    from reachpark.reports import plots
 
     rs = planner.reachable_set
     lot = planner.lot
@@ -257,9 +255,6 @@ def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath)
     """The main run's plan tracked without standstill steering (the paper's
     behaviour): its run directory, its entry, and the comparison figure added to the
     main ``entry``."""
-    import reachpark
-    from reachpark.io import save_simulation
-    from reachpark.reports import plots
 
     sname = scen.name
     res_off = reachpark.simulate(scen, plan=res.plan, standstill_steering=False)
@@ -286,8 +281,6 @@ def _paper_way_variant(
 ) -> ReportEntry:
     """The paper's method the paper's way (:data:`reachpark.presets.PAPER_WAY`),
     planned and tracked: its run directory and its entry."""
-    import reachpark
-    from reachpark.io import save_simulation
 
     name = f"{scen.name}-paper-way"
     res = reachpark.simulate(scen.with_overrides(dict(PAPER_WAY)), cache_dir=cache_dir)
@@ -307,10 +300,6 @@ def study_runs(
     """The comparison runs of one scenario: the paper's method planned and tracked
     (with the figure of S_cfr of both body models, ``figures/<name>-bodies.png``), then
     :func:`reachpark.reports.studies.comparison_rows` on the main run's plan."""
-    import reachpark
-    from reachpark.planning.pipeline import Planner
-    from reachpark.reports import plots, studies
-    from reachpark.reports.study_plots import plot_body_models
 
     sname = scen.name
     paper_scen = studies.paper_method_scenario(scen)
@@ -491,7 +480,6 @@ def reproduce(
     >>> r = reproduce("reports", jobs=2)  # doctest: +SKIP
     >>> print(r.table_text())  # doctest: +SKIP
     """
-    import reachpark
 
     t0 = time.perf_counter()
     if int(jobs) < 1:
@@ -500,8 +488,6 @@ def reproduce(
     if not names:
         raise ConfigError("scenarios: expected at least one scenario")
     if holdout is not None:
-        from reachpark.studies.holdout import read_holdout
-
         read_holdout(holdout)  # a bad file fails before anything is written
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)

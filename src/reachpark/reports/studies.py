@@ -19,6 +19,7 @@ import logging
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import reachpark
 from reachpark.metric_table import names
 from reachpark.paper_reference import PAPER_METHOD
 
@@ -90,7 +91,6 @@ def study_row(study: str, res: Any, **labels: Any) -> dict[str, Any]:
 
 
 def _track(scen: Any, plan: Any, overrides: Mapping[str, Any], seed: int) -> Any:
-    import reachpark
 
     return reachpark.simulate(scen.with_overrides(dict(overrides)), plan=plan, seed=seed)
 

@@ -22,6 +22,7 @@ from reachpark.errors import ConfigError
 from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.reports.entries import ReportEntry
 from reachpark.reports.labels import PROJECT_PROFILE_NOTE
+from reachpark.reports.plots import save_figure
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import final_position_error
 from reachpark.reports.sections import Figure, Section
@@ -33,6 +34,9 @@ from reachpark.reports.studies import (
 )
 from reachpark.reports.table import Cell, Table, format_parameter, format_value
 from reachpark.simulation.disturbance import DEPRECATED_PROFILES
+from reachpark.studies.holdout import read_holdout
+from reachpark.studies.plots import plot_holdout, plot_robustness, robustness_curves
+from reachpark.studies.sweep import read_results
 
 __all__ = [
     "controllers_section",
@@ -338,9 +342,6 @@ def sweep_robustness_section(
     ConfigError
         If the file holds no run with ``disturbance.scale`` and ``controller.type``.
     """
-    from reachpark.reports.plots import save_figure
-    from reachpark.studies.plots import plot_robustness, robustness_curves
-    from reachpark.studies.sweep import read_results
 
     src = FsPath(path)
     rows = read_results(src)
@@ -547,9 +548,6 @@ def tuned_holdout_section(path: str | os.PathLike[str], out_dir: str | os.PathLi
     ConfigError
         If the file is not a comparison file of ``reachpark holdout``.
     """
-    from reachpark.reports.plots import save_figure
-    from reachpark.studies.holdout import read_holdout
-    from reachpark.studies.plots import plot_holdout
 
     src = FsPath(path)
     rows = read_holdout(src)

@@ -28,7 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from reachpark.config import flatten
 from reachpark.errors import ConfigError
+from reachpark.io import write_text
 from reachpark.limits import read_input_text
 from reachpark.studies.study import (
     ParameterSpec,
@@ -305,8 +307,6 @@ def best_from_toml(study: Study, path: str | FsPath) -> StoredBest:
     """
     import tomllib
 
-    from reachpark.config import flatten
-
     p = FsPath(path)
     try:
         data = tomllib.loads(read_input_text(p))
@@ -477,7 +477,6 @@ def run_holdout(
 
 def write_holdout(results: Sequence[HoldoutResult], path: str | FsPath) -> FsPath:
     """Write the comparison (two rows per study) to a ``.csv`` file, atomically."""
-    from reachpark.io import write_text
 
     p = FsPath(path)
     if p.suffix.lower() != ".csv":

@@ -18,6 +18,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import ConfigError, OutputError
+from reachpark.io import atomic_path
 from reachpark.studies.definition import Study
 from reachpark.studies.results_file import (
     check_header,
@@ -157,7 +158,6 @@ class Journal:
             # New columns (or a new file): rewrite the file with the union header.
             self.close()
             self._header = column_order(self._jrows, parameters)
-            from reachpark.io import atomic_path
 
             with (
                 atomic_path(self.csv_path, fsync=True) as tmp,

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from reachpark.metric_table import METRIC, names
+from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.studies.sweep import SweepResult, as_float
 
 __all__ = [
@@ -382,7 +383,6 @@ def robustness_curves(
     >>> c["p50"], round(c["cross_p50"], 6)
     ([0.01, 0.03], 2.0)
     """
-    from reachpark.paper_reference import PAPER_RESULTS
 
     ok = [r for r in _ok(rows) if r.get(parameter) is not None]
     out = []

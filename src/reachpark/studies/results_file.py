@@ -16,6 +16,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import OutputError
+from reachpark.io import atomic_path
 from reachpark.limits import read_input_text
 from reachpark.studies.definition import KNOWN_METRICS
 
@@ -146,7 +147,6 @@ def arrow_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]):
 
 def write_results(rows: Sequence[Mapping[str, Any]], path: str | FsPath) -> None:
     """Write rows to ``path`` (``.csv`` or ``.parquet``), atomically."""
-    from reachpark.io import atomic_path
 
     p = FsPath(path)
     cols = column_order(rows)

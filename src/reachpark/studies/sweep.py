@@ -34,6 +34,7 @@ import numpy as np
 
 from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
+from reachpark.io import output_lock
 from reachpark.limits import MAX_RUNS, check_runs
 from reachpark.scenario import Scenario
 from reachpark.simulation import run as _run
@@ -436,7 +437,6 @@ def run_sweep(
         return _run_sweep(
             study, None, t0, executor, progress, cache_dir, share, retry_errors, max_in_flight
         )
-    from reachpark.io import output_lock
 
     with output_lock(out):
         journal = Journal(FsPath(out), study=study)

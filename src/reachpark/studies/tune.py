@@ -36,6 +36,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.errors import ConfigError, MissingDependencyError
+from reachpark.io import write_text
 from reachpark.studies.study import Study, TuneConfig, TuneParameter, parameter_value
 from reachpark.studies.sweep import SetStore, as_float, iter_rows
 from reachpark.studies.tune_storage import (
@@ -187,7 +188,6 @@ class TuningResult:
 
     def write_toml(self, path: str | FsPath) -> None:
         """Write :meth:`to_toml` to ``path`` (atomically)."""
-        from reachpark.io import write_text
 
         write_text(path, self.to_toml())
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
 
+from reachpark.config import config_hash
 from reachpark.errors import ConfigError, MissingDependencyError
 from reachpark.studies.definition import Study
 
@@ -62,7 +63,6 @@ def study_definition(study: Study) -> dict[str, Any]:
     Stored in the Optuna study's user attributes; continuing a study from a file that
     defines another one is refused (its trials would mean something else).
     """
-    from reachpark.config import config_hash
 
     tune = study.tune
     assert tune is not None
