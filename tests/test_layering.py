@@ -36,6 +36,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         "base",
         (
             "errors",
+            "_version",
+            "atomic",
             "_validate",
             "config",
             "geometry",
@@ -75,7 +77,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("planning.cache", "io"),
         ("planning.plan", "frames"),
         ("planning.plan", "reports.plots"),
         ("planning.reachable", "reports.plots"),
@@ -84,9 +85,9 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
 )
 
 #: Import circles (strongly connected components of more than one module).
-MAX_CIRCLES = 3
+MAX_CIRCLES = 2
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 120
+MAX_LOCAL_IMPORTS = 18
 
 
 def module_name(path: Path) -> str:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from reachpark._version import __version__
 from reachpark.errors import CacheMismatchError, ConfigError, ReachparkError, ScenarioError
 
 if TYPE_CHECKING:
@@ -25,7 +26,6 @@ if TYPE_CHECKING:
     from reachpark.tpcap import load_tpcap
     from reachpark.vehicle import VehicleParams
 
-__version__ = "0.1.0"
 
 #: Public names imported on first use (PEP 562): ``import reachpark`` stays cheap, so
 #: the command line starts without loading numba, shapely, CasADi or OSQP.

@@ -2,7 +2,7 @@
 parking frame (where every computation runs) and the world frame of a world lot.
 
 This is the output side of :mod:`reachpark.world`: planning, control and simulation
-never convert frames; the CLI and :meth:`reachpark.planning.pipeline.Plan.in_frame`
+never convert frames; the CLI and :meth:`reachpark.planning.plan.Plan.in_frame`
 do, through these functions.
 """
 
@@ -19,7 +19,7 @@ from reachpark.scenario import StartPose
 from reachpark.world import FrameTransform, WorldGoal, WorldLotParams, WorldObstacle
 
 if TYPE_CHECKING:
-    from reachpark.planning.pipeline import Plan
+    from reachpark.planning.plan import Plan
     from reachpark.scenario import Scenario
     from reachpark.simulation.run import SimulationResult
 

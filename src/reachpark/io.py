@@ -32,12 +32,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from reachpark._version import __version__
+from reachpark.atomic import atomic_path, umask, write_text
 from reachpark.config import to_mapping
 from reachpark.errors import ConfigError, OutputError
 from reachpark.limits import read_input_text
 
 if TYPE_CHECKING:
-    from reachpark.planning.pipeline import Plan
+    from reachpark.planning.plan import Plan
     from reachpark.simulation.run import SimulationResult
     from reachpark.simulation.tracking import TrackingResult
 
@@ -116,73 +118,6 @@ def safe_name(text: str) -> str:
         return kept
     digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:8]
     return f"{kept.rstrip('.-')}-{digest}" if kept.rstrip(".-") else f"n-{digest}"
-
-
-def _umask() -> int:
-    umask = os.umask(0o022)
-    os.umask(umask)
-    return umask
-
-
-def _file_mode() -> int:
-    return 0o666 & ~_umask()
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], *, fsync: bool = False) -> Iterator[FsPath]:
-    """A temporary path to write ``path`` through, renamed onto it on success.
-
-    The temporary file is unique (concurrent writers never share one), lies in the
-    target's directory (so the rename is atomic) and keeps the target's suffix (for
-    writers that choose the format by it, such as ``numpy.savez`` or matplotlib). On an
-    exception it is removed and the target is left as it was.
-
-    Parameters
-    ----------
-    path : path
-        The file to (re)place; its parent directories are created.
-    fsync : bool
-        Flush the data to disk before the rename (outputs that must survive a crash).
-
-    Raises
-    ------
-    OutputError
-        ``path`` is a directory.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> with atomic_path(d / "a.txt") as tmp:
-    ...     _ = tmp.write_text("hello")
-    >>> (d / "a.txt").read_text(), sorted(p.name for p in d.iterdir())
-    ('hello', ['a.txt'])
-    """
-    p = FsPath(path)
-    if p.is_dir():
-        raise OutputError(f"{p}: is a directory; expected a file name")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=p.parent, prefix=f".{p.stem}.", suffix=f".tmp{p.suffix}")
-    os.close(fd)
-    tmp = FsPath(name)
-    try:
-        yield tmp
-        if not tmp.is_file():
-            raise OSError(f"{tmp}: the writer did not create the file")
-        if fsync:
-            with tmp.open("rb+") as fh:
-                os.fsync(fh.fileno())
-        os.chmod(tmp, _file_mode())
-        os.replace(tmp, p)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
-def write_text(path: str | os.PathLike[str], text: str, *, fsync: bool = False) -> None:
-    """Write a UTF-8 text file atomically (see :func:`atomic_path`)."""
-    with atomic_path(path, fsync=fsync) as tmp:
-        tmp.write_text(text, encoding="utf-8")
 
 
 def file_digest(path: str | os.PathLike[str]) -> str:
@@ -289,7 +224,7 @@ def fresh_directory(
         tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
         try:
             yield tmp
-            os.chmod(tmp, 0o777 & ~_umask())
+            os.chmod(tmp, 0o777 & ~umask())
             _merge_swap(tmp, out)
         except BaseException:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -423,7 +358,6 @@ FigureWriter = Callable[["SimulationResult", FsPath], Iterable[FsPath]]
 def _write_run_files(
     result: SimulationResult, out: FsPath, figures: FigureWriter | None
 ) -> list[str]:
-    from reachpark import __version__
 
     names = ["plan.json"]
     write_plan_json(result.plan, out / "plan.json")
@@ -529,7 +463,7 @@ def save_simulation(
     tmp = FsPath(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp"))
     try:
         names = _write_run_files(result, tmp, figures)
-        os.chmod(tmp, 0o777 & ~_umask())
+        os.chmod(tmp, 0o777 & ~umask())
         if out.is_dir() and any(out.iterdir()):
             _swap_run_dir(tmp, out, stale | set(names))
         else:

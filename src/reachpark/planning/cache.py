@@ -21,6 +21,7 @@ import os
 import zipfile
 from pathlib import Path as FsPath
 
+from reachpark.atomic import atomic_path
 from reachpark.errors import CacheMismatchError, ReachparkError
 from reachpark.planning.reachable import ReachableSet
 
@@ -85,8 +86,6 @@ def load_cached(directory: str | os.PathLike[str], key: str) -> ReachableSet | N
 def store_cached(directory: str | os.PathLike[str], rs: ReachableSet) -> FsPath | None:
     """Write ``rs`` into the cache (atomically); None when the directory is not
     writable (logged: the run goes on without the cache)."""
-    from reachpark.io import atomic_path
-
     path = cache_path(directory, rs.key)
     try:
         with atomic_path(path) as tmp:

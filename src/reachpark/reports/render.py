@@ -20,7 +20,7 @@ from markupsafe import Markup
 from reachpark.reports.table import markdown_text, to_markdown
 
 if TYPE_CHECKING:
-    from reachpark.reports.sections import Section
+    from reachpark.reports.section import Section
 
 __all__ = ["environment", "prose", "prose_text", "render_html", "render_markdown"]
 
