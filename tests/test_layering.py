@@ -41,10 +41,12 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "_validate",
             "config",
             "geometry",
+            "interpolation",
             "metric_table",
             "registry",
             "plugins",
             "dataframe",
+            "notices",
         ),
     ),
     (
