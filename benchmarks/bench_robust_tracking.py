@@ -12,7 +12,10 @@ part's polyline (heading interpolated along the plan's arc length), the final er
 the last row. The table gives, per case, the 95th percentile over the seeds of the
 lateral / heading RMSE, the largest lateral error and the final errors, the number of
 collisions (exact footprint) and the largest disagreement between the recomputed and
-the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``.
+the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``. With a
+localisation bias in the profile, a second line gives the p95 of what the bias alone
+explains (:func:`bias_share`): its RMS across the plan and its size at the end, and the
+lateral RMSE and final error with that part taken out.
 
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
@@ -60,6 +63,7 @@ import shapely
 import reachpark
 from reachpark.io import write_trajectory_csv
 from reachpark.simulation import DisturbanceConfig, TrackingLoop
+from reachpark.simulation.disturbance import realise
 from reachpark.studies.effects import effect_rows
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
@@ -178,7 +182,39 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
     )
     e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
     e["wall_s"] = wall
+    e.update(bias_share(loop, r, dist, seed))
     return e
+
+
+def bias_share(loop, r, dist, seed) -> dict[str, float]:
+    """What the localisation's bias alone explains of a run's errors.
+
+    The bias is realised again without the fixes' white noise (the same draws: the
+    noise is drawn first whatever its size). A controller that tracks the biased fixes
+    perfectly puts the car at the plan less the bias: ``bias_lat_rms`` is the RMS of the
+    bias's component across the plan along the run, ``bias_end_m`` its size at the
+    end; ``resid_*`` are the run's errors with that part added back (what is left for
+    the controller and the other effects to answer for); ``est_end_m`` is how far the
+    car's own final estimate stands from the goal.
+    """
+    quiet = dataclasses.replace(dist, pose_std_xy=0.0, pose_std_psi=0.0)
+    b = realise(quiet, seed, math.ceil(loop.pcfg.max_duration / loop.ts) + 1, loop.ts).noise
+    if b is None:
+        keys = ("bias_lat_rms", "bias_end_m", "resid_lat_rms", "resid_end_m", "est_end_m")
+        return dict.fromkeys(keys, 0.0)
+    log = r.log
+    n = len(log["t"])
+    psi = log["psi_ref"]
+    b_lat = -b[:n, 0] * np.sin(psi) + b[:n, 1] * np.cos(psi)
+    gx, gy = loop.goal[0], loop.goal[1]
+    ex, ey = log["x"][-1] - gx, log["y"][-1] - gy
+    return {
+        "bias_lat_rms": float(np.sqrt(np.mean(b_lat**2))),
+        "bias_end_m": float(math.hypot(b[n - 1, 0], b[n - 1, 1])),
+        "resid_lat_rms": float(np.sqrt(np.mean((log["e_lat"] + b_lat) ** 2))),
+        "resid_end_m": float(math.hypot(ex + b[n - 1, 0], ey + b[n - 1, 1])),
+        "est_end_m": float(math.hypot(log["x_est"][-1] - gx, log["y_est"][-1] - gy)),
+    }
 
 
 def run_case(
@@ -241,6 +277,11 @@ def summarise(rows) -> dict[str, float]:
         "median_steer_rate_rms": float(np.median([r["steer_rate_rms"] for r in rows])),
         "median_wall_s": float(np.median([r["wall_s"] for r in rows])),
         "max_csv_vs_loop": float(max(r["dev"] for r in rows)),
+        "p95_bias_lat_rms": p95("bias_lat_rms"),
+        "p95_resid_lat_rms": p95("resid_lat_rms"),
+        "p95_bias_end_m": p95("bias_end_m"),
+        "p95_resid_end_m": p95("resid_end_m"),
+        "p95_est_end_m": p95("est_end_m"),
     }
 
 
@@ -368,6 +409,15 @@ def main(argv: list[str] | None = None) -> int:
                     f"{s['median_wall_s']:6.2f} {s['max_csv_vs_loop']:8.1e} {target}",
                     flush=True,
                 )
+                if s["p95_bias_end_m"] > 0.0:
+                    print(
+                        f"{'':<10} localisation bias, p95: across the plan "
+                        f"{s['p95_bias_lat_rms']:.4f} m RMS (lateral RMSE without it "
+                        f"{s['p95_resid_lat_rms']:.4f}), at the end {s['p95_bias_end_m']:.4f} "
+                        f"m (final error without it {s['p95_resid_end_m']:.4f}); the final "
+                        f"estimate {s['p95_est_end_m']:.4f} m from the goal",
+                        flush=True,
+                    )
     if pool is not None:
         pool.shutdown()
     if args.out:
