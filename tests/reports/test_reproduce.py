@@ -12,10 +12,16 @@ from reachpark.reports.reproduce import reproduce
 
 
 @pytest.mark.slow
-def test_reproduce_two_scenarios(tmp_path):
+def test_reproduce_two_scenarios(tmp_path, rs_cache):
+    # the session's set cache (shared with the planners fixture): the sets are not what
+    # this test checks, and each would otherwise be computed again
     lines = []
     res = reproduce(
-        tmp_path / "rep", scenarios=["7m-free", "7m-bottom"], progress=lines.append, jobs=1
+        tmp_path / "rep",
+        scenarios=["7m-free", "7m-bottom"],
+        progress=lines.append,
+        jobs=1,
+        cache_dir=rs_cache,
     )
     assert len(lines) == 2 and lines[0].startswith("[1/2] 7m-free")
     names = [e.name for e in res.entries]
@@ -56,8 +62,14 @@ def test_reproduce_two_scenarios(tmp_path):
 
 
 @pytest.mark.slow
-def test_reproduce_process_pool(tmp_path):
-    res = reproduce(tmp_path / "rep", scenarios=["7m-free", "6m-free"], jobs=2, studies=False)
+def test_reproduce_process_pool(tmp_path, rs_cache):
+    res = reproduce(
+        tmp_path / "rep",
+        scenarios=["7m-free", "6m-free"],
+        jobs=2,
+        studies=False,
+        cache_dir=rs_cache,
+    )
     assert [e.name for e in res.entries] == ["7m-free", "6m-free"]
     assert set(res.timings) == {"7m-free", "6m-free"}
     assert res.index_html.is_file()
