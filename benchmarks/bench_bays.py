@@ -17,19 +17,25 @@ reachable-set stage itself, by each fallback, and failed; against the direct sea
 (cases both planned) the share with at most its gear shifts, the largest excess, the
 median path-length ratio; and the time per new lot (the reachable set computed for the
 lot, the vehicle's S_r kept from the first lot; median and p95 of the whole plan).
-Run: ``python benchmarks/bench_bays.py [--cases 200] [--seed 2026] [--angled 0.2]``.
+Run: ``python benchmarks/bench_bays.py [--cases 200] [--seed 2026] [--angled 0.2]
+[--jobs 2] [--out rows.jsonl]``; with ``--out`` every finished case is appended as one JSON
+line, and ``--report rows.jsonl`` prints the table of such a file (also of a run cut
+short). With ``--jobs N`` the cases run in N processes (each keeps its own vehicle S_r);
+the cases are drawn in the parent, so the rows are the same for any N.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import multiprocessing
 import statistics
 import sys
 import tempfile
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -231,32 +237,72 @@ def report(rows: list[tuple[Bay, dict[str, dict[str, Any]]]]) -> None:
     print(f"plans rejected by the shapely check: {unverified}")
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--cases", type=int, default=200)
-    ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--angled", type=float, default=0.2, help="share of angled bays")
-    args = ap.parse_args()
+def _ompl() -> Any:
     try:
         import ompl  # noqa: F401
 
         from bench_planning import ompl_plan
     except ImportError:
-        ompl_plan = None
-    rng = np.random.default_rng(args.seed)
+        return None
+    return ompl_plan
+
+
+def draw_cases(n: int, seed: int, angled: float) -> list[tuple[str, Bay]]:
+    """The ``n`` cases of ``seed`` (the same for any number of processes)."""
+    rng = np.random.default_rng(seed)
+    return [bay_case(rng, bool(rng.random() < angled)) for _ in range(n)]
+
+
+def _worker(item: tuple[int, str, dict[str, Any], str]) -> tuple[int, dict[str, Any], dict]:
+    i, text, bay, cache = item
+    return i, bay, run_case(text, cache, _ompl())
+
+
+def _log(i: int, bay: Bay, r: dict[str, dict[str, Any]]) -> None:
+    print(
+        f"case {i}: bay {bay.bay_width:.2f} gap {bay.rear_gap:.2f} "
+        f"angle {bay.angle_deg:.0f} aisle {bay.aisle:.1f}: "
+        + ", ".join(f"{m} {v['label']} {v['shifts']}" for m, v in r.items()),
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def read_rows(path: str) -> list[tuple[Bay, dict[str, dict[str, Any]]]]:
+    """The rows of a ``--out`` file, in case order."""
+    with open(path, encoding="utf-8") as f:
+        items = [json.loads(line) for line in f if line.strip()]
+    items.sort(key=lambda d: d["case"])
+    return [(Bay(**d["bay"]), d["methods"]) for d in items]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--angled", type=float, default=0.2, help="share of angled bays")
+    ap.add_argument("--jobs", type=int, default=1, help="processes")
+    ap.add_argument("--out", help="append every finished case to this JSON-lines file")
+    ap.add_argument("--report", help="only print the table of a --out file")
+    args = ap.parse_args()
+    if args.report:
+        report(read_rows(args.report))
+        return
+    cases = draw_cases(args.cases, args.seed, args.angled)
     rows = []
-    with tempfile.TemporaryDirectory() as cache:
-        for i in range(args.cases):
-            text, bay = bay_case(rng, bool(rng.random() < args.angled))
-            rows.append((bay, run_case(text, cache, ompl_plan)))
-            r = rows[-1][1]
-            print(
-                f"case {i}: bay {bay.bay_width:.2f} gap {bay.rear_gap:.2f} "
-                f"angle {bay.angle_deg:.0f} aisle {bay.aisle:.1f}: "
-                + ", ".join(f"{m} {v['label']} {v['shifts']}" for m, v in r.items()),
-                file=sys.stderr,
-            )
-    report(rows)
+    out = open(args.out, "a", encoding="utf-8") if args.out else None  # noqa: SIM115
+    with tempfile.TemporaryDirectory() as cache, multiprocessing.Pool(max(1, args.jobs)) as pool:
+        items = [(i, text, asdict(bay), cache) for i, (text, bay) in enumerate(cases)]
+        for i, bay, r in pool.imap_unordered(_worker, items):
+            rows.append((i, Bay(**bay), r))
+            _log(i, rows[-1][1], r)
+            if out is not None:
+                out.write(json.dumps({"case": i, "bay": bay, "methods": r}) + "\n")
+                out.flush()
+    if out is not None:
+        out.close()
+    rows.sort(key=lambda t: t[0])
+    report([(b, r) for _, b, r in rows])
 
 
 if __name__ == "__main__":

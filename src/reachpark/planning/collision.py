@@ -278,11 +278,10 @@ def _separated(ax, ay, px, py, tx0, ty0, tx1, ty1, tx2, ty2):  # pragma: no cove
     return max(a, b, e) < r0 or min(a, b, e) > r1
 
 
-@numba.njit(cache=True)
-def rect_hits_triangles(x, y, c, s, xr, xf, hw, tris):  # pragma: no cover - numba
-    """Exact test of the rectangle ``[xr, xf] x [-hw, hw]`` (body frame) at pose
-    ``(x, y)``, heading ``(c, s) = (cos, sin)``, against triangles ``(T, 6)``
-    (separating axes; touching counts as a hit)."""
+@numba.njit(cache=True, inline="always")
+def _rect_corners(x, y, c, s, xr, xf, hw):  # pragma: no cover - numba
+    """Corners ``px, py`` of the rectangle ``[xr, xf] x [-hw, hw]`` (body frame) at pose
+    ``(x, y)``, heading ``(c, s)``, and their bounding box ``(minx, maxx, miny, maxy)``."""
     px = np.empty(4)
     py = np.empty(4)
     lx = (xr, xf, xf, xr)
@@ -290,40 +289,18 @@ def rect_hits_triangles(x, y, c, s, xr, xf, hw, tris):  # pragma: no cover - num
     for i in range(4):
         px[i] = x + c * lx[i] - s * ly[i]
         py[i] = y + s * lx[i] + c * ly[i]
-    rminx = px.min()
-    rmaxx = px.max()
-    rminy = py.min()
-    rmaxy = py.max()
-    for t in range(tris.shape[0]):
-        tx0, ty0, tx1, ty1, tx2, ty2 = (
-            tris[t, 0],
-            tris[t, 1],
-            tris[t, 2],
-            tris[t, 3],
-            tris[t, 4],
-            tris[t, 5],
-        )
-        if (
-            max(tx0, tx1, tx2) < rminx
-            or min(tx0, tx1, tx2) > rmaxx
-            or max(ty0, ty1, ty2) < rminy
-            or min(ty0, ty1, ty2) > rmaxy
-        ):
-            continue
-        if _separated(c, s, px, py, tx0, ty0, tx1, ty1, tx2, ty2) or _separated(
-            -s, c, px, py, tx0, ty0, tx1, ty1, tx2, ty2
-        ):
-            continue
-        ex = (tx1 - tx0, tx2 - tx1, tx0 - tx2)
-        ey = (ty1 - ty0, ty2 - ty1, ty0 - ty2)
-        separated = False
-        for k in range(3):
-            if _separated(-ey[k], ex[k], px, py, tx0, ty0, tx1, ty1, tx2, ty2):
-                separated = True
-                break
-        if not separated:
-            return True
-    return False
+    return px, py, px.min(), px.max(), py.min(), py.max()
+
+
+@numba.njit(cache=True, inline="always")
+def _box_apart(tris, t, rminx, rmaxx, rminy, rmaxy):  # pragma: no cover - numba
+    """Whether triangle ``t``'s bounding box misses the box ``rminx ... rmaxy``."""
+    return (
+        max(tris[t, 0], tris[t, 2], tris[t, 4]) < rminx
+        or min(tris[t, 0], tris[t, 2], tris[t, 4]) > rmaxx
+        or max(tris[t, 1], tris[t, 3], tris[t, 5]) < rminy
+        or min(tris[t, 1], tris[t, 3], tris[t, 5]) > rmaxy
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -351,6 +328,20 @@ def _triangle_hit(c, s, px, py, tris, t):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
+def rect_hits_triangles(x, y, c, s, xr, xf, hw, tris):  # pragma: no cover - numba
+    """Exact test of the rectangle ``[xr, xf] x [-hw, hw]`` (body frame) at pose
+    ``(x, y)``, heading ``(c, s) = (cos, sin)``, against triangles ``(T, 6)``
+    (separating axes; touching counts as a hit)."""
+    px, py, rminx, rmaxx, rminy, rmaxy = _rect_corners(x, y, c, s, xr, xf, hw)
+    for t in range(tris.shape[0]):
+        if not _box_apart(tris, t, rminx, rmaxx, rminy, rmaxy) and _triangle_hit(
+            c, s, px, py, tris, t
+        ):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def rect_hits_bucketed(
     x, y, c, s, xr, xf, hw, tris, gx0, gy0, size, nx, ny, start, index, cells
 ):  # pragma: no cover - numba
@@ -358,17 +349,7 @@ def rect_hits_bucketed(
     rectangle's bounding box overlaps (``gx0 ... cells`` from :func:`triangle_buckets`),
     each once: a triangle is tested in the first cell of the overlap of its cell range
     and the rectangle's."""
-    px = np.empty(4)
-    py = np.empty(4)
-    lx = (xr, xf, xf, xr)
-    ly = (-hw, -hw, hw, hw)
-    for i in range(4):
-        px[i] = x + c * lx[i] - s * ly[i]
-        py[i] = y + s * lx[i] + c * ly[i]
-    rminx = px.min()
-    rmaxx = px.max()
-    rminy = py.min()
-    rmaxy = py.max()
+    px, py, rminx, rmaxx, rminy, rmaxy = _rect_corners(x, y, c, s, xr, xf, hw)
     i0 = min(max(int(math.floor((rminx - gx0) / size)), 0), nx - 1)
     i1 = min(max(int(math.floor((rmaxx - gx0) / size)), 0), nx - 1)
     j0 = min(max(int(math.floor((rminy - gy0) / size)), 0), ny - 1)
@@ -380,14 +361,9 @@ def rect_hits_bucketed(
                 t = index[q]
                 if max(cells[t, 0], i0) != ci or max(cells[t, 1], j0) != cj:
                     continue  # tested in another cell
-                if (
-                    max(tris[t, 0], tris[t, 2], tris[t, 4]) < rminx
-                    or min(tris[t, 0], tris[t, 2], tris[t, 4]) > rmaxx
-                    or max(tris[t, 1], tris[t, 3], tris[t, 5]) < rminy
-                    or min(tris[t, 1], tris[t, 3], tris[t, 5]) > rmaxy
+                if not _box_apart(tris, t, rminx, rmaxx, rminy, rmaxy) and _triangle_hit(
+                    c, s, px, py, tris, t
                 ):
-                    continue
-                if _triangle_hit(c, s, px, py, tris, t):
                     return True
     return False
 

@@ -20,7 +20,15 @@ from reachpark.planning.reachable import (
 )
 from reachpark.scenario import Scenario
 
-__all__ = ["LOT_CACHE_SIZE", "LotContext", "clear_lot_cache", "lot_context"]
+__all__ = [
+    "LOT_CACHE_SIZE",
+    "VEHICLE_CACHE_SIZE",
+    "LotContext",
+    "clear_lot_cache",
+    "lot_context",
+    "remember_vehicle_set",
+    "remembered_vehicle_set",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -91,8 +99,37 @@ def lot_context(scenario: Scenario) -> LotContext:
     return ctx
 
 
+#: Vehicles whose S_r (:func:`reachpark.planning.pipeline.vehicle_reachable_set`) is
+#: kept in memory.
+VEHICLE_CACHE_SIZE = 4
+_VEHICLE_SETS: OrderedDict[str, ReachableSet] = OrderedDict()
+_VEHICLE_LOCK = threading.Lock()
+
+
+def remembered_vehicle_set(key: str) -> ReachableSet | None:
+    """The vehicle's S_r with ``key`` if it is held in memory (else None)."""
+    with _VEHICLE_LOCK:
+        vs = _VEHICLE_SETS.get(key)
+        if vs is not None:
+            _VEHICLE_SETS.move_to_end(key)
+        return vs
+
+
+def remember_vehicle_set(key: str, vs: ReachableSet) -> None:
+    """Hold the vehicle's S_r ``vs`` in memory (the :data:`VEHICLE_CACHE_SIZE` most
+    recently used are kept)."""
+    with _VEHICLE_LOCK:
+        _VEHICLE_SETS[key] = vs
+        _VEHICLE_SETS.move_to_end(key)
+        while len(_VEHICLE_SETS) > VEHICLE_CACHE_SIZE:
+            _VEHICLE_SETS.popitem(last=False)
+
+
 def clear_lot_cache() -> None:
-    """Forget every cached :class:`LotContext` (and so the reachable sets held in
-    memory); later plans read the on-disk cache or compute again."""
+    """Forget every cached :class:`LotContext` and every vehicle's S_r held in memory
+    (so all reachable sets in memory); later plans read the on-disk cache or compute
+    again."""
     with _CONTEXTS_LOCK:
         _CONTEXTS.clear()
+    with _VEHICLE_LOCK:
+        _VEHICLE_SETS.clear()

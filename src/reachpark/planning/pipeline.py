@@ -36,9 +36,7 @@ from __future__ import annotations
 import logging
 import math
 import os
-import threading
 import time
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path as FsPath
@@ -56,7 +54,14 @@ from reachpark.lot import Lot
 from reachpark.path import Path
 from reachpark.planning.cache import load_cached, store_cached
 from reachpark.planning.clothoid import RolloutResult, rollout
-from reachpark.planning.context import LOT_CACHE_SIZE, LotContext, clear_lot_cache, lot_context
+from reachpark.planning.context import (
+    LOT_CACHE_SIZE,
+    LotContext,
+    clear_lot_cache,
+    lot_context,
+    remember_vehicle_set,
+    remembered_vehicle_set,
+)
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarResult
 from reachpark.planning.plan import PLAN_FORMAT, Plan, PlanStatus, check_endpoints
 from reachpark.planning.reachable import (
@@ -130,12 +135,6 @@ def new_timing() -> dict[str, float]:
     )
 
 
-#: Vehicles whose S_r (:func:`vehicle_reachable_set`) is kept in memory.
-VEHICLE_CACHE_SIZE = 4
-_VEHICLE_SETS: OrderedDict[str, ReachableSet] = OrderedDict()
-_VEHICLE_LOCK = threading.Lock()
-
-
 def vehicle_reachable_set(
     vehicle: Any, clothoid: Any, config: ReachableConfig, cache_dir: FsPath | None
 ) -> ReachableSet | None:
@@ -144,8 +143,7 @@ def vehicle_reachable_set(
     new lot of this vehicle runs only the collision pass. None without a cache
     directory when it is not in memory (a single lot computes its own, smaller S_r)."""
     key = config_hash(vehicle_reachable_params(vehicle, clothoid, config))
-    with _VEHICLE_LOCK:
-        vs = _VEHICLE_SETS.get(key)
+    vs = remembered_vehicle_set(key)
     if vs is None and cache_dir is not None:
         vs = load_cached(cache_dir, key)
     if vs is None and cache_dir is None:
@@ -154,11 +152,7 @@ def vehicle_reachable_set(
         vs = compute_vehicle_reachable_set(vehicle, clothoid, config)
         if cache_dir is not None:
             store_cached(cache_dir, vs)
-    with _VEHICLE_LOCK:
-        _VEHICLE_SETS[key] = vs
-        _VEHICLE_SETS.move_to_end(key)
-        while len(_VEHICLE_SETS) > VEHICLE_CACHE_SIZE:
-            _VEHICLE_SETS.popitem(last=False)
+    remember_vehicle_set(key, vs)
     return vs
 
 
