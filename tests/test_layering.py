@@ -39,10 +39,12 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
             "_validate",
             "config",
             "geometry",
+            "interpolation",
             "metric_table",
             "registry",
             "plugins",
             "dataframe",
+            "notices",
         ),
     ),
     (
