@@ -151,7 +151,7 @@ def vehicle_reachable_set(
     if vs is None and cache_dir is None:
         return None
     if vs is None:
-        n = math.prod(len(a) for a in vehicle_grid_axes(vehicle, config))
+        n = math.prod(len(a) for a in vehicle_grid_axes(config))
         reachable_set_notice("the vehicle (once; every later lot runs the collision pass only)", n)
         vs = compute_vehicle_reachable_set(vehicle, clothoid, config)
         if cache_dir is not None:
