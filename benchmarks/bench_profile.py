@@ -1,6 +1,6 @@
 """Where the time goes: cProfile summaries of a plan, a closed loop and a reproduce.
 
-Run ``python benchmarks/bench_profile.py [--what plan loop reproduce] [--runs 5]
+Run ``python benchmarks/bench_profile.py [--what plan loop floor reproduce] [--runs 5]
 [--top 12]``. Each part is profiled with :mod:`cProfile` after one warm-up call (JIT,
 reachable set, caches), and summarised twice:
 
@@ -17,6 +17,11 @@ Parts:
 ``loop``
     One closed loop on 7m-bottom, plan given: feedforward, MPC with the nominal 60 ms
     steering dead time, EKF, the "mismatch" plant (``--runs`` seeds).
+``floor``
+    The same closed loop unprofiled (``--runs`` seeds) beside its floor: the CPU time
+    of the MPC's QP calls alone (OSQP's data update, warm start and solve, timed
+    inside the loop) plus the plant alone (a fresh plant of the same seed driven by
+    the run's logged commands), and the loop's time over the floor.
 ``reproduce``
     ``reachpark.reproduce`` of the six scenarios with one job, without the comparison
     studies, into a temporary directory (slow: about a minute; off by default).
@@ -32,6 +37,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import dataclasses
+import math
 import os
 import pstats
 import statistics
@@ -42,8 +48,11 @@ from collections.abc import Callable
 from typing import Any
 
 import reachpark
+from reachpark.control.mpc import MPCController
 from reachpark.reports.reproduce import reproduce
 from reachpark.simulation import DisturbanceConfig, track
+from reachpark.simulation.disturbance import realise
+from reachpark.simulation.plant import Plant
 
 
 def _component(filename: str) -> str:
@@ -124,7 +133,9 @@ def plan_part(runs: int, top: int) -> None:
         profile(f"plan {name}", lambda s=scen, r=rs: reachpark.plan(s, reachable_set=r), runs, top)
 
 
-def loop_part(runs: int, top: int) -> None:
+def _loop_case() -> tuple[Any, Any, Any, Any]:
+    """7m-bottom's scenario and plan, the "mismatch" profile and the controller
+    (feedforward, MPC told the 60 ms dead time, EKF)."""
     scen = reachpark.load_scenario("7m-bottom")
     pl = reachpark.plan(scen)
     dist = DisturbanceConfig.profile("mismatch")
@@ -132,6 +143,11 @@ def loop_part(runs: int, top: int) -> None:
     cfg = dataclasses.replace(
         cfg, mpc=dataclasses.replace(cfg.mpc, steer_dead_time=dist.steer_dead_time)
     )
+    return scen, pl, dist, cfg
+
+
+def loop_part(runs: int, top: int) -> None:
+    scen, pl, dist, cfg = _loop_case()
     seeds = iter(range(10**6))
 
     def one() -> Any:
@@ -146,6 +162,85 @@ def loop_part(runs: int, top: int) -> None:
         )
 
     profile("closed loop 7m-bottom (mismatch, EKF)", one, runs, top)
+
+
+class _TimedQP:
+    """The MPC's OSQP calls with their CPU time summed (a proxy of ``LateralMPC.qp``)."""
+
+    def __init__(self, qp: Any) -> None:
+        self.qp, self.cpu = qp, 0.0
+
+    def _timed(self, name: str, *args: Any) -> Any:
+        c = time.thread_time()
+        out = getattr(self.qp, name)(*args)
+        self.cpu += time.thread_time() - c
+        return out
+
+    def update(self, *args: Any) -> None:
+        self._timed("update", *args)
+
+    def warm_start(self, *args: Any) -> None:
+        self._timed("warm_start", *args)
+
+    def solve(self) -> Any:
+        return self._timed("solve")
+
+
+def _plant_alone(scen: Any, dist: Any, seed: int, log: dict[str, Any], n_max: int) -> float:
+    """CPU time of a fresh plant of ``seed`` driven by a run's logged commands."""
+    pcfg = scen.plant
+    real = realise(dist, seed, n_max + 1, pcfg.ts)
+    car = Plant(
+        pcfg.vehicle or scen.vehicle,
+        pcfg,
+        real,
+        tuple(log["x"][:1].tolist() + log["y"][:1].tolist() + log["psi"][:1].tolist()),
+        0.0,
+    )
+    cmds = list(
+        zip(
+            log["steer_cmd"].tolist(),
+            log["accel_cmd"].tolist(),
+            [int(g) for g in log["direction"]],
+            strict=True,
+        )
+    )
+    c = time.thread_time()
+    for st, a, g in cmds:
+        car.step(st, a, g)
+    return time.thread_time() - c
+
+
+def floor_part(runs: int) -> None:
+    scen, pl, dist, cfg = _loop_case()
+    n_max = math.ceil(scen.plant.max_duration / scen.plant.ts)
+    rows = []
+    for seed in range(runs + 1):
+        lateral = MPCController(scen.vehicle, cfg)
+        timed = _TimedQP(lateral.mpc.qp)
+        lateral.mpc.qp = timed  # type: ignore[assignment]
+        c = time.thread_time()
+        res = track(
+            pl.path,
+            vehicle=scen.vehicle,
+            controller=cfg,
+            plant=scen.plant,
+            disturbance=dist,
+            seed=seed,
+            local_start=pl.local_start,
+            lateral=lateral,
+        )
+        loop = time.thread_time() - c
+        plant = _plant_alone(scen, dist, seed, res.log, n_max)
+        if seed > 0:  # the first run warms up
+            rows.append((loop, timed.cpu, plant))
+    loop, qp, plant = (statistics.median(r[i] for r in rows) for i in range(3))
+    print(
+        f"closed loop 7m-bottom (mismatch, EKF), CPU medians over {runs} seeds: loop "
+        f"{1e3 * loop:.0f} ms; floor {1e3 * (qp + plant):.0f} ms = QPs {1e3 * qp:.0f} ms + "
+        f"plant {1e3 * plant:.0f} ms; loop / floor {loop / (qp + plant):.2f} (load average "
+        f"{os.getloadavg()[0]:.1f})"
+    )
 
 
 def reproduce_part(top: int) -> None:
@@ -163,7 +258,10 @@ def reproduce_part(top: int) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--what", nargs="+", default=["plan", "loop"], choices=["plan", "loop", "reproduce"]
+        "--what",
+        nargs="+",
+        default=["plan", "loop"],
+        choices=["plan", "loop", "floor", "reproduce"],
     )
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--top", type=int, default=12)
@@ -172,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         plan_part(args.runs, args.top)
     if "loop" in args.what:
         loop_part(args.runs, args.top)
+    if "floor" in args.what:
+        floor_part(args.runs)
     if "reproduce" in args.what:
         reproduce_part(args.top)
     return 0
