@@ -40,6 +40,21 @@ def test_gain_matches_scipy_dare(v, r_rate):
     assert np.max(np.abs(np.linalg.eigvals(A - B @ K))) < 1.0
 
 
+@pytest.mark.parametrize("v", [-0.8, 0.05, 1.0])
+@pytest.mark.parametrize("with_n", [True, False])
+def test_gain_is_python_controls_dlqr_bit_for_bit(v, with_n):
+    # computed without importing python-control: the very doubles of its dlqr
+    ct = pytest.importorskip("control")
+    A, B = error_model(v, 0.05, VEH.wheelbase, VEH.steer_time_constant)
+    Q, R, N = lqr_weights(60.0, 350.0, 0.2, 0.05, 0.3)
+    Q = Q * (1.0 + 0.1 * v)  # not a memoised entry of another test
+    K, P = lqr_gain(A, B, Q, R, N if with_n else None)
+    Qr = Q + 1e-9 * np.eye(3)
+    K_ct, P_ct, _ = ct.dlqr(A, B, Qr, R, N) if with_n else ct.dlqr(A, B, Qr, R)
+    np.testing.assert_array_equal(K, K_ct)
+    np.testing.assert_array_equal(P, P_ct)
+
+
 def test_table_is_the_dlqr_gain_at_each_speed_and_direction():
     cfg = ControllerConfig(type="lqr")
     ctl = LQRController(VEH, cfg)

@@ -15,8 +15,10 @@ speed, per direction, once; a command interpolates it at the measured speed and 
 the feedforward steering, taken one actuator lag ahead, less the estimated steering
 offset, and is clipped to the steering and rate limits.
 
-python-control (which imports ``scipy.signal``, about 1.5 s) is imported only when a
-gain is computed.
+The gain is python-control's ``dlqr`` (its SciPy method: ``scipy.linalg.
+solve_discrete_are`` and one linear solve) computed here directly, so a process does
+not import python-control (which imports ``scipy.signal`` and matplotlib: more than a
+second); a test compares the two bit for bit.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import math
 import time
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig, LQRConfig
@@ -82,9 +85,11 @@ def lqr_gain(
     R: NDArray[np.float64],
     N: NDArray[np.float64] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Gain ``K`` (``u = -K x``) and Riccati solution ``P`` of ``control.dlqr``.
+    """Gain ``K`` (``u = -K x``) and Riccati solution ``P``, as ``control.dlqr``.
 
-    ``K = (R + B'PB)^-1 (B'PA + N')``. ``Q`` gets ``1e-9 I`` added, so that a zero
+    ``K = (R + B'PB)^-1 (B'PA + N')``, ``P`` from ``scipy.linalg.solve_discrete_are``
+    with the cross term ``N`` (zero if None): python-control's computation without
+    SLICOT, the same doubles. ``Q`` gets ``1e-9 I`` added, so that a zero
     weight (``q_lat = 0``) still leaves the problem well posed. Results are memoised
     per process (a bounded table keyed by the exact input bytes): the controllers of
     every run of a sweep solve the same Riccati equations, so only the first run of a
@@ -97,11 +102,11 @@ def lqr_gain(
     )
     hit = _GAINS.get(key)
     if hit is None:
-        import control as ct  # heavy (scipy.signal); only when a gain is computed
-
         Ar, Br, Q0, Rr = mats
         Qr = Q0 + 1e-9 * np.eye(Q0.shape[0])
-        K, P, _ = ct.dlqr(Ar, Br, Qr, Rr, n) if n is not None else ct.dlqr(Ar, Br, Qr, Rr)
+        S = np.zeros((Q0.shape[0], Rr.shape[1])) if n is None else n
+        P = scipy.linalg.solve_discrete_are(Ar, Br, Qr, Rr, e=None, s=S)
+        K = scipy.linalg.solve(Br.T @ P @ Br + Rr, Br.T @ P @ Ar + S.T)
         hit = (np.asarray(K, dtype=float), np.asarray(P, dtype=float))
         if len(_GAINS) >= _GAINS_MAX:
             _GAINS.pop(next(iter(_GAINS)))
