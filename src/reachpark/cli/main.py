@@ -29,7 +29,7 @@ __all__ = ["build_parser", "builtin_scenario_descriptions", "main"]
 _NUMERIC_COMMANDS = frozenset({"reachable-set", "rollout", "plan", "simulate", "reproduce"})
 
 #: Modules that add subcommands: each has ``register(subparsers)``.
-_COMMAND_MODULES = ("reachpark.cli.core", "reachpark.cli.report", "reachpark.cli.study")
+_COMMAND_MODULES = ("reachpark.cli.commands",)
 
 
 #: What argparse takes for a negative number rather than an option: ``-1``, ``-.5``,
