@@ -14,6 +14,11 @@ plan's forward part (the poses a car stopped for an object would stand at) the
 Prints per kind: how many replans ended how, and the median and p95 latency [ms] over
 the poses (each the median of ``--repeat`` runs). The machine's load is printed beside
 them: these are wall times.
+
+``--sets``: only the reachable set of the lot with the box, from scratch against the
+incremental pass (``compute_reachable_set_for_lot(..., within=set of the lot)``: the
+collision pass over the lot's S_cfr only), median of ``--repeat`` each, same run, with a
+check that both sets are identical.
 """
 
 from __future__ import annotations
@@ -26,7 +31,8 @@ import time
 import numpy as np
 
 import reachpark
-from reachpark.planning.replan import Replanner
+from reachpark.planning.reachable import compute_reachable_set_for_lot
+from reachpark.planning.replan import Replanner, with_objects
 from reachpark.scenario import load_scenario
 
 
@@ -54,11 +60,42 @@ def _time(replanner, pose, objects, repeat):
     return statistics.median(ts) * 1e3, res
 
 
+def sets(repeat: int) -> None:
+    """S_cfr of 7m-bottom with the box: from scratch and incremental."""
+    scen = load_scenario("7m-bottom")
+    box = load_scenario("7m-bottom-box").parking_events()[0]
+    veh, cl, cfg = scen.vehicle, scen.planner.clothoid, scen.planner.reachable
+    before = compute_reachable_set_for_lot(scen.build_lot(), veh, cl, cfg)
+    lot = with_objects(scen, [np.asarray(box.outline(box.t))]).build_lot()
+    out = {}
+    for label, within in (("from scratch", None), ("incremental", before)):
+        compute_reachable_set_for_lot(lot, veh, cl, cfg, within=within)  # warm-up
+        ts = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            out[label] = compute_reachable_set_for_lot(lot, veh, cl, cfg, within=within)
+            ts.append(time.perf_counter() - t0)
+        print(
+            f"{label:14s} {statistics.median(ts) * 1e3:9.1f} ms  "
+            f"|S_cfr| = {out[label].n_collision_free}"
+        )
+    a, b = out["from scratch"], out["incremental"]
+    same = np.array_equal(a.collision_free, b.collision_free)
+    print(
+        f"load average {os.getloadavg()[0]:.1f}; |S_cfr| of the lot "
+        f"{before.n_collision_free}; same {same}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--poses", type=int, default=20)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--sets", action="store_true", help="only the set around the box")
     args = ap.parse_args(argv)
+    if args.sets:
+        sets(args.repeat)
+        return 0
     scen = load_scenario("7m-bottom")
     plan = reachpark.plan(scen)  # computes (or loads) the reachable set once
     box = load_scenario("7m-bottom-box").parking_events()[0]

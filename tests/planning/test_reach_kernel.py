@@ -183,3 +183,32 @@ def test_corridor_lots_keep_the_papers_grid_and_compute_their_own_set():
 
 
 SUBCFG = ReachableConfig(**SUB)
+
+
+# ------------------------------------------ incremental S_cfr around a new object
+BOX = np.array([[6.0, 1.5], [7.0, 1.5], [7.0, 2.5], [6.0, 2.5]])
+
+
+@pytest.mark.parametrize(("case", "cfg"), [("perp-basic", WORLD), ("7m-bottom", SUBCFG)])
+def test_incremental_set_around_an_object_equals_the_full_recomputation(case, cfg):
+    """S_cfr(lot + object) from the collision pass over S_cfr(lot) only: bit for bit
+    the set computed from scratch (the object removes poses, adds none)."""
+    from reachpark.planning.replan import with_objects
+
+    scen = load_tpcap(case) if case.startswith("perp") else reachpark.load_scenario(case)
+    veh, cl = scen.vehicle, scen.planner.clothoid
+    vs = compute_vehicle_reachable_set(veh, cl, cfg) if case.startswith("perp") else None
+    before = compute_reachable_set_for_lot(scen.build_lot(), veh, cl, cfg, vehicle_set=vs)
+    lot2 = with_objects(scen, [BOX]).build_lot()
+    full = compute_reachable_set_for_lot(lot2, veh, cl, cfg, vehicle_set=vs)
+    inc = compute_reachable_set_for_lot(lot2, veh, cl, cfg, vehicle_set=vs, within=before)
+    assert full.n_collision_free < before.n_collision_free  # the object matters
+    assert np.array_equal(inc.reachable, full.reachable)
+    assert np.array_equal(inc.collision_free, full.collision_free)
+
+
+def test_incremental_set_refuses_a_set_of_another_lot():
+    a, b = reachpark.load_scenario("7m-bottom"), reachpark.load_scenario("7m-top")
+    other = compute_reachable_set_for_lot(b.build_lot(), b.vehicle, config=SUBCFG)
+    with pytest.raises(CacheMismatchError, match="within"):
+        compute_reachable_set_for_lot(a.build_lot(), a.vehicle, config=SUBCFG, within=other)

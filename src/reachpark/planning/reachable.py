@@ -468,6 +468,7 @@ def compute_reachable_set_for_lot(
     backend: str = "numba",
     progress: ProgressFn | None = None,
     vehicle_set: ReachableSet | None = None,
+    within: ReachableSet | None = None,
 ) -> ReachableSet:
     """Compute S_r and S_cfr of a lot.
 
@@ -492,6 +493,11 @@ def compute_reachable_set_for_lot(
         The vehicle's S_r (:func:`compute_vehicle_reachable_set`, same vehicle, local
         planner and resolution): when the lot's grid is a sub-grid of it, S_r is cut
         from it and only the collision pass runs (geometric mode, numba backend).
+    within : ReachableSet, optional
+        The set of this grid on the same lot with fewer restricted areas (the lot
+        before objects appeared; same workspace, vehicle, planner and grid): S_cfr can
+        only shrink, so the collision pass runs only on its S_cfr (incremental S_cfr;
+        the result is the one computed from scratch). Geometric mode, numba backend.
 
     Returns
     -------
@@ -518,9 +524,11 @@ def compute_reachable_set_for_lot(
     if vehicle_set is not None and mode == "geometric" and backend == "numba":
         given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps))
     mask = approach_mask(lot, vehicle, config, xs, ps)
+    before = None if within is None else _within(within, params, (xs, ys, ps), mode, backend)
     if backend == "numba":
         _numba_reachable(
-            xs, ys, ps, vehicle, clothoid, cm, extra, mode, (reach, free, given, mask), progress
+            *(xs, ys, ps, vehicle, clothoid, cm, extra, mode),
+            *((reach, free, given, mask, before), progress),
         )
     else:
         if mode != "geometric" or cm.body is BodyModel.EXACT:
@@ -553,6 +561,25 @@ def _stats(shape, seconds, t_setup, backend, mode, computed) -> dict[str, Any]:
     }
 
 
+def _within(within, params, axes, mode, backend):
+    """S_cfr of ``within`` as the candidates of an incremental collision pass, after
+    checking that it is a set of the same grid on the same lot with fewer areas."""
+    if mode != "geometric" or backend != "numba":
+        raise ConfigError("within: needs mode 'geometric' and backend 'numba'")
+    same = all(
+        np.array_equal(a, b) for a, b in zip(axes, (within.x, within.y, within.psi), strict=True)
+    )
+    mine = {k: v for k, v in params.items() if k != "restricted_areas"}
+    theirs = {k: v for k, v in within.params.items() if k != "restricted_areas"}
+    fewer = all(a in params["restricted_areas"] for a in within.params["restricted_areas"])
+    if not (same and mine == theirs and fewer):
+        raise CacheMismatchError(
+            "within: not a set of this grid, vehicle and planner on this lot with fewer "
+            "restricted areas"
+        )
+    return within.collision_free
+
+
 def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes):
     """S_r of the grid ``axes`` cut from ``vehicle_set`` (None: no sub-grid)."""
     if vehicle_set.params != vehicle_reachable_params(vehicle, clothoid, config):
@@ -577,12 +604,13 @@ def _law(vehicle: VehicleParams, clothoid: ClothoidConfig) -> tuple[float, ...]:
 
 
 def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, out, progress):
-    """Fill ``reach`` / ``free`` (``out = (reach, free, given, mask)``) with the numba
+    """Fill ``reach`` / ``free`` (``out = (reach, free, given, mask, before)``; ``before``:
+    the candidates of an incremental pass, or None) with the numba
     kernels. Geometric rollouts: S_r with the lane kernel (or ``given``, cut from the
     vehicle's S_r), limited to ``mask``, then the collision pass over S_r only; the whole
     grid in one call, or in eight blocks of x slices to report progress. Time-stepped
     rollouts: the plain per-pose kernel."""
-    reach, free, given, mask = out
+    reach, free, given, mask, before = out
     mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12))
     law = _law(vehicle, clothoid)
     n = len(xs)
@@ -598,9 +626,8 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, out, progre
                 reach[sl] = given[sl]
             if mask is not None:
                 reach[sl] &= mask[sl]
-            free_grid_lanes(
-                xs[sl], ys, ps, law, extra, cm.arrays, reach[sl], free[sl], mirror, n_share
-            )
+            cand = reach[sl] if before is None else reach[sl] & before[sl]
+            free_grid_lanes(xs[sl], ys, ps, law, extra, cm.arrays, cand, free[sl], mirror, n_share)
             if progress is not None:
                 progress(min(i + step, n), n)
         return
