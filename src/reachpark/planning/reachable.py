@@ -494,10 +494,9 @@ def compute_reachable_set_for_lot(
         planner and resolution): when the lot's grid is a sub-grid of it, S_r is cut
         from it and only the collision pass runs (geometric mode, numba backend).
     within : ReachableSet, optional
-        The set of this grid on the same lot with fewer restricted areas (the lot
-        before objects appeared; same workspace, vehicle, planner and grid): S_cfr can
-        only shrink, so the collision pass runs only on its S_cfr (incremental S_cfr;
-        the result is the one computed from scratch). Geometric mode, numba backend.
+        The set of this grid on this lot with fewer restricted areas (before objects
+        appeared): S_cfr only shrinks, so the collision pass runs on its S_cfr only
+        (incremental; the set from scratch, bit for bit). Geometric mode, numba.
 
     Returns
     -------
@@ -531,14 +530,7 @@ def compute_reachable_set_for_lot(
             *((reach, free, given, mask, before), progress),
         )
     else:
-        if mode != "geometric" or cm.body is BodyModel.EXACT:
-            raise ConfigError(
-                "backend = 'numpy': supports only mode 'geometric' with a circle body model"
-            )
-        reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm)
-        if mask is not None:
-            reach &= mask
-            free &= mask
+        reach, free = _numpy_masked(xs, ys, ps, vehicle, clothoid, cm, mode, mask)
     seconds = time.perf_counter() - t1
     stats = _stats(shape, seconds, t_setup, backend, mode, given is None)
     logger.info(
@@ -652,6 +644,19 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, out, progre
             free[i] &= mask[i]
         if progress is not None:
             progress(i + 1, n)
+
+
+def _numpy_masked(xs, ys, ps, vehicle, clothoid, cm, mode, mask):
+    """:func:`_numpy_reachable` limited to ``mask`` (None: the whole grid)."""
+    if mode != "geometric" or cm.body is BodyModel.EXACT:
+        raise ConfigError(
+            "backend = 'numpy': supports only mode 'geometric' with a circle body model"
+        )
+    reach, free = _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm)
+    if mask is not None:
+        reach &= mask
+        free &= mask
+    return reach, free
 
 
 def _numpy_reachable(xs, ys, ps, vehicle, clothoid, cm):
