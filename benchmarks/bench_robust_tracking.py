@@ -15,7 +15,9 @@ collisions (exact footprint) and the largest disagreement between the recomputed
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``. With a
 localisation bias in the profile, a second line gives the p95 of what the bias alone
 explains (:func:`bias_share`): its RMS across the plan and its size at the end, and the
-lateral RMSE and final error with that part taken out.
+lateral RMSE and final error with that part taken out. A line "final stop" gives the
+p95 of the true speed when the brakes came on for the final stop, of the speed demand
+just before, and of the distance rolled after it (:func:`final_stop`).
 
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
@@ -183,7 +185,24 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
     e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
     e["wall_s"] = wall
     e.update(bias_share(loop, r, dist, seed))
+    e.update(final_stop(r))
     return e
+
+
+def final_stop(r) -> dict[str, float]:
+    """The final stop: the true speed and the speed demand when the brakes came on
+    (first STOP step of the last part), and the distance the car rolled after it."""
+    log = r.log
+    seg, phase = log["segment"].astype(int), log["phase"].astype(int)
+    stop = np.flatnonzero((seg == seg[-1]) & (phase == 1))
+    if not stop.size:
+        return {"stop_v": math.nan, "stop_v_des": math.nan, "stop_roll_m": math.nan}
+    i = int(stop[0])
+    return {
+        "stop_v": float(abs(log["v"][i])),
+        "stop_v_des": float(abs(log["v_des"][i - 1])) if i > 0 else math.nan,
+        "stop_roll_m": float(math.hypot(log["x"][-1] - log["x"][i], log["y"][-1] - log["y"][i])),
+    }
 
 
 def bias_share(loop, r, dist, seed) -> dict[str, float]:
@@ -282,6 +301,9 @@ def summarise(rows) -> dict[str, float]:
         "p95_bias_end_m": p95("bias_end_m"),
         "p95_resid_end_m": p95("resid_end_m"),
         "p95_est_end_m": p95("est_end_m"),
+        "p95_stop_v": p95("stop_v"),
+        "p95_stop_v_des": p95("stop_v_des"),
+        "p95_stop_roll_m": p95("stop_roll_m"),
     }
 
 
@@ -407,6 +429,12 @@ def main(argv: list[str] | None = None) -> int:
                     f"{s['max_final_pos_m']:8.4f} {s['max_final_psi_deg']:8.3f} "
                     f"{s['collisions']:4d} {s['not_parked']:4d} {s['median_steer_rate_rms']:8.4f} "
                     f"{s['median_wall_s']:6.2f} {s['max_csv_vs_loop']:8.1e} {target}",
+                    flush=True,
+                )
+                print(
+                    f"{'':<10} final stop, p95: speed when braking began "
+                    f"{s['p95_stop_v']:.4f} m/s (demand just before {s['p95_stop_v_des']:.4f}),"
+                    f" rolled {s['p95_stop_roll_m']:.4f} m after it",
                     flush=True,
                 )
                 if s["p95_bias_end_m"] > 0.0:
