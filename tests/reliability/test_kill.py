@@ -1,5 +1,17 @@
 """Kill tests: a sweep and a tune killed (SIGINT, SIGKILL) at random moments, then
-resumed; and processes planning at once on one cold cache."""
+resumed; and processes planning at once on one cold cache.
+
+Each random moment and each round of racing processes costs a few process starts and
+closed-loop runs, so the default profile runs two moments per signal and command and
+four rounds, the thorough one (``REACHPARK_TEST_PROFILE=thorough``, run so in CI,
+``tests/suite_profile.py``) six moments and ten rounds; the default's moments and
+rounds are the first of the thorough ones.
+
+These tests own their processes (they kill them, then require every process of the
+killed run to be gone within 30 s): under pytest-xdist they run in the ``machine``
+group, on one worker, one after another and never beside the busy children of the
+determinism tests (the same group).
+"""
 
 from __future__ import annotations
 
@@ -13,8 +25,14 @@ import pytest
 from reliability_helpers import env, reachpark, study_file
 
 from reachpark.studies import read_results
+from suite_profile import count
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("machine")]
+
+#: Seeds of the random kill moments.
+MOMENTS = list(range(count(2, 6)))
+#: Rounds of four processes planning on one cold cache.
+ROUNDS = count(4, 10)
 
 SWEEP = """
 scenarios = ["7m-free"]
@@ -66,12 +84,15 @@ def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, ma
 
 def _finish(argv: list[str], cwd: Path) -> str:
     proc = reachpark(*argv, cwd=cwd)
-    out, err = proc.communicate(timeout=300)
+    # a guard against a hang, not a promise of speed: at load 18 on 2 cores the two
+    # trials of the tune took over 300 s
+    out, err = proc.communicate(timeout=1200)
     assert proc.returncode == 0 and "Traceback" not in err, err
     return out
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.thorough
+@pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_sweep_killed_and_resumed(tmp_path, sig, seed):
     rng = random.Random(seed)
@@ -103,7 +124,8 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temp or lock
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.thorough
+@pytest.mark.parametrize("seed", MOMENTS)
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["SIGINT", "SIGKILL"])
 def test_tune_killed_and_resumed(tmp_path, sig, seed):
     import optuna
@@ -157,15 +179,16 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
     assert numbers == sorted(set(numbers))
 
 
+@pytest.mark.thorough
 def test_concurrent_planners_on_a_cold_cache(tmp_path):
-    """4 processes plan at once on one fresh cache directory, 10 rounds: every one
-    succeeds, one cache file per key, no temporary file left."""
+    """4 processes plan at once on one fresh cache directory, :data:`ROUNDS` rounds:
+    every one succeeds, one cache file per key, no temporary file left."""
     cfg = tmp_path / "c.toml"
     cfg.write_text(
         "[planner.reachable]\nresolution_x = 0.2\nresolution_y = 0.2\nresolution_psi_deg = 2\n",
         encoding="utf-8",
     )
-    for r in range(10):
+    for r in range(ROUNDS):
         cache = tmp_path / f"cache{r}"
         procs = [
             reachpark(
