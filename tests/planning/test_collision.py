@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -254,6 +255,18 @@ def test_every_6m_top_cfr_pose_passes_the_exact_verification():
     assert _failures(scen, poses[::3]) == []
 
 
+@functools.cache
+def _case_geometry(case: str):
+    """A TPCAP case's vehicle, collision model and blocked region, built once per case
+    (not once per example: the lot, its distance field and its triangle buckets)."""
+    scen = load_tpcap(case)
+    lot, veh = scen.build_lot(), scen.vehicle
+    blocked = shapely.union_all(
+        [*lot.restricted_areas, box(-60, -60, 60, 60).difference(lot.workspace)]
+    )
+    return veh, collision_model(lot, veh), blocked
+
+
 @SETTINGS
 @given(
     st.floats(-8.0, 8.0),
@@ -265,9 +278,7 @@ def test_every_6m_top_cfr_pose_passes_the_exact_verification():
 def test_bucketed_rectangle_test_equals_all_triangles_and_shapely(x, y, psi, grow, case):
     """The bucket grid only skips triangles that cannot meet the rectangle: the answer
     is the test against every triangle, and shapely's."""
-    scen = load_tpcap(case)
-    lot, veh = scen.build_lot(), scen.vehicle
-    cm = collision_model(lot, veh)
+    veh, cm, blocked = _case_geometry(case)
     tris, bk = cm.arrays[8], cm.arrays[14:]
     xr, xf, hw = -veh.rear_overhang - grow, veh.length - veh.rear_overhang + grow, veh.width / 2
     hw += grow
@@ -279,9 +290,6 @@ def test_bucketed_rectangle_test_equals_all_triangles_and_shapely(x, y, psi, gro
             (x + c * a - s * b, y + s * a + c * b)
             for a, b in ((xr, -hw), (xf, -hw), (xf, hw), (xr, hw))
         ]
-    )
-    blocked = shapely.union_all(
-        [*lot.restricted_areas, box(-60, -60, 60, 60).difference(lot.workspace)]
     )
     d = rect.distance(blocked)
     if d > 1e-9:
