@@ -47,9 +47,9 @@ NOTICE_LOGGER = "reachpark.notice"
 
 #: What the first compile of the kernels costs. ``python benchmarks/bench_first_use.py``
 #: (``reachpark plan 7m-bottom`` with an empty numba cache, then with a warm one, both
-#: with an empty set cache) measured 443 s against 14.7 s on a 2-core machine at load 11;
-#: about a minute when the machine is otherwise idle.
-COMPILE_ESTIMATE = "a minute or more on 2 idle cores, several on a busy machine"
+#: with an empty set cache) measured 148 s against 7.6 s on a 2-core machine at load
+#: 1.2, and 443 s against 14.7 s at load 11.
+COMPILE_ESTIMATE = "about 2-3 minutes on 2 idle cores, longer on a busy machine"
 
 _logger = logging.getLogger(NOTICE_LOGGER)
 _lock = threading.Lock()
