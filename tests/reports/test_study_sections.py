@@ -259,6 +259,22 @@ def test_robustness_curves_quantiles_and_crossings():
     assert low["cross_p50"] is None  # 0.008 at 2x stays below 0.01
 
 
+def test_robustness_figure_names_the_swept_parameter():
+    from reachpark.studies.plots import plot_robustness
+
+    rows = [
+        {**r, "disturbance.odometry_resolution": r["disturbance.scale"] / 50}
+        for r in _sweep_rows()
+    ]
+    curves = robustness_curves(rows, parameter="disturbance.odometry_resolution")
+    assert {c["parameter"] for c in curves} == {"disturbance.odometry_resolution"}
+    assert curves[0]["scales"] == [0.01, 0.02, 0.04]
+    fig = plot_robustness(curves)
+    assert {ax.get_xlabel() for ax in fig.axes} == {"disturbance.odometry_resolution"}
+    fig = plot_robustness(robustness_curves(_sweep_rows()))
+    assert {ax.get_xlabel() for ax in fig.axes} == {"disturbance scale (× the profile)"}
+
+
 def test_sweep_csv_to_section(tmp_path):
     csv = tmp_path / "tiny.csv"
     write_results(_sweep_rows(), csv)

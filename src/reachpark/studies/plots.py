@@ -368,7 +368,7 @@ def robustness_curves(
     Returns
     -------
     list of dict
-        ``scenario``, ``controller`` (the ``group`` value), ``metric``, ``label``,
+        ``scenario``, ``controller`` (the ``group`` value), ``metric``, ``label``, ``parameter``,
         ``scales``, ``p50``, ``p95``, ``n`` (runs per point), ``paper`` (the paper's
         value or None), ``cross_p50``, ``cross_p95`` (see the crossing rule below).
         A crossing is the linearly interpolated scale where the curve first rises above
@@ -407,6 +407,7 @@ def robustness_curves(
                         controller="all runs" if g is None else str(g),
                         metric=key,
                         label=label,
+                        parameter=parameter,
                         scales=xs,
                         p50=p50,
                         p95=p95,
@@ -452,7 +453,8 @@ def plot_robustness(curves: Sequence[Mapping[str, Any]]):
                 fontsize=7,
             )
         ax.set_title(f"{c['scenario']}: {c['label']}", fontsize=9)
-        ax.set_xlabel("disturbance scale (× harsh)")
+        par = c.get("parameter", "disturbance.scale")
+        ax.set_xlabel("disturbance scale (× the profile)" if par == "disturbance.scale" else par)
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
     axes[0][-1].legend(fontsize=6, ncols=2)
