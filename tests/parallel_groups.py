@@ -27,7 +27,7 @@ __all__ = ["GROUPED_FIXTURES", "GROUPED_MODULES", "MACHINE_GROUP", "group_of"]
 MACHINE_GROUP = "machine"
 #: Test modules (paths below ``tests/``) whose tests load the machine on purpose or time
 #: a process: the determinism tests start busy-loop children pinned to one core (and a
-#: process pool beside four of them); the kill tests require a killed run's processes
+#: process pool beside two of them); the kill tests require a killed run's processes
 #: to be gone within 30 s. In one group: no kill test beside busy children, no two sets
 #: of busy children at once. (Beside the other worker's ordinary tests they still pass:
 #: their promise is that results do not depend on load.)
