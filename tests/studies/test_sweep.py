@@ -195,3 +195,30 @@ def test_invalid_lot_is_an_error_row(tmp_path, fake_simulate):
     assert {r["status"] for r in res.rows} == {"error"}
     assert all("corridor_width" in r["message"] for r in res.rows)
     assert not fake_simulate.calls
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_results_file_rows_in_point_and_seed_order(tmp_path, fake_simulate, suffix):
+    """Rows are written as runs finish (any order with workers, a resume appends the
+    missing ones last); the finished file holds them in the study's order."""
+    import random
+
+    st = load_study(write_study(tmp_path, FAKE))
+    out = tmp_path / f"r{suffix}"
+    first = run_sweep(st, out=out, progress=False)
+    order = [r["run_key"] for r in first.rows]
+    assert [r["run_key"] for r in read_results(out)] == order
+    if suffix == ".csv":  # finishing order shuffled, and three runs lost
+        lines = out.read_text(encoding="utf-8").splitlines(keepends=True)
+        body = lines[1:]
+        random.Random(7).shuffle(body)
+        out.write_text("".join([lines[0], *body[3:]]), encoding="utf-8")
+        assert [r["run_key"] for r in read_results(out)] != order
+    again = run_sweep(st, out=out, progress=False)
+    assert [r["run_key"] for r in again.rows] == order
+    rows = read_results(out)
+    assert [r["run_key"] for r in rows] == order
+    assert [(r["scenario"], int(r["point"]), int(r["seed"])) for r in rows] == sorted(
+        [(r["scenario"], int(r["point"]), int(r["seed"])) for r in rows],
+        key=lambda k: (st.scenario_labels.index(k[0]), k[1], k[2]),
+    )

@@ -189,15 +189,29 @@ class Journal:
             self._fh = None
             self._writer = None
 
-    def finish(self) -> None:
-        """Close; a Parquet output is (re)written and its journal removed."""
+    def finish(self, order: Sequence[str] | None = None) -> None:
+        """Close; a Parquet output is (re)written and its journal removed. With
+        ``order`` (run keys, e.g. the study's point x seed order), the rows are put in
+        that order (keys not in it last, as they were), a CSV file rewritten atomically
+        only when its rows are in another order."""
         self.close()
+        rank = {k: i for i, k in enumerate(order or ())}
+
+        def ordered(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+            return sorted(rows, key=lambda r: rank.get(r["run_key"], len(rank)))
+
         if self.parquet and (self._jrows or not self.out.is_file()):
             by_key = {r["run_key"]: r for r in self._prows}
             by_key.update({r["run_key"]: r for r in self._jrows})
-            write_results(list(by_key.values()), self.out)
-            self._prows, self._jrows = list(by_key.values()), []
+            rows = ordered(list(by_key.values()))
+            write_results(rows, self.out)
+            self._prows, self._jrows = rows, []
             self.csv_path.unlink(missing_ok=True)
+        elif not self.parquet and order is not None and not self.readonly:
+            rows = ordered(self._jrows)
+            if [r["run_key"] for r in rows] != [r["run_key"] for r in self._jrows]:
+                self._jrows = rows
+                self._rewrite()
 
 
 def trim_cut_row(path: FsPath) -> None:

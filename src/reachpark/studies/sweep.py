@@ -510,8 +510,6 @@ def _execute(
         store.close()
         if journal is not None:
             journal.close()
-    if journal is not None:
-        journal.finish()
     return new
 
 
@@ -545,6 +543,8 @@ def _run_sweep(
         max_in_flight=max_in_flight,
     )
     t_new = time.perf_counter() - t_runs
+    if journal is not None:  # the file's rows in the study's order (point, seed)
+        journal.finish(order=[s.run_key for s in specs])
     rows: list[dict[str, Any]] = []
     for s in specs:
         r = new.get(s.run_key) or previous.get(s.run_key)
