@@ -244,7 +244,7 @@ def test_failed_report_leaves_no_directory(tmp_path, cli, monkeypatch):
         (Path(out) / "index.html").write_text("<html>half", encoding="utf-8")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr("reachpark.reports.html.build_report", boom)
+    monkeypatch.setattr("reachpark.cli.report.build_report", boom)  # as the command calls it
     code, _, err = cli("report", run, "--out", tmp_path / "rep")
     assert code == 2 and "No space left" in err and not (tmp_path / "rep").exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["R"]  # no temporary left

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import sys
 import threading
 import time
 from typing import Any
@@ -46,10 +47,14 @@ def process_pool(workers: int, *, threads_per_worker: int = 1) -> cf.ProcessPool
     ``workers`` fresh (spawned) processes whose numerical libraries use
     ``threads_per_worker`` threads each: a simulation is small linear algebra, where
     extra BLAS/OpenMP threads only compete with the other workers. The thread-count
-    variables (:data:`THREAD_VARIABLES`) are set in ``os.environ`` where they are not
-    set already (the spawned workers inherit them; this process's own libraries are
-    initialised and keep their thread counts). As with every spawned pool, a script
-    that creates one must guard its entry point with ``if __name__ == "__main__":``.
+    variables of OpenMP, OpenBLAS, MKL and numexpr (:data:`THREAD_VARIABLES` but numba's)
+    are set in ``os.environ`` where they are not set already (the spawned workers
+    inherit them; this process's own libraries are initialised and keep their thread
+    counts). numba's is set in each worker only (:func:`worker_init`): numba re-reads
+    ``NUMBA_NUM_THREADS`` whenever it compiles and refuses a value other than the one
+    its threads started with, so changing it here would break this process's next
+    compile. As with every spawned pool, a script that creates one must guard its
+    entry point with ``if __name__ == "__main__":``.
 
     Parameters
     ----------
@@ -66,12 +71,13 @@ def process_pool(workers: int, *, threads_per_worker: int = 1) -> cf.ProcessPool
             "expected integers >= 1"
         )
     for var in THREAD_VARIABLES:
-        os.environ.setdefault(var, str(threads_per_worker))
+        if var != "NUMBA_NUM_THREADS":
+            os.environ.setdefault(var, str(threads_per_worker))
     return cf.ProcessPoolExecutor(
         max_workers=workers,
         mp_context=multiprocessing.get_context("spawn"),
         initializer=worker_init,
-        initargs=(os.getpid(),),
+        initargs=(os.getpid(), threads_per_worker),
     )
 
 
@@ -81,15 +87,25 @@ def _watch_parent(parent: int) -> None:
     os._exit(1)
 
 
-def worker_init(parent: int) -> None:
+def worker_init(parent: int, numba_threads: int | None = None) -> None:
     """Initialiser of sweep worker processes: they die with their parent.
 
     A worker ignores SIGINT (Ctrl-C reaches the whole process group; the parent
     decides what to do with the runs in flight) and exits when ``parent`` dies, even by
     SIGKILL: ``PR_SET_PDEATHSIG`` on Linux, a thread watching the parent elsewhere. The
-    multiprocessing resource tracker exits in turn when its last client is gone.
+    multiprocessing resource tracker exits in turn when its last client is gone. With
+    ``numba_threads``, the worker's numba uses that many threads (unless the user set
+    ``NUMBA_NUM_THREADS``).
     """
     import signal
+
+    if numba_threads is not None and "NUMBA_NUM_THREADS" not in os.environ:
+        if "numba" in sys.modules:  # imported with the parent's main module
+            import numba
+
+            numba.set_num_threads(max(1, min(numba_threads, numba.config.NUMBA_NUM_THREADS)))
+        else:
+            os.environ["NUMBA_NUM_THREADS"] = str(numba_threads)
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
