@@ -14,7 +14,10 @@ vehicle's set (computed once, :func:`~reachpark.planning.reachable.compute_vehic
 and only the collision pass runs; median of ``--runs`` against the same lot computing its
 own S_r in the same run (the previous per-lot cost), with a check that both sets agree
 bit for bit. Target: at most 0.5 s per public-format lot with the exact body (idle).
-Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4]``.
+With ``--tubes`` also the collision pass with the swept tubes of the vehicle's S_r
+(:func:`~reachpark.planning.reachable.compute_vehicle_tubes`, built once: time and
+size printed), median of ``--runs`` in the same run, checked bit for bit.
+Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4] [--tubes]``.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import reachpark
 from reachpark.planning.reachable import (
     compute_reachable_set_for_lot,
     compute_vehicle_reachable_set,
+    compute_vehicle_tubes,
 )
 from reachpark.tpcap import builtin_cases, classify_scenario, load_tpcap
 
@@ -48,15 +52,16 @@ def timed(fn, n):
     return statistics.median(out), res
 
 
-def new_lots(n_lots: int, runs: int) -> None:
+def new_lots(n_lots: int, runs: int, with_tubes: bool = False) -> None:
     """S_cfr of public-format lots: collision pass on the vehicle's S_r against the
-    lot's own S_r + S_cfr."""
+    lot's own S_r + S_cfr (and, ``with_tubes``, the pass with the vehicle's tubes)."""
     cases = builtin_cases()
     names = [n for n in cases if classify_scenario(load_tpcap(n)).perpendicular_reverse]
     vs = None
+    tubes = None
     print(
         f"{'lot':28s} {'grid':>8s} {'|S_cfr|':>8s} {'own s':>8s} {'new lot s':>9s} "
-        f"{'ratio':>6s} same"
+        f"{'ratio':>6s} same" + ("  tubes s  ratio same" if with_tubes else "")
     )
     for name in names[:n_lots]:
         s = load_tpcap(name)
@@ -65,6 +70,13 @@ def new_lots(n_lots: int, runs: int) -> None:
             t = time.perf_counter()
             vs = compute_vehicle_reachable_set(v, c, r)
             print(f"vehicle S_r {vs.shape}: {time.perf_counter() - t:.2f} s (once per vehicle)")
+            if with_tubes:
+                t = time.perf_counter()
+                tubes = compute_vehicle_tubes(vs, v, c, r)
+                print(
+                    f"vehicle tubes: {time.perf_counter() - t:.2f} s (once per vehicle), "
+                    f"{tubes.nbytes / 2**20:.1f} MiB, {len(tubes.hull)} bins"
+                )
         compute_reachable_set_for_lot(lot, v, c, r, vehicle_set=vs)  # warm-up
         args = (lot, v, c, r)
         t_own, own = timed(lambda a=args: compute_reachable_set_for_lot(*a), runs)
@@ -75,10 +87,20 @@ def new_lots(n_lots: int, runs: int) -> None:
             (own.reachable == new.reachable).all()
             and (own.collision_free == new.collision_free).all()
         )
-        print(
+        row = (
             f"{name:28s} {new.grid_points:8d} {new.n_collision_free:8d} {t_own:8.3f} "
             f"{t_new:9.3f} {t_own / t_new:6.2f} {same}"
         )
+        if tubes is not None:
+            t_tb, tb = timed(
+                lambda a=args, w=vs, tt=tubes: compute_reachable_set_for_lot(
+                    *a, vehicle_set=w, tubes=tt
+                ),
+                runs,
+            )
+            same_tb = bool((tb.collision_free == new.collision_free).all())
+            row += f" {t_tb:8.3f} {t_new / t_tb:6.2f} {same_tb}"
+        print(row)
 
 
 def main() -> None:
@@ -87,9 +109,10 @@ def main() -> None:
     ap.add_argument("--numpy-runs", type=int, default=1)
     ap.add_argument("--lots", type=int, default=4, help="public-format lots (0: none)")
     ap.add_argument("--lots-only", action="store_true", help="only the new-lot section")
+    ap.add_argument("--tubes", action="store_true", help="new lots with the vehicle's tubes too")
     args = ap.parse_args()
     if args.lots:
-        new_lots(args.lots, args.runs)
+        new_lots(args.lots, args.runs, args.tubes)
     if args.lots_only:
         return
     rows = []

@@ -21,7 +21,7 @@ import numpy as np
 from reachpark.planning.clothoid import curvature_law, step_length
 from reachpark.planning.collision import cover_radius, pose_check, pose_hits, sweep_growth
 
-__all__ = ["free_grid_lanes", "reach_grid_lanes", "reach_lanes", "reach_slice"]
+__all__ = ["arc_step", "free_grid_lanes", "reach_grid_lanes", "reach_lanes", "reach_slice"]
 
 
 @numba.njit(cache=True, inline="always")
@@ -49,6 +49,10 @@ def _arc_step(px, py, c, s, kap, sig):  # pragma: no cover - numba
     c2 = ch * ch - sh * sh
     s2 = 2.0 * sh * ch
     return h, chord, cm, sm, c * c2 + s * s2, s * c2 - c * s2
+
+
+#: The exact reverse arc of the rollouts (for other kernels that step them alike).
+arc_step = _arc_step
 
 
 @numba.njit(cache=True, parallel=True)

@@ -31,6 +31,7 @@ from reachpark.planning._reach_kernel import free_grid_lanes, reach_lanes, reach
 from reachpark.planning.clothoid import ClothoidConfig, max_steps
 from reachpark.planning.collision import BodyModel, CollisionModel, collision_model
 from reachpark.planning.config import ReachableConfig
+from reachpark.planning.reachable_tubes import RolloutTubes, build_rollout_tubes
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "check_reachable",
     "compute_reachable_set_for_lot",
     "compute_vehicle_reachable_set",
+    "compute_vehicle_tubes",
     "grid_axes",
     "on_vehicle_grid",
     "reachable_slice",
@@ -469,6 +471,7 @@ def compute_reachable_set_for_lot(
     progress: ProgressFn | None = None,
     vehicle_set: ReachableSet | None = None,
     within: ReachableSet | None = None,
+    tubes: RolloutTubes | None = None,
 ) -> ReachableSet:
     """Compute S_r and S_cfr of a lot.
 
@@ -497,6 +500,10 @@ def compute_reachable_set_for_lot(
         The set of this grid on this lot with fewer restricted areas (before objects
         appeared): S_cfr only shrinks, so the collision pass runs on its S_cfr only
         (incremental; the set from scratch, bit for bit). Geometric mode, numba.
+    tubes : RolloutTubes, optional
+        The swept tubes of ``vehicle_set`` (:func:`compute_vehicle_tubes`, exact body):
+        blocks of poses they decide skip the per-pose collision pass (the same set, bit
+        for bit). Needs ``vehicle_set`` and a grid on it.
 
     Returns
     -------
@@ -524,11 +531,17 @@ def compute_reachable_set_for_lot(
         given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps))
     mask = approach_mask(lot, vehicle, config, xs, ps)
     before = None if within is None else _within(within, params, (xs, ys, ps), mode, backend)
+    proven = None
+    if tubes is not None:
+        cand = _candidates(given, mask, before, vehicle_set)
+        proven, before = _tube_pass(tubes, vehicle_set, vehicle, (xs, ys, ps), cand, cm, config)
     if backend == "numba":
         _numba_reachable(
             *(xs, ys, ps, vehicle, clothoid, cm, extra, mode),
             *((reach, free, given, mask, before), progress),
         )
+        if proven is not None:
+            free |= proven
     else:
         reach, free = _numpy_masked(xs, ys, ps, vehicle, clothoid, cm, mode, mask)
     seconds = time.perf_counter() - t1
@@ -570,6 +583,77 @@ def _within(within, params, axes, mode, backend):
             "restricted areas"
         )
     return within.collision_free
+
+
+def _body_rect(vehicle: VehicleParams, config: ReachableConfig) -> tuple[float, float, float]:
+    """``(x_rear, x_front, half_width)`` of the exact body with the safety margin [m]
+    (as :func:`reachpark.planning.collision.collision_model` builds it)."""
+    m = config.safety_margin
+    return (
+        -vehicle.rear_overhang - m,
+        vehicle.length - vehicle.rear_overhang + m,
+        vehicle.width / 2 + m,
+    )
+
+
+def compute_vehicle_tubes(
+    vehicle_set: ReachableSet,
+    vehicle: VehicleParams,
+    clothoid: ClothoidConfig | None = None,
+    config: ReachableConfig | None = None,
+) -> RolloutTubes:
+    """The swept tubes (:mod:`reachpark.planning.reachable_tubes`) of the vehicle's S_r
+    ``vehicle_set`` for the exact body of ``config`` (margin and rollout allowance
+    included): pass them with the set to :func:`compute_reachable_set_for_lot`.
+
+    Examples
+    --------
+    >>> cfg = ReachableConfig(resolution_x=0.5, resolution_y=0.5, resolution_psi_deg=10)
+    >>> v = VehicleParams()
+    >>> vs = compute_vehicle_reachable_set(v, config=cfg)
+    >>> tubes = compute_vehicle_tubes(vs, v, config=cfg)
+    >>> tubes.grid == vs.shape, tubes.nbytes > 0
+    (True, True)
+    """
+    clothoid = clothoid or ClothoidConfig()
+    config = config or ReachableConfig()
+    if vehicle_set.params != vehicle_reachable_params(vehicle, clothoid, config):
+        raise CacheMismatchError(
+            "vehicle_set: computed for another vehicle, local planner or resolution"
+        )
+    return build_rollout_tubes(
+        *(vehicle_set.x, vehicle_set.y, vehicle_set.psi, vehicle_set.reachable),
+        *(_law(vehicle, clothoid), _body_rect(vehicle, config), config.rollout_allowance),
+    )
+
+
+def _candidates(given, mask, before, vehicle_set):
+    """The poses of the collision pass (S_r cut from the vehicle's set, in the approach
+    region, among the earlier S_cfr); None when S_r is not cut from it."""
+    if vehicle_set is None:
+        raise ConfigError("tubes: need vehicle_set (the tubes are built on its grid)")
+    if given is None:
+        return None
+    cand = given if mask is None else given & mask
+    return cand if before is None else cand & before
+
+
+def _tube_pass(tubes, vehicle_set, vehicle, axes, cand, cm, config):
+    """The poses of ``cand`` the tubes prove free, and those left to the collision pass."""
+    if cand is None or cm.body is not BodyModel.EXACT:
+        raise ConfigError(
+            "tubes: need vehicle_set with a grid on it, mode 'geometric', backend 'numba' "
+            f"and the exact body (planner.reachable.body = {config.body.value!r})"
+        )
+    rect = _body_rect(vehicle, config)
+    same = tubes.grid == vehicle_set.shape and tubes.extra == config.rollout_allowance
+    if not (same and np.allclose(tubes.rect, rect, rtol=0.0, atol=1e-12)):
+        raise CacheMismatchError(
+            "tubes: built for another vehicle grid, body, safety margin or rollout allowance"
+        )
+    vaxes = (vehicle_set.x, vehicle_set.y, vehicle_set.psi)
+    offsets = tuple(int(_indices(a[:1], b)[0]) for a, b in zip(axes, vaxes, strict=True))
+    return tubes.decide(offsets, cand, cm.arrays)
 
 
 def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes):
