@@ -1,10 +1,12 @@
-"""The sweep's process pool: one thread per worker, this process's numba untouched."""
+"""The sweep's process pool: one thread per worker, this process's numba untouched;
+stopped at once after Ctrl-C."""
 
 from __future__ import annotations
 
 import os
+import time
 
-from reachpark.studies.pool import process_pool
+from reachpark.studies.pool import process_pool, stop_pool
 
 
 def _threads() -> int:
@@ -24,3 +26,25 @@ def test_pool_sets_numba_threads_in_the_workers_only(monkeypatch):
     finally:
         pool.shutdown()
     assert "NUMBA_NUM_THREADS" not in os.environ
+
+
+def _pid() -> int:
+    return os.getpid()
+
+
+def test_stop_pool_terminates_a_worker_in_the_middle_of_a_run():
+    # after Ctrl-C a sweep stops its pool; a worker still running its run would keep
+    # the command from exiting until the run ends (the interpreter joins the pool)
+    pool = process_pool(1)
+    try:
+        pid = pool.submit(_pid).result(timeout=120)  # the worker is up
+        running = pool.submit(time.sleep, 600)
+        deadline = time.monotonic() + 120
+        while not running.running() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert running.running()
+        workers = list(pool._processes.values())
+        assert [w.pid for w in workers] == [pid]
+    finally:
+        stop_pool(pool)
+    assert not workers[0].is_alive() and workers[0].exitcode is not None

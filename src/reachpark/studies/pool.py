@@ -123,11 +123,16 @@ def worker_init(parent: int, numba_threads: int | None = None) -> None:
 
 def stop_pool(executor: cf.Executor) -> None:
     """Stop a process pool now: queued runs cancelled, running workers terminated
-    (after Ctrl-C, instead of waiting for the runs in flight)."""
+    (after Ctrl-C, instead of waiting for the runs in flight).
+
+    The workers are taken before the shutdown: ``ProcessPoolExecutor.shutdown`` drops
+    its table of processes, and a worker left running would keep this process from
+    exiting until its run ends (the interpreter joins the pool's threads at exit).
+    """
+    procs = list((getattr(executor, "_processes", None) or {}).values())
     executor.shutdown(wait=False, cancel_futures=True)
-    procs = getattr(executor, "_processes", None) or {}
-    for proc in list(procs.values()):
+    for proc in procs:
         if proc.is_alive():
             proc.terminate()
-    for proc in list(procs.values()):
+    for proc in procs:
         proc.join(timeout=5)
