@@ -79,7 +79,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("planning.plan", "frames"),
         ("planning.plan", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
@@ -87,9 +86,9 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
 )
 
 #: Import circles (strongly connected components of more than one module).
-MAX_CIRCLES = 2
+MAX_CIRCLES = 0
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 18
+MAX_LOCAL_IMPORTS = 17
 
 
 def module_name(path: Path) -> str:

@@ -2,8 +2,8 @@
 parking frame (where every computation runs) and the world frame of a world lot.
 
 This is the output side of :mod:`reachpark.world`: planning, control and simulation
-never convert frames; the CLI and :meth:`reachpark.planning.plan.Plan.in_frame`
-do, through these functions.
+never convert frames; the CLI does, through these functions (a plan moves itself:
+:meth:`reachpark.planning.plan.Plan.in_frame`).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from reachpark.errors import ConfigError
+from reachpark.planning.plan import FRAMES
 from reachpark.scenario import StartPose
 from reachpark.world import FrameTransform, WorldGoal, WorldLotParams, WorldObstacle
 
@@ -25,39 +25,15 @@ if TYPE_CHECKING:
 
 __all__ = ["FRAMES", "plan_in_frame", "scenario_in_world", "simulation_in_frame"]
 
-#: Frames every output can be written in.
-FRAMES = ("world", "parking")
-
-
 def plan_in_frame(plan: Plan, frame: str) -> Plan:
     """The plan with every pose, path and polygon in ``frame`` (``"world"`` or
-    ``"parking"``).
+    ``"parking"``): :meth:`reachpark.planning.plan.Plan.in_frame`.
 
     A plan is computed in the parking frame; the world-frame copy carries the
     transformed path, lot, start, intermediate and goal poses, ``frame = "world"``
     and no reachable set (its grid lives in the parking frame).
     """
-    if frame not in FRAMES:
-        raise ConfigError(f"frame = {frame!r}: expected one of {', '.join(map(repr, FRAMES))}")
-    current = plan.frame
-    if frame == current:
-        return plan
-    tf = plan.scenario.world_transform
-    if frame == "world":
-        to_pose, to_path, to_lot = tf.poses_to_world, tf.path_to_world, tf.lot_to_world
-    else:
-        to_pose, to_path, to_lot = tf.poses_to_parking, tf.path_to_parking, tf.lot_to_parking
-
-    return dataclasses.replace(
-        plan,
-        lot=to_lot(plan.lot),
-        path=to_path(plan.path) if plan.path is not None else None,
-        start=to_pose(plan.start),
-        intermediate=to_pose(plan.intermediate) if plan.intermediate is not None else None,
-        goal=to_pose(plan.goal),
-        reachable_set=None if frame == "world" else plan.reachable_set,
-        frame=frame,
-    )
+    return plan.in_frame(frame)
 
 
 _POSE_COLUMNS = (("x", "y", "psi"), ("x_ref", "y_ref", "psi_ref"))

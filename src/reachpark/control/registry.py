@@ -41,14 +41,13 @@ reachpark.errors.ConfigError: controller.params.angel = 0.1: not a parameter of 
 from __future__ import annotations
 
 import inspect
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING, Any, Protocol
 
 from reachpark.errors import ConfigError
 from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 
 if TYPE_CHECKING:
-    from reachpark.control.config import ControllerConfig
     from reachpark.vehicle import VehicleParams
 
 __all__ = [
@@ -56,6 +55,7 @@ __all__ = [
     "CONTROLLERS",
     "ESTIMATORS",
     "ControllerFactory",
+    "ControllerSettings",
     "EstimatorFactory",
     "controller_names",
     "make_controller",
@@ -100,6 +100,16 @@ ESTIMATORS: Registry[EstimatorFactory] = Registry(
     group=ENTRY_POINT_GROUPS["estimators"],
     lazy_strings=True,
 )
+
+
+class ControllerSettings(Protocol):
+    """What :func:`make_controller` reads of a
+    :class:`~reachpark.control.config.ControllerConfig` (its ``controller.params``);
+    the registry is below the configs, so it names the need, not the class."""
+
+    @property
+    def params(self) -> Mapping[str, Any]: ...
+
 
 #: The names that come with reachpark (they cannot be unregistered).
 BUILTIN_CONTROLLERS: tuple[str, ...] = CONTROLLERS.builtins
@@ -156,11 +166,23 @@ def _check_params(name: str, factory: ControllerFactory, params: dict[str, Any])
         ) from None
 
 
-def make_controller(
-    name: str, vehicle: VehicleParams, config: ControllerConfig
-) -> Any:
+def make_controller(name: str, vehicle: VehicleParams, config: ControllerSettings) -> Any:
     """Build the registered controller ``name`` with ``config.params`` as keyword
     arguments.
+
+    Parameters
+    ----------
+    name : str
+        A registered controller name (``controller.type``).
+    vehicle : VehicleParams
+        The vehicle the controller steers.
+    config : ControllerConfig
+        The controller's configuration (anything with ``params`` will do).
+
+    Returns
+    -------
+    LateralController
+        What the factory returns.
 
     Raises
     ------

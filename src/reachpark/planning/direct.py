@@ -31,8 +31,7 @@ from numpy.typing import ArrayLike
 from reachpark.path import Path
 from reachpark.planning.context import lot_context
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarConfig
-from reachpark.planning.pipeline import new_timing, with_start
-from reachpark.planning.plan import Plan, PlanStatus, check_endpoints
+from reachpark.planning.plan import Plan, PlanStatus, check_endpoints, new_timing, with_start
 from reachpark.planning.smoother import smooth_global_stage
 from reachpark.planning.verify import Verification, verify_plan
 from reachpark.scenario import Scenario

@@ -64,7 +64,14 @@ from reachpark.planning.context import (
     remembered_vehicle_set,
 )
 from reachpark.planning.hybrid_astar import HybridAStar, HybridAStarResult
-from reachpark.planning.plan import PLAN_FORMAT, Plan, PlanStatus, check_endpoints
+from reachpark.planning.plan import (
+    PLAN_FORMAT,
+    Plan,
+    PlanStatus,
+    check_endpoints,
+    new_timing,
+    with_start,
+)
 from reachpark.planning.reachable import (
     ReachableConfig,
     ReachableSet,
@@ -114,27 +121,6 @@ def _failed_status(ctx: _StageContext) -> PlanStatus:
     one of its Hybrid A* queries, else ``NO_CANDIDATE_REACHABLE``."""
     hit = any(q.get("status") == "time_limit" for q in ctx.stats.get("hybrid_astar", ()))
     return PlanStatus.TIME_LIMIT if hit else PlanStatus.NO_CANDIDATE_REACHABLE
-
-
-def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
-    """The scenario with another start pose ``(x, y, psi)`` (parking frame), validated."""
-    if start is None:
-        return scenario
-    try:
-        p = np.asarray(start, dtype=float)
-    except (TypeError, ValueError):
-        p = np.empty(0)
-    if isinstance(start, str | bytes) or p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ConfigError(f"start = {start!r}: expected three finite numbers (x, y, psi)")
-    return scenario.with_start_pose(p)
-
-
-def new_timing() -> dict[str, float]:
-    """Seconds per planning stage, all zero."""
-    return dict.fromkeys(
-        ("reachable_set", "selection", "global", "smoothing", "local", "verification", "total"),
-        0.0,
-    )
 
 
 def vehicle_reachable_set(

@@ -4,15 +4,17 @@ checks of a plan (the public types of planning, apart from its machinery).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from reachpark.config import to_mapping
+from reachpark.errors import ConfigError
 from reachpark.geometry import wrap_angle
 from reachpark.path import Path
 
@@ -24,10 +26,42 @@ if TYPE_CHECKING:
     from reachpark.planning.verify import Verification
     from reachpark.scenario import Scenario
 
-__all__ = ["PLAN_FORMAT", "Plan", "PlanStatus", "check_endpoints"]
+__all__ = [
+    "FRAMES",
+    "PLAN_FORMAT",
+    "Plan",
+    "PlanStatus",
+    "check_endpoints",
+    "new_timing",
+    "with_start",
+]
 
 
 PLAN_FORMAT = "reachpark.plan/1"
+
+#: Frames every output can be written in.
+FRAMES = ("world", "parking")
+
+
+def with_start(scenario: Scenario, start: ArrayLike | None) -> Scenario:
+    """The scenario with another start pose ``(x, y, psi)`` (parking frame), validated."""
+    if start is None:
+        return scenario
+    try:
+        p = np.asarray(start, dtype=float)
+    except (TypeError, ValueError):
+        p = np.empty(0)
+    if isinstance(start, str | bytes) or p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ConfigError(f"start = {start!r}: expected three finite numbers (x, y, psi)")
+    return scenario.with_start_pose(p)
+
+
+def new_timing() -> dict[str, float]:
+    """Seconds per planning stage, all zero."""
+    return dict.fromkeys(
+        ("reachable_set", "selection", "global", "smoothing", "local", "verification", "total"),
+        0.0,
+    )
 
 
 class PlanStatus(StrEnum):
@@ -157,11 +191,32 @@ class Plan:
         return self.scenario.planner.selection.mode
 
     def in_frame(self, frame: str) -> Plan:
-        """This plan with poses, path and lot in ``frame`` (``"world"`` or
-        ``"parking"``); see :func:`reachpark.frames.plan_in_frame`."""
-        from reachpark.frames import plan_in_frame
+        """This plan with every pose, path and polygon in ``frame`` (``"world"`` or
+        ``"parking"``).
 
-        return plan_in_frame(self, frame)
+        A plan is computed in the parking frame; the world-frame copy carries the
+        transformed path, lot, start, intermediate and goal poses, ``frame = "world"``
+        and no reachable set (its grid lives in the parking frame).
+        """
+        if frame not in FRAMES:
+            raise ConfigError(f"frame = {frame!r}: expected one of {', '.join(map(repr, FRAMES))}")
+        if frame == self.frame:
+            return self
+        tf = self.scenario.world_transform
+        if frame == "world":
+            to_pose, to_path, to_lot = tf.poses_to_world, tf.path_to_world, tf.lot_to_world
+        else:
+            to_pose, to_path, to_lot = tf.poses_to_parking, tf.path_to_parking, tf.lot_to_parking
+        return dataclasses.replace(
+            self,
+            lot=to_lot(self.lot),
+            path=to_path(self.path) if self.path is not None else None,
+            start=to_pose(self.start),
+            intermediate=to_pose(self.intermediate) if self.intermediate is not None else None,
+            goal=to_pose(self.goal),
+            reachable_set=None if frame == "world" else self.reachable_set,
+            frame=frame,
+        )
 
     def to_dict(self, frame: str | None = None) -> dict[str, Any]:
         """The ``reachpark.plan/1`` JSON document (SI units, radians).
