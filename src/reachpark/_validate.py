@@ -13,12 +13,14 @@ from typing import Any
 from reachpark.errors import ConfigError
 
 __all__ = [
+    "MAX_SEED",
     "check_bool",
     "check_finite",
     "check_in",
     "check_int",
     "check_positive",
     "check_range",
+    "check_seed",
     "check_type",
     "fail",
     "short_repr",
@@ -78,6 +80,34 @@ def check_int(owner: str, name: str, value: Any, *, minimum: int = 0) -> int:
     if int(value) < minimum:
         raise fail(owner, name, repr(value), f"an integer >= {minimum}")
     return int(value)
+
+
+#: The largest seed: seeds are written as 64-bit signed integers (Parquet, NPZ), and
+#: every random generator of the loop takes them as they are.
+MAX_SEED = 2**63 - 1
+
+
+def check_seed(owner: str, name: str, value: Any, *, maximum: int = MAX_SEED) -> int:
+    """Return ``value`` as an int seed in ``0 .. maximum``, raising otherwise.
+
+    An integer-valued float is accepted only where it is exact (below 2**53): a
+    larger float names another seed than the one written.
+
+    Examples
+    --------
+    >>> check_seed("", "seed", 7)
+    7
+    >>> check_seed("", "seed", 2**64)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    reachpark.errors.ConfigError: seed = 18446744073709551616: expected an integer seed ...
+    """
+    expected = f"an integer seed from 0 to {maximum}"
+    if isinstance(value, float) and value.is_integer() and abs(value) <= 2**53:
+        value = int(value)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= maximum:
+        raise fail(owner, name, short_repr(value), expected)
+    return value
 
 
 def check_in(owner: str, name: str, value: Any, choices: tuple[str, ...]) -> str:

@@ -20,7 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from reachpark._validate import check_finite, check_int, check_positive, fail, short_repr
+from reachpark._validate import (
+    check_finite,
+    check_positive,
+    check_seed,
+    fail,
+    short_repr,
+)
 from reachpark.config import (
     anchor,
     apply_overrides,
@@ -174,7 +180,7 @@ class Scenario:
     plugins: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "seed", check_int("", "seed", self.seed))
+        object.__setattr__(self, "seed", check_seed("", "seed", self.seed))
         object.__setattr__(self, "events", _events(self.events))
 
     def parking_events(self) -> tuple[ObjectEvent, ...]:

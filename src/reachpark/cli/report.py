@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path as FsPath
 
+from reachpark._validate import check_seed
 from reachpark.cli._common import CliError, default_cache_dir
 from reachpark.errors import ReachparkError
 from reachpark.io import fresh_directory, output_lock, read_run_dir
@@ -25,6 +26,7 @@ def _progress(line: str) -> None:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise CliError(f"--jobs = {args.jobs}: expected an integer >= 1")
+    check_seed("", "--seed", args.seed)  # before a directory is made
     cache = None if args.no_cache else default_cache_dir()
     if args.sweep is not None:
         _check_sweep(args.sweep)

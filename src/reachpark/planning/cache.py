@@ -5,8 +5,8 @@ The key is the hash of everything that determines a set
 for the parameters it was computed for. The cache never makes a run fail:
 
 * a file that cannot be read (cut, empty, not a zip archive, a damaged array, axes
-  that do not match the masks, another key inside) is logged, removed and the set is
-  recomputed;
+  that do not match the masks, another key inside, parameters that do not hash to
+  the key) is logged, removed and the set is recomputed;
 * files are written through a unique temporary file renamed into place, so processes
   that compute the same set at once never see each other's partial file (the last
   rename wins; both files are the same set);
@@ -22,6 +22,7 @@ import zipfile
 from pathlib import Path as FsPath
 
 from reachpark.atomic import atomic_path
+from reachpark.config import config_hash
 from reachpark.errors import CacheMismatchError, ReachparkError
 from reachpark.planning.reachable import ReachableSet
 
@@ -57,6 +58,11 @@ def _check(rs: ReachableSet, key: str) -> None:
         )
     if rs.key != key:
         raise CacheMismatchError(f"key {rs.key}, expected {key}")
+    # the key is the hash of the parameters: damaged or edited ones no longer match it
+    if not isinstance(rs.params, dict) or config_hash(rs.params) != key:
+        raise ValueError(f"parameters that do not hash to the key {key}")
+    if not isinstance(rs.stats, dict):
+        raise ValueError(f"statistics of type {type(rs.stats).__name__}, expected a mapping")
 
 
 def load_cached(directory: str | os.PathLike[str], key: str) -> ReachableSet | None:

@@ -35,6 +35,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import reachpark
+from reachpark._validate import check_seed
 from reachpark.errors import ConfigError
 from reachpark.io import save_simulation
 from reachpark.planning.pipeline import Planner
@@ -484,6 +485,7 @@ def reproduce(
     t0 = time.perf_counter()
     if int(jobs) < 1:
         raise ConfigError(f"jobs = {jobs!r}: expected an integer >= 1")
+    seed = check_seed("", "seed", seed)
     names = list(scenarios) if scenarios is not None else reachpark.builtin_scenarios()
     if not names:
         raise ConfigError("scenarios: expected at least one scenario")

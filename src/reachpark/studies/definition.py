@@ -13,6 +13,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from reachpark._validate import MAX_SEED
 from reachpark.config import config_hash, dotted_fields
 from reachpark.errors import ConfigError
 from reachpark.metric_table import known_metrics
@@ -137,6 +138,8 @@ def holdout_seed_range(
             "(seeds START to STOP - 1)"
         )
     start, stop = int(m[1]), int(m[2])
+    if stop - 1 > MAX_SEED:
+        raise ConfigError(f"{where} = {value!r}: expected seeds at most {MAX_SEED}")
     if stop - start > MAX_VALUES:
         raise ConfigError(f"{where} = {value!r}: expected at most {MAX_VALUES} seeds")
     common = sorted(set(range(start, stop)).intersection(tuning_seeds))

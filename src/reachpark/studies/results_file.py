@@ -139,7 +139,7 @@ def arrow_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str]):
         vals = [r.get(c) for r in rows]
         try:
             arr = pa.array(vals)
-        except (pa.ArrowInvalid, pa.ArrowTypeError):
+        except (pa.ArrowInvalid, pa.ArrowTypeError, OverflowError):  # mixed or > 64 bits
             arr = pa.array([None if v is None else str(v) for v in vals], type=pa.string())
         arrays.append(arr)
     return pa.table(arrays, names=list(columns))

@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from reachpark._validate import MAX_SEED, check_seed, short_repr
 from reachpark.config import check_names, flatten, unknown_name
 from reachpark.errors import ConfigError
 from reachpark.limits import read_input_text
@@ -193,6 +194,17 @@ def _num(label: str, where: str, value: Any, *, integer: bool = False) -> float:
     return float(value)
 
 
+def _seed(label: str, where: str, value: Any, *, maximum: int = MAX_SEED) -> int:
+    """A seed of the study file: an exact integer in ``0 .. maximum``."""
+    try:
+        return check_seed("", where, value, maximum=maximum)
+    except ConfigError:
+        raise ConfigError(
+            f"{label}: {where} = {short_repr(value)}: expected an integer seed from 0 to "
+            f"{maximum}"
+        ) from None
+
+
 def _range_values(
     label: str, where: str, spec: Mapping[str, Any], is_int: bool
 ) -> tuple[list[Any], str]:
@@ -240,7 +252,7 @@ def _range_values(
             raise ConfigError(
                 f"{label}: {where}.samples = {spec['samples']!r}: expected 1 to {MAX_VALUES}"
             )
-        seed = int(_num(label, f"{where}.seed", spec.get("seed", 0), integer=True))
+        seed = _seed(label, f"{where}.seed", spec.get("seed", 0))
         rng = np.random.default_rng(seed)
         if log:
             arr = np.exp(rng.uniform(math.log(lo), math.log(hi), n))
@@ -394,7 +406,8 @@ def _tune_section(
             f"{label}: tune.sampler = {sampler!r}: expected one of "
             f"{', '.join(map(repr, _SAMPLERS))}"
         )
-    seed = int(_num(label, "tune.seed", data.get("seed", 0), integer=True))
+    # Optuna's samplers take seeds of numpy's RandomState: 32 bits
+    seed = _seed(label, "tune.seed", data.get("seed", 0), maximum=2**32 - 1)
     nst = int(_num(label, "tune.n_startup_trials", data.get("n_startup_trials", 10), integer=True))
     if nst < 0:
         raise ConfigError(f"{label}: tune.n_startup_trials = {nst!r}: expected >= 0")
@@ -487,21 +500,24 @@ def _parameters_section(
 
 def _seeds(label: str, data: Mapping[str, Any]) -> tuple[int, ...]:
     seeds_raw = data.get("seeds", 1)
-    start = int(_num(label, "seed_start", data.get("seed_start", 0), integer=True))
+    start = _seed(label, "seed_start", data.get("seed_start", 0))
     if isinstance(seeds_raw, list):
         if not seeds_raw or "seed_start" in data:
             raise ConfigError(
                 f"{label}: seeds = {seeds_raw!r}: expected a non-empty list (without seed_start)"
             )
-        seeds = tuple(
-            int(_num(label, f"seeds[{i}]", s, integer=True)) for i, s in enumerate(seeds_raw)
-        )
+        seeds = tuple(_seed(label, f"seeds[{i}]", s) for i, s in enumerate(seeds_raw))
         if len(set(seeds)) != len(seeds):
             raise ConfigError(f"{label}: seeds = {seeds_raw!r}: duplicate seeds")
         return seeds
     n = _num(label, "seeds", seeds_raw, integer=True)
     if not 1 <= n <= MAX_VALUES:
         raise ConfigError(f"{label}: seeds = {seeds_raw!r}: expected 1 to {MAX_VALUES}")
+    if start + int(n) - 1 > MAX_SEED:
+        raise ConfigError(
+            f"{label}: seed_start = {start}: with {int(n)} seeds the last is above the "
+            f"largest seed {MAX_SEED}"
+        )
     return tuple(range(start, start + int(n)))
 
 
