@@ -315,7 +315,8 @@ def _prepare_study(
     busy = any(t.state.name == "RUNNING" for t in trials0)
     if busy:
         logger.info("study %r has running trials (another process): sampler not seeded", name)
-    sampler = _sampler(optuna, tune, None if busy else tune.seed + n_before)
+    # (modulo 2**32: Optuna's samplers take 32-bit seeds)
+    sampler = _sampler(optuna, tune, None if busy else (tune.seed + n_before) % 2**32)
     if storage_obj is not None:
         ostudy = optuna.load_study(study_name=name, storage=storage_obj, sampler=sampler)
     else:

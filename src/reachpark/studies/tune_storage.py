@@ -221,6 +221,23 @@ def fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
     return n
 
 
+def _refuse_foreign(optuna: Any, probe: Any, name: str, url: str | None, n_trials: int) -> None:
+    """Refuse an Optuna study that reachpark did not create (every version marks its
+    studies with ``reachpark_study``) when adding to it would mix or misread trials:
+    it holds trials, or it does not minimise one objective. Never deleted, even with
+    ``--force-new``: it is someone else's data."""
+    if "reachpark_study" in probe.user_attrs or "reachpark_definition" in probe.user_attrs:
+        return
+    directions = [d.name.lower() for d in probe.directions]
+    if n_trials == 0 and directions == ["minimize"]:
+        return  # an empty study created for us (e.g. by a dashboard): adopted
+    raise ConfigError(
+        f"study {name!r} in {url or 'memory'}: an Optuna study not created by reachpark "
+        f"({n_trials} trial(s), {' and '.join(directions)}); refusing to add trials to it: "
+        "use another --study-name or --storage"
+    )
+
+
 def load_or_create(
     optuna: Any, study: Study, storage: Any, name: str, force_new: bool, url: str | None
 ) -> Any:
@@ -235,6 +252,7 @@ def load_or_create(
             raise storage_error(str(url), exc) from None
         raise
     trials = probe.get_trials(deepcopy=False)
+    _refuse_foreign(optuna, probe, name, url, len(trials))
     stored = probe.user_attrs.get("reachpark_definition")
     if not trials and stored is None:
         return probe
