@@ -20,6 +20,7 @@ from reachpark.errors import CacheMismatchError, ConfigError, ReachparkError, Sc
 if TYPE_CHECKING:
     from reachpark.path import Path
     from reachpark.planning.pipeline import Plan, Planner, plan
+    from reachpark.planning.plan import PlannerLike
     from reachpark.planning.reachable import ReachableSet
     from reachpark.scenario import Scenario, builtin_scenarios, load_scenario
     from reachpark.simulation.run import SimulationResult, simulate
@@ -33,6 +34,7 @@ _LAZY: dict[str, str] = {
     "Path": "reachpark.path",
     "Plan": "reachpark.planning.pipeline",
     "Planner": "reachpark.planning.pipeline",
+    "PlannerLike": "reachpark.planning.plan",
     "plan": "reachpark.planning.pipeline",
     "ReachableSet": "reachpark.planning.reachable",
     "Scenario": "reachpark.scenario",
@@ -50,6 +52,7 @@ __all__ = [
     "Path",
     "Plan",
     "Planner",
+    "PlannerLike",
     "ReachableSet",
     "ReachparkError",
     "Scenario",

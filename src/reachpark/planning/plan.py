@@ -8,7 +8,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,7 @@ __all__ = [
     "PLAN_FORMAT",
     "Plan",
     "PlanStatus",
+    "PlannerLike",
     "check_endpoints",
     "new_timing",
     "with_start",
@@ -279,6 +280,31 @@ class Plan:
         from reachpark.reports import plots
 
         return plots.plot_plan(self, ax=ax, **kwargs)
+
+
+class PlannerLike(Protocol):
+    """What every planner of :mod:`reachpark.planning.registry` is: bound to one
+    scenario and its lot, it plans from the scenario's start or another pose.
+
+    :class:`~reachpark.planning.pipeline.Planner` (the reachable-set pipeline) and
+    :class:`~reachpark.planning.direct.DirectPlanner` are planners; so is a user's
+    own method registered with :func:`~reachpark.planning.registry.register_method`.
+    :func:`reachpark.simulate` takes any of them (``planner=``).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario it plans (its lot, vehicle and goal).
+    lot : Lot
+        The scenario's lot, built.
+    """
+
+    scenario: Scenario
+    lot: Lot
+
+    def plan(self, start: ArrayLike | None = None) -> Plan:
+        """A plan from ``start`` ``(x, y, psi)`` (default: the scenario's start)."""
+        ...
 
 
 def check_endpoints(

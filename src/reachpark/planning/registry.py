@@ -35,6 +35,8 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
+    from reachpark.planning.plan import Plan, PlannerLike
+
 from reachpark.errors import ConfigError
 from reachpark.registry import ENTRY_POINT_GROUPS, Registry
 
@@ -121,7 +123,9 @@ def _method(method: str | Method) -> Method:
     return Method(method, entry, doc[0] if doc else method)
 
 
-def make_planner(scenario: Any, method: str | Method = "reachable", **options: Any) -> Any:
+def make_planner(
+    scenario: Any, method: str | Method = "reachable", **options: Any
+) -> PlannerLike:
     """The planner of ``method`` bound to ``scenario``.
 
     Options the method does not take but a built-in method does (e.g.
@@ -161,7 +165,7 @@ def plan(
     start: ArrayLike | None = None,
     psi_pref_deg: float | None = None,
     **options: Any,
-) -> Any:
+) -> Plan:
     """Plan ``scenario`` with ``method`` from its (or a given) start pose.
 
     Parameters

@@ -24,7 +24,13 @@ from reachpark.vehicle import VehicleParams
 if TYPE_CHECKING:
     from reachpark.scenario import PlannerConfig, Scenario
 
-__all__ = ["Verification", "check_plan_scenario", "verify_path", "verify_plan"]
+__all__ = [
+    "Verification",
+    "check_plan_scenario",
+    "check_same_problem",
+    "verify_path",
+    "verify_plan",
+]
 
 
 @dataclass(frozen=True)
@@ -173,24 +179,30 @@ def check_plan_scenario(plan: Any, scenario: Scenario) -> None:
     ...
     reachpark.errors.ConfigError: plan: planned for the lot of scenario '7m-free', not the lot...
     """
-    own = plan.scenario
     if plan.frame != "parking":
         raise ConfigError(
             f"plan: frame = {plan.frame!r}: expected a plan in the parking frame (as "
             "planned; Plan.in_frame('world') copies are for output only)"
         )
-    for what, mine, theirs in (
+    check_same_problem(plan.scenario, scenario, what="plan")
+
+
+def check_same_problem(own: Scenario, scenario: Scenario, *, what: str = "plan") -> None:
+    """Refuse ``own`` (the scenario a plan or a planner was made for) unless its lot
+    and vehicle are ``scenario``'s; ``what`` names the argument in the message."""
+    for part, mine, theirs in (
         ("lot", own.lot, scenario.lot),
         ("vehicle", own.vehicle, scenario.vehicle),
     ):
         if mine != theirs:
             detail = (
                 "its obstacles, slot or goal differ"
-                if what == "lot"
+                if part == "lot"
                 else "its dimensions or steering limits differ"
             )
+            verb = "planned" if what == "plan" else "made"
             raise ConfigError(
-                f"plan: planned for the {what} of scenario {own.name!r}, not the {what} of "
-                f"{scenario.name!r} ({detail}); plan this scenario, or track the plan in "
+                f"{what}: {verb} for the {part} of scenario {own.name!r}, not the {part} of "
+                f"{scenario.name!r} ({detail}); plan this scenario, or track the {what} in "
                 "its own scenario"
             )

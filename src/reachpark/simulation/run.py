@@ -17,9 +17,10 @@ from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
 from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
+from reachpark.planning.plan import PlannerLike
 from reachpark.planning.reachable import ReachableSet
 from reachpark.planning.replan import Replanner
-from reachpark.planning.verify import check_plan_scenario
+from reachpark.planning.verify import check_plan_scenario, check_same_problem
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
@@ -130,6 +131,8 @@ def _check_arguments(
             f"planner = {planner!r}: expected a planner of reachpark.planning.registry "
             "(an object with .plan()) or None"
         )
+    if planner is not None and isinstance(getattr(planner, "scenario", None), Scenario):
+        check_same_problem(planner.scenario, scenario, what="planner")
     limits.check_tracking(scenario)  # the plant's steps, the MPC's horizon
 
 
@@ -162,7 +165,7 @@ def simulate(
     standstill_steering: bool | None = None,
     reachable_set: ReachableSet | None = None,
     cache_dir: str | FsPath | None = None,
-    planner: Planner | None = None,
+    planner: PlannerLike | None = None,
     controller: str | LateralController | None = None,
 ) -> SimulationResult:
     """Plan a scenario (or take a plan) and run the closed loop to the goal.
@@ -181,8 +184,12 @@ def simulate(
         A plan of this scenario to track instead of planning.
     standstill_steering : bool, optional
         Override ``controller.standstill_steering``.
-    reachable_set, cache_dir, planner
+    reachable_set, cache_dir
         Reuse of planning work (see :class:`reachpark.planning.pipeline.Planner`).
+    planner : PlannerLike, optional
+        A planner of this scenario's lot and vehicle (any method of
+        :func:`reachpark.planning.registry.make_planner`); refused when it was made
+        for another lot or vehicle.
     controller : str or LateralController, optional
         The lateral controller: a registered name (sets ``controller.type``) or an
         object with the :class:`~reachpark.control.lateral.LateralController`
