@@ -1,5 +1,6 @@
 """Shared fixtures of the test suite; the groups of the parallel run
-(``tests/parallel_groups.py``)."""
+(``tests/parallel_groups.py``); the warm-up before a parallel run of the whole suite
+(``tests/warm_up.py``)."""
 
 from __future__ import annotations
 
@@ -15,10 +16,14 @@ _TESTS = Path(__file__).resolve().parent
 if str(_TESTS) not in sys.path:  # --import-mode=importlib (the wheel stage of .ci/run)
     sys.path.insert(0, str(_TESTS))
 
+import warm_up  # noqa: E402
 from parallel_groups import group_of  # noqa: E402
 from suite_profile import profile  # noqa: E402
 
 matplotlib.use("Agg")
+
+#: The run's reachable-set cache directory (in the run's temporary directory).
+RS_CACHE = "rscache"
 
 # No per-example deadline (hypothesis's default is 200 ms): a loaded or slower machine
 # must not fail a property test on time; speed targets live in benchmarks/. The
@@ -36,6 +41,24 @@ def pytest_configure(config: pytest.Config) -> None:
     except ValueError as exc:
         raise pytest.UsageError(str(exc)) from None
     settings.load_profile("thorough" if name == "thorough" else "portable")
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Before the workers start (pytest-xdist starts them after this hook): compile the
+    numba kernels and compute the paper scenarios' sets once (``tests/warm_up.py``)."""
+    workers = warm_up.workers(session.config)
+    if workers < 2:
+        return
+    rs = session.config._tmp_path_factory.getbasetemp() / RS_CACHE  # the workers' shared_tmp
+    rs.mkdir(exist_ok=True)
+    seconds, problems = warm_up.run(rs, workers)
+    say = session.config.pluginmanager.get_plugin("terminalreporter")
+    if say is not None:
+        say.write_line(
+            f"warm-up (tests/warm_up.py): numba kernels and paper sets in {seconds:.0f} s"
+        )
+        for p in problems:
+            say.write_line(f"warm-up: {p}")
 
 
 def _module(item: pytest.Item) -> str | None:
@@ -67,7 +90,7 @@ def shared_tmp(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="session")
 def rs_cache(shared_tmp: Path) -> Path:
     """A reachable-set cache directory of the whole run (shared by its workers)."""
-    d = shared_tmp / "rscache"
+    d = shared_tmp / RS_CACHE
     d.mkdir(exist_ok=True)
     return d
 

@@ -31,9 +31,13 @@ MACHINE_GROUP = "machine"
 #: to be gone within 30 s. In one group: no kill test beside busy children, no two sets
 #: of busy children at once. (Beside the other worker's ordinary tests they still pass:
 #: their promise is that results do not depend on load.)
+#: The lane kernel's tests compare it with the plain per-pose kernel, which nothing but
+#: them compiles: on one worker, so that two workers do not both compile it at the same
+#: moment (in CI's log two of its tests, one per worker, took 78 and 83 s).
 GROUPED_MODULES: dict[str, str] = {
     "reliability/test_determinism.py": MACHINE_GROUP,
     "reliability/test_kill.py": MACHINE_GROUP,
+    "planning/test_reach_kernel.py": "plain-kernel",
 }
 #: Session fixtures that compute reachable sets: the tests using one run on one worker,
 #: so that a set is computed once, not by two workers at the same moment.

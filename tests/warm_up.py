@@ -1,0 +1,197 @@
+"""Before a parallel run of the whole suite: the numba kernels compiled and the paper
+scenarios' reachable sets computed once, by as many processes as the run has workers.
+
+A fresh clone has an empty numba cache: the first use of the planner compiles its
+kernels (minutes of CPU on a small machine, ``benchmarks/bench_first_use.py``), and
+every pytest-xdist worker that reaches a planning test before the other has written
+the cache compiles them again, as does every ``reachpark`` subprocess a test starts
+meanwhile. The six paper scenarios' sets (the ``planners`` fixture's, and those of
+the command-line tests planning them) would likewise be computed by whichever workers
+get there first. So ``tests/conftest.py`` runs this module first (the README's test
+command and ``.ci/run``: the whole suite on workers, ``pytest_sessionstart`` of the
+controller): a few processes take the tasks below in turn, each task once, a task
+only after those it needs (a compiled kernel is then loaded from numba's cache, not
+compiled again). What they write is what the tests would have written: numba's cache
+and the run's set cache (``rs_cache``), both through atomic renames.
+
+Run by hand: ``python tests/warm_up.py CACHE_DIR [PROCESSES]``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+__all__ = ["TASKS", "TASKS_FAILED", "run", "work", "workers"]
+
+#: The planner on a coarse grid: a fraction of a second of work once compiled.
+COARSE = {
+    "planner.reachable.resolution_x": 0.3,
+    "planner.reachable.resolution_y": 0.3,
+    "planner.reachable.resolution_psi_deg": 5.0,
+}
+PAPER_SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
+
+
+def _coarse_set(cache: Path) -> object:
+    """Compiles the reachable-set kernels (rollouts, lanes, collision tests)."""
+    from reachpark.planning.pipeline import Planner
+    from reachpark.scenario import load_scenario
+
+    return Planner(load_scenario("7m-bottom", COARSE)).reachable_set
+
+
+def _direct_plan(cache: Path) -> object:
+    """Compiles Hybrid A*, Reeds-Shepp and the analytic expansion."""
+    import reachpark
+    from reachpark.scenario import load_scenario
+
+    return reachpark.plan(load_scenario("7m-bottom", COARSE), method="direct")
+
+
+def _goal_set_plan(cache: Path) -> object:
+    """Compiles the goal-set search (on the coarse set of ``_coarse_set``)."""
+    from reachpark.planning.pipeline import Planner
+    from reachpark.scenario import load_scenario
+
+    return Planner(load_scenario("7m-bottom", COARSE)).plan()
+
+
+def _paper_set(name: str) -> Callable[[Path], object]:
+    def task(cache: Path) -> object:
+        from reachpark.planning.pipeline import Planner
+        from reachpark.scenario import load_scenario
+
+        return Planner(load_scenario(name), cache_dir=cache).reachable_set
+
+    task.__doc__ = f"The reachable set of {name} into the run's set cache."
+    return task
+
+
+#: name -> (the names it needs done first, the work). Taken in this order, each by the
+#: first free process whose needs are met.
+TASKS: dict[str, tuple[tuple[str, ...], Callable[[Path], object]]] = {
+    "coarse set": ((), _coarse_set),
+    "direct plan": ((), _direct_plan),
+    **{f"set {n}": (("coarse set",), _paper_set(n)) for n in PAPER_SCENARIOS},
+    "goal-set plan": (("coarse set", "direct plan"), _goal_set_plan),
+}
+
+
+def workers(config: pytest.Config) -> int:
+    """The workers of a run when ``config`` is the pytest-xdist controller of a run of
+    the whole suite (no paths, ``-m`` or ``-k`` given: the README's command), else 0."""
+    if hasattr(config, "workerinput") or getattr(config.option, "dist", "no") == "no":
+        return 0
+    n = getattr(config.option, "numprocesses", None)
+    if not isinstance(n, int) or config.args_source != pytest.Config.ArgsSource.TESTPATHS:
+        return 0
+    if config.option.markexpr or config.option.keyword or config.option.collectonly:
+        return 0
+    return n
+
+
+def _claim(flags: Path, name: str) -> bool:
+    try:
+        os.close(os.open(flags / f"{name}.claimed", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return False
+    return True
+
+
+def _done(flags: Path, name: str) -> bool:
+    return (flags / f"{name}.done").exists()
+
+
+#: Exit status of a warm-up process whose tasks raised (any other non-zero status: it
+#: crashed, and the processes waiting for its tasks are stopped).
+TASKS_FAILED = 3
+
+
+def work(cache: Path) -> int:
+    """One warm-up process: take the next task whose needs are met until none is left.
+    A task that raises is reported on stderr and counts as done (the tests then meet
+    the error themselves); returns the number of such tasks. The processes share their
+    claims through files in ``warm-up`` beside ``cache``."""
+    flags = cache.parent / "warm-up"
+    flags.mkdir(parents=True, exist_ok=True)
+    failed = 0
+    while True:
+        left = [n for n in TASKS if not (flags / f"{n}.claimed").exists()]
+        if not left:
+            return failed
+        ready = [n for n in left if all(_done(flags, d) for d in TASKS[n][0])]
+        name = next((n for n in ready if _claim(flags, n)), None)
+        if name is None:
+            time.sleep(0.2)
+            continue
+        t0 = time.perf_counter()
+        try:
+            TASKS[name][1](cache)
+        except Exception as exc:  # reported, never fatal: the tests meet it too
+            failed += 1
+            print(f"warm-up: {name} raised {type(exc).__name__}: {exc}", file=sys.stderr)
+        (flags / f"{name}.done").write_text(f"{time.perf_counter() - t0:.1f}\n", encoding="utf-8")
+
+
+def _environment() -> dict[str, str]:
+    """This process's environment, with the reachpark it would import first on the path."""
+    env = dict(os.environ)
+    spec = importlib.util.find_spec("reachpark")
+    if spec is not None and spec.origin is not None:
+        where = str(Path(spec.origin).resolve().parent.parent)
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (where, env.get("PYTHONPATH")) if p)
+    return env
+
+
+def run(cache: Path, processes: int) -> tuple[float, list[str]]:
+    """Run the warm-up in ``processes`` processes (at most one per task); returns the
+    wall time and the stderr of every process that reported a failure."""
+    t0 = time.perf_counter()
+    n = max(1, min(processes, len(TASKS)))
+    with contextlib.ExitStack() as stack:
+        logs = [stack.enter_context(tempfile.TemporaryFile("w+")) for _ in range(n)]
+        procs = [
+            subprocess.Popen(
+                [sys.executable, __file__, str(cache)],
+                env=_environment(),
+                stdout=subprocess.DEVNULL,
+                stderr=log,
+            )
+            for log in logs
+        ]
+        try:
+            while any(p.poll() is None for p in procs):
+                if any(p.returncode not in (None, 0, TASKS_FAILED) for p in procs):
+                    break  # a crash: its tasks will never be done
+                time.sleep(0.2)
+        finally:
+            for p in procs:
+                with contextlib.suppress(ProcessLookupError):
+                    p.kill()
+                p.wait()
+        problems = []
+        for p, log in zip(procs, logs, strict=True):
+            log.seek(0)
+            if p.returncode != 0:
+                problems.append(log.read().strip() or f"exit status {p.returncode}")
+    return time.perf_counter() - t0, problems
+
+
+if __name__ == "__main__":
+    if len(sys.argv) not in (2, 3):
+        sys.exit("usage: python tests/warm_up.py CACHE_DIR [PROCESSES]")
+    if len(sys.argv) == 3:
+        seconds, errors = run(Path(sys.argv[1]), int(sys.argv[2]))
+        print(f"warm-up: {seconds:.0f} s", *errors, sep="\n")
+        sys.exit(1 if errors else 0)
+    sys.exit(TASKS_FAILED if work(Path(sys.argv[1])) else 0)
