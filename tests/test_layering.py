@@ -321,6 +321,27 @@ def test_function_local_imports_within_budget():
     assert n <= MAX_LOCAL_IMPORTS, f"{n} function-local imports > {MAX_LOCAL_IMPORTS}"
 
 
+#: What runs: the modules that plan and close loops. ``reports`` draws and writes what
+#: ``studies`` ran (issue 22: "Studies run, reports render").
+RUNNERS = (
+    "planning.pipeline",
+    "planning.direct",
+    "planning.registry",
+    "simulation.run",
+    "simulation.tracking",
+)
+
+
+def test_reports_render_and_studies_run():
+    found = imports()
+    runs = sorted({(a, b) for a, b, _ in found if a.startswith("reports") and b in RUNNERS})
+    assert runs == [], f"reports import what runs: {runs}"
+    draws = sorted(
+        {(a, b) for a, b, _ in found if a.startswith("studies") and b.startswith("reports")}
+    )
+    assert draws == [], f"studies import reports: {draws}"
+
+
 def test_scenario_loads_no_solver():
     """Loading a scenario imports no CasADi, OSQP or numba."""
     code = (

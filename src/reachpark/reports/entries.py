@@ -13,7 +13,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.io import safe_name
-from reachpark.planning.pipeline import Planner
+from reachpark.planning.context import lot_context
 from reachpark.planning.reachable import ReachableSet
 from reachpark.presets import PAPER_WAY
 from reachpark.reports import plots
@@ -201,7 +201,9 @@ def cached_reachable_set(scenario: Any, cache_dir: str | os.PathLike[str]) -> An
     if scenario is None:
         return None
     try:
-        key = Planner(scenario).key
+        key = lot_context(scenario).reachable_key(
+            scenario.planner.clothoid, scenario.planner.reachable
+        )
         path = FsPath(cache_dir) / f"{key}.npz"
         if path.is_file():
             return ReachableSet.load(str(path), expected_key=key)

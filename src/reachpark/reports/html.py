@@ -46,6 +46,7 @@ from typing import Any
 
 from reachpark import __version__
 from reachpark.errors import ConfigError
+from reachpark.metric_table import names as metric_names
 from reachpark.paper_reference import PAPER_GEAR_SHIFTS, PAPER_RESULTS
 from reachpark.reports import plots
 from reachpark.reports._data import run_view
@@ -71,7 +72,6 @@ from reachpark.reports.render import prose, render_html, render_markdown
 from reachpark.reports.results import TABLE_METRICS, paper_comparison, ratio, results_text
 from reachpark.reports.sections import Figure, Section, builtin_sections, report_facts
 from reachpark.reports.table import Cell, Table
-from reachpark.simulation.run import METRIC_KEYS
 
 __all__ = [
     "FIGURE_CAPTIONS",
@@ -376,7 +376,7 @@ def build_report(
     _apply_extras(report, [] if extra is None else [extra] if callable(extra) else list(extra))
     info = _meta(meta)
     rows = paper_comparison(entries)
-    sections = _ordered(builtin_sections(entries, rows, info, METRIC_KEYS), report.sections)
+    sections = _ordered(builtin_sections(entries, rows, info, metric_names("run")), report.sections)
     html_path = write_text(
         out / "index.html",
         render_html(title, intro or prose("intro", report_facts(entries)), sections, info),

@@ -8,7 +8,9 @@ behaviour) and the paper's method the paper's way (:data:`reachpark.presets.PAPE
 planned and tracked as the paper describes it); then the figures and the report
 (:func:`reachpark.reports.html.build_report`).
 
-The comparison runs (``studies=True``, the default; :mod:`reachpark.reports.studies`)
+The runs themselves are :func:`reachpark.studies.reproduction.scenario_runs`; this
+module draws and writes them. The comparison runs (``studies=True``, the default;
+:mod:`reachpark.studies.comparison`)
 add, per scenario, the paper's method planned and tracked, and on the main run's plan
 the four lateral controllers (the status check); for the two tracking cases also the
 controllers on the "mild" and "harsh" profiles and the pose estimator off and on over
@@ -22,7 +24,6 @@ figures, so the parent only writes the HTML.
 from __future__ import annotations
 
 import concurrent.futures as cf
-import dataclasses
 import logging
 import multiprocessing as mp
 import os
@@ -38,9 +39,7 @@ import reachpark
 from reachpark._validate import check_seed
 from reachpark.errors import ConfigError
 from reachpark.io import save_simulation
-from reachpark.planning.pipeline import Planner
-from reachpark.presets import PAPER_WAY
-from reachpark.reports import plots, studies, study_sections
+from reachpark.reports import plots, study_sections
 from reachpark.reports.animation import animate_run
 from reachpark.reports.entries import VARIANT_PAPER_WAY, ReportEntry, make_entry
 from reachpark.reports.html import build_report
@@ -48,6 +47,7 @@ from reachpark.reports.results import results_text
 from reachpark.reports.sections import Figure
 from reachpark.reports.study_plots import plot_body_models, plot_controllers
 from reachpark.studies.holdout import read_holdout
+from reachpark.studies.reproduction import PAPER_CASES, ScenarioRuns, scenario_runs
 
 __all__ = [
     "PAPER_CASES",
@@ -55,13 +55,9 @@ __all__ = [
     "comparison_sections",
     "reproduce",
     "run_scenario",
-    "study_runs",
 ]
 
 logger = logging.getLogger(__name__)
-
-#: Scenarios whose tracking the paper reports (its Figs. 9-10).
-PAPER_CASES = ("7m-bottom", "6m-bottom")
 
 #: Scenario whose reachable sets are the Fig. 5 (S_r) / Fig. 6 (S_cfr) figures.
 _FIG5_SCENARIO = "7m-free"
@@ -84,7 +80,7 @@ class ReproduceResult:
         The results table beside the paper's (:func:`~reachpark.reports.html.
         paper_comparison`).
     study_rows : list of dict
-        The comparison runs (:func:`reachpark.reports.studies.study_row`).
+        The comparison runs (:func:`reachpark.studies.comparison.study_row`).
     wall_s : float
         Wall time of the whole run [s].
     timings : dict
@@ -184,61 +180,57 @@ def run_scenario(
         Reachable-set figures (2-D and 3-D) to draw; default S_r for 7m-free and
         S_cfr for 7m-bottom.
     studies : bool
-        Also the comparison runs (:func:`study_runs`).
+        Also the comparison runs (:func:`reachpark.studies.reproduction.scenario_runs`).
 
     Returns
     -------
     (list of ReportEntry, list of dict, float)
         The main entry (then the variant's), the study rows
-        (:func:`reachpark.reports.studies.study_row`) and the wall time [s].
+        (:func:`reachpark.studies.comparison.study_row`) and the wall time [s].
     """
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
-    scen = dataclasses.replace(reachpark.load_scenario(name), seed=int(seed))
-    sname = scen.name
-    planner = Planner(scen, cache_dir=cache_dir)
-    res = reachpark.simulate(scen, planner=planner)
+    runs = scenario_runs(
+        name, seed=seed, cache_dir=cache_dir, variants=variants, studies=studies
+    )
+    res, sname = runs.main, runs.scenario.name
     run_dir = out / "runs" / sname
     save_simulation(res, run_dir, figures=False)
-    paper_case = sname in PAPER_CASES
-    kinds = ("plan", "tracking", "steering", "errors") if paper_case else ("plan", "tracking")
+    kinds = ("plan", "tracking", "steering", "errors") if runs.paper_case else ("plan", "tracking")
     entry = make_entry(res, out, name=sname, variant="", kinds=kinds, run_dir=run_dir)
     which = reachable_figures
     if which is None:
         which = {_FIG5_SCENARIO: ("reachable",), _FIG6_SCENARIO: ("collision_free",)}.get(sname, ())
-    _reachable_figures(planner, which, sname, entry, out)
+    _reachable_figures(runs, which, entry, out)
     entries = [entry]
-    if (variants if variants is not None else paper_case) and res.plan.success:
-        entries.append(_no_standstill_variant(scen, res, entry, out))
-        entries.append(_paper_way_variant(scen, out, cache_dir))
+    if runs.no_standstill is not None:
+        entries.append(_no_standstill_entry(runs, entry, out))
+    if runs.paper_way is not None:
+        entries.append(_paper_way_entry(runs, out))
     if (animation if animation is not None else sname == _ANIMATION_SCENARIO) and (
         res.tracking is not None
     ):
         p = animate_run(res, out / "figures" / f"{sname}-maneuver.gif")
         entry.figures["animation"] = p.relative_to(out).as_posix()
-    rows: list[dict[str, Any]] = []
-    if studies:
-        try:
-            rows = study_runs(scen, res, planner, out, cache_dir=cache_dir)
-        except Exception:  # the main run stands; its comparisons are left out
-            logger.exception("reproduce: comparison runs of %s failed", sname)
+    rows = [dict(r) for r in runs.rows]
+    if runs.paper_method_set is not None and rows:
+        rows[0]["figure"] = _bodies_figure(runs, out)
     return entries, rows, time.perf_counter() - t0
 
 
 def _reachable_figures(
-    planner: Any, which: Sequence[str], sname: str, entry: ReportEntry, out: FsPath
+    runs: ScenarioRuns, which: Sequence[str], entry: ReportEntry, out: FsPath
 ) -> None:
     """Draw the reachable-set figures ``which`` (2-D and 3-D) into ``out/figures``
     and add them to ``entry``."""
 
-    rs = planner.reachable_set
-    lot = planner.lot
+    sname = runs.scenario.name
     for w in which:
         for kind in ("2d", "3d"):
             fig = plots.plot_reachable_set(
-                rs,
-                lot=lot,
+                runs.reachable_set,
+                lot=runs.lot,
                 kind=kind,
                 which=w,
                 areas=w != "reachable",
@@ -252,13 +244,12 @@ def _reachable_figures(
             entry.figures[f"rs{kind}"] = p.relative_to(out).as_posix()
 
 
-def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath) -> ReportEntry:
-    """The main run's plan tracked without standstill steering (the paper's
-    behaviour): its run directory, its entry, and the comparison figure added to the
-    main ``entry``."""
+def _no_standstill_entry(runs: ScenarioRuns, entry: ReportEntry, out: FsPath) -> ReportEntry:
+    """The main plan tracked without standstill steering (the paper's behaviour): its
+    run directory, its entry, and the comparison figure added to the main ``entry``."""
 
-    sname = scen.name
-    res_off = reachpark.simulate(scen, plan=res.plan, standstill_steering=False)
+    sname = runs.scenario.name
+    res_off = runs.no_standstill
     off_dir = out / "runs" / f"{sname}-no-standstill"
     save_simulation(res_off, off_dir, figures=False)
     e_off = make_entry(
@@ -270,51 +261,36 @@ def _no_standstill_variant(scen: Any, res: Any, entry: ReportEntry, out: FsPath)
         run_dir=off_dir,
     )
     fig = plots.plot_comparison(
-        [res, res_off], ["standstill steering at cusps", "no standstill steering (paper)"]
+        [runs.main, res_off],
+        ["standstill steering at cusps", "no standstill steering (paper)"],
     )
     p = plots.save_figure(fig, out / "figures" / f"{sname}-comparison.png")
     entry.figures["comparison"] = p.relative_to(out).as_posix()
     return e_off
 
 
-def _paper_way_variant(
-    scen: Any, out: FsPath, cache_dir: str | os.PathLike[str] | None
-) -> ReportEntry:
+def _paper_way_entry(runs: ScenarioRuns, out: FsPath) -> ReportEntry:
     """The paper's method the paper's way (:data:`reachpark.presets.PAPER_WAY`),
     planned and tracked: its run directory and its entry."""
 
-    name = f"{scen.name}-paper-way"
-    res = reachpark.simulate(scen.with_overrides(dict(PAPER_WAY)), cache_dir=cache_dir)
+    name = f"{runs.scenario.name}-paper-way"
     run_dir = out / "runs" / name
-    save_simulation(res, run_dir, figures=False)
-    return make_entry(res, out, name=name, variant=VARIANT_PAPER_WAY, kinds=(), run_dir=run_dir)
+    save_simulation(runs.paper_way, run_dir, figures=False)
+    return make_entry(
+        runs.paper_way, out, name=name, variant=VARIANT_PAPER_WAY, kinds=(), run_dir=run_dir
+    )
 
 
-def study_runs(
-    scen: Any,
-    res: Any,
-    planner: Any,
-    out: FsPath,
-    *,
-    cache_dir: str | os.PathLike[str] | None = None,
-) -> list[dict[str, Any]]:
-    """The comparison runs of one scenario: the paper's method planned and tracked
-    (with the figure of S_cfr of both body models, ``figures/<name>-bodies.png``), then
-    :func:`reachpark.reports.studies.comparison_rows` on the main run's plan."""
-
-    sname = scen.name
-    paper_scen = studies.paper_method_scenario(scen)
-    paper_planner = Planner(paper_scen, cache_dir=cache_dir)
-    row = studies.study_row("paper_method", reachpark.simulate(paper_scen, planner=paper_planner))
+def _bodies_figure(runs: ScenarioRuns, out: FsPath) -> str:
+    """S_cfr of both body models (``figures/<name>-bodies.png``), relative to ``out``."""
+    sname = runs.scenario.name
     sets = [
-        (planner.reachable_set, f"new defaults ({scen.planner.reachable.body} body)"),
-        (paper_planner.reachable_set, "paper's method (two circles)"),
+        (runs.reachable_set, f"new defaults ({runs.scenario.planner.reachable.body} body)"),
+        (runs.paper_method_set, "paper's method (two circles)"),
     ]
-    fig = plot_body_models(sets, planner.lot, sname)
+    fig = plot_body_models(sets, runs.lot, sname)
     p = plots.save_figure(fig, out / "figures" / f"{sname}-bodies.png")
-    row["figure"] = p.relative_to(out).as_posix()
-    paper_case = sname in PAPER_CASES
-    return [row, *studies.comparison_rows(scen, res.plan, paper_case=paper_case)]
+    return p.relative_to(out).as_posix()
 
 
 def _task(args: tuple[Any, ...]) -> tuple[list[ReportEntry], list[dict[str, Any]], float]:

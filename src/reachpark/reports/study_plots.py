@@ -11,7 +11,7 @@ from typing import Any
 from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.reports import style
 from reachpark.reports.plots import plot_reachable_set
-from reachpark.reports.studies import CONTROLLER_PROFILES, CONTROLLERS, rows_where
+from reachpark.studies.comparison import CONTROLLER_PROFILES, CONTROLLERS, rows_where
 
 __all__ = ["plot_body_models", "plot_controllers"]
 

@@ -1,4 +1,4 @@
-"""Sections of the comparison runs (:mod:`reachpark.reports.studies`): the paper's
+"""Sections of the comparison runs (:mod:`reachpark.studies.comparison`): the paper's
 method beside the new defaults, the estimator on and off, the controllers, the
 robustness curves of a sweep, and the tuned controllers on held-out seeds.
 
@@ -26,14 +26,14 @@ from reachpark.reports.plots import save_figure
 from reachpark.reports.render import prose, prose_text
 from reachpark.reports.results import final_position_error
 from reachpark.reports.sections import Figure, Section
-from reachpark.reports.studies import (
+from reachpark.reports.table import Cell, Table, format_parameter, format_value
+from reachpark.simulation.disturbance import DEPRECATED_PROFILES
+from reachpark.studies.comparison import (
     CONTROLLER_PROFILES,
     CONTROLLERS,
     ESTIMATOR_PROFILES,
     rows_where,
 )
-from reachpark.reports.table import Cell, Table, format_parameter, format_value
-from reachpark.simulation.disturbance import DEPRECATED_PROFILES
 from reachpark.studies.holdout import read_holdout
 from reachpark.studies.plots import plot_holdout, plot_robustness, robustness_curves
 from reachpark.studies.sweep import read_results
