@@ -180,6 +180,11 @@ def register_report(sub: argparse._SubParsersAction) -> None:
         help="leave out the comparison sections (paper's method, estimator, controllers)",
     )
     p.add_argument(
+        "--no-events",
+        action="store_true",
+        help="leave out the scenarios with objects that appear (beyond the paper)",
+    )
+    p.add_argument(
         "--sweep",
         metavar="FILE",
         help="results of 'reachpark sweep examples/robustness.toml --out FILE': add its "

@@ -53,6 +53,7 @@ def _reproduce_into(out: FsPath, args: argparse.Namespace, cache: FsPath | None)
         progress=None if args.quiet else _progress,
         cache_dir=cache,
         studies=not args.no_studies,
+        events=not args.no_events,
         sweep=args.sweep,
         holdout=args.holdout,
     )

@@ -22,6 +22,7 @@ from reachpark.reports.labels import flatten
 
 __all__ = [
     "FIGURE_CAPTIONS",
+    "VARIANT_EVENTS",
     "VARIANT_NO_STANDSTILL",
     "VARIANT_PAPER_WAY",
     "ReportEntry",
@@ -50,6 +51,8 @@ VARIANT_NO_STANDSTILL = "no standstill steering"
 #: ``ReportEntry.variant`` of a run of the paper's method the paper's way
 #: (:data:`reachpark.presets.PAPER_WAY`).
 VARIANT_PAPER_WAY = "paper's method, paper's way"
+#: Runs of a scenario with objects that appear (beyond the paper: its own section).
+VARIANT_EVENTS = "objects that appear"
 
 
 @dataclass
@@ -107,6 +110,8 @@ class ReportEntry:
 
 
 def _variant_of(parameters: Mapping[str, Any]) -> str:
+    if (parameters or {}).get("events"):
+        return VARIANT_EVENTS
     flat = flatten(parameters or {})
     if all(flat.get(k) == v for k, v in PAPER_WAY.items()):
         return VARIANT_PAPER_WAY

@@ -41,11 +41,18 @@ from reachpark.errors import ConfigError
 from reachpark.io import save_simulation
 from reachpark.reports import plots, study_sections
 from reachpark.reports.animation import animate_run
-from reachpark.reports.entries import VARIANT_PAPER_WAY, ReportEntry, make_entry
+from reachpark.reports.entries import (
+    VARIANT_EVENTS,
+    VARIANT_PAPER_WAY,
+    ReportEntry,
+    make_entry,
+)
+from reachpark.reports.event_section import events_as_expected, events_text
 from reachpark.reports.html import build_report
 from reachpark.reports.results import results_text
 from reachpark.reports.sections import Figure
 from reachpark.reports.study_plots import plot_body_models, plot_controllers
+from reachpark.scenario import event_scenarios
 from reachpark.studies.holdout import read_holdout
 from reachpark.studies.reproduction import PAPER_CASES, ScenarioRuns, scenario_runs
 
@@ -99,13 +106,16 @@ class ReproduceResult:
 
     @property
     def success(self) -> bool:
-        """Every main run completed (the comparison variants, e.g. without standstill
+        """Every main run completed, and every run with objects that appear ended as
+        its scenario is built to (the comparison variants, e.g. without standstill
         steering, may fail: that is a finding, not an error)."""
-        return all(e.success for e in self.entries if not e.variant)
+        main = all(e.success for e in self.entries if not e.variant)
+        return main and events_as_expected(self.entries)
 
     def table_text(self) -> str:
-        """The results table as plain text."""
-        return results_text(self.entries)
+        """The results table as plain text (then the runs with objects that appear)."""
+        events = events_text(self.entries)
+        return results_text(self.entries) + (f"\n\n{events}" if events else "")
 
 
 def comparison_sections(
@@ -198,7 +208,8 @@ def run_scenario(
     run_dir = out / "runs" / sname
     save_simulation(res, run_dir, figures=False)
     kinds = ("plan", "tracking", "steering", "errors") if runs.paper_case else ("plan", "tracking")
-    entry = make_entry(res, out, name=sname, variant="", kinds=kinds, run_dir=run_dir)
+    variant = VARIANT_EVENTS if runs.scenario.events else ""
+    entry = make_entry(res, out, name=sname, variant=variant, kinds=kinds, run_dir=run_dir)
     which = reachable_figures
     if which is None:
         which = {_FIG5_SCENARIO: ("reachable",), _FIG6_SCENARIO: ("collision_free",)}.get(sname, ())
@@ -416,6 +427,7 @@ def reproduce(
     studies: bool = True,
     sweep: str | os.PathLike[str] | None = None,
     holdout: str | os.PathLike[str] | None = None,
+    events: bool = True,
 ) -> ReproduceResult:
     """Run everything the paper shows, end to end, and write the report.
 
@@ -435,7 +447,9 @@ def reproduce(
     cache_dir : path, optional
         Reachable-set cache (None: every set is computed).
     scenarios : sequence of str, optional
-        Default: :func:`reachpark.builtin_scenarios` (the paper's six).
+        Default: :func:`reachpark.builtin_scenarios` (the paper's six), then with
+        ``events`` the built-in scenarios with objects that appear
+        (:func:`reachpark.scenario.event_scenarios`; their own section).
     studies : bool
         Also the comparison sections: the paper's method beside the new defaults, the
         pose estimator on and off, the controllers (a few seeds each, see
@@ -446,6 +460,8 @@ def reproduce(
     holdout : path, optional
         Comparison file of ``reachpark holdout`` (tuned controllers on held-out
         seeds): adds its section (nothing is run for it).
+    events : bool
+        With the default scenarios, also the scenarios with objects that appear.
 
     Returns
     -------
@@ -462,7 +478,11 @@ def reproduce(
     if int(jobs) < 1:
         raise ConfigError(f"jobs = {jobs!r}: expected an integer >= 1")
     seed = check_seed("", "seed", seed)
-    names = list(scenarios) if scenarios is not None else reachpark.builtin_scenarios()
+    names = (
+        list(scenarios)
+        if scenarios is not None
+        else [*reachpark.builtin_scenarios(), *(event_scenarios() if events else [])]
+    )
     if not names:
         raise ConfigError("scenarios: expected at least one scenario")
     if holdout is not None:

@@ -23,6 +23,7 @@ from reachpark.reports.entries import (
     ReportEntry,
     slug,
 )
+from reachpark.reports.event_section import events_section
 from reachpark.reports.labels import (
     PROJECT_PROFILE_NOTE,
     differing_parameters,
@@ -369,6 +370,7 @@ def builtin_sections(
         lambda: planning_section(entries),
         lambda: tracking_section(entries),
         lambda: standstill_section(entries),
+        lambda: events_section(entries),
         lambda: animation_section(entries),
         lambda: runs_section(entries, metric_keys),
         lambda: parameters_section(entries, info),

@@ -29,12 +29,24 @@ from reachpark.scenario import Scenario, load_scenario
 from reachpark.simulation.run import SimulationResult, simulate
 from reachpark.studies.comparison import comparison_rows, paper_method_scenario, study_row
 
-__all__ = ["PAPER_CASES", "ScenarioRuns", "scenario_runs"]
+__all__ = ["EVENT_OUTCOMES", "PAPER_CASES", "ScenarioRuns", "scenario_runs"]
 
 logger = logging.getLogger(__name__)
 
 #: Scenarios whose tracking the paper reports (its Figs. 9-10).
 PAPER_CASES = ("7m-bottom", "6m-bottom")
+
+#: The built-in scenarios with objects that appear (beyond the paper) and the run's
+#: status (:attr:`~reachpark.SimulationResult.status`) each is built to show: a
+#: pedestrian crossing the reverse path and a box left at the cusp are waited for or
+#: planned around and the car parks (``"completed"``); an object in the slot leaves no
+#: plan and the run ends ``"blocked"`` at standstill (``tests/simulation/test_watch.py``
+#: holds the same expectations).
+EVENT_OUTCOMES: dict[str, str] = {
+    "7m-bottom-pedestrian": "completed",
+    "7m-bottom-box": "completed",
+    "7m-bottom-blocked": "blocked",
+}
 
 
 @dataclass(frozen=True)
@@ -103,8 +115,9 @@ def scenario_runs(
         Run the no-standstill and paper-way variants (default: for the paper's
         tracking cases, :data:`PAPER_CASES`); only after a successful main plan.
     studies : bool
-        Also the comparison runs; a failure there is logged and leaves the rows empty
-        (the main run stands).
+        Also the comparison runs (never for a scenario with events: they compare
+        tracking on the paper's lots); a failure there is logged and leaves the rows
+        empty (the main run stands).
 
     Returns
     -------
@@ -122,7 +135,7 @@ def scenario_runs(
             no_standstill=simulate(scen, plan=res.plan, standstill_steering=False),
             paper_way=simulate(scen.with_overrides(dict(PAPER_WAY)), cache_dir=cache_dir),
         )
-    if studies:
+    if studies and not scen.events:
         try:
             runs = _with_comparisons(runs, cache_dir)
         except Exception:  # the main run stands; its comparisons are left out
