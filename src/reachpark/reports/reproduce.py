@@ -416,6 +416,33 @@ def _body_models(entries: Sequence[ReportEntry]) -> str:
     )
 
 
+def _meta(
+    seed: int,
+    names: Sequence[str],
+    jobs: int,
+    cache: str | None,
+    entries: Sequence[ReportEntry],
+    study_rows: Sequence[dict[str, Any]],
+    sweep: str | os.PathLike[str] | None,
+    holdout: str | os.PathLike[str] | None,
+    wall: float,
+) -> dict[str, Any]:
+    """The report's facts about this reproduction (its header's items)."""
+    return {
+        "seed": seed,
+        "scenarios": ", ".join(names),
+        "worker processes": jobs,
+        "reachable-set cache": "used (sets computed where missing)" if cache else "none",
+        "body model (reachable sets)": _body_models(entries),
+        "comparison runs": len(study_rows),
+        "robustness sweep": FsPath(sweep).name if sweep is not None else "none (--sweep FILE)",
+        "tuned on held-out seeds": (
+            FsPath(holdout).name if holdout is not None else "none (--holdout FILE)"
+        ),
+        "wall time of the runs [s]": f"{wall:.1f}",
+    }
+
+
 def reproduce(
     out_dir: str | os.PathLike[str] = "reports",
     *,
@@ -510,19 +537,7 @@ def reproduce(
     entries = [e for n in names for e in results[n]]
     study_rows = [r for n in names for r in rows_of[n]]
     wall = time.perf_counter() - t0
-    meta = {
-        "seed": seed,
-        "scenarios": ", ".join(names),
-        "worker processes": jobs,
-        "reachable-set cache": "used (sets computed where missing)" if cache else "none",
-        "body model (reachable sets)": _body_models(entries),
-        "comparison runs": len(study_rows),
-        "robustness sweep": FsPath(sweep).name if sweep is not None else "none (--sweep FILE)",
-        "tuned on held-out seeds": (
-            FsPath(holdout).name if holdout is not None else "none (--holdout FILE)"
-        ),
-        "wall time of the runs [s]": f"{wall:.1f}",
-    }
+    meta = _meta(seed, names, jobs, cache, entries, study_rows, sweep, holdout, wall)
     extra = comparison_sections(entries, study_rows, out, sweep=sweep, holdout=holdout)
     built = build_report(entries, out, meta=meta, extra=extra)
     wall = time.perf_counter() - t0
