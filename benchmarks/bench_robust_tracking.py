@@ -19,6 +19,12 @@ lateral RMSE and final error with that part taken out. A line "final stop" gives
 p95 of the true speed when the brakes came on for the final stop, of the speed demand
 just before, and of the distance rolled after it (:func:`final_stop`).
 
+Every loop has the watch of a default run: the safety monitor on the lot stops the car
+when the reference ahead, displaced by its lateral error, comes closer to the lot than
+``simulation.monitor.lot_margin``, and it replans from its estimated pose; a line
+"monitor" counts those stops and replans and the runs parked within 5 cm / 1 deg of the
+goal. ``--no-watch`` tracks the plan blindly (as before the monitor watched the lot).
+
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
 lateral_rate,heading_rate`` switches disturbance fields of the profile off (an
@@ -37,13 +43,13 @@ not used). The sweep axes of these effects are ordinary dotted
 parameters (``disturbance.odometry_resolution``, ``disturbance.steer_dead_time``, ...),
 so a study file can vary them.
 
-Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset
-and speed scale (no sensor, no estimator: what an ideal estimator would give), and
-``--floor`` prints the Pareto front of (lateral, heading) RMS for the profile's
-lateral-rate disturbance alone, with a controller that sets the heading error at will
-and knows the disturbance (full-information LQR of ``e_lat' = v e_psi + w``, ``w`` an
-AR(1) of the profile's std and hold time): no controller of the kinematic car does
-better at that speed.
+Floors: ``--estimators truth`` runs the controller on the TRUE pose, steering offset,
+speed scale and curvature gain error (no sensor, no estimator: what an ideal estimator
+would give), and ``--floor`` prints the Pareto front of (lateral, heading) RMS for the
+profile's lateral-rate disturbance alone, with a controller that sets the heading error
+at will and knows the disturbance (full-information LQR of ``e_lat' = v e_psi + w``,
+``w`` an AR(1) of the profile's std and hold time): no controller of the kinematic car
+does better at that speed.
 """
 
 from __future__ import annotations
@@ -66,6 +72,7 @@ import reachpark
 from reachpark.io import write_trajectory_csv
 from reachpark.simulation import DisturbanceConfig, TrackingLoop
 from reachpark.simulation.disturbance import realise
+from reachpark.simulation.run import watch_for
 from reachpark.studies.effects import effect_rows
 
 TARGETS = {  # (p95 lateral RMSE, p95 heading RMSE) of "harsh" with the estimator
@@ -106,11 +113,12 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
 
 
 class TrueState:
-    """An "estimator" returning the car's true pose, offset and speed scale."""
+    """An "estimator" returning the car's true pose, offset, speed scale and curvature
+    gain error (its steering gain over its wheelbase scale, less 1)."""
 
     def __init__(self) -> None:
         self.car = None
-        self.offset = self.scale = 0.0
+        self.offset = self.scale = self.gain = 0.0
 
     def update(self, k, odometry, fix):
         return (self.car.x, self.car.y, self.car.psi)
@@ -154,8 +162,10 @@ def controller_for(sc, dist, estimator: str, dead_time: bool):
     return cfg
 
 
-def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
-    """One closed loop; its errors recomputed from its trajectory.csv."""
+def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False, watch=True):
+    """One closed loop; its errors recomputed from its trajectory.csv. With ``watch``
+    the loop has the watch of a default run (:func:`reachpark.simulation.run.watch_for`:
+    the safety monitor on the lot, replanning from the estimated pose)."""
     lot, veh = plan.lot, sc.vehicle
     t0 = time.perf_counter()
     loop = TrackingLoop(
@@ -167,11 +177,13 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
         seed=seed,
         local_start=plan.local_start,
         estimator=TrueState() if truth else None,
+        watch=watch_for(sc) if watch else None,
     )
     if truth:
         loop.estimator.car = loop.car
         loop.estimator.offset = loop.dist.steer_offset
         loop.estimator.scale = loop.dist.speed_scale
+        loop.estimator.gain = loop.dist.steer_gain / loop.dist.wheelbase_scale - 1.0
     r = loop.run().result(lambda p, lot=lot, veh=veh: lot.footprint_free(p, veh))
     wall = time.perf_counter() - t0
     csv = out / f"{name}_{dist.name}_{'truth' if truth else cfg.estimator}_{seed}.csv"
@@ -184,6 +196,13 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
     )
     e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
     e["wall_s"] = wall
+    e["lot_stops"] = int(m.get("stops_for_lot", 0))
+    e["replans"] = int(m.get("replans", 0))
+    e["parked_5cm_1deg"] = (
+        e["status"] == "parked"
+        and e["final_pos_m"] <= 0.05
+        and e["final_psi_rad"] <= math.radians(1.0)
+    )
     e.update(bias_share(loop, r, dist, seed))
     e.update(final_stop(r))
     return e
@@ -249,6 +268,7 @@ def run_case(
     pool=None,
     zero=(),
     extra=None,
+    watch=True,
 ):
     dist = DisturbanceConfig.profile(profile, scale=scale)
     if zero:
@@ -256,7 +276,9 @@ def run_case(
     if extra:
         dist = dataclasses.replace(dist, **extra)
     cfg = controller_for(sc, dist, estimator, dead_time)
-    args = [(name, plan, sc, cfg, dist, seed, out, estimator == "truth") for seed in seeds]
+    args = [
+        (name, plan, sc, cfg, dist, seed, out, estimator == "truth", watch) for seed in seeds
+    ]
     if pool is None:
         return [run_seed(*a) for a in args]
     return list(pool.map(run_seed, *zip(*args, strict=True)))
@@ -304,6 +326,9 @@ def summarise(rows) -> dict[str, float]:
         "p95_stop_v": p95("stop_v"),
         "p95_stop_v_des": p95("stop_v_des"),
         "p95_stop_roll_m": p95("stop_roll_m"),
+        "lot_stops": sum(r["lot_stops"] for r in rows),
+        "replans": sum(r["replans"] for r in rows),
+        "parked_5cm_1deg": sum(r["parked_5cm_1deg"] for r in rows),
     }
 
 
@@ -343,6 +368,11 @@ def main(argv: list[str] | None = None) -> int:
         "--no-dead-time",
         action="store_true",
         help="do not tell the controller the profile's steering dead time",
+    )
+    ap.add_argument(
+        "--no-watch",
+        action="store_true",
+        help="no safety monitor on the lot (and no replanning): the plan tracked blindly",
     )
     args = ap.parse_args(argv)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
@@ -414,6 +444,7 @@ def main(argv: list[str] | None = None) -> int:
                     pool,
                     tuple(f for f in args.zero.split(",") if f),
                     extra,
+                    not args.no_watch,
                 )
                 s = summarise(rows)
                 summary[f"{name}/{prof}/{est}"] = s
@@ -435,6 +466,11 @@ def main(argv: list[str] | None = None) -> int:
                     f"{'':<10} final stop, p95: speed when braking began "
                     f"{s['p95_stop_v']:.4f} m/s (demand just before {s['p95_stop_v_des']:.4f}),"
                     f" rolled {s['p95_stop_roll_m']:.4f} m after it",
+                    flush=True,
+                )
+                print(
+                    f"{'':<10} monitor: {s['lot_stops']} stops for the lot, {s['replans']} "
+                    f"replans; {s['parked_5cm_1deg']} of {s['n']} parked within 5 cm / 1 deg",
                     flush=True,
                 )
                 if s["p95_bias_end_m"] > 0.0:

@@ -193,3 +193,63 @@ def test_osqp_stops_on_iterations_not_on_time():
     assert st.adaptive_rho_interval > 0
     limit = getattr(st, "time_limit", 0.0)
     assert limit == 0.0 or limit >= 1e9
+
+
+# ------------------------------------------------------- curvature gain (offset-free)
+def _circle_with_gain(g_true: float, g_est: float, direction: int, n_steps: int = 160):
+    """The MPC on a circle of curvature 0.15 at 0.5 m/s (forward or reverse) against an
+    error model whose car turns by ``1 + g_true`` times the model's curvature; the
+    final ``(e_lat, e_psi, delta)``."""
+    import math
+
+    cfg = MPCConfig()
+    mpc = LateralMPC(VEH, cfg)
+    n, l, dt = mpc.N, VEH.wheelbase, cfg.dt
+    kappa = 0.15
+    dff = math.atan(l * kappa)
+    a = math.exp(-dt / VEH.steer_time_constant)
+    e_lat, e_psi, delta = 0.0, 0.0, dff
+    v = 0.5 * direction
+    for _ in range(n_steps):
+        res = mpc.step((e_lat, e_psi, delta), np.full(n, v), *_refs(n, dff, kappa), gain=g_est)
+        assert res.solved
+        e_lat += v * dt * math.sin(e_psi)
+        e_psi += v * dt * ((1.0 + g_true) * math.tan(delta) / l - kappa)
+        delta = a * delta + (1.0 - a) * res.u
+    return e_lat, e_psi, delta
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_estimated_gain_leaves_no_steady_error_on_a_mismatched_car(direction):
+    """Offset-free: told the car's curvature gain error, the MPC steers at
+    ``atan(tan(delta_ff) / (1 + g))`` and holds the circle (the reference's steering
+    alone leaves a steady error of centimetres)."""
+    import math
+
+    g = 0.95 / 1.03 - 1.0
+    e_lat, e_psi, delta = _circle_with_gain(g, g, direction)
+    target = math.atan(math.tan(math.atan(VEH.wheelbase * 0.15)) / (1.0 + g))
+    assert abs(e_lat) < 5e-4 and abs(e_psi) < 5e-4
+    assert delta == pytest.approx(target, abs=2e-4)
+    blind = _circle_with_gain(g, 0.0, direction)
+    assert abs(blind[0]) > 10 * max(abs(e_lat), 1e-4)
+
+
+def test_gain_zero_gives_the_commands_of_the_model_without_gain_bit_for_bit():
+    """``g = 0`` takes the branch of the model without the gain: the same doubles as a
+    controller that is never told a gain, step after step (with a nonzero one the
+    commands differ where they are not at a hard limit)."""
+    told, plain, other = (LateralMPC(VEH, MPCConfig()) for _ in range(3))
+    n = told.N
+    rng = np.random.default_rng(7)
+    differ = 0
+    for _ in range(20):
+        state = (rng.normal(0, 0.03), rng.normal(0, 0.02), rng.normal(0, 0.1))
+        v = np.full(n, rng.uniform(-1.0, 1.0))
+        refs = _refs(n, delta=rng.uniform(-0.3, 0.3), kappa=rng.uniform(-0.2, 0.2))
+        a = told.step(state, v, *refs, offset=0.01, gain=0.0)
+        b = plain.step(state, v, *refs, offset=0.01)
+        c = other.step(state, v, *refs, offset=0.01, gain=-0.08)
+        assert a.u == b.u and a.iterations == b.iterations
+        differ += c.u != a.u
+    assert differ >= 5  # (the others are at a hard limit of the rate or angle)

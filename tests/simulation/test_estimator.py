@@ -129,6 +129,12 @@ def test_ekf_config_validation():
         EKFConfig(pose_std_xy=0.0)
     with pytest.raises(ConfigError, match=r"EKFConfig\.heading_rate_psd"):
         EKFConfig(heading_rate_psd=-1.0)
+    with pytest.raises(ConfigError, match=r"EKFConfig\.gain_max = 0\.0.*> 0"):
+        EKFConfig(gain_max=0.0)
+    with pytest.raises(ConfigError, match=r"EKFConfig\.gain_walk"):
+        EKFConfig(gain_walk=-1e-3)
+    with pytest.raises(ConfigError, match=r"EKFConfig\.estimate_gain = 'yes'"):
+        EKFConfig(estimate_gain="yes")
 
 
 # ------------------------------------------------------------ the default: "auto"
@@ -176,3 +182,42 @@ def test_production_profile_stacks_every_effect():
         assert getattr(d, f) != 0.0, f
     assert d.odometry_resolution == 0.02 and d.steer_dead_time == 0.08
     assert d.pose_rate == 10.0 and d.pose_latency == 0.08
+
+
+def test_ekf_learns_the_curvature_gain_of_a_mismatched_car():
+    """A true car with a steering gain of -5 % and a wheelbase of +3 % turns by
+    0.95 / 1.03 of the model's curvature (to first order in the angle): the gain state
+    finds g = -0.078 within 0.02, the offset and scale stay near the truth (none)."""
+    truth = DisturbanceConfig(
+        pose_rate=20.0,
+        pose_latency=0.05,
+        pose_std_xy=0.02,
+        pose_std_psi=math.radians(0.5),
+        steer_gain_error=-0.05,
+        wheelbase_error=0.03,
+    )
+    f = PoseEKF(VEH, EKFConfig(), TS)
+    _drive(2, f, n=3000, truth=truth)
+    assert f.gain == pytest.approx(0.95 / 1.03 - 1.0, abs=0.02)
+    assert abs(f.offset) < math.radians(0.3)
+    assert abs(f.scale) < 0.01
+
+
+def test_ekf_without_the_gain_state_keeps_it_zero():
+    truth = DisturbanceConfig(pose_rate=20.0, steer_gain_error=-0.05)
+    f = PoseEKF(VEH, EKFConfig(estimate_gain=False), TS)
+    _drive(2, f, n=600, truth=truth)
+    assert f.gain == 0.0
+    assert f.covariance[5, 5] == 0.0
+    assert f.covariance[:5, 5].tolist() == [0.0] * 5
+
+
+def test_the_gain_state_shrinks_the_heading_error_of_a_mismatched_car():
+    """Prediction between fixes: with the gain state the filter's heading follows the
+    mismatched car closer than without it."""
+    truth = DisturbanceConfig(pose_rate=5.0, steer_gain_error=-0.05, wheelbase_error=0.03)
+    errs = []
+    for on in (True, False):
+        out, _ = _drive(1, PoseEKF(VEH, EKFConfig(estimate_gain=on), TS), n=3000, truth=truth)
+        errs.append(np.sqrt(np.mean((out[1000:, 1, 2] - out[1000:, 0, 2]) ** 2)))
+    assert errs[0] < 0.5 * errs[1], errs

@@ -197,6 +197,68 @@ def test_watch_replans_after_waiting_and_blocks_after_the_timeout():
     assert off.replanner is None
 
 
+# ---------------------------------------------------------------- the lot
+def _wall_watch(ok=True, **mon):
+    """A watch of a lot with a wall along y = w / 2 + 0.1 (10 cm left of a car on the
+    x axis) and no events."""
+    y0 = V.width / 2 + 0.1
+    wall = shapely.box(-5.0, y0, 20.0, y0 + 1.0)
+    cfg = MonitorConfig(**mon)
+    return Watch([], V, PerceptionConfig(latency_s=0.0), cfg, FakeReplanner(ok), lot=wall)
+
+
+AHEAD = np.array([[s, 0.0, 0.0] for s in np.linspace(0.0, 1.5, 16)])
+
+
+def test_displaced_reference_keeps_the_lateral_error_along_a_curve():
+    s = np.linspace(0.0, 1.0, 11)
+    r = 5.0  # a left turn of radius 5 m from the origin
+    ahead = np.column_stack([r * np.sin(s / r), r * (1 - np.cos(s / r)), s / r])
+    car = (0.0, 0.07, 0.0)  # 7 cm left of the reference
+    d = SafetyMonitor.displaced(car, ahead)
+    # every displaced pose is 7 cm inside the circle (closer to its centre (0, 5))
+    assert np.allclose(np.hypot(d[:, 0], d[:, 1] - r), r - 0.07, atol=1e-12)
+    assert np.array_equal(d[:, 2], ahead[:, 2])
+
+
+def test_the_lot_watch_stops_a_car_drifting_towards_a_wall_and_replans():
+    w = _wall_watch()
+    # on the reference, 10 cm from the wall: no stop (above lot_margin = 3 cm)
+    assert not w.must_stop(0.5, (0.0, 0.0, 0.0), 0.5, 0.0, 1, AHEAD)
+    assert w.monitor.min_lot_clearance == pytest.approx(0.1, abs=1e-9)
+    # 8 cm left of it: 2 cm ahead is below the margin, but not closer than now
+    assert not w.must_stop(0.6, (0.0, 0.08, 0.0), 0.5, 0.0, 1, AHEAD)
+    # 8 cm left of a reference that comes 2 cm closer to the wall: a stop for the lot
+    bend = AHEAD.copy()
+    bend[:, 1] = np.linspace(0.0, 0.02, len(bend))
+    assert w.must_stop(0.7, (0.0, 0.08, 0.0), 0.5, 0.0, 1, bend)
+    assert w.stops[-1]["reason"] == "lot" and w.stops[-1]["clearance_m"] < 0.03
+    assert w.reason == "the lot"
+    # at standstill: a replan from the estimated pose at once, no waiting
+    act, res = w.at_standstill(0.71, (0.0, 0.08, 0.0), 0.0, 1, bend)
+    assert act == Action.REPLANNED and res.success
+    assert w.replanner.calls == [(0.0, 0.08, 0.0)]
+    m = w.metrics(np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+    assert (m["stops_for_lot"], m["stops_for_objects"], m["replans"]) == (1, 0, 1)
+    assert m["min_predicted_lot_clearance_m"] < 0.03
+
+
+def test_the_lot_watch_blocks_without_a_plan_and_can_be_switched_off():
+    bend = AHEAD.copy()
+    bend[:, 1] = np.linspace(0.0, 0.02, len(bend))
+    w = _wall_watch(ok=False)
+    assert w.must_stop(0.7, (0.0, 0.08, 0.0), 0.5, 0.0, 1, bend)
+    assert w.at_standstill(0.8, (0.0, 0.08, 0.0), 0.0, 1, bend)[0] == Action.BLOCKED
+    off = _wall_watch(watch_lot=False)
+    assert off.monitor.lot is None
+    assert not off.must_stop(0.7, (0.0, 0.08, 0.0), 0.5, 0.0, 1, bend)
+    assert math.isnan(off.metrics(np.zeros(1), *np.zeros((3, 1)))["min_predicted_lot_clearance_m"])
+    with pytest.raises(ConfigError, match=r"MonitorConfig\.lot_margin"):
+        MonitorConfig(lot_margin=-0.01)
+    with pytest.raises(ConfigError, match=r"MonitorConfig\.watch_lot"):
+        MonitorConfig(watch_lot="yes")
+
+
 def test_with_objects_adds_restricted_areas_in_both_frames():
     s = load_scenario("7m-bottom")
     obj = np.asarray(box(8.0, 0.0))
@@ -249,14 +311,18 @@ def test_an_object_in_the_slot_ends_blocked_at_standstill(planners):
     assert run.metrics["object_contacts"] == 0 and run.metrics["stops_for_objects"] >= 1
 
 
-def test_no_events_no_watch():
-    from reachpark.simulation.run import _watch as make_watch
+def test_no_events_no_watch_unless_the_lot_is_watched():
+    from reachpark.simulation.run import watch_for as make_watch
 
     s = load_scenario("7m-bottom")
-    assert make_watch(s, None) is None
-    s2 = dataclasses.replace(s, events=(ObjectEvent(polygon=box(8, 0)),))
+    unwatched = s.with_overrides({"simulation.monitor.watch_lot": False})
+    assert make_watch(unwatched, None) is None
+    w = make_watch(s, None)  # the default: the lot is watched
+    assert w is not None and w.monitor.lot is not None and not w.events
+    s2 = dataclasses.replace(unwatched, events=(ObjectEvent(polygon=box(8, 0)),))
     assert make_watch(s2.with_overrides({"simulation.monitor.enabled": False}), None) is None
-    assert make_watch(s2, None) is not None
+    w2 = make_watch(s2, None)
+    assert w2 is not None and w2.monitor.lot is None
 
 
 def test_studies_vary_when_and_where_an_object_appears(tmp_path):

@@ -170,15 +170,17 @@ class DeadTimePredictor:
         preview: Preview,
         offset: float = 0.0,
         scale: float = 0.0,
+        gain: float = 0.0,
     ) -> tuple[tuple[float, float, float], Preview]:
         """The error state ``(e_lat, e_psi, delta)`` at ``t + D`` and the preview
-        shifted by ``D``."""
+        shifted by ``D`` (the car's curvature ``(1 + gain) tan(delta + offset) / l``)."""
         if not self._hist:
             self._before = float(state[2])
         if self.dead_time <= 0.0:
             return state, preview
         e_lat, e_psi, delta = (float(x) for x in state)
         h, dt, lag, l = self._h, self.dt, self._lag, self._l
+        gk = 1.0 + gain
         du = self._rate * h
         v, kap = preview.v, preview.kappa
         nv = len(v)
@@ -191,7 +193,7 @@ class DeadTimePredictor:
             k0 = min(int(f), len(kap) - 2)
             kp = float(kap[k0] + (f - k0) * (kap[k0 + 1] - kap[k0]))
             e_lat += h * vs * math.sin(e_psi)
-            e_psi += h * vs * (math.tan(delta + offset) / l - kp)
+            e_psi += h * vs * (gk * math.tan(delta + offset) / l - kp)
             step = (u - delta) * (1.0 - math.exp(-h / lag)) if lag > 1e-9 else u - delta
             delta += min(max(step, -du), du)
         return (e_lat, e_psi, delta), shift_preview(preview, self.dead_time / dt)

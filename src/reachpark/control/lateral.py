@@ -128,6 +128,9 @@ class LateralRequest:
         :attr:`LateralController.horizon`).
     offset, scale : float
         Estimated steering offset [rad] and speed-scale error.
+    gain : float
+        Estimated curvature gain error: the car turns by ``(1 + gain)`` times the
+        model's curvature (0 unless the estimator estimates it).
     """
 
     t: float
@@ -142,6 +145,7 @@ class LateralRequest:
     preview: Preview
     offset: float = 0.0
     scale: float = 0.0
+    gain: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,19 @@ discretised with the MPC step ``dt`` and linearised about the feedforward steeri
 ``delta_ff`` (plus the estimated steering offset ``o``)::
 
     e_lat[k+1] = e_lat[k] + v dt e_psi[k]
-    e_psi[k+1] = e_psi[k] + v dt (tan(delta_ff + o)/l + b (delta[k] - delta_ff)
-                                 - kappa - kappa^2 e_lat[k]),   b = 1/(l cos^2(delta_ff + o))
+    e_psi[k+1] = e_psi[k] + v dt ((1 + g) tan(delta_ff + o)/l + b (delta[k] - delta_ff)
+                                 - kappa - kappa^2 e_lat[k]),
+    b = (1 + g)/(l cos^2(delta_ff + o))
     delta[k+1] = a delta[k] + (1 - a) u[k],                     a = exp(-dt / T)
+
+``g`` is the estimated curvature gain error (the true car turns by ``(1 + g)`` times
+the model's curvature: a steering gain or wheelbase error; the pose EKF estimates it).
+It is the disturbance model of offset-free MPC (Pannocchia and Rawlings 2003; Maeder,
+Borrelli and Morari 2009): with ``g != 0`` the prediction uses it and the steering
+reference becomes the offset-free target ``atan(tan(delta_ff + o) / (1 + g)) - o``,
+the steering at which the true car turns as the feedforward does on the model, so a
+constant gain error leaves no steady tracking error (with ``g = 0`` the numbers are
+those of the model without it, bit for bit).
 
 The sign of ``v`` enters every coupling term, so the same model is right forward and
 in reverse (a model that used ``|v|`` would be unstable in reverse).
@@ -49,7 +59,7 @@ from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["LateralMPC", "MPCController", "MPCStep", "OffsetEstimator"]
+__all__ = ["LateralMPC", "MPCController", "MPCStep", "OffsetEstimator", "offset_free_target"]
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +89,24 @@ class MPCStep:
     source: str
     solve_ms: float
     iterations: int
+
+
+def offset_free_target(
+    delta_ff: NDArray[np.float64], offset: float, gain: float
+) -> NDArray[np.float64]:
+    """The steering at which a car of curvature gain error ``gain`` turns as the
+    feedforward ``delta_ff`` does on the model: ``atan(tan(delta_ff + o) / (1 + g)) -
+    o`` (``delta_ff`` itself when ``g = 0``).
+
+    Examples
+    --------
+    >>> t = offset_free_target(np.array([0.0, 0.3]), 0.01, -0.08)
+    >>> np.round(np.tan(t + 0.01) * 0.92 - np.tan(np.array([0.0, 0.3]) + 0.01), 12).tolist()
+    [0.0, 0.0]
+    """
+    if gain == 0.0:
+        return delta_ff
+    return np.arctan(np.tan(delta_ff + offset) / (1.0 + gain)) - offset
 
 
 # ------------------------------------------------------------- QP structure
@@ -441,6 +469,7 @@ class LateralMPC:
         e_psi_ff: NDArray[np.float64],
         offset: float = 0.0,
         scale: float = 0.0,
+        gain: float = 0.0,
     ) -> MPCStep:
         """Solve one MPC step.
 
@@ -454,6 +483,8 @@ class LateralMPC:
             Plan curvature and feedforward along the horizon.
         offset, scale : float
             Estimated steering offset [rad] and speed scale error.
+        gain : float
+            Estimated curvature gain error ``g`` (see the module docs).
         """
         t0 = time.perf_counter()
         c0 = time.thread_time()
@@ -461,16 +492,17 @@ class LateralMPC:
         va = np.asarray(v, dtype=float)
         vdt = va * (cfg.dt * (1.0 + scale))
         kap = np.asarray(kappa, dtype=float)
-        dff = np.asarray(delta_ff, dtype=float)
+        dff = offset_free_target(np.asarray(delta_ff, dtype=float), offset, gain)
+        gk = 1.0 + gain
         dfo = dff + offset
         c = np.cos(dfo[:n_h])
-        b = 1.0 / (l * c * c)
+        b = gk / (l * c * c)
         Ax = self._Ax
         sl_, sp_ = self._sc[0], self._sc[1]
         Ax[0::3] = vdt * (sp_ / sl_)
         Ax[1::3] = -vdt * kap[:n_h] ** 2 * (sl_ / sp_)
         Ax[2::3] = vdt * b / sp_
-        c1 = vdt * (np.tan(dfo[:n_h]) / l - b * dff[:n_h] - kap[:n_h]) / sp_
+        c1 = vdt * (gk * np.tan(dfo[:n_h]) / l - b * dff[:n_h] - kap[:n_h]) / sp_
         z0 = (float(state[0]) / sl_, float(state[1]) / sp_, float(state[2]))
         lo, up = self._l, self._u
         lo[0:3] = z0
@@ -608,6 +640,7 @@ class MPCController:
             request.preview,
             request.offset,
             request.scale,
+            request.gain,
         )
         n = self.mpc.N
         if len(p.v) > n:
@@ -628,6 +661,7 @@ class MPCController:
             p.e_psi_ff,
             offset=request.offset,
             scale=request.scale,
+            gain=request.gain,
         )
         self.delay.record(request.t, res.u)
         return LateralCommand(
@@ -646,7 +680,8 @@ class OffsetEstimator:
     compared with the kinematic model driven by the wheel speed and the measured wheel
     angle; the residual is regressed on ``[sum v ts / (l cos^2 delta),
     sum v ts tan(delta) / l]``, i.e. on the first-order effect of an offset ``o`` of the
-    wheel angle and of a scale error ``e`` of the speed.
+    wheel angle and of a scale error ``e`` of the speed. It does not estimate a
+    curvature gain error: ``gain`` stays 0 (the pose EKF estimates it).
     """
 
     __slots__ = (
@@ -659,6 +694,7 @@ class OffsetEstimator:
         "_psi0",
         "_r2",
         "enabled",
+        "gain",
         "max_off",
         "max_scale",
         "offset",
@@ -677,6 +713,7 @@ class OffsetEstimator:
         self.P = [[config.offset_max**2, 0.0], [0.0, config.scale_max**2]]
         self.offset = 0.0
         self.scale = 0.0
+        self.gain = 0.0
         self._n_win = max(1, round(config.offset_window / ts))
         self._psi0: float | None = None
         self._acc = [0.0, 0.0, 0.0]  # phi1, phi2, distance

@@ -163,7 +163,7 @@ class Replanner:
             return Replan(False, ReplanStatus.FAILED, "the car touches an object")
         # the objects grown by the clearance, less the car's own footprint (grown by
         # half its distance from them): the car stopped closer than the clearance
-        keep = here.buffer(0.5 * near, quad_segs=2)
+        keep = here.buffer(0.5 * near, quad_segs=2) if objects else here
         grown = _grown(objects, self.clearance, keep)
         pcfg = self.scenario.planner
         r = rollout(pose, vehicle, pcfg.clothoid)

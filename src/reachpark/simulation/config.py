@@ -375,6 +375,14 @@ class EKFConfig:
     offset_max, scale_max : float
         Bounds of the offset and scale estimates (their prior standard deviation is
         half of it).
+    estimate_gain : bool
+        Estimate the curvature gain error ``g`` too (the true curvature is ``(1 + g)
+        tan(delta + o) / l``: a steering gain or wheelbase error of the true car). With
+        False, ``g`` stays 0 (the filter of the pose, offset and scale alone).
+    gain_walk : float
+        Random walk of ``g`` [1/sqrt(m)] per metre driven.
+    gain_max : float
+        Bound of the ``g`` estimate (its prior standard deviation is half of it).
     buffer_time : float
         Length [s] of the state buffer for latency compensation; older fixes are
         dropped.
@@ -390,11 +398,21 @@ class EKFConfig:
     scale_walk: float = 2e-3
     offset_max: float = math.radians(3.0)
     scale_max: float = 0.2
+    estimate_gain: bool = True
+    gain_walk: float = 2e-3
+    gain_max: float = 0.2
     buffer_time: float = 0.5
 
     def __post_init__(self) -> None:
         o = "EKFConfig"
-        for n in ("pose_std_xy", "pose_std_psi", "buffer_time", "offset_max", "scale_max"):
+        for n in (
+            "pose_std_xy",
+            "pose_std_psi",
+            "buffer_time",
+            "offset_max",
+            "scale_max",
+            "gain_max",
+        ):
             object.__setattr__(self, n, check_positive(o, n, getattr(self, n)))
         for n in (
             "lateral_rate_psd",
@@ -403,8 +421,11 @@ class EKFConfig:
             "steer_std",
             "offset_walk",
             "scale_walk",
+            "gain_walk",
         ):
             object.__setattr__(self, n, check_positive(o, n, getattr(self, n), allow_zero=True))
+        if not isinstance(self.estimate_gain, bool):
+            raise ConfigError(f"{o}.estimate_gain = {self.estimate_gain!r}: expected True or False")
 
 
 @dataclass(frozen=True)
@@ -627,6 +648,13 @@ class MonitorConfig:
     (at most ``max_replans`` times); a car that can neither go on nor replan within
     ``block_timeout_s`` ends the run with status ``"blocked"`` at standstill.
 
+    With ``watch_lot`` the monitor also watches the lot's own obstacles: the reference
+    over the same distance, displaced by the car's present lateral error from it (the
+    footprint of a car that keeps its error), against the lot; when its clearance falls
+    below ``lot_margin`` (and below the car's present one) the car brakes to a stop and
+    replans from its estimated pose at once (the lot does not move away); a car with no
+    plan from there ends the run ``"blocked"``.
+
     Parameters
     ----------
     enabled : bool
@@ -650,6 +678,12 @@ class MonitorConfig:
         Replans per run at most (default 5).
     check_every : int
         Plant steps between two checks (default 5).
+    watch_lot : bool
+        Watch the lot's obstacles too, not only the objects of events (default True).
+    lot_margin : float
+        Predicted clearance [m] to the lot below which the car stops (default 0.03 m;
+        a stop also needs the prediction to come closer than the car is now, so a car
+        standing near a wall may drive away from it).
     """
 
     enabled: bool = True
@@ -662,11 +696,14 @@ class MonitorConfig:
     replan: bool = True
     max_replans: int = 5
     check_every: int = 5
+    watch_lot: bool = True
+    lot_margin: float = 0.03
 
     def __post_init__(self) -> None:
         check_bool("MonitorConfig", "enabled", self.enabled)
         check_bool("MonitorConfig", "replan", self.replan)
-        for name in ("margin", "lookahead", "reaction_s", "wait_s"):
+        check_bool("MonitorConfig", "watch_lot", self.watch_lot)
+        for name in ("margin", "lookahead", "reaction_s", "wait_s", "lot_margin"):
             check_positive("MonitorConfig", name, getattr(self, name), allow_zero=True)
         check_positive("MonitorConfig", "decel", self.decel)
         check_positive("MonitorConfig", "block_timeout_s", self.block_timeout_s)

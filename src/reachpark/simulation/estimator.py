@@ -5,26 +5,32 @@ Two estimators share one small interface (:class:`PoseEstimator`): per plant ste
 (wheel speed, steering angle, wheel distance since the previous step) and ``fix`` the
 pose fix that arrived at this step, ``(k_stamp, x, y, psi)``, or None. An estimator
 that also estimates the steering offset and the speed scale error exposes them as
-``offset`` and ``scale``; the loop then uses them instead of its separate
-:class:`~reachpark.control.mpc.OffsetEstimator`.
+``offset`` and ``scale`` (and the curvature gain error as ``gain``, if it estimates
+it); the loop then uses them instead of its separate
+:class:`~reachpark.control.mpc.OffsetEstimator` and hands them to the controller.
 
 * :class:`HeldFix` (``controller.estimator = "none"``): the latest fix, held. With a
   fix every plant step and no latency it is the raw measurement (the original loop);
   the offset and scale come from the recursive least-squares ``OffsetEstimator``.
-* :class:`PoseEKF` (``"ekf"``): an extended Kalman filter of ``(x, y, psi, o, e)``, the
-  pose plus the steering offset and the speed scale error, i.e. the offset estimator
-  folded into the filter's state. The prediction is the kinematic model driven by the
-  odometry; the correction is the pose fix. A fix taken ``d`` steps ago is applied at
-  its time stamp and the state re-propagated to the present over a ring buffer of the
-  stored states, covariances and odometry (latency compensation), so the controller
-  acts on the present pose. Folding the offset and scale in matters: the pose fixes
-  observe the speed scale directly (distance driven against wheel distance), while the
-  least-squares fit sees it only through heading increments in curves, where a heading
-  disturbance makes it wander (measured: 4 cm position error from a wrong scale).
-  The filter is 5x5: the prediction (every plant step, and over the buffer after a
-  late fix) is one compiled kernel on preallocated arrays, :func:`ekf_predict`, that
-  uses the sparsity of the Jacobian; the correction (at the fix rate) uses small
-  numpy arrays.
+* :class:`PoseEKF` (``"ekf"``): an extended Kalman filter of ``(x, y, psi, o, e, g)``,
+  the pose plus the steering offset, the speed scale error and the curvature gain error,
+  i.e. the offset estimator folded into the filter's state. The gain state is the
+  disturbance model of offset-free tracking (Pannocchia and Rawlings 2003; Maeder,
+  Borrelli and Morari 2009): a true car whose steering gain or wheelbase is not the
+  model's turns by ``(1 + g)`` times the model's curvature, an error no constant offset
+  describes (it changes sign with the steering); the MPC predicts with the estimated
+  ``g`` and aims at the steering that gives the plan's curvature. The prediction is the
+  kinematic model driven by the odometry; the correction is the pose fix. A fix taken
+  ``d`` steps ago is applied at its time stamp and the state re-propagated to the
+  present over a ring buffer of the stored states, covariances and odometry (latency
+  compensation), so the controller acts on the present pose. Folding the offset and
+  scale in matters: the pose fixes observe the speed scale directly (distance driven
+  against wheel distance), while the least-squares fit sees it only through heading
+  increments in curves, where a heading disturbance makes it wander (measured: 4 cm
+  position error from a wrong scale). The filter is 6x6: the prediction (every plant
+  step, and over the buffer after a late fix) is one compiled kernel on preallocated
+  arrays, :func:`ekf_predict`, that uses the sparsity of the Jacobian; the correction
+  (at the fix rate) uses small numpy arrays.
 
 The filter's tuning, :class:`EKFConfig`, is ``plant.ekf``: the localisation filter is
 part of the simulated vehicle platform (its sensors and their fusion), the controller
@@ -110,36 +116,39 @@ def ekf_predict(
     F: NDArray[np.float64],
     T: NDArray[np.float64],
 ) -> None:  # pragma: no cover - compiled
-    """Predict the ring buffers ``X (n, 5)``, ``P (n, 5, 5)`` over steps ``k0 + 1 ..
+    """Predict the ring buffers ``X (n, 6)``, ``P (n, 6, 6)`` over steps ``k0 + 1 ..
     k1`` from slot ``src`` (the first step's source; then each step's result).
 
     Step ``j`` (into slot ``j % n``) uses the wheel distance ``ds_in[j %
     n]`` and steering ``steer_in[j % n]``; ``q`` holds ``(wheelbase, lateral rate psd
     * ts, heading rate psd * ts, distance std^2, steer std^2, offset walk^2, scale
-    walk^2)``; ``F`` (the Jacobian: the identity but for six entries, written here)
-    and ``T`` are 5x5 work arrays. ``F P F'`` is two BLAS products, as numpy's
+    walk^2, gain walk^2)``; ``F`` (the Jacobian: the identity but for seven entries,
+    written here) and ``T`` are 6x6 work arrays. ``F P F'`` is two BLAS products, as numpy's
     ``matmul`` forms them (the same doubles as the per-step numpy code before).
     """
     n = X.shape[0]
     l, ql, qpsi, qds2, qst2, qo2, qe2 = q[0], q[1], q[2], q[3], q[4], q[5], q[6]
+    qg2 = q[7]
     for j in range(k0 + 1, k1 + 1):
         dst = j % n
         ds, steer = ds_in[dst], steer_in[dst]
-        x, y, psi, o, e = X[src, 0], X[src, 1], X[src, 2], X[src, 3], X[src, 4]
+        x, y, psi, o, e, g = X[src, 0], X[src, 1], X[src, 2], X[src, 3], X[src, 4], X[src, 5]
         D = (1.0 + e) * ds
         cs, sn = np.cos(psi), np.sin(psi)
         dl = steer + o
         cd = np.cos(dl)
-        kap = np.tan(dl) / l
+        kap0 = np.tan(dl) / l
+        kap = (1.0 + g) * kap0
         X[dst, 0] = x + D * cs
         X[dst, 1] = y + D * sn
         X[dst, 2] = psi + D * kap
         X[dst, 3] = o
         X[dst, 4] = e
-        dd = D / (l * cd * cd)
+        X[dst, 5] = g
+        dd = D * (1.0 + g) / (l * cd * cd)
         F[0, 2], F[0, 4] = -D * sn, ds * cs
         F[1, 2], F[1, 4] = D * cs, ds * sn
-        F[2, 3], F[2, 4] = dd, ds * kap
+        F[2, 3], F[2, 4], F[2, 5] = dd, ds * kap, D * kap0
         Pd = P[dst]
         np.dot(F, P[src], T)
         np.dot(T, F.T, Pd)
@@ -152,20 +161,25 @@ def ekf_predict(
             Pd[2, 2] += qpsi + qst2 * dd * dd + qt * kap * kap
             Pd[3, 3] += qo2 * abs(D)
             Pd[4, 4] += qe2 * abs(D)
+            Pd[5, 5] += qg2 * abs(D)
         src = dst
 
 
 class PoseEKF:
-    """EKF of the pose, the steering offset and the speed scale, with delayed fixes.
+    """EKF of the pose, the steering offset, the speed scale and the curvature gain,
+    with delayed fixes.
 
-    State ``(x, y, psi, o, e)``: rear-axle pose, steering offset ``o`` [rad] and speed
-    scale error ``e`` (true distance over wheel distance, less 1). Prediction per plant
-    step with the wheel distance ``ds`` and the steering angle ``delta`` of the
-    previous step (``D = (1 + e) ds``)::
+    State ``(x, y, psi, o, e, g)``: rear-axle pose, steering offset ``o`` [rad], speed
+    scale error ``e`` (true distance over wheel distance, less 1) and curvature gain
+    error ``g`` (true curvature over the model's, less 1: a steering gain or wheelbase
+    error). Prediction per plant step with the wheel distance ``ds`` and the steering
+    angle ``delta`` of the previous step (``D = (1 + e) ds``)::
 
-        x += D cos psi,  y += D sin psi,  psi += D tan(delta + o) / l,  o, e constant
+        x += D cos psi,  y += D sin psi,  psi += D (1 + g) tan(delta + o) / l,
+        o, e, g constant
 
-    (plus random walks of ``o`` and ``e`` per metre driven). A pose fix observes
+    (plus random walks of ``o``, ``e`` and ``g`` per metre driven; with
+    ``estimate_gain = False`` ``g`` stays 0). A pose fix observes
     ``(x, y, psi)``; it is applied at its time stamp and the filter re-propagated to
     the present over the stored odometry.
 
@@ -179,9 +193,10 @@ class PoseEKF:
 
     Attributes
     ----------
-    offset, scale : float
-        Present estimates of the steering offset and the speed scale error (used by
-        the loop instead of the separate offset estimator).
+    offset, scale, gain : float
+        Present estimates of the steering offset, the speed scale error and the
+        curvature gain error (used by the loop instead of the separate offset
+        estimator).
     fixes, dropped : int
         Fixes applied, and fixes older than the buffer (ignored).
 
@@ -211,25 +226,28 @@ class PoseEKF:
                 c.steer_std**2,
                 c.offset_walk**2,
                 c.scale_walk**2,
+                c.gain_walk**2 if c.estimate_gain else 0.0,
             ]
         )
-        self._o_max, self._e_max = c.offset_max, c.scale_max
+        self._o_max, self._e_max, self._g_max = c.offset_max, c.scale_max, c.gain_max
         self._r = np.diag([c.pose_std_xy**2, c.pose_std_xy**2, c.pose_std_psi**2])
-        self._p0 = np.diag([0.0, 0.0, 0.0, c.offset_max**2 / 4.0, c.scale_max**2 / 4.0])
+        g0 = c.gain_max**2 / 4.0 if c.estimate_gain else 0.0
+        self._p0 = np.diag([0.0, 0.0, 0.0, c.offset_max**2 / 4.0, c.scale_max**2 / 4.0, g0])
         self._n = n = max(2, math.ceil(c.buffer_time / ts) + 1)
         # ring buffers: posterior at step k (stamp -1: none), and the odometry (wheel
         # distance, steering angle) that led from k - 1 to k
-        self._X = np.zeros((n, 5))
-        self._P = np.zeros((n, 5, 5))
+        self._X = np.zeros((n, 6))
+        self._P = np.zeros((n, 6, 6))
         self._stamp = [-1] * n
         self._ds = np.zeros(n)
         self._st = np.zeros(n)
-        self._F = np.eye(5)
-        self._T = np.empty((5, 5))
+        self._F = np.eye(6)
+        self._T = np.empty((6, 6))
         self._steer = 0.0
         self.k = -1
         self.offset = 0.0
         self.scale = 0.0
+        self.gain = 0.0
         self.fixes = 0
         self.dropped = 0
 
@@ -244,7 +262,7 @@ class PoseEKF:
 
     @property
     def covariance(self) -> NDArray[np.float64]:
-        """The present 5x5 covariance (pose block: ``[:3, :3]``)."""
+        """The present 6x6 covariance (pose block: ``[:3, :3]``)."""
         return self._P[self.k % self._n].copy()
 
     def update(
@@ -265,6 +283,7 @@ class PoseEKF:
         i = k % n
         if self._stamp[i] == k:
             self.offset, self.scale = float(self._X[i, 3]), float(self._X[i, 4])
+            self.gain = float(self._X[i, 5])
         return self.state
 
     def _predict(self, src: int, k0: int, k1: int) -> None:
@@ -279,7 +298,7 @@ class PoseEKF:
             return
         i = kf % n
         if self._stamp[i] != kf:  # first fix: initialise at the measurement
-            self._X[i] = (fx, fy, fpsi, 0.0, 0.0)
+            self._X[i] = (fx, fy, fpsi, 0.0, 0.0, 0.0)
             self._P[i] = self._p0
             self._P[i, :3, :3] = self._r
             self._stamp[i] = kf
@@ -298,7 +317,8 @@ class PoseEKF:
         X += K @ nu
         X[3] = min(max(X[3], -self._o_max), self._o_max)
         X[4] = min(max(X[4], -self._e_max), self._e_max)
-        IK = np.eye(5)
+        X[5] = min(max(X[5], -self._g_max), self._g_max)
+        IK = np.eye(6)
         IK[:, :3] -= K
         P[:] = IK @ P @ IK.T + K @ R @ K.T  # Joseph form
 

@@ -7,6 +7,12 @@ pose at its present wheel angle, which is where any controller drives it first);
 exact rectangular footprint at each pose is measured against the objects the car knows
 (:mod:`reachpark.simulation.perception`). Below ``margin`` the loop stops the car
 (:class:`~reachpark.simulation.config.MonitorConfig`).
+
+Against the lot's own obstacles the reference ahead is the plan, free by construction;
+what can hit them is a car that is off it. :meth:`SafetyMonitor.displaced` moves the
+reference poses ahead sideways by the car's present lateral error from the reference
+(the footprint of a car that keeps its error), and :meth:`SafetyMonitor.lot_clearance`
+measures them against the lot; below ``lot_margin`` the loop stops the car.
 """
 
 from __future__ import annotations
@@ -15,11 +21,12 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from reachpark.lot import footprint_distance
 from reachpark.simulation.config import MonitorConfig
-from reachpark.vehicle import VehicleParams
+from reachpark.vehicle import VehicleParams, footprint
 
 __all__ = ["SafetyMonitor", "footprint_distance"]
 
@@ -42,11 +49,19 @@ class SafetyMonitor:
     1.6
     """
 
-    def __init__(self, vehicle: VehicleParams, config: MonitorConfig) -> None:
+    def __init__(
+        self, vehicle: VehicleParams, config: MonitorConfig, lot: shapely.Geometry | None = None
+    ) -> None:
         self.vehicle = vehicle
         self.config = config
         self.decel = min(config.decel, vehicle.max_accel)
         self.min_clearance = math.inf
+        #: the lot's obstacles (one geometry, prepared) or None: not watched
+        self.lot = lot if lot is not None and config.watch_lot and not lot.is_empty else None
+        if self.lot is not None:
+            shapely.prepare(self.lot)
+        #: least predicted clearance to the lot ever seen [m]
+        self.min_lot_clearance = math.inf
 
     def horizon(self, speed: float) -> float:
         """Distance [m] to check ahead at ``speed``: stopping distance plus look-ahead."""
@@ -70,6 +85,37 @@ class SafetyMonitor:
             x = x0 + (np.sin(psi) - math.sin(p0)) / k
             y = y0 - (np.cos(psi) - math.cos(p0)) / k
         return np.column_stack([x, y, psi])
+
+    @staticmethod
+    def displaced(pose: Sequence[float], ahead: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The reference poses ``ahead`` (the first at the car's progress) moved sideways
+        by the lateral error of ``pose`` from the first (left positive), headings kept.
+
+        Examples
+        --------
+        >>> ahead = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+        >>> SafetyMonitor.displaced((0.0, -0.1, 0.02), ahead).round(3).tolist()
+        [[0.0, -0.1, 0.0], [1.0, -0.1, 0.0]]
+        """
+        if not len(ahead):
+            return ahead
+        x0, y0, p0 = ahead[0]
+        e = -(pose[0] - x0) * math.sin(p0) + (pose[1] - y0) * math.cos(p0)
+        out = ahead.copy()
+        out[:, 0] -= e * np.sin(ahead[:, 2])
+        out[:, 1] += e * np.cos(ahead[:, 2])
+        return out
+
+    def lot_clearance(self, poses: NDArray[np.float64]) -> float:
+        """Least clearance of the footprint at ``poses`` to the lot's obstacles
+        (``inf`` when the lot is not watched); remembered in
+        :attr:`min_lot_clearance`."""
+        if self.lot is None or not len(poses):
+            return math.inf
+        cars = shapely.polygons(footprint(self.vehicle, poses))
+        m = float(np.min(shapely.distance(cars, self.lot)))
+        self.min_lot_clearance = min(self.min_lot_clearance, m)
+        return m
 
     def clearance(
         self, poses: NDArray[np.float64], objects: Sequence[NDArray[np.float64]]

@@ -26,7 +26,7 @@ from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
 from reachpark.simulation.watch import Watch
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["SimulationResult", "simulate", "watch_for"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
 METRIC_KEYS: tuple[str, ...] = names("run")
@@ -250,7 +250,7 @@ def simulate(
 def _track(
     scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
 ) -> TrackingResult:
-    """The closed loop of a planned scenario (its events watched, if any)."""
+    """The closed loop of a planned scenario (its events and its lot watched)."""
     lot = scen.build_lot()  # the run's own lot, never the plan's
     vehicle = scen.vehicle
 
@@ -270,15 +270,24 @@ def _track(
         lateral=lateral,
         goal=tuple(float(g) for g in plan.goal),
         goal_tolerance=scen.simulation.goal_tolerance,
-        watch=_watch(scen, cache_dir),
+        watch=watch_for(scen, cache_dir, lot),
     )
 
 
-def _watch(scen: Scenario, cache_dir: str | FsPath | None) -> Watch | None:
-    """The watch over the scenario's events (None without events or monitor)."""
+def watch_for(
+    scen: Scenario, cache_dir: str | FsPath | None = None, lot: Any = None
+) -> Watch | None:
+    """The watch of a run of ``scen``: its events and, with ``simulation.monitor.
+    watch_lot``, the lot's obstacles (``lot``: the run's lot, built from the scenario
+    when None); None when there is nothing to watch or the monitor is off."""
     events = scen.parking_events()
     mon = scen.simulation.monitor
-    if not events or not mon.enabled:
+    if not mon.enabled or not (events or mon.watch_lot):
         return None
     replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
-    return Watch(events, scen.vehicle, scen.simulation.perception, mon, replanner)
+    obstacles = None
+    if mon.watch_lot:
+        obstacles = (lot if lot is not None else scen.build_lot()).obstacles
+    return Watch(
+        events, scen.vehicle, scen.simulation.perception, mon, replanner, lot=obstacles
+    )

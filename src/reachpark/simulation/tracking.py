@@ -257,6 +257,7 @@ class TrackingLoop:
         self.offsets = OffsetEstimator(cfg.mpc, vehicle, ts)
         # an estimator with its own offset / scale estimates replaces the RLS fit
         self._own_offsets = hasattr(self.estimator, "offset") and hasattr(self.estimator, "scale")
+        self._own_gain = self._own_offsets and hasattr(self.estimator, "gain")
         self.speed = SpeedController(lon, vehicle, ts)
         # the loop's own steering at standstill uses the vehicle's limits
         T = vehicle.steer_time_constant
@@ -296,6 +297,8 @@ class TrackingLoop:
         mx, my, mp = self.estimator.update(k, odo, fix)
         if self._own_offsets:
             est.offset, est.scale = self.estimator.offset, self.estimator.scale  # type: ignore[attr-defined]
+            if self._own_gain:
+                est.gain = self.estimator.gain  # type: ignore[attr-defined]
         v_meas, d_meas = odo[0], odo[1]
         self.v_des = self.a_cmd = 0.0
         if (
@@ -401,6 +404,7 @@ class TrackingLoop:
                 preview=self._preview(s_p, v_meas, mx, final, local),
                 offset=self.offsets.offset,
                 scale=self.offsets.scale,
+                gain=self.offsets.gain,
             )
             c0 = time.thread_time()
             cmd = self.lateral.command(req)
@@ -533,7 +537,7 @@ class TrackingLoop:
             self.phase = _DONE
             self._finish(
                 TrackingStatus.BLOCKED,
-                f"blocked by an object: standing since the stop, no plan around it at "
+                f"blocked by {w.reason}: standing since the stop, no plan from here at "  # type: ignore[union-attr]
                 f"t = {t:.2f} s ({len(w.replans)} replans)",  # type: ignore[union-attr]
             )
 

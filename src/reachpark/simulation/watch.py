@@ -1,13 +1,16 @@
 """The closed loop's watch over the lot: perception, the safety monitor, replanning.
 
 :class:`Watch` is what :class:`~reachpark.simulation.tracking.TrackingLoop` consults
-when a scenario has events (objects that appear): while the car drives it checks the
-footprint ahead against the objects the car knows (:meth:`Watch.must_stop`); once the
-car has stopped for an object it decides (:meth:`Watch.at_standstill`) to drive on
-when the way is clear, to replan from the estimated pose after ``wait_s`` (the
-replanner is any callable ``(pose, objects) -> Replan``, e.g.
+while the car drives: it checks the footprint ahead against the objects the car knows
+(events: objects that appear) and, with ``monitor.watch_lot``, the displaced reference
+ahead against the lot's own obstacles (:meth:`Watch.must_stop`). Once the car has
+stopped for an object it decides (:meth:`Watch.at_standstill`) to drive on when the
+way is clear, to replan from the estimated pose after ``wait_s`` (the replanner is any
+callable ``(pose, objects) -> Replan``, e.g.
 :class:`reachpark.planning.replan.Replanner`), or, after ``block_timeout_s``, that the
-car is blocked. Every decision depends on simulated time only, never on wall time.
+car is blocked; after a stop for the lot it replans at once (the lot does not move
+away) and, with no plan from there, is blocked. Every decision depends on simulated
+time only, never on wall time.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from enum import StrEnum
 from typing import Any
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from reachpark.lot import footprint_distance
@@ -53,6 +57,16 @@ class Watch:
     monitor : MonitorConfig
     replanner : callable, optional
         ``(pose, objects) -> Replan``; None: the car only waits.
+    lot : shapely geometry, optional
+        The lot's obstacles (parking frame), watched with ``monitor.watch_lot``.
+
+    Attributes
+    ----------
+    stops : list of dict
+        Every stop: ``t``, ``x``, ``y``, ``clearance_m`` (predicted) and ``reason``
+        (``"object"`` or ``"lot"``).
+    replans : list of dict
+        Every replan: ``t``, ``x``, ``y``, ``status``, ``method``, ``latency_s``.
     """
 
     def __init__(
@@ -62,12 +76,14 @@ class Watch:
         perception: PerceptionConfig,
         monitor: MonitorConfig,
         replanner: Callable[[Sequence[float], Sequence[NDArray[np.float64]]], Any] | None = None,
+        lot: shapely.Geometry | None = None,
     ) -> None:
         self.events = tuple(events)
         self.vehicle = vehicle
         self.config = monitor
         self.perception = Perception(self.events, perception)
-        self.monitor = SafetyMonitor(vehicle, monitor)
+        self.monitor = SafetyMonitor(vehicle, monitor, lot)
+        self._lot_stop = False
         self.replanner = replanner if monitor.replan else None
         self.stops: list[dict[str, Any]] = []
         self.replans: list[dict[str, Any]] = []
@@ -88,23 +104,52 @@ class Watch:
         """Whether the footprint over the stopping distance (the reference poses
         ``ahead`` and the car's own predicted arc) comes closer than ``margin`` to a
         known object, and closer than the car is now (a car driving away from an
-        object it stands near is not stopped); a stop is recorded with its reason."""
+        object it stands near is not stopped); a stop is recorded with its reason.
+        With the lot watched, likewise the reference ``ahead`` displaced by the car's
+        lateral error against the lot's obstacles and ``lot_margin``."""
+        if self.monitor.lot is not None and self._near_lot(pose, ahead):
+            self._record_stop(t, pose, "lot", self.config.lot_margin)
+            self._lot_stop = True
+            return True
         objs = self.perception.known(t, pose)
         if not objs:
             return False
         length = self.monitor.horizon(speed)
         if not self._approaching(pose, steer, direction, length, ahead, objs):
             return False
+        self._record_stop(t, pose, "object", self.config.margin)
+        return True
+
+    def _record_stop(self, t: float, pose: Sequence[float], reason: str, margin: float) -> None:
         clear = self._last
         self.stops.append(
-            {"t": t, "x": float(pose[0]), "y": float(pose[1]), "clearance_m": clear}
+            {
+                "t": t,
+                "x": float(pose[0]),
+                "y": float(pose[1]),
+                "clearance_m": clear,
+                "reason": reason,
+            }
         )
         log.info(
-            "stop for an object at t = %.2f s: clearance %.3f m ahead < margin %.3f m",
-            t, clear, self.config.margin,
+            "stop for the %s at t = %.2f s: clearance %.3f m ahead < margin %.3f m",
+            reason, t, clear, margin,
         )
         self._still_since = None
-        return True
+
+    def _near_lot(self, pose: Sequence[float], ahead: NDArray[np.float64]) -> bool:
+        """Whether the reference ahead, displaced by the car's lateral error, comes
+        closer to the lot than ``lot_margin`` and than the car is now (predicted
+        clearance in :attr:`_last`)."""
+        m = self.monitor
+        if len(ahead) < 2:
+            return False
+        pred = m.displaced(pose, ahead)[1:]
+        self._last = m.lot_clearance(pred)
+        if self._last >= self.config.lot_margin:
+            return False
+        now = m.lot_clearance(np.asarray([pose], dtype=float))
+        return self._last < now - 1e-3
 
     def _approaching(
         self,
@@ -145,6 +190,8 @@ class Watch:
         if self._still_since is None:
             self._still_since = t
         objs = self.perception.known(t, pose)
+        if self._lot_stop:
+            return self._after_lot_stop(t, pose, objs)
         length = self.monitor.horizon(self.vehicle.max_speed)
         if not objs or not self._approaching(pose, steer, direction, length, ahead, objs):
             log.info("the way is clear at t = %.2f s: driving on", t)
@@ -158,18 +205,7 @@ class Watch:
             and t - self._last_try >= c.wait_s
         ):
             self._last_try = t
-            res = self.replanner(tuple(float(p) for p in pose), objs)
-            self.replans.append(
-                {
-                    "t": t,
-                    "x": float(pose[0]),
-                    "y": float(pose[1]),
-                    "status": str(res.status),
-                    "method": res.method,
-                    "latency_s": res.seconds,
-                }
-            )
-            log.info("replan at t = %.2f s: %s (%s)", t, res.status, res.message)
+            res = self._replan(t, pose, objs)
             if res.success:
                 self._still_since = None
                 return Action.REPLANNED, res
@@ -177,14 +213,50 @@ class Watch:
             return Action.BLOCKED, None
         return Action.WAIT, None
 
+    @property
+    def reason(self) -> str:
+        """What the last stop was for: ``"an object"`` or ``"the lot"``."""
+        return "the lot" if self.stops and self.stops[-1]["reason"] == "lot" else "an object"
+
+    def _after_lot_stop(
+        self, t: float, pose: Sequence[float], objs: list[NDArray[np.float64]]
+    ) -> tuple[Action, Any]:
+        """Standing after a stop for the lot: a plan from here at once, else blocked."""
+        self._lot_stop = False
+        if self.replanner is not None and len(self.replans) < self.config.max_replans:
+            self._last_try = t
+            res = self._replan(t, pose, objs)
+            if res.success:
+                self._still_since = None
+                return Action.REPLANNED, res
+        return Action.BLOCKED, None
+
+    def _replan(self, t: float, pose: Sequence[float], objs: list[NDArray[np.float64]]) -> Any:
+        """One call of the replanner, recorded."""
+        res = self.replanner(tuple(float(p) for p in pose), objs)  # type: ignore[misc]
+        self.replans.append(
+            {
+                "t": t,
+                "x": float(pose[0]),
+                "y": float(pose[1]),
+                "status": str(res.status),
+                "method": res.method,
+                "latency_s": res.seconds,
+            }
+        )
+        log.info("replan at t = %.2f s: %s (%s)", t, res.status, res.message)
+        return res
+
     # ------------------------------------------------------------------ afterwards
     def metrics(
         self, t: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64],
         psi: NDArray[np.float64],
     ) -> dict[str, Any]:
-        """``stops_for_objects``, ``replans``, ``replan_latency_ms_median``,
-        ``min_clearance_m`` (the true footprint against the true objects while they
-        exist) and ``object_contacts`` (samples where they touched)."""
+        """``stops_for_objects``, ``stops_for_lot``, ``replans``,
+        ``replan_latency_ms_median``, ``min_clearance_m`` (the true footprint against
+        the true objects while they exist), ``min_predicted_lot_clearance_m`` (the
+        monitor's least prediction against the lot; NaN if not watched) and
+        ``object_contacts`` (samples where they touched)."""
         n = len(t)
         clear = np.full(n, np.inf)
         every = 2
@@ -196,8 +268,11 @@ class Watch:
                     self.vehicle, np.array([[x[i], y[i], psi[i]]]), objs
                 )[0]
         lat = [r["latency_s"] * 1e3 for r in self.replans]
+        lot_c = self.monitor.min_lot_clearance
         return {
-            "stops_for_objects": len(self.stops),
+            "stops_for_objects": sum(s["reason"] == "object" for s in self.stops),
+            "stops_for_lot": sum(s["reason"] == "lot" for s in self.stops),
+            "min_predicted_lot_clearance_m": lot_c if math.isfinite(lot_c) else math.nan,
             "replans": len(self.replans),
             "replans_succeeded": sum(
                 r["status"] in ("clothoid", "planned") for r in self.replans
