@@ -196,6 +196,7 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False, 
     )
     e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
     e["wall_s"] = wall
+    e["seed"] = seed
     e["lot_stops"] = int(m.get("stops_for_lot", 0))
     e["replans"] = int(m.get("replans", 0))
     e["parked_5cm_1deg"] = (
@@ -329,6 +330,7 @@ def summarise(rows) -> dict[str, float]:
         "lot_stops": sum(r["lot_stops"] for r in rows),
         "replans": sum(r["replans"] for r in rows),
         "parked_5cm_1deg": sum(r["parked_5cm_1deg"] for r in rows),
+        "not_parked_seeds": [f"{r['seed']} {r['status']}" for r in rows if r["status"] != "parked"],
     }
 
 
@@ -468,9 +470,11 @@ def main(argv: list[str] | None = None) -> int:
                     f" rolled {s['p95_stop_roll_m']:.4f} m after it",
                     flush=True,
                 )
+                bad = ", ".join(s["not_parked_seeds"])
                 print(
                     f"{'':<10} monitor: {s['lot_stops']} stops for the lot, {s['replans']} "
-                    f"replans; {s['parked_5cm_1deg']} of {s['n']} parked within 5 cm / 1 deg",
+                    f"replans; {s['parked_5cm_1deg']} of {s['n']} parked within 5 cm / 1 deg"
+                    + (f"; not parked: {bad}" if bad else ""),
                     flush=True,
                 )
                 if s["p95_bias_end_m"] > 0.0:

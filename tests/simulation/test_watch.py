@@ -311,6 +311,31 @@ def test_an_object_in_the_slot_ends_blocked_at_standstill(planners):
     assert run.metrics["object_contacts"] == 0 and run.metrics["stops_for_objects"] >= 1
 
 
+@pytest.mark.slow
+def test_the_lot_watch_keeps_a_mismatched_car_off_the_slot_wall(planners):
+    """The "mismatch" car (steering gain -5 %, wheelbase +3 %) cannot turn as tight as
+    the plan's last reverse at full lock: tracked blindly it drifts into the slot's
+    wall (seed 1004); with the default watch it stops for the lot, replans from its
+    estimated pose and parks."""
+    scen = load_scenario("7m-bottom").with_overrides(
+        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+    )
+    plan = planners["7m-bottom"].plan()
+    blind = reachpark.simulate(
+        scen.with_overrides({"simulation.monitor.watch_lot": False}),
+        plan=plan, seed=1004, disturbance="mismatch",
+    )
+    assert blind.status == "collision"
+    run = reachpark.simulate(scen, plan=plan, seed=1004, disturbance="mismatch")
+    assert run.success, run.message
+    m = run.metrics
+    assert m["stops_for_lot"] >= 1 and m["replans_succeeded"] >= 1
+    assert m["min_predicted_lot_clearance_m"] < scen.simulation.monitor.lot_margin
+    assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.05
+    stops = run.tracking.safety_log["stops"]
+    assert [s["reason"] for s in stops] == ["lot"] * m["stops_for_lot"]
+
+
 def test_no_events_no_watch_unless_the_lot_is_watched():
     from reachpark.simulation.run import watch_for as make_watch
 

@@ -144,7 +144,8 @@ def loop_metrics(log: dict[str, NDArray[np.float64]], ts: float) -> dict[str, fl
 
 def safety_log(stats: dict[str, Any]) -> dict[str, Any]:
     """The safety monitor's log of a run's tracking statistics: ``{"stops": [...],
-    "replans": [...]}`` (empty for a run without events), as ``metrics.json`` keeps it.
+    "replans": [...]}`` (empty for a run without a watch), as ``metrics.json`` keeps it;
+    a stop has a ``reason``, ``"object"`` or ``"lot"``.
 
     Examples
     --------
