@@ -12,7 +12,8 @@ Against the lot's own obstacles the reference ahead is the plan, free by constru
 what can hit them is a car that is off it. :meth:`SafetyMonitor.displaced` moves the
 reference poses ahead sideways by the car's present lateral error from the reference
 (the footprint of a car that keeps its error), and :meth:`SafetyMonitor.lot_clearance`
-measures them against the lot; below ``lot_margin`` the loop stops the car.
+measures them against the lot; below ``lot_margin`` and below half the reference's own
+clearance there the loop stops the car.
 """
 
 from __future__ import annotations
@@ -106,15 +107,16 @@ class SafetyMonitor:
         out[:, 1] += e * np.cos(ahead[:, 2])
         return out
 
-    def lot_clearance(self, poses: NDArray[np.float64]) -> float:
+    def lot_clearance(self, poses: NDArray[np.float64], remember: bool = True) -> float:
         """Least clearance of the footprint at ``poses`` to the lot's obstacles
-        (``inf`` when the lot is not watched); remembered in
-        :attr:`min_lot_clearance`."""
+        (``inf`` when the lot is not watched); with ``remember``, kept in
+        :attr:`min_lot_clearance` (the least prediction)."""
         if self.lot is None or not len(poses):
             return math.inf
         cars = shapely.polygons(footprint(self.vehicle, poses))
         m = float(np.min(shapely.distance(cars, self.lot)))
-        self.min_lot_clearance = min(self.min_lot_clearance, m)
+        if remember:
+            self.min_lot_clearance = min(self.min_lot_clearance, m)
         return m
 
     def clearance(

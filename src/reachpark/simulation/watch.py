@@ -139,8 +139,9 @@ class Watch:
 
     def _near_lot(self, pose: Sequence[float], ahead: NDArray[np.float64]) -> bool:
         """Whether the reference ahead, displaced by the car's lateral error, comes
-        closer to the lot than ``lot_margin`` and than the car is now (predicted
-        clearance in :attr:`_last`)."""
+        closer to the lot than ``lot_margin``, than half the reference's own clearance
+        there (a plan that passes close by is tracked, not stopped on) and than the car
+        is now (predicted clearance in :attr:`_last`)."""
         m = self.monitor
         if len(ahead) < 2:
             return False
@@ -148,7 +149,9 @@ class Watch:
         self._last = m.lot_clearance(pred)
         if self._last >= self.config.lot_margin:
             return False
-        now = m.lot_clearance(np.asarray([pose], dtype=float))
+        if self._last >= 0.5 * m.lot_clearance(ahead[1:], remember=False):
+            return False
+        now = m.lot_clearance(np.asarray([pose], dtype=float), remember=False)
         return self._last < now - 1e-3
 
     def _approaching(
