@@ -170,8 +170,8 @@ def run(cache: Path, processes: int) -> tuple[float, list[str]]:
             for log in logs
         ]
         try:
-            while any(p.poll() is None for p in procs):
-                if any(p.returncode not in (None, 0, TASKS_FAILED) for p in procs):
+            while None in (codes := [p.poll() for p in procs]):  # every process polled
+                if any(c not in (None, 0, TASKS_FAILED) for c in codes):
                     break  # a crash: its tasks will never be done
                 time.sleep(0.2)
         finally:
