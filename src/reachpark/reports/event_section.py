@@ -23,6 +23,7 @@ __all__ = ["event_entries", "events_as_expected", "events_section", "events_text
 #: ``(metric, column)`` of the table, after scenario, expected and status.
 _COLUMNS = (
     ("stops_for_objects", "stops for objects"),
+    ("stops_for_lot", "stops for the lot"),
     ("replans", "replans"),
     ("replans_succeeded", "replans planned"),
     ("min_clearance_m", "min clearance [m]"),
