@@ -137,8 +137,9 @@ def test_start_in_collision_is_a_scenario_error(tmp_path):
 
 # ----------------------------------------------------------------- command line
 @pytest.fixture(autouse=True)
-def _cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("REACHPARK_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cli-cache"))
+def _cache(rs_cache, monkeypatch):
+    # the run's set cache (shared by its workers): a set is computed once per run
+    monkeypatch.setenv("REACHPARK_CACHE_DIR", str(rs_cache))
 
 
 def run(capsys, *argv):

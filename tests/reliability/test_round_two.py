@@ -35,10 +35,9 @@ _FAST = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCh
 
 # ------------------------------------------------------- a plan and its scenario
 @pytest.fixture(scope="module")
-def free_plan(tmp_path_factory):
+def free_plan(rs_cache):
     scen = load_scenario("7m-free", _COARSE)
-    cache = tmp_path_factory.getbasetemp() / "rel-cache"
-    return reachpark.Planner(scen, cache_dir=cache).plan()
+    return reachpark.Planner(scen, cache_dir=rs_cache).plan()
 
 
 def test_plan_of_another_lot_is_refused(free_plan):
