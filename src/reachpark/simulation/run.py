@@ -17,16 +17,17 @@ from reachpark.dataframe import dataframe
 from reachpark.errors import ConfigError
 from reachpark.metric_table import names
 from reachpark.planning.pipeline import Plan, Planner
+from reachpark.planning.plan import PlannerLike
 from reachpark.planning.reachable import ReachableSet
 from reachpark.planning.replan import Replanner
-from reachpark.planning.verify import check_plan_scenario
+from reachpark.planning.verify import check_plan_scenario, check_same_problem
 from reachpark.plugins import load_plugins
 from reachpark.scenario import Scenario, check_scenario
 from reachpark.simulation.disturbance import DisturbanceConfig
 from reachpark.simulation.tracking import TrackingResult, track
 from reachpark.simulation.watch import Watch
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["SimulationResult", "simulate", "watch_for"]
 
 #: Metric keys every simulation reports (``metrics.json``, ``metrics.csv``).
 METRIC_KEYS: tuple[str, ...] = names("run")
@@ -130,6 +131,8 @@ def _check_arguments(
             f"planner = {planner!r}: expected a planner of reachpark.planning.registry "
             "(an object with .plan()) or None"
         )
+    if planner is not None and isinstance(getattr(planner, "scenario", None), Scenario):
+        check_same_problem(planner.scenario, scenario, what="planner")
     limits.check_tracking(scenario)  # the plant's steps, the MPC's horizon
 
 
@@ -162,7 +165,7 @@ def simulate(
     standstill_steering: bool | None = None,
     reachable_set: ReachableSet | None = None,
     cache_dir: str | FsPath | None = None,
-    planner: Planner | None = None,
+    planner: PlannerLike | None = None,
     controller: str | LateralController | None = None,
 ) -> SimulationResult:
     """Plan a scenario (or take a plan) and run the closed loop to the goal.
@@ -181,8 +184,12 @@ def simulate(
         A plan of this scenario to track instead of planning.
     standstill_steering : bool, optional
         Override ``controller.standstill_steering``.
-    reachable_set, cache_dir, planner
+    reachable_set, cache_dir
         Reuse of planning work (see :class:`reachpark.planning.pipeline.Planner`).
+    planner : PlannerLike, optional
+        A planner of this scenario's lot and vehicle (any method of
+        :func:`reachpark.planning.registry.make_planner`); refused when it was made
+        for another lot or vehicle.
     controller : str or LateralController, optional
         The lateral controller: a registered name (sets ``controller.type``) or an
         object with the :class:`~reachpark.control.lateral.LateralController`
@@ -250,7 +257,7 @@ def simulate(
 def _track(
     scen: Scenario, plan: Plan, lateral: LateralController | None, cache_dir: Any
 ) -> TrackingResult:
-    """The closed loop of a planned scenario (its events watched, if any)."""
+    """The closed loop of a planned scenario (its events and its lot watched)."""
     lot = scen.build_lot()  # the run's own lot, never the plan's
     vehicle = scen.vehicle
 
@@ -270,15 +277,24 @@ def _track(
         lateral=lateral,
         goal=tuple(float(g) for g in plan.goal),
         goal_tolerance=scen.simulation.goal_tolerance,
-        watch=_watch(scen, cache_dir),
+        watch=watch_for(scen, cache_dir, lot),
     )
 
 
-def _watch(scen: Scenario, cache_dir: str | FsPath | None) -> Watch | None:
-    """The watch over the scenario's events (None without events or monitor)."""
+def watch_for(
+    scen: Scenario, cache_dir: str | FsPath | None = None, lot: Any = None
+) -> Watch | None:
+    """The watch of a run of ``scen``: its events and, with ``simulation.monitor.
+    watch_lot``, the lot's obstacles (``lot``: the run's lot, built from the scenario
+    when None); None when there is nothing to watch or the monitor is off."""
     events = scen.parking_events()
     mon = scen.simulation.monitor
-    if not events or not mon.enabled:
+    if not mon.enabled or not (events or mon.watch_lot):
         return None
     replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
-    return Watch(events, scen.vehicle, scen.simulation.perception, mon, replanner)
+    obstacles = None
+    if mon.watch_lot:
+        obstacles = (lot if lot is not None else scen.build_lot()).obstacles
+    return Watch(
+        events, scen.vehicle, scen.simulation.perception, mon, replanner, lot=obstacles
+    )
