@@ -31,7 +31,7 @@ from reachpark.planning._reach_kernel import free_grid_lanes, reach_lanes, reach
 from reachpark.planning.clothoid import ClothoidConfig, max_steps
 from reachpark.planning.collision import BodyModel, CollisionModel, collision_model
 from reachpark.planning.config import ReachableConfig
-from reachpark.planning.reachable_tubes import RolloutTubes, build_rollout_tubes
+from reachpark.planning.reachable_tubes import RolloutTubes, body_rect, build_rollout_tubes
 from reachpark.vehicle import VehicleParams
 
 __all__ = [
@@ -493,17 +493,14 @@ def compute_reachable_set_for_lot(
     progress : callable, optional
         Called as ``progress(done, total)`` after each block of x slices.
     vehicle_set : ReachableSet, optional
-        The vehicle's S_r (:func:`compute_vehicle_reachable_set`, same vehicle, local
-        planner and resolution): when the lot's grid is a sub-grid of it, S_r is cut
-        from it and only the collision pass runs (geometric mode, numba backend).
+        The vehicle's S_r (:func:`compute_vehicle_reachable_set`, same vehicle, planner
+        and resolution): on a sub-grid of it only the collision pass runs (geometric).
     within : ReachableSet, optional
-        The set of this grid on this lot with fewer restricted areas (before objects
-        appeared): S_cfr only shrinks, so the collision pass runs on its S_cfr only
-        (incremental; the set from scratch, bit for bit). Geometric mode, numba.
+        The set of this grid on this lot with fewer restricted areas: the collision
+        pass runs on its S_cfr only (the set from scratch, bit for bit). Geometric.
     tubes : RolloutTubes, optional
-        The swept tubes of ``vehicle_set`` (:func:`compute_vehicle_tubes`, exact body):
-        blocks of poses they decide skip the per-pose collision pass (the same set, bit
-        for bit). Needs ``vehicle_set`` and a grid on it.
+        The tubes of ``vehicle_set`` (:func:`compute_vehicle_tubes`): the poses of the
+        blocks they decide skip the per-pose pass (the same set). Exact body.
 
     Returns
     -------
@@ -520,37 +517,36 @@ def compute_reachable_set_for_lot(
     key = config_hash(params)
     t0 = time.perf_counter()
     cm = _collision_model(lot, vehicle, config)
-    extra = config.rollout_allowance
     t_setup = time.perf_counter() - t0
     shape = (len(xs), len(ys), len(ps))
     reach = np.zeros(shape, dtype=np.bool_)
     free = np.zeros(shape, dtype=np.bool_)
     t1 = time.perf_counter()
-    given = None
-    if vehicle_set is not None and mode == "geometric" and backend == "numba":
-        given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps))
+    given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps), mode, backend)
     mask = approach_mask(lot, vehicle, config, xs, ps)
     before = None if within is None else _within(within, params, (xs, ys, ps), mode, backend)
-    proven = None
-    if tubes is not None:
-        cand = _candidates(given, mask, before, vehicle_set)
-        proven, before = _tube_pass(tubes, vehicle_set, vehicle, (xs, ys, ps), cand, cm, config)
+    proven, before = _tube_pass(
+        tubes, vehicle_set, vehicle, (xs, ys, ps), given, mask, before, cm, config
+    )
     if backend == "numba":
         _numba_reachable(
-            *(xs, ys, ps, vehicle, clothoid, cm, extra, mode),
+            *(xs, ys, ps, vehicle, clothoid, cm, config.rollout_allowance, mode),
             *((reach, free, given, mask, before), progress),
         )
-        if proven is not None:
-            free |= proven
+        free |= proven
     else:
         reach, free = _numpy_masked(xs, ys, ps, vehicle, clothoid, cm, mode, mask)
     seconds = time.perf_counter() - t1
     stats = _stats(shape, seconds, t_setup, backend, mode, given is None)
+    _log_set(reach, free, seconds)
+    return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
+
+
+def _log_set(reach, free, seconds) -> None:
     logger.info(
         "reachable set %s: |S_r| = %d, |S_cfr| = %d of %d in %.3f s",
-        *(shape, int(reach.sum()), int(free.sum()), stats["grid_points"], seconds),
+        *(reach.shape, int(reach.sum()), int(free.sum()), reach.size, seconds),
     )
-    return ReachableSet(xs, ys, ps, reach, free, params, key, stats)
 
 
 def _stats(shape, seconds, t_setup, backend, mode, computed) -> dict[str, Any]:
@@ -585,17 +581,6 @@ def _within(within, params, axes, mode, backend):
     return within.collision_free
 
 
-def _body_rect(vehicle: VehicleParams, config: ReachableConfig) -> tuple[float, float, float]:
-    """``(x_rear, x_front, half_width)`` of the exact body with the safety margin [m]
-    (as :func:`reachpark.planning.collision.collision_model` builds it)."""
-    m = config.safety_margin
-    return (
-        -vehicle.rear_overhang - m,
-        vehicle.length - vehicle.rear_overhang + m,
-        vehicle.width / 2 + m,
-    )
-
-
 def compute_vehicle_tubes(
     vehicle_set: ReachableSet,
     vehicle: VehicleParams,
@@ -623,7 +608,11 @@ def compute_vehicle_tubes(
         )
     return build_rollout_tubes(
         *(vehicle_set.x, vehicle_set.y, vehicle_set.psi, vehicle_set.reachable),
-        *(_law(vehicle, clothoid), _body_rect(vehicle, config), config.rollout_allowance),
+        *(
+            _law(vehicle, clothoid),
+            body_rect(vehicle, config.safety_margin),
+            config.rollout_allowance,
+        ),
     )
 
 
@@ -638,14 +627,18 @@ def _candidates(given, mask, before, vehicle_set):
     return cand if before is None else cand & before
 
 
-def _tube_pass(tubes, vehicle_set, vehicle, axes, cand, cm, config):
-    """The poses of ``cand`` the tubes prove free, and those left to the collision pass."""
+def _tube_pass(tubes, vehicle_set, vehicle, axes, given, mask, before, cm, config):
+    """The poses the tubes prove free (none without tubes), and the candidates of the
+    collision pass (``before`` without tubes)."""
+    if tubes is None:
+        return False, before
+    cand = _candidates(given, mask, before, vehicle_set)
     if cand is None or cm.body is not BodyModel.EXACT:
         raise ConfigError(
             "tubes: need vehicle_set with a grid on it, mode 'geometric', backend 'numba' "
             f"and the exact body (planner.reachable.body = {config.body.value!r})"
         )
-    rect = _body_rect(vehicle, config)
+    rect = body_rect(vehicle, config.safety_margin)
     same = tubes.grid == vehicle_set.shape and tubes.extra == config.rollout_allowance
     if not (same and np.allclose(tubes.rect, rect, rtol=0.0, atol=1e-12)):
         raise CacheMismatchError(
@@ -656,8 +649,11 @@ def _tube_pass(tubes, vehicle_set, vehicle, axes, cand, cm, config):
     return tubes.decide(offsets, cand, cm.arrays)
 
 
-def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes):
-    """S_r of the grid ``axes`` cut from ``vehicle_set`` (None: no sub-grid)."""
+def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes, mode, backend):
+    """S_r of the grid ``axes`` cut from ``vehicle_set`` (None: no sub-grid, no set, or
+    not geometric rollouts with the numba kernels)."""
+    if vehicle_set is None or mode != "geometric" or backend != "numba":
+        return None
     if vehicle_set.params != vehicle_reachable_params(vehicle, clothoid, config):
         raise CacheMismatchError(
             "vehicle_set: computed for another vehicle, local planner or resolution"

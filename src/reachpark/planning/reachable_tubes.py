@@ -45,12 +45,14 @@ from reachpark.distance_field import df_lower_bound
 from reachpark.planning._reach_kernel import arc_step
 from reachpark.planning.clothoid import curvature_law, step_length
 from reachpark.planning.collision import rect_hits_bucketed, sweep_growth
+from reachpark.vehicle import VehicleParams
 
 __all__ = [
     "BIN_LENGTH",
     "BLOCK",
     "PAD",
     "RolloutTubes",
+    "body_rect",
     "build_rollout_tubes",
     "decide_blocks",
 ]
@@ -162,6 +164,23 @@ class RolloutTubes:
         free[i[d == FREE], j[d == FREE], k[d == FREE]] = True
         open_[i[d == UNDECIDED], j[d == UNDECIDED], k[d == UNDECIDED]] = True
         return free, open_
+
+
+def body_rect(vehicle: VehicleParams, margin: float = 0.0) -> tuple[float, float, float]:
+    """``(x_rear, x_front, half_width)`` [m] of the exact body grown by ``margin``, as
+    :func:`reachpark.planning.collision.collision_model` builds it.
+
+    Examples
+    --------
+    >>> v = VehicleParams()
+    >>> body_rect(v) == (-v.rear_overhang, v.length - v.rear_overhang, v.width / 2)
+    True
+    """
+    return (
+        -vehicle.rear_overhang - margin,
+        vehicle.length - vehicle.rear_overhang + margin,
+        vehicle.width / 2 + margin,
+    )
 
 
 def build_rollout_tubes(
