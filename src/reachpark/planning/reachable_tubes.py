@@ -24,11 +24,11 @@ summaries are padded by :data:`PAD` (far above the rounding of the stored ``floa
 values and of the rollouts), so the result is the per-pose pass's, bit for bit
 (``tests/planning/test_reachable_tubes.py``).
 
-The planner does not use them by default: with blocks of 4 x 4 x 4 poses the members'
-lateral spread lasts until about 2 m before the goal (hulls about 0.3 m wider than the
-body there), so in tight bays no block is proven free, and the pass gains little for a
-build of minutes per vehicle (``python benchmarks/bench_reachable.py --lots 4
---lots-only --tubes``).
+The planner does not use them by default: the members of a block of 4 x 4 x 4 poses
+stay spread sideways until close to the goal, so in tight bays their hulls there are
+wider than the gaps beside the body and few blocks are proven free; the pass gains
+little for a build of minutes per vehicle (``python benchmarks/bench_reachable.py
+--lots 4 --lots-only --tubes``).
 """
 
 from __future__ import annotations
