@@ -1,9 +1,10 @@
 import json
+import logging
 
 import numpy as np
 import pytest
 
-from reachpark.cli.main import main
+from reachpark.cli.main import _not_interrupted, main
 
 
 @pytest.fixture(autouse=True)
@@ -138,3 +139,37 @@ def test_simulate_controller_and_estimator_options(tmp_path):
     meta = json.loads((out / "metrics.json").read_text())
     params = json.dumps(meta)
     assert '"stanley"' in params and '"ekf"' in params and '"harsh"' in params
+
+
+def _record(exc: BaseException | None) -> logging.LogRecord:
+    info = (type(exc), exc, None) if exc is not None else None
+    return logging.LogRecord("sqlalchemy.pool", logging.ERROR, __file__, 1, "msg", (), info)
+
+
+def test_a_library_error_caused_by_ctrl_c_is_not_logged():
+    # a Ctrl-C in an Optuna storage query: SQLAlchemy logs the cursor it cannot close,
+    # with the KeyboardInterrupt as the exception's context; the command says
+    # "interrupted" on one line instead
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise RuntimeError("Cannot operate on a closed database.") from None
+    except RuntimeError as exc:
+        closed = exc
+    assert closed.__context__ is not None
+    assert not _not_interrupted(_record(closed))
+    assert not _not_interrupted(_record(KeyboardInterrupt()))
+    assert _not_interrupted(_record(ValueError("a real error")))
+    assert _not_interrupted(_record(None))
+
+
+def test_the_cli_filters_its_log_handlers(capsys):
+    root = logging.getLogger()
+    handler = logging.StreamHandler()
+    root.addHandler(handler)
+    try:
+        assert run(capsys, "scenarios")[0] == 0
+        assert _not_interrupted in handler.filters
+    finally:
+        root.removeHandler(handler)

@@ -182,6 +182,20 @@ def _take_plugins(argv: Sequence[str]) -> tuple[list[str], list[str]]:
     return rest, found
 
 
+def _not_interrupted(record: logging.LogRecord) -> bool:
+    """False for a log record about an exception raised while a Ctrl-C was being
+    handled (e.g. SQLAlchemy's "Error closing cursor" when the interrupt lands in an
+    Optuna storage query): the command reports the interrupt once, on one line, never
+    as another library's traceback."""
+    exc = record.exc_info[1] if record.exc_info else None
+    seen = 0
+    while exc is not None and seen < 32:
+        if isinstance(exc, KeyboardInterrupt):
+            return False
+        exc, seen = exc.__context__, seen + 1
+    return True
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 failed result, 2 bad input)."""
     try:
@@ -202,6 +216,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=[logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)],
         format="%(levelname)s %(name)s: %(message)s",
     )
+    for h in logging.getLogger().handlers:
+        h.addFilter(_not_interrupted)  # once: addFilter keeps one of each
     handler = None
     if not args.quiet:
         handler = notices.enable(sys.stderr, compile_notice=args.command in _NUMERIC_COMMANDS)
