@@ -1,5 +1,5 @@
-"""Kill tests: a sweep and a tune killed (SIGINT, SIGKILL) at random moments, then
-resumed; and processes planning at once on one cold cache.
+"""Kill tests: a sweep and a tune killed (SIGINT, SIGKILL) at random moments once their
+first result is stored, then resumed; and processes planning at once on one cold cache.
 
 Each random moment and each round of racing processes costs a few process starts and
 closed-loop runs, so the default profile runs two moments per signal and command and
@@ -15,10 +15,14 @@ determinism tests (the same group).
 
 from __future__ import annotations
 
+import contextlib
+import csv
 import random
 import signal
+import sqlite3
 import time
 import uuid
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -34,9 +38,11 @@ MOMENTS = list(range(count(2, 6)))
 #: Rounds of four processes planning on one cold cache.
 ROUNDS = count(4, 10)
 
-SWEEP = """
+#: Runs of the sweep: the kill comes after the first row, while the others run or wait.
+SWEEP_RUNS = 4
+SWEEP = f"""
 scenarios = ["7m-free"]
-seeds = 6
+seeds = {SWEEP_RUNS}
 """
 TUNE = """
 name = "kill"
@@ -63,12 +69,52 @@ def _processes(marker: str) -> list[int]:
     return pids
 
 
-def _kill_at_random(argv: list[str], cwd: Path, sig: int, rng: random.Random, marker: str):
+def _csv_rows(path: Path) -> int:
+    """Complete rows of a results file (0 while it does not exist)."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return 0
+    if not text.endswith("\n"):  # a row being written
+        text = text[: text.rfind("\n") + 1]
+    return max(0, len(list(csv.reader(text.splitlines()))) - 1)
+
+
+def _complete_trials(db: Path) -> int:
+    """Complete trials in an Optuna SQLite storage (0 before it holds a study)."""
+    if not db.exists():
+        return 0
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True)) as con:
+            row = con.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()
+    except sqlite3.Error:  # no table yet, or locked by the writer
+        return 0
+    return int(row[0])
+
+
+def _kill_at_random(
+    argv: list[str],
+    cwd: Path,
+    sig: int,
+    rng: random.Random,
+    marker: str,
+    stored: Callable[[], int] | None,
+):
     proc = reachpark(*argv, cwd=cwd, env=env(RELIABILITY_RUN=marker))
     # the command's first line (once the interpreter has started and imported the
-    # command: a Ctrl-C during start-up is Python's own), then a random moment
+    # command: a Ctrl-C during start-up is Python's own), then its first stored result
+    # (``stored()`` > 0) and a random moment while the other runs are in flight or
+    # queued: the kill always finds finished work to keep and unfinished work to redo.
+    # Without ``stored``: a random moment of the first 6 s.
     first = proc.stderr.readline()
-    time.sleep(rng.uniform(0.0, 6.0))
+    if stored is None:
+        time.sleep(rng.uniform(0.0, 6.0))
+    else:
+        deadline = time.monotonic() + 600.0  # a guard against a hang, not a speed promise
+        while not stored() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(rng.uniform(0.0, 1.5))
+        assert proc.poll() is None, "the run ended before the kill: " + first + proc.stderr.read()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     err = first + err
@@ -109,14 +155,14 @@ def test_sweep_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    _kill_at_random(argv, tmp_path, sig, rng, marker)
     out = tmp_path / "r.csv"
-    before = {r["run_key"]: r for r in read_results(out)} if out.exists() else {}
-    assert len(before) <= 6
+    _kill_at_random(argv, tmp_path, sig, rng, marker, lambda: _csv_rows(out))
+    before = {r["run_key"]: r for r in read_results(out)}
+    assert 1 <= len(before) < SWEEP_RUNS
     _finish(argv, tmp_path)
     rows = read_results(out)
     keys = [r["run_key"] for r in rows]
-    assert len(keys) == len(set(keys)) == 6
+    assert len(keys) == len(set(keys)) == SWEEP_RUNS
     after = {r["run_key"]: r for r in rows}
     for k, r in before.items():  # finished runs are kept as they were
         assert after[k]["rmse_lat_m"] == r["rmse_lat_m"]
@@ -144,8 +190,14 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
         str(tmp_path / "cache"),
     ]
     marker = uuid.uuid4().hex
-    code, _ = _kill_at_random(argv, tmp_path, sig, rng, marker)
-    url = f"sqlite:///{tmp_path / 't.optuna.db'}"
+    db = tmp_path / "t.optuna.db"
+    # SIGKILL once the first trial is complete. SIGINT at a random moment of the first
+    # 6 s: a Ctrl-C in Optuna's bookkeeping right after a complete trial leaves the
+    # trial Optuna has just begun RUNNING (it has no pid yet for the interrupted run to
+    # mark it failed; the next run marks it), an open defect of the tuner
+    after_first = (lambda: _complete_trials(db)) if sig == signal.SIGKILL else None
+    code, _ = _kill_at_random(argv, tmp_path, sig, rng, marker, after_first)
+    url = f"sqlite:///{db}"
 
     def trials():
         try:
@@ -154,6 +206,7 @@ def test_tune_killed_and_resumed(tmp_path, sig, seed):
             return []
 
     done = {t.number: t.value for t in trials() if t.state.name == "COMPLETE"}
+    assert (1 if after_first else 0) <= len(done) < 6
     if sig == signal.SIGINT and code == 130:
         assert not [t for t in trials() if t.state.name == "RUNNING"]
     _finish(
