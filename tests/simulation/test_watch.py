@@ -235,7 +235,7 @@ def test_the_lot_watch_stops_a_car_drifting_towards_a_wall_and_replans():
     assert w.stops[-1]["reason"] == "lot" and w.stops[-1]["clearance_m"] < 0.03
     assert w.reason == "the lot"
     # a reference that itself passes 2 cm from the wall, the car 5 mm off it towards
-    # the wall: 1.5 cm is below the margin but not below half the plan's clearance
+    # the wall: 1.5 cm is below the margin but not 1.5 cm below the plan's clearance
     close = AHEAD.copy()
     close[:, 1] = np.linspace(0.0, 0.08, len(close))
     assert not w.must_stop(0.8, (0.0, 0.005, 0.0), 0.5, 0.0, 1, close)

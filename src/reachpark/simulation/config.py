@@ -651,8 +651,8 @@ class MonitorConfig:
     With ``watch_lot`` the monitor also watches the lot's own obstacles: the reference
     over the same distance, displaced by the car's present lateral error from it (the
     footprint of a car that keeps its error), against the lot; when its clearance falls
-    below ``lot_margin``, below half the reference's own clearance there (a plan that
-    passes close by is tracked, not stopped on) and below the car's present clearance,
+    below ``lot_margin``, by ``lot_margin / 2`` below the reference's own clearance (a
+    plan that passes close by is tracked, not stopped on) and below the car's present,
     the car brakes to a stop and replans from its estimated pose at once (the lot does
     not move away); a car with no plan from there ends the run ``"blocked"``.
 

@@ -12,8 +12,8 @@ Against the lot's own obstacles the reference ahead is the plan, free by constru
 what can hit them is a car that is off it. :meth:`SafetyMonitor.displaced` moves the
 reference poses ahead sideways by the car's present lateral error from the reference
 (the footprint of a car that keeps its error), and :meth:`SafetyMonitor.lot_clearance`
-measures them against the lot; below ``lot_margin`` and below half the reference's own
-clearance there the loop stops the car.
+measures them against the lot; below ``lot_margin`` and by half of it below the
+reference's own clearance the loop stops the car.
 """
 
 from __future__ import annotations

@@ -84,6 +84,9 @@ class Watch:
         self.perception = Perception(self.events, perception)
         self.monitor = SafetyMonitor(vehicle, monitor, lot)
         self._lot_stop = False
+        # distance [m] the car may drive before the lot is checked again, and when it
+        # was last updated
+        self._lot_budget, self._lot_t, self._lot_h = 0.0, -math.inf, 0.0
         self.replanner = replanner if monitor.replan else None
         self.stops: list[dict[str, Any]] = []
         self.replans: list[dict[str, Any]] = []
@@ -107,7 +110,8 @@ class Watch:
         object it stands near is not stopped); a stop is recorded with its reason.
         With the lot watched, likewise the reference ``ahead`` displaced by the car's
         lateral error against the lot's obstacles and ``lot_margin``."""
-        if self.monitor.lot is not None and self._near_lot(pose, ahead):
+        lot_due = self.monitor.lot is not None and self._lot_due(t, speed)
+        if lot_due and self._near_lot(pose, ahead):
             self._record_stop(t, pose, "lot", self.config.lot_margin)
             self._lot_stop = True
             return True
@@ -137,19 +141,35 @@ class Watch:
         )
         self._still_since = None
 
+    def _lot_due(self, t: float, speed: float) -> bool:
+        """Whether the lot must be checked at ``t``: once the car has driven, plus the
+        growth of the horizon checked, a third of the last predicted clearance above
+        ``lot_margin`` since that check (the poses ahead move by the distance driven,
+        their corners by at most twice it, and the lateral error changes by less than
+        it), so far from the lot it is checked seldom."""
+        if self._lot_t > -math.inf:
+            self._lot_budget -= abs(speed) * (t - self._lot_t)
+        self._lot_t = t
+        h = self.monitor.horizon(speed)
+        if self._lot_budget - max(h - self._lot_h, 0.0) > 0.0:
+            return False
+        self._lot_h = h
+        return True
+
     def _near_lot(self, pose: Sequence[float], ahead: NDArray[np.float64]) -> bool:
         """Whether the reference ahead, displaced by the car's lateral error, comes
-        closer to the lot than ``lot_margin``, than half the reference's own clearance
-        there (a plan that passes close by is tracked, not stopped on) and than the car
-        is now (predicted clearance in :attr:`_last`)."""
+        closer to the lot than ``lot_margin``, by half ``lot_margin`` closer than the
+        reference itself (a plan that passes close by is tracked, not stopped on) and
+        than the car is now (predicted clearance in :attr:`_last`)."""
         m = self.monitor
         if len(ahead) < 2:
             return False
         pred = m.displaced(pose, ahead)[1:]
         self._last = m.lot_clearance(pred)
+        self._lot_budget = max(self._last - self.config.lot_margin, 0.0) / 3.0
         if self._last >= self.config.lot_margin:
             return False
-        if self._last >= 0.5 * m.lot_clearance(ahead[1:], remember=False):
+        if self._last > m.lot_clearance(ahead[1:], remember=False) - 0.5 * self.config.lot_margin:
             return False
         now = m.lot_clearance(np.asarray([pose], dtype=float), remember=False)
         return self._last < now - 1e-3
@@ -192,6 +212,7 @@ class Watch:
         once)."""
         if self._still_since is None:
             self._still_since = t
+        self._lot_budget = 0.0  # the next drive starts with a check
         objs = self.perception.known(t, pose)
         if self._lot_stop:
             return self._after_lot_stop(t, pose, objs)
