@@ -132,11 +132,23 @@ class Replanner:
         new path does not stop the car again at once).
     cache_dir : path, optional
         Reachable-set cache of the planner.
+    lot_clearance : float
+        Least clearance [m] of the clothoid from the pose to the lot's own obstacles
+        (the safety monitor's ``lot_margin``: a car that stopped for the lot is not sent
+        along a path it would stop on again); below it, the planner.
     """
 
-    def __init__(self, scenario: Scenario, *, clearance: float = 0.0, cache_dir: Any = None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        clearance: float = 0.0,
+        cache_dir: Any = None,
+        lot_clearance: float = 0.0,
+    ):
         self.scenario = scenario
         self.clearance = float(clearance)
+        self.lot_clearance = float(lot_clearance)
         self.cache_dir = cache_dir
         self.replans: list[Replan] = []
         self._lot = lot_context(scenario).lot  # the lot's structures, shared and cached
@@ -167,7 +179,8 @@ class Replanner:
         grown = _grown(objects, self.clearance, keep)
         pcfg = self.scenario.planner
         r = rollout(pose, vehicle, pcfg.clothoid)
-        if r.success and verify_plan(r.path, self._lot, vehicle, pcfg, local_start=0).ok:
+        ver = verify_plan(r.path, self._lot, vehicle, pcfg, local_start=0) if r.success else None
+        if ver is not None and ver.ok and not ver.min_clearance_m < self.lot_clearance:
             # the lot as planned (its cached structures), then the objects alone
             fine = r.path.resample(pcfg.verify_step).poses
             if not grown or float(footprint_distance(vehicle, fine, grown).min()) > 0.0:

@@ -291,7 +291,12 @@ def watch_for(
     mon = scen.simulation.monitor
     if not mon.enabled or not (events or mon.watch_lot):
         return None
-    replanner = Replanner(scen, clearance=mon.margin, cache_dir=cache_dir)
+    replanner = Replanner(
+        scen,
+        clearance=mon.margin,
+        cache_dir=cache_dir,
+        lot_clearance=mon.lot_margin if mon.watch_lot else 0.0,
+    )
     obstacles = None
     if mon.watch_lot:
         obstacles = (lot if lot is not None else scen.build_lot()).obstacles
