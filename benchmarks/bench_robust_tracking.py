@@ -17,7 +17,9 @@ localisation bias in the profile, a second line gives the p95 of what the bias a
 explains (:func:`bias_share`): its RMS across the plan and its size at the end, and the
 lateral RMSE and final error with that part taken out. A line "final stop" gives the
 p95 of the true speed when the brakes came on for the final stop, of the speed demand
-just before, and of the distance rolled after it (:func:`final_stop`).
+just before, of the distance rolled after it, and of where the car stopped along the
+goal's heading (the final error's longitudinal part, signed: past the goal positive)
+(:func:`final_stop`).
 
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
@@ -185,23 +187,30 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False):
     e["steer_rate_rms"] = m["steer_rate_rms_rad_s"]
     e["wall_s"] = wall
     e.update(bias_share(loop, r, dist, seed))
-    e.update(final_stop(r))
+    e.update(final_stop(r, loop.goal))
     return e
 
 
-def final_stop(r) -> dict[str, float]:
+def final_stop(r, goal) -> dict[str, float]:
     """The final stop: the true speed and the speed demand when the brakes came on
-    (first STOP step of the last part), and the distance the car rolled after it."""
+    (first STOP step of the last part), the distance the car rolled after it, and where
+    it stopped: ``stop_past_m`` the final error along the goal's heading, positive past
+    the goal in the last part's direction of travel."""
     log = r.log
     seg, phase = log["segment"].astype(int), log["phase"].astype(int)
+    gx, gy, gp = goal
+    d = float(np.sign(log["direction"][-1])) or 1.0
+    past = d * (math.cos(gp) * (log["x"][-1] - gx) + math.sin(gp) * (log["y"][-1] - gy))
     stop = np.flatnonzero((seg == seg[-1]) & (phase == 1))
     if not stop.size:
-        return {"stop_v": math.nan, "stop_v_des": math.nan, "stop_roll_m": math.nan}
+        keys = ("stop_v", "stop_v_des", "stop_roll_m")
+        return {**dict.fromkeys(keys, math.nan), "stop_past_m": float(past)}
     i = int(stop[0])
     return {
         "stop_v": float(abs(log["v"][i])),
         "stop_v_des": float(abs(log["v_des"][i - 1])) if i > 0 else math.nan,
         "stop_roll_m": float(math.hypot(log["x"][-1] - log["x"][i], log["y"][-1] - log["y"][i])),
+        "stop_past_m": float(past),
     }
 
 
@@ -304,6 +313,9 @@ def summarise(rows) -> dict[str, float]:
         "p95_stop_v": p95("stop_v"),
         "p95_stop_v_des": p95("stop_v_des"),
         "p95_stop_roll_m": p95("stop_roll_m"),
+        "p95_stop_along_m": float(np.percentile([abs(r["stop_past_m"]) for r in rows], 95)),
+        "p95_stop_past_m": p95("stop_past_m"),
+        "p05_stop_past_m": float(np.percentile([r["stop_past_m"] for r in rows], 5)),
     }
 
 
@@ -434,7 +446,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(
                     f"{'':<10} final stop, p95: speed when braking began "
                     f"{s['p95_stop_v']:.4f} m/s (demand just before {s['p95_stop_v_des']:.4f}),"
-                    f" rolled {s['p95_stop_roll_m']:.4f} m after it",
+                    f" rolled {s['p95_stop_roll_m']:.4f} m after it; stopped "
+                    f"{s['p95_stop_along_m']:.4f} m from the goal along its heading (p5 .. "
+                    f"p95 past it {s['p05_stop_past_m']:.4f} .. {s['p95_stop_past_m']:.4f})",
                     flush=True,
                 )
                 if s["p95_bias_end_m"] > 0.0:

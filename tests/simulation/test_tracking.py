@@ -22,14 +22,17 @@ def test_straight_reverse_without_disturbance_tracks_exactly():
     assert r.success and r.status == "parked"
     assert r.metrics["max_lat_m"] < 1e-6 and r.metrics["max_psi_rad"] < 1e-6
     assert r.metrics["gear_shifts"] == 0
-    assert abs(r.metrics["final_long_m"]) <= ControllerConfig().longitudinal.x_stop + 0.005
+    # the stopping law ends on the plan's end, to a plant step's travel at creep speed
+    assert abs(r.metrics["final_long_m"]) <= (
+        PlantConfig().ts * ControllerConfig().longitudinal.creep_speed
+    )
 
 
 @pytest.mark.parametrize("direction", [1, -1])
 def test_arc_without_disturbance_tracks_closely(direction):
     path = arc_path(radius=6.0, angle=1.0, direction=direction)
-    # the arc does not end at x = 0: no final (nu x) stage, or the reverse run would
-    # stop at once at x <= x_stop, 6 m from the arc's end (off the goal)
+    # the arc does not end at x = 0: its final (nu x) stage is its last sample only
+    # (the law would stop the car at once, 6 m from the arc's end)
     r = track(
         path,
         vehicle=VEH,

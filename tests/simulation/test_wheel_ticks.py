@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from synthetic_paths import parking_path
 
 from reachpark.simulation import DisturbanceConfig, track
-from reachpark.simulation.wheel_ticks import TickOdometry
+from reachpark.simulation.wheel_ticks import TickOdometry, WheelObserver
 from reachpark.vehicle import VehicleParams
 
 TS = 0.01
@@ -85,3 +85,54 @@ def test_ticks_alone_park_on_the_goal(res):
     assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.03
     assert abs(m["final_psi_rad"]) <= math.radians(0.6)
     assert m["rmse_lat_m"] <= 1.5 * ref.metrics["rmse_lat_m"] + 0.002
+
+
+def _observe(res, accels, model_error=0.0, v0=0.0):
+    """A wheel accelerating with ``accels`` (plus ``model_error`` the model does not
+    know, e.g. a slope) in the plant's order; the observer fed the model's accels."""
+    odo = TickOdometry(res, window=0.05, timeout=0.5, ts=TS)
+    odo.update(0.0)  # the reading at t = 0
+    obs = WheelObserver(TS)
+    obs.reset(0.0, v0, odo.edge_count)
+    s, v, out = 0.0, v0, []
+    for k, a in enumerate(accels):
+        s += TS * v
+        v += TS * (a + model_error)
+        v_mt, _ = odo.update(s)
+        obs.update(a, odo, TS * (k + 1))
+        out.append((s, v, obs.s, obs.v, v_mt))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_observer_follows_a_braking_wheel_the_tick_timing_lags(res):
+    """From 0.3 m/s braking at 0.4 m/s^2 to a creep of 0.08 m/s: with the model right
+    the observer's speed is the wheel's, while the speed from the tick timing lags by
+    about half a tick interval; its distance stays within the tick cell."""
+    acc = [0.0] * 100 + [-0.4] * 55 + [0.0] * 200
+    out = _observe(res, acc, v0=0.3)
+    s, v, s_hat, v_hat, v_mt = out.T
+    assert np.max(np.abs(v_hat - v)) < 1e-9
+    assert np.max(np.abs(v_mt - v)) > 0.01  # the timing alone is late while braking
+    assert np.max(np.abs(s_hat - s)) < 1e-9
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    res=st.sampled_from([0.02, 0.04]),
+    bias=st.floats(-0.1, 0.1),
+    v0=st.floats(0.08, 0.5),
+)
+def test_observer_error_stays_bounded_against_an_unknown_acceleration(res, bias, v0):
+    """An acceleration the model does not know (a slope of up to 1 %): integrated
+    alone, the model would drift by |bias| t; corrected at every tick, the observer
+    keeps its distance within two ticks (the steady error of the correction is ``bias
+    T^2 / gain`` with the tick interval T: a tick at the slowest, steepest case here)
+    and its speed near the wheel's."""
+    acc = [-bias] * 800  # the commands hold the speed; the unknown part moves it
+    out = _observe(res, acc, model_error=bias, v0=v0)
+    s, v, s_hat, v_hat, _ = out.T
+    assert np.all(np.abs(v - v0) < 1e-9)  # the true wheel holds v0
+    assert np.max(np.abs(s_hat - s)) < 2.0 * res
+    # the model alone would be off by |bias| * 8 s at the end
+    assert abs(v_hat[-1] - v[-1]) < 0.1 * abs(bias) * 8.0 + 1e-9

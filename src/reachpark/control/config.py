@@ -504,21 +504,33 @@ class LongitudinalConfig:
     nu : float
         Gain [1/s] of the paper's law ``v^d = -nu x`` on the final reverse maneuver;
         must satisfy ``0 < nu < 2 / Ts`` (checked against the plant step). Default 1.5:
-        the last decimetres take ``ln(x0 / x_stop) / nu`` seconds at creeping speed, and
-        ``nu tau`` (0.45 with the default powertrain lag) still keeps the loop well damped.
-    x_stop : float
-        The final maneuver ends when the rear axle's ``x <= x_stop`` [m] (the paper's
-        "while x > 0" never ends: x decays geometrically): the car brakes, and the run
-        is complete once it stands (the plant's brakes hold it at exactly ``v = 0``).
+        ``nu tau`` (0.45 with the default powertrain lag) keeps the loop well damped.
     stop_tolerance : float
         Distance [m] to a part's end within which it counts as driven (the car brakes
-        earlier, at its braking distance through the powertrain lag); on the final
-        maneuver, the distance to the path's end that also ends it.
+        earlier, at its braking distance through the powertrain lag). Not used by the
+        final stop (see ``approach_distance``).
     k_stop : float
         Gain [1/s] of the approach to a segment end: ``|v^d| <= k_stop * distance``.
     start_speed : float
         Speed [m/s] demanded when a segment starts from standstill, before the speed
         profile's ramp takes over.
+    creep_speed : float
+        Lowest speed [m/s] of the final approach: the paper's ``nu x`` decays towards
+        zero, and a car creeping ever slower reaches its stop point late and, with
+        wheel ticks, between two ticks its speed reading falls to zero. The car creeps
+        at ``max(creep_speed, creep_tick_rate * tick size)`` until the stopping law
+        brakes.
+    creep_tick_rate : float
+        Wheel ticks per second [1/s] at creep speed (with wheel ticks): so the speed is
+        measured often (ticks of 2 cm at the default 4/s: 0.08 m/s, of 4 cm: 0.16 m/s).
+    approach_distance : float
+        Distance to go [m] (along the final part, from the pose estimate) from which on
+        the final stop is driven by the wheel odometry: the stop point is fixed in
+        wheel-distance coordinates (the mean, over the approach, of the distance
+        driven plus the estimated distance to go, the distance scale-corrected by the
+        estimated speed scale), the distance to go counts down with the wheel ticks,
+        and the car brakes when it equals the braking distance through the powertrain
+        lag (:class:`~reachpark.control.longitudinal.StopApproach`).
     kp, ki, kd : float
         PID gains of the speed loop (acceleration command from the speed error); the
         reference's own acceleration is fed forward.
@@ -531,10 +543,12 @@ class LongitudinalConfig:
     """
 
     nu: float = 1.5
-    x_stop: float = 0.01
     stop_tolerance: float = 0.01
     k_stop: float = 2.5
     start_speed: float = 0.1
+    creep_speed: float = 0.05
+    creep_tick_rate: float = 4.0
+    approach_distance: float = 0.5
     kp: float = 4.0
     ki: float = 0.0
     kd: float = 0.0
@@ -542,7 +556,20 @@ class LongitudinalConfig:
 
     def __post_init__(self) -> None:
         o = "LongitudinalConfig"
-        _pos(self, o, ("nu", "x_stop", "stop_tolerance", "k_stop", "start_speed", "kp"))
+        _pos(
+            self,
+            o,
+            (
+                "nu",
+                "stop_tolerance",
+                "k_stop",
+                "start_speed",
+                "creep_speed",
+                "approach_distance",
+                "kp",
+            ),
+        )
+        _pos(self, o, ("creep_tick_rate",), allow_zero=True)
         _pos(self, o, ("ki", "kd", "ka"), allow_zero=True)
 
     @classmethod

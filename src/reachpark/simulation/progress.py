@@ -1,5 +1,6 @@
 """Progress along one driving part: the running-index projection of the estimated
-pose onto the part's polyline, and the speed demand there."""
+pose onto the part's polyline, the speed demand there, and the predicted progress
+over the lateral controller's horizon."""
 
 from __future__ import annotations
 
@@ -7,12 +8,13 @@ import math
 
 import numpy as np
 
-from reachpark.control.config import ControllerConfig
+from reachpark.control.config import ControllerConfig, LongitudinalConfig
 from reachpark.control.feedforward import SegmentReference
+from reachpark.control.lateral import Preview
 from reachpark.interpolation import interp_scalar
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["SegmentTrack", "demand_accel", "speed_demand"]
+__all__ = ["SegmentTrack", "demand_accel", "horizon_preview", "speed_demand"]
 
 
 class SegmentTrack:
@@ -111,3 +113,49 @@ def demand_accel(
     if a < 0.0 and v_here > 0.0:
         a *= min(1.0, v_car / v_here)
     return a
+
+
+def horizon_preview(
+    seg: SegmentTrack,
+    s_p: float,
+    v_meas: float,
+    mx: float,
+    stop_cap: bool,
+    lon: LongitudinalConfig,
+    kk: np.ndarray,
+    dt_m: float,
+    a_pred: float,
+) -> Preview:
+    """The reference over the controller's horizon: the predicted progress (speed
+    profile, local law and, with ``stop_cap``, the part end's ``k_stop`` cap, the
+    feasible acceleration ``a_pred``) from arc length ``s_p`` at speed ``v_meas`` and
+    the plan and feedforward interpolated at it; ``kk = arange(horizon)``, ``dt_m`` the
+    controller's step, ``mx`` the estimated x (the local law)."""
+    n_h = len(kk)
+    v0 = abs(v_meas)
+    vk = np.full(n_h, max(v0, lon.start_speed))
+    for _ in range(2):
+        sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
+        cap = np.minimum(
+            np.interp(sk[:-1], seg.s, seg.v_cap), np.interp(sk[:-1], seg.s, seg.v_prof)
+        )
+        if seg.local_from is not None:
+            xk = np.interp(sk[:-1], seg.s, seg.x_path) + (mx - interp_scalar(s_p, seg.sl, seg.xs))
+            cap = np.where(
+                sk[:-1] >= seg.local_from,
+                np.minimum(cap, lon.nu * np.maximum(xk, 0.0)),
+                cap,
+            )
+        if stop_cap:
+            cap = np.minimum(cap, lon.k_stop * np.maximum(seg.length - sk[:-1], 0.0))
+        vk = np.minimum(cap, v0 + a_pred * (kk + 0.5) * dt_m)
+    sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
+    r = seg.ref
+    return Preview(
+        s=sk,
+        v=seg.d * vk,
+        kappa=np.interp(sk, r.s, r.kappa),
+        delta_ff=np.interp(sk, r.s, r.delta),
+        e_lat_ff=np.interp(sk, r.s, r.e_lat),
+        e_psi_ff=np.interp(sk, r.s, r.e_psi),
+    )

@@ -95,6 +95,16 @@ class Sensors:
         the tick timeout with wheel ticks, else 0 (the exact speed is exactly 0)."""
         return self._ticks.timeout if self._ticks is not None else 0.0
 
+    @property
+    def ticks(self) -> TickOdometry | None:
+        """The wheel-tick odometry (None: exact odometry)."""
+        return self._ticks
+
+    @property
+    def tick_resolution(self) -> float:
+        """Wheel travel per tick [m] of the wheel-speed sensor (0: exact odometry)."""
+        return self._ticks.resolution if self._ticks is not None else 0.0
+
     def pose_fix(self, k: int, car: CarState) -> tuple[int, float, float, float] | None:
         """The fix that arrives at plant step ``k`` (call once per step, in order)."""
         if k % self._every == 0:

@@ -25,8 +25,9 @@ in, logs, and steps the plant (:class:`~reachpark.simulation.plant.Plant`):
   :class:`~reachpark.control.lateral.LateralRequest` (errors, measured speed and
   steering, the preview over its horizon) and returns the steering command;
 * STOP: the car brakes when the distance to go equals its braking distance through the
-  powertrain lag (plus ``stop_tolerance``); on the final maneuver when ``x <= x_stop``.
-  It stands when the wheel speed reads 0 (with wheel ticks: no tick for the sensor's
+  powertrain lag (plus ``stop_tolerance``); the final stop from the wheel odometry
+  (:mod:`~reachpark.simulation.final_stop`: creep, then brake on the stop point). It
+  stands when the wheel speed reads 0 (with wheel ticks: no tick for the sensor's
   ``odometry_timeout`` since the brakes came on).
 
 A run ends with a :class:`~reachpark.simulation.outcome.TrackingStatus`. Only
@@ -99,15 +100,20 @@ from reachpark.control.longitudinal import SpeedController
 from reachpark.control.mpc import OffsetEstimator
 from reachpark.control.registry import make_controller
 from reachpark.errors import ConfigError
-from reachpark.interpolation import interp_scalar
 from reachpark.path import Path
 from reachpark.simulation import metrics as _metrics
 from reachpark.simulation.config import GoalTolerance
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
 from reachpark.simulation.estimator import PoseEstimator, make_estimator, resolve_estimator
+from reachpark.simulation.final_stop import FinalStop
 from reachpark.simulation.outcome import TrackingStatus, judge_stop
 from reachpark.simulation.plant import Plant, PlantConfig
-from reachpark.simulation.progress import SegmentTrack, demand_accel, speed_demand
+from reachpark.simulation.progress import (
+    SegmentTrack,
+    demand_accel,
+    horizon_preview,
+    speed_demand,
+)
 from reachpark.simulation.result import (
     EXTRA_COLUMNS,
     LOG_COLUMNS,
@@ -258,6 +264,7 @@ class TrackingLoop:
         # an estimator with its own offset / scale estimates replaces the RLS fit
         self._own_offsets = hasattr(self.estimator, "offset") and hasattr(self.estimator, "scale")
         self.speed = SpeedController(lon, vehicle, ts)
+        self.final_stop = FinalStop(lon, vehicle, ts, self.sensors.ticks)
         # the loop's own steering at standstill uses the vehicle's limits
         T = vehicle.steer_time_constant
         self._dmax = cfg.mpc.steer_margin * vehicle.max_steer
@@ -297,6 +304,10 @@ class TrackingLoop:
         if self._own_offsets:
             est.offset, est.scale = self.estimator.offset, self.estimator.scale  # type: ignore[attr-defined]
         v_meas, d_meas = odo[0], odo[1]
+        if self.j == self._final_j:
+            # the final stop counts the wheel distance in every phase
+            driving = self.phase == _DRIVE
+            self.final_stop.sense(t, odo, driving, self.speed.accel, self.gear, est.scale)
         self.v_des = self.a_cmd = 0.0
         if (
             self.watch is not None
@@ -358,33 +369,42 @@ class TrackingLoop:
             return True
         vmag, local = speed_demand(seg, s_p, mx, final, cfg, vehicle)
         self.stage = 1 if local else 0
+        scale, fs = self.offsets.scale, self.final_stop
+        # the final stop: distance to go from the wheel odometry, creep speed, the
+        # speed from the wheel observer
+        v_sp, creep = v_meas, False
+        if final:
+            v_sp, (vmag, creep) = fs.v, fs.demand(seg.length - s_p, vmag)
         self.v_des = seg.d * vmag
         tau = vehicle.powertrain_tau
         # reference acceleration (feedforward of the speed loop)
-        if local and vmag >= lon.nu * max(mx, 0.0) - 1e-12:
-            a_ff = -lon.nu * v_meas * math.cos(mp)
+        if creep:
+            a_ff = a_ref = 0.0
+        elif local and vmag >= lon.nu * max(mx, 0.0) - 1e-12:
+            a_ff = -lon.nu * v_sp * math.cos(mp)
             a_ref = a_ff
         else:
             # the demand's acceleration d(v^2 / 2)/ds here and a powertrain lag ahead
             # (the acceleration responds tau late, so the demand of tau later is fed
             # forward); braking is scaled by the car's speed over the demand's, so a
             # car below the profile is not braked by it
-            va = abs(v_meas)
+            va = abs(v_sp)
             a_ref = seg.d * demand_accel(seg, s_p, va, vmag, mx, final, cfg, vehicle)
             s1 = s_p + va * tau
             v1, _ = speed_demand(seg, s1, mx, final, cfg, vehicle)
             a_ff = seg.d * demand_accel(seg, s1, va, v1, mx, final, cfg, vehicle)
-        self.a_cmd = self.speed.command(self.v_des, v_meas, a_ff, a_ref)
+        self.a_cmd = self.speed.command(self.v_des, v_sp, a_ff, a_ref)
         # brake when the distance to go is what braking through the powertrain lag
         # needs (about v tau / 2 + v^2 / (2 a_max) from a steady speed)
-        va = abs(v_meas)
-        if final and local:
-            d_brake = lon.stop_tolerance
+        va = abs(v_sp)
+        if final:
+            brake = fs.must_brake(seg.d, self.speed.accel, scale)
         else:
             d_brake = max(
                 0.5 * va * tau + va * va / (2.0 * vehicle.max_accel), 0.2 * lon.stop_tolerance
             )
-        if (final and local and mx <= lon.x_stop) or (s_p >= seg.length - d_brake):
+            brake = s_p >= seg.length - d_brake
+        if brake:
             self.phase = _STOP
             self._stop_t0 = t
         elif k % self._every == 0:
@@ -415,39 +435,10 @@ class TrackingLoop:
         return False
 
     def _preview(self, s_p: float, v_meas: float, mx: float, final: bool, local: bool) -> Preview:
-        """The reference over the controller's horizon: the predicted progress (speed
-        profile, local law and stop caps, the feasible acceleration) and the plan and
-        feedforward interpolated at it."""
-        seg, lon = self.seg, self.cfg.longitudinal
-        n_h, dt_m, kk = self.lateral.horizon, self.lateral.dt, self._kk
-        v0 = abs(v_meas)
-        vk = np.full(n_h, max(v0, lon.start_speed))
-        for _ in range(2):
-            sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
-            cap = np.minimum(
-                np.interp(sk[:-1], seg.s, seg.v_cap), np.interp(sk[:-1], seg.s, seg.v_prof)
-            )
-            if seg.local_from is not None:
-                xk = np.interp(sk[:-1], seg.s, seg.x_path) + (
-                    mx - interp_scalar(s_p, seg.sl, seg.xs)
-                )
-                cap = np.where(
-                    sk[:-1] >= seg.local_from,
-                    np.minimum(cap, lon.nu * np.maximum(xk, 0.0)),
-                    cap,
-                )
-            if not (final and local):
-                cap = np.minimum(cap, lon.k_stop * np.maximum(seg.length - sk[:-1], 0.0))
-            vk = np.minimum(cap, v0 + self._a_pred * (kk + 0.5) * dt_m)
-        sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
-        r = seg.ref
-        return Preview(
-            s=sk,
-            v=seg.d * vk,
-            kappa=np.interp(sk, r.s, r.kappa),
-            delta_ff=np.interp(sk, r.s, r.delta),
-            e_lat_ff=np.interp(sk, r.s, r.e_lat),
-            e_psi_ff=np.interp(sk, r.s, r.e_psi),
+        """The reference over the controller's horizon (:func:`horizon_preview`)."""
+        stop_cap, lon = not (final and local), self.cfg.longitudinal
+        return horizon_preview(
+            self.seg, s_p, v_meas, mx, stop_cap, lon, self._kk, self.lateral.dt, self._a_pred
         )
 
     def _record(self, cmd: LateralCommand) -> None:
@@ -565,6 +556,8 @@ class TrackingLoop:
         self.seg = self.segs[self.j]
         self.gear = self.seg.d
         self.phase = _DRIVE
+        if self.j == self._final_j:
+            self.final_stop.restart()
         self.lateral.reset()
         self.speed.reset()
         self.offsets.restart_window(psi)

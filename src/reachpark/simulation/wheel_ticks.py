@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-__all__ = ["TickOdometry"]
+__all__ = ["TickOdometry", "WheelObserver"]
 
 
 class TickOdometry:
@@ -55,7 +55,21 @@ class TickOdometry:
         Plant step [s]: :meth:`update` is called once per step.
     """
 
-    __slots__ = ("_dir", "_edges", "_n", "_odo", "_res", "_t", "_timeout", "_ts", "_win", "v")
+    __slots__ = (
+        "_dir",
+        "_edges",
+        "_n",
+        "_odo",
+        "_res",
+        "_t",
+        "_timeout",
+        "_ts",
+        "_win",
+        "edge_count",
+        "edge_s",
+        "edge_t",
+        "v",
+    )
 
     def __init__(self, resolution: float, window: float, timeout: float, ts: float) -> None:
         self._res = float(resolution)
@@ -68,6 +82,14 @@ class TickOdometry:
         self._dir = 0
         self._edges: deque[float] = deque(maxlen=256)
         self.v = 0.0
+        #: edges seen so far, the time [s] and signed position [m] of the last one
+        self.edge_count = 0
+        self.edge_t = self.edge_s = 0.0
+
+    @property
+    def resolution(self) -> float:
+        """Wheel travel per tick [m]."""
+        return self._res
 
     @property
     def timeout(self) -> float:
@@ -91,6 +113,9 @@ class TickOdometry:
             for m in range(first, n + 1 if d > 0 else n, d):
                 frac = (m * res - self._odo) / span if span != 0.0 else 1.0
                 self._edges.append(t0 + self._ts * min(max(frac, 0.0), 1.0))
+                self.edge_count += 1
+                self.edge_s = m * res
+            self.edge_t = self._edges[-1]
             self._n = n
         self._t, self._odo = t, odo
         self.v = v = self._speed(t)
@@ -114,3 +139,76 @@ class TickOdometry:
         if since * v > self._res:
             v = self._res / since
         return self._dir * v
+
+
+class WheelObserver:
+    """Wheel distance and speed between ticks from the powertrain model, set at ticks.
+
+    At low speed the ticks come seldom (every 0.25 s at 8 cm/s with ticks of 2 cm), and
+    a speed measured from their timing is the mean over the last tick interval: late
+    by half an interval, and stale until the next tick. A speed loop fed that reading
+    overshoots, and a stopping law misjudges the braking distance. Between ticks, the
+    observer predicts the wheel's distance and speed with the powertrain model (the
+    acceleration the speed loop's lag model gives, :attr:`SpeedController.accel
+    <reachpark.control.longitudinal.SpeedController.accel>`); at each tick the
+    distance is set to the tick's exact position (advanced to now), and the speed
+    corrected by ``gain`` times the distance error over the tick interval.
+
+    Parameters
+    ----------
+    ts : float
+        Plant step [s].
+    gain : float
+        Speed correction per tick (0 < gain <= 1).
+
+    Examples
+    --------
+    Ticks of 2 cm at a constant 5 cm/s, the observer started at the right speed: it
+    holds 5 cm/s between ticks and its distance stays on the wheel's.
+
+    >>> odo = TickOdometry(0.02, window=0.05, timeout=0.5, ts=0.01)
+    >>> _ = odo.update(0.0)
+    >>> obs = WheelObserver(0.01)
+    >>> obs.reset(0.0, 0.05, odo.edge_count)
+    >>> for k in range(1, 200):
+    ...     _ = odo.update(0.0005 * k)
+    ...     obs.update(0.0, odo, 0.01 * k)
+    >>> round(obs.v, 6), round(obs.s - 0.0005 * 199, 6)
+    (0.05, 0.0)
+    """
+
+    __slots__ = ("_count", "_gain", "_t_edge", "_ts", "s", "v")
+
+    def __init__(self, ts: float, gain: float = 0.5) -> None:
+        self._ts = float(ts)
+        self._gain = float(gain)
+        self.s = self.v = 0.0
+        self._count = 0
+        self._t_edge: float | None = None
+
+    def reset(self, s: float, v: float, edge_count: int) -> None:
+        """Start from distance ``s`` [m] and speed ``v`` [m/s] (signed); the ticks
+        have counted ``edge_count`` edges so far (only later ones correct)."""
+        self.s, self.v = float(s), float(v)
+        self._count = int(edge_count)
+        self._t_edge = None
+
+    def update(self, accel: float, ticks: TickOdometry, t: float) -> None:
+        """One plant step: the car moved with speed :attr:`v` and accelerated with
+        ``accel`` (signed, the previous step's); then the ticks' last edge, read at
+        time ``t``, corrects distance and speed."""
+        ts = self._ts
+        v_step = self.v  # the speed over the step just taken
+        self.s += ts * v_step
+        self.v += ts * accel
+        if ticks.edge_count == self._count:
+            return
+        self._count = ticks.edge_count
+        since = t - ticks.edge_t  # the edge lies within the step just taken
+        err = ticks.edge_s - (self.s - since * v_step)
+        if self._t_edge is not None:
+            period = ticks.edge_t - self._t_edge
+            if period > 0.0:
+                self.v += self._gain * err / period
+        self._t_edge = ticks.edge_t
+        self.s = ticks.edge_s + since * v_step
