@@ -79,7 +79,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
 #: Upward imports still in the tree, ``(importer, imported)``: this set only shrinks.
 UPWARD: frozenset[tuple[str, str]] = frozenset(
     {
-        ("planning.plan", "frames"),
         ("planning.plan", "reports.plots"),
         ("planning.reachable", "reports.plots"),
         ("simulation.run", "reports.plots"),
@@ -87,9 +86,9 @@ UPWARD: frozenset[tuple[str, str]] = frozenset(
 )
 
 #: Import circles (strongly connected components of more than one module).
-MAX_CIRCLES = 2
+MAX_CIRCLES = 0
 #: ``import`` statements of reachpark modules inside function bodies.
-MAX_LOCAL_IMPORTS = 18
+MAX_LOCAL_IMPORTS = 17
 
 
 def module_name(path: Path) -> str:
@@ -320,6 +319,27 @@ def test_import_circles_within_budget():
 def test_function_local_imports_within_budget():
     n = local_imports()
     assert n <= MAX_LOCAL_IMPORTS, f"{n} function-local imports > {MAX_LOCAL_IMPORTS}"
+
+
+#: What runs: the modules that plan and close loops. ``reports`` draws and writes what
+#: ``studies`` ran (issue 22: "Studies run, reports render").
+RUNNERS = (
+    "planning.pipeline",
+    "planning.direct",
+    "planning.registry",
+    "simulation.run",
+    "simulation.tracking",
+)
+
+
+def test_reports_render_and_studies_run():
+    found = imports()
+    runs = sorted({(a, b) for a, b, _ in found if a.startswith("reports") and b in RUNNERS})
+    assert runs == [], f"reports import what runs: {runs}"
+    draws = sorted(
+        {(a, b) for a, b, _ in found if a.startswith("studies") and b.startswith("reports")}
+    )
+    assert draws == [], f"studies import reports: {draws}"
 
 
 def test_scenario_loads_no_solver():

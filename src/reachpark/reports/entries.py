@@ -13,7 +13,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from reachpark.io import safe_name
-from reachpark.planning.pipeline import Planner
+from reachpark.planning.context import lot_context
 from reachpark.planning.reachable import ReachableSet
 from reachpark.presets import PAPER_WAY
 from reachpark.reports import plots
@@ -22,6 +22,7 @@ from reachpark.reports.labels import flatten
 
 __all__ = [
     "FIGURE_CAPTIONS",
+    "VARIANT_EVENTS",
     "VARIANT_NO_STANDSTILL",
     "VARIANT_PAPER_WAY",
     "ReportEntry",
@@ -50,6 +51,8 @@ VARIANT_NO_STANDSTILL = "no standstill steering"
 #: ``ReportEntry.variant`` of a run of the paper's method the paper's way
 #: (:data:`reachpark.presets.PAPER_WAY`).
 VARIANT_PAPER_WAY = "paper's method, paper's way"
+#: Runs of a scenario with objects that appear (beyond the paper: its own section).
+VARIANT_EVENTS = "objects that appear"
 
 
 @dataclass
@@ -107,6 +110,8 @@ class ReportEntry:
 
 
 def _variant_of(parameters: Mapping[str, Any]) -> str:
+    if (parameters or {}).get("events"):
+        return VARIANT_EVENTS
     flat = flatten(parameters or {})
     if all(flat.get(k) == v for k, v in PAPER_WAY.items()):
         return VARIANT_PAPER_WAY
@@ -201,7 +206,9 @@ def cached_reachable_set(scenario: Any, cache_dir: str | os.PathLike[str]) -> An
     if scenario is None:
         return None
     try:
-        key = Planner(scenario).key
+        key = lot_context(scenario).reachable_key(
+            scenario.planner.clothoid, scenario.planner.reachable
+        )
         path = FsPath(cache_dir) / f"{key}.npz"
         if path.is_file():
             return ReachableSet.load(str(path), expected_key=key)
