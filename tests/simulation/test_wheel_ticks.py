@@ -134,5 +134,6 @@ def test_observer_error_stays_bounded_against_an_unknown_acceleration(res, bias,
     s, v, s_hat, v_hat, _ = out.T
     assert np.all(np.abs(v - v0) < 1e-9)  # the true wheel holds v0
     assert np.max(np.abs(s_hat - s)) < 2.0 * res
-    # the model alone would be off by |bias| * 8 s at the end
-    assert abs(v_hat[-1] - v[-1]) < 0.1 * abs(bias) * 8.0 + 1e-9
+    # the model alone would be off by |bias| * 8 s at the end; the observer's speed
+    # swings within each tick interval T by about |bias| T (1 + 1 / gain)
+    assert abs(v_hat[-1] - v[-1]) < 0.25 * abs(bias) * 8.0 + 1e-9
