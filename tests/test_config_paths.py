@@ -34,6 +34,12 @@ CASES = [
         30,
         "controller.mpc.horizn: unknown parameter; did you mean 'controller.mpc.horizon'",
     ),
+    # a removed parameter says what took its place, not a similar name (k_stop)
+    (
+        "controller.longitudinal.x_stop",
+        0.1,
+        "controller.longitudinal.x_stop: removed; the final stop aims at the plan's end",
+    ),
 ]
 IDS = [c[0] for c in CASES]
 
@@ -81,9 +87,11 @@ def test_study_file(tmp_path, name, value, expected):
     )
     with pytest.raises(ConfigError) as info:
         load_study(path)
-    prefix = f"{path}: overrides: " if "unknown" in expected else f"{path}: overrides "
+    # a name that is no parameter is the study's error, a bad value the scenario's
+    no_name = "unknown" in expected or "removed" in expected
+    prefix = f"{path}: overrides: " if no_name else f"{path}: overrides "
     msg = _message(info.value, prefix)
-    if "unknown" not in expected:
+    if not no_name:
         msg = _message(msg, "(scenario 7m-bottom): ")
     assert msg.startswith(expected)
 

@@ -18,7 +18,9 @@ names and nested tables.
 A dataclass may keep a renamed parameter readable: its class attribute
 ``RENAMED_FIELDS`` maps the old name to the new one (:func:`renamed_fields`); an old
 name given in a mapping or an override is read as the new one with a
-:class:`FutureWarning` (both names at once are an error).
+:class:`FutureWarning` (both names at once are an error). A removed parameter is
+named in ``REMOVED_FIELDS`` with what took its place (:func:`removed_fields`): giving
+it is an error that says so, not a guess at a similar name.
 """
 
 from __future__ import annotations
@@ -155,6 +157,24 @@ def renamed_fields(cls: type) -> Mapping[str, str]:
     'wall_time_limit_s'
     """
     return getattr(cls, "RENAMED_FIELDS", None) or {}
+
+
+def removed_fields(cls: type) -> Mapping[str, str]:
+    """Parameters of the dataclass ``cls`` that were removed, each mapped to what took
+    its place (the class attribute ``REMOVED_FIELDS``; empty if it has none).
+
+    Examples
+    --------
+    >>> from reachpark.control.config import LongitudinalConfig
+    >>> "x_stop" in removed_fields(LongitudinalConfig)
+    True
+    """
+    return getattr(cls, "REMOVED_FIELDS", None) or {}
+
+
+def _removed(cls: type, name: str) -> ConfigError | None:
+    why = removed_fields(cls).get(name)
+    return None if why is None else ConfigError(param=name, detail=f": removed; {why}")
 
 
 def _current_name(cls: type, name: str, given: Iterable[str] = ()) -> str:
@@ -392,7 +412,7 @@ def _build(cls: type[T], data: Mapping[str, Any]) -> T:
     for key, value in data.items():
         key = _current_name(cls, key, data)
         if key not in names:
-            raise unknown_name(key, names + dotted_fields(cls), listed=names)
+            raise _removed(cls, key) or unknown_name(key, names + dotted_fields(cls), listed=names)
         kwargs[key] = _convert(hints[key], value, key)
     return cls(**kwargs)
 
@@ -484,7 +504,9 @@ def check_names(obj: Any, names: Iterable[str]) -> None:
                 if not fields:
                     raise ConfigError(param=name, detail=": not a parameter (a value, not a table)")
                 rest = ".".join(parts[i:])
-                error = unknown_name(rest, fields + dotted_fields(node), listed=fields)
+                error = (_removed(cls, part) if i == len(parts) - 1 else None) or unknown_name(
+                    rest, fields + dotted_fields(node), listed=fields
+                )
                 raise anchor(error, where)
             if _is_table_type(_hints(cls)[part]):
                 if len(parts) > i + 2 or not all(p.isidentifier() for p in parts[i + 1 :]):

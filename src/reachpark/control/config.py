@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from types import MappingProxyType
+from typing import Any, ClassVar
 
 from reachpark._validate import check_bool, check_in, check_int, check_positive, check_range, fail
 from reachpark.config import ParamTable, from_mapping
@@ -541,6 +542,14 @@ class LongitudinalConfig:
         (the old loop without it: 2.2 rad/s; the car lagged its profile and crept at
         the ends of segments, where the process disturbances act at full strength).
     """
+
+    #: removed parameters and what took their place (:func:`reachpark.config.removed_fields`)
+    REMOVED_FIELDS: ClassVar[Mapping[str, str]] = MappingProxyType(
+        {
+            "x_stop": "the final stop aims at the plan's end, driven from the wheel "
+            "odometry within controller.longitudinal.approach_distance of it"
+        }
+    )
 
     nu: float = 1.5
     stop_tolerance: float = 0.01
