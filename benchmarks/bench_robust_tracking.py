@@ -17,7 +17,9 @@ localisation bias in the profile, a second line gives the p95 of what the bias a
 explains (:func:`bias_share`): its RMS across the plan and its size at the end, and the
 lateral RMSE and final error with that part taken out. A line "final stop" gives the
 p95 of the true speed when the brakes came on for the final stop, of the speed demand
-just before, and of the distance rolled after it (:func:`final_stop`).
+just before, of the distance rolled after it, and of where the car stopped along the
+goal's heading (the final error's longitudinal part, signed: past the goal positive)
+(:func:`final_stop`).
 
 Every loop has the watch of a default run: the safety monitor on the lot stops the car
 when the reference ahead, displaced by its lateral error, comes closer to the lot than
@@ -205,23 +207,30 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False, 
         and e["final_psi_rad"] <= math.radians(1.0)
     )
     e.update(bias_share(loop, r, dist, seed))
-    e.update(final_stop(r))
+    e.update(final_stop(r, loop.goal))
     return e
 
 
-def final_stop(r) -> dict[str, float]:
+def final_stop(r, goal) -> dict[str, float]:
     """The final stop: the true speed and the speed demand when the brakes came on
-    (first STOP step of the last part), and the distance the car rolled after it."""
+    (first STOP step of the last part), the distance the car rolled after it, and where
+    it stopped: ``stop_past_m`` the final error along the goal's heading, positive past
+    the goal in the last part's direction of travel."""
     log = r.log
     seg, phase = log["segment"].astype(int), log["phase"].astype(int)
+    gx, gy, gp = goal
+    d = float(np.sign(log["direction"][-1])) or 1.0
+    past = d * (math.cos(gp) * (log["x"][-1] - gx) + math.sin(gp) * (log["y"][-1] - gy))
     stop = np.flatnonzero((seg == seg[-1]) & (phase == 1))
     if not stop.size:
-        return {"stop_v": math.nan, "stop_v_des": math.nan, "stop_roll_m": math.nan}
+        keys = ("stop_v", "stop_v_des", "stop_roll_m")
+        return {**dict.fromkeys(keys, math.nan), "stop_past_m": float(past)}
     i = int(stop[0])
     return {
         "stop_v": float(abs(log["v"][i])),
         "stop_v_des": float(abs(log["v_des"][i - 1])) if i > 0 else math.nan,
         "stop_roll_m": float(math.hypot(log["x"][-1] - log["x"][i], log["y"][-1] - log["y"][i])),
+        "stop_past_m": float(past),
     }
 
 
@@ -327,6 +336,9 @@ def summarise(rows) -> dict[str, float]:
         "p95_stop_v": p95("stop_v"),
         "p95_stop_v_des": p95("stop_v_des"),
         "p95_stop_roll_m": p95("stop_roll_m"),
+        "p95_stop_along_m": float(np.percentile([abs(r["stop_past_m"]) for r in rows], 95)),
+        "p95_stop_past_m": p95("stop_past_m"),
+        "p05_stop_past_m": float(np.percentile([r["stop_past_m"] for r in rows], 5)),
         "lot_stops": sum(r["lot_stops"] for r in rows),
         "replans": sum(r["replans"] for r in rows),
         "parked_5cm_1deg": sum(r["parked_5cm_1deg"] for r in rows),
@@ -467,7 +479,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(
                     f"{'':<10} final stop, p95: speed when braking began "
                     f"{s['p95_stop_v']:.4f} m/s (demand just before {s['p95_stop_v_des']:.4f}),"
-                    f" rolled {s['p95_stop_roll_m']:.4f} m after it",
+                    f" rolled {s['p95_stop_roll_m']:.4f} m after it; stopped "
+                    f"{s['p95_stop_along_m']:.4f} m from the goal along its heading (p5 .. "
+                    f"p95 past it {s['p05_stop_past_m']:.4f} .. {s['p95_stop_past_m']:.4f})",
                     flush=True,
                 )
                 bad = ", ".join(s["not_parked_seeds"])
