@@ -256,11 +256,32 @@ def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
     veh = reserve.vehicle
     assert np.abs(plan.path.kappa).max() <= math.tan(0.95 * veh.max_steer) / veh.wheelbase
     default_plan = reachpark.plan(base)
+    # the default plan tracked blindly (no lot watch): it collides on 2 and 3
+    blind = base.with_overrides({"simulation.monitor.watch_lot": False})
     collided = 0
-    for seed in (1, 2, 3):  # the default plan collides on 2 and 3 (14 of seeds 0-49)
-        d = reachpark.simulate(base, seed=seed, disturbance="mismatch", plan=default_plan)
+    for seed in (1, 2, 3):
+        d = reachpark.simulate(blind, seed=seed, disturbance="mismatch", plan=default_plan)
         r = reachpark.simulate(reserve, seed=seed, disturbance="mismatch", plan=plan)
         collided += not d.metrics["collision_free"]
         assert r.success and r.metrics["collision_free"], (seed, r.message)
         assert r.metrics["max_lat_m"] < 0.1
     assert collided == 2  # the default plan leaves the feedback too little there
+
+
+@pytest.mark.slow
+def test_collision_before_a_blocked_stop_is_a_collision():
+    """7m-bottom, "mismatch", seed 3, the default plan with the lot watch: the watch
+    stops the car when its predicted clearance falls below the margin, but the car has
+    touched the slot wall by then, and no plan leads on from there. The run is a
+    collision, not "blocked" (a collision overrides every ending but a failed
+    controller's)."""
+    import reachpark
+
+    base = reachpark.load_scenario("7m-bottom").with_overrides(
+        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+    )
+    r = reachpark.simulate(base, seed=3, disturbance="mismatch")
+    assert not r.metrics["collision_free"]
+    assert r.metrics["stops_for_lot"] >= 1
+    assert r.status == "collision" and not r.success
+    assert "not collision-free" in r.message and "blocked" in r.message

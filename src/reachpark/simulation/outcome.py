@@ -16,7 +16,7 @@ from enum import StrEnum
 
 from reachpark.simulation.config import GoalTolerance
 
-__all__ = ["TrackingStatus", "judge_stop"]
+__all__ = ["COLLISION_FIRST", "TrackingStatus", "judge_stop"]
 
 
 class TrackingStatus(StrEnum):
@@ -43,6 +43,20 @@ class TrackingStatus(StrEnum):
     NO_FEEDFORWARD = "no_feedforward"
     #: an object blocks the way for good: the car stands, no plan around it
     BLOCKED = "blocked"
+
+
+#: Endings a collision overrides: a run that touched the lot or an object on the way
+#: is a ``COLLISION`` whether it then parked, stood off the goal, stood blocked by the
+#: lot or ran out of time (a diverged or failed controller keeps its own status).
+COLLISION_FIRST: frozenset[TrackingStatus] = frozenset(
+    {
+        TrackingStatus.PARKED,
+        TrackingStatus.OFF_GOAL,
+        TrackingStatus.NOT_AT_REST,
+        TrackingStatus.BLOCKED,
+        TrackingStatus.TIMEOUT,
+    }
+)
 
 
 def judge_stop(

@@ -106,7 +106,7 @@ from reachpark.simulation.config import GoalTolerance
 from reachpark.simulation.disturbance import DisturbanceConfig, realise
 from reachpark.simulation.estimator import PoseEstimator, make_estimator, resolve_estimator
 from reachpark.simulation.final_stop import FinalStop
-from reachpark.simulation.outcome import TrackingStatus, judge_stop
+from reachpark.simulation.outcome import COLLISION_FIRST, TrackingStatus, judge_stop
 from reachpark.simulation.plant import Plant, PlantConfig
 from reachpark.simulation.progress import (
     SegmentTrack,
@@ -609,11 +609,7 @@ class TrackingLoop:
             poses = np.column_stack([logs["x"], logs["y"], logs["psi"]])
             free = np.asarray(collision_check(poses), dtype=bool)
             coll_free = bool(np.all(free))
-            if not coll_free and status in (
-                TrackingStatus.PARKED,
-                TrackingStatus.OFF_GOAL,
-                TrackingStatus.NOT_AT_REST,
-            ):
+            if not coll_free and status in COLLISION_FIRST:
                 status = TrackingStatus.COLLISION
                 message = (
                     f"trajectory not collision-free at {int(np.count_nonzero(~free))} "
@@ -669,9 +665,7 @@ class TrackingLoop:
         """The watch's metrics into ``mets``; a run that touched an object collided."""
         mets.update(self.watch.metrics(logs["t"], logs["x"], logs["y"], logs["psi"]))  # type: ignore[union-attr]
         hits = mets["object_contacts"]
-        if hits and status in (
-            TrackingStatus.PARKED, TrackingStatus.OFF_GOAL, TrackingStatus.NOT_AT_REST
-        ):
+        if hits and status in COLLISION_FIRST:
             return TrackingStatus.COLLISION, f"touched an object at {hits} samples; {msg}"
         return status, msg
 

@@ -125,7 +125,8 @@ def stop_pool(executor: cf.Executor) -> None:
     """Stop a process pool now: queued runs cancelled, running workers terminated
     (after Ctrl-C, instead of waiting for the runs in flight).
 
-    The workers are taken before the shutdown: ``ProcessPoolExecutor.shutdown`` drops
+    A worker still alive 5 s after SIGTERM gets SIGKILL. The workers are taken before
+    the shutdown: ``ProcessPoolExecutor.shutdown`` drops
     its table of processes, and a worker left running would keep this process from
     exiting until its run ends (the interpreter joins the pool's threads at exit).
     """
@@ -136,3 +137,6 @@ def stop_pool(executor: cf.Executor) -> None:
             proc.terminate()
     for proc in procs:
         proc.join(timeout=5)
+        if proc.is_alive():  # SIGTERM blocked (a mask inherited from a thread) or ignored
+            proc.kill()
+            proc.join(timeout=5)

@@ -191,14 +191,14 @@ def session_mark(ostudy: Any, storage: Any, *, open_: bool) -> None:
 def fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
     """Mark FAIL the RUNNING trials of this machine whose process is gone (a killed
     run), or those of ``pid``; returns how many. A RUNNING trial without ``host`` /
-    ``pid`` (killed between Optuna's ask and the objective's first line) is failed
-    when no run can still own it: every open run record of the study is of this
-    machine and its process is gone."""
+    ``pid`` (killed, or interrupted by Ctrl-C, between Optuna's ask and the objective's
+    first line) is failed when no other run can own it: every open run record of the
+    study is of this machine and is ``pid``'s or of a process that is gone."""
     if storage is None:
         return 0
     host = socket.gethostname()
     sessions = _sessions(ostudy)
-    nobody = pid is None and all(h == host and not _pid_alive(p) for h, p in sessions)
+    nobody = all(h == host and (p == pid or not _pid_alive(p)) for h, p in sessions)
     n = 0
     for t in ostudy.get_trials(deepcopy=False):
         if t.state.name != "RUNNING":
