@@ -47,9 +47,11 @@ __all__ = [
     "compute_reachable_set_for_lot",
     "compute_vehicle_reachable_set",
     "compute_vehicle_tubes",
+    "earlier_s_cfr",
     "grid_axes",
     "on_vehicle_grid",
     "reachable_slice",
+    "rollout_law",
     "vehicle_grid_axes",
     "vehicle_reachable_params",
 ]
@@ -416,7 +418,8 @@ def compute_vehicle_reachable_set(
     params = vehicle_reachable_params(vehicle, clothoid, config)
     t0 = time.perf_counter()
     reach = np.zeros((len(xs), len(ys), len(ps)), dtype=np.bool_)
-    reach_lanes(xs, ys, ps, _law(vehicle, clothoid), reach, True, 4 * numba.get_num_threads())
+    law = rollout_law(vehicle, clothoid)
+    reach_lanes(xs, ys, ps, law, reach, True, 4 * numba.get_num_threads())
     seconds = time.perf_counter() - t0
     stats = {"seconds": seconds, "grid_points": int(reach.size), "backend": "numba"}
     logger.info("vehicle S_r %s: %d poses in %.3f s", reach.shape, int(reach.sum()), seconds)
@@ -524,7 +527,7 @@ def compute_reachable_set_for_lot(
     t1 = time.perf_counter()
     given = _vehicle_slice(vehicle_set, vehicle, clothoid, config, (xs, ys, ps), mode, backend)
     mask = approach_mask(lot, vehicle, config, xs, ps)
-    before = None if within is None else _within(within, params, (xs, ys, ps), mode, backend)
+    before = None if within is None else earlier_s_cfr(within, params, (xs, ys, ps), mode, backend)
     proven, before = _tube_pass(
         tubes, vehicle_set, vehicle, (xs, ys, ps), given, mask, before, cm, config
     )
@@ -562,7 +565,7 @@ def _stats(shape, seconds, t_setup, backend, mode, computed) -> dict[str, Any]:
     }
 
 
-def _within(within, params, axes, mode, backend):
+def earlier_s_cfr(within, params, axes, mode, backend):
     """S_cfr of ``within`` as the candidates of an incremental collision pass, after
     checking that it is a set of the same grid on the same lot with fewer areas."""
     if mode != "geometric" or backend != "numba":
@@ -609,7 +612,7 @@ def compute_vehicle_tubes(
     return build_rollout_tubes(
         *(vehicle_set.x, vehicle_set.y, vehicle_set.psi, vehicle_set.reachable),
         *(
-            _law(vehicle, clothoid),
+            rollout_law(vehicle, clothoid),
             body_rect(vehicle, config.safety_margin),
             config.rollout_allowance,
         ),
@@ -661,7 +664,7 @@ def _vehicle_slice(vehicle_set, vehicle, clothoid, config, axes, mode, backend):
     return reachable_slice(vehicle_set, *axes)
 
 
-def _law(vehicle: VehicleParams, clothoid: ClothoidConfig) -> tuple[float, ...]:
+def rollout_law(vehicle: VehicleParams, clothoid: ClothoidConfig) -> tuple[float, ...]:
     """The curvature law and rollout settings as the kernels take them."""
     return (
         clothoid.towing_distance,
@@ -684,7 +687,7 @@ def _numba_reachable(xs, ys, ps, vehicle, clothoid, cm, extra, mode, out, progre
     rollouts: the plain per-pose kernel."""
     reach, free, given, mask, before = out
     mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1], atol=1e-12))
-    law = _law(vehicle, clothoid)
+    law = rollout_law(vehicle, clothoid)
     n = len(xs)
     if mode == "geometric":
         # a few interleaved shares per thread: each gets a similar mix of poses

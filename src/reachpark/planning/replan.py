@@ -5,11 +5,16 @@ The closed loop (:class:`~reachpark.simulation.tracking.TrackingLoop`) calls a
 knows. The replanner treats each object, grown by a clearance, as one more restricted
 area of the lot, and tries, cheapest first:
 
-1. **the clothoid from here** -- the local planner's single reverse maneuver from the
-   present pose (a pose of S_cfr, or near enough that its rollout reaches the goal),
-   verified with the exact footprint against the lot and the objects;
+1. **the clothoid from here** -- when the pose's grid point is in S_cfr (a lookup in
+   the set kept from the start), or the pose is off the set's grid: the local
+   planner's single reverse maneuver from the present pose, verified with the exact
+   footprint against the lot and the objects;
 2. **the planner** -- the scenario's own pipeline (Hybrid A* into S_cfr, then its
-   fallbacks) on the lot with the objects, from the present pose.
+   fallbacks) on the lot with the objects, from the present pose. Its S_cfr comes from
+   the set kept from the start: objects only remove poses, so only the rollouts of
+   that S_cfr whose swept region meets an object are checked again, against the
+   objects alone (:func:`~reachpark.planning.reachable_update.set_with_areas`), instead
+   of computing the set of the lot with them.
 
 Nothing is planned through an object: a result that is not verified is a failure
 (``success = False``), and the loop then waits for the objects to leave.
@@ -31,13 +36,22 @@ from numpy.typing import NDArray
 from reachpark.lot import ObstacleZone, footprint_distance
 from reachpark.path import Path
 from reachpark.planning.clothoid import rollout
+from reachpark.planning.collision import BodyModel
 from reachpark.planning.pipeline import Planner, lot_context
+from reachpark.planning.reachable import ReachableSet
+from reachpark.planning.reachable_update import SweptCells, set_with_areas, swept_cells
 from reachpark.planning.verify import verify_plan
 from reachpark.scenario import Scenario
 from reachpark.vehicle import footprint
 from reachpark.world import WorldLotParams, WorldObstacle
 
-__all__ = ["Replan", "ReplanStatus", "Replanner", "with_objects"]
+__all__ = ["Replan", "ReplanStatus", "Replanner", "in_set", "with_objects"]
+
+
+#: The swept regions of the last few sets replanned in (by set key; a set's regions
+#: depend on nothing else), so that runs on the same lot compute them once.
+_SWEPT: dict[str, SweptCells] = {}
+_SWEPT_KEPT = 4
 
 
 class ReplanStatus(StrEnum):
@@ -136,6 +150,11 @@ class Replanner:
         Least clearance [m] of the clothoid from the pose to the lot's own obstacles
         (the safety monitor's ``lot_margin``: a car that stopped for the lot is not sent
         along a path it would stop on again); below it, the planner.
+    keep_set : bool
+        S_cfr of the lot with objects from the set kept from the start (default: its
+        rollouts checked again against the objects alone), or computed on the lot with
+        the objects (``False``: the collision pass over all of S_r; the same set, in
+        seconds per new object).
     """
 
     def __init__(
@@ -145,13 +164,58 @@ class Replanner:
         clearance: float = 0.0,
         cache_dir: Any = None,
         lot_clearance: float = 0.0,
+        keep_set: bool = True,
     ):
         self.scenario = scenario
         self.clearance = float(clearance)
         self.lot_clearance = float(lot_clearance)
         self.cache_dir = cache_dir
+        self.keep_set = bool(keep_set)
         self.replans: list[Replan] = []
         self._lot = lot_context(scenario).lot  # the lot's structures, shared and cached
+        self._base: Planner | None = None  # the planner of the lot without objects
+        self._swept: SweptCells | None = None
+
+    @property
+    def base(self) -> Planner:
+        """The planner of the scenario's lot without objects (its sets: the ones kept
+        from the start, from memory or the cache)."""
+        if self._base is None:
+            self._base = Planner(self.scenario, cache_dir=self.cache_dir)
+        return self._base
+
+    def prepare(self) -> Replanner:
+        """Compute what replanning around objects needs before the run: the set kept
+        from the start and its swept regions (else the first replan with an object
+        computes them). Returns the replanner.
+
+        Examples
+        --------
+        >>> from reachpark.scenario import load_scenario
+        >>> rp = Replanner(load_scenario("7m-bottom")).prepare()  # doctest: +SKIP
+        """
+        cfg = self.scenario.planner
+        rs = self.base.reachable_set
+        if self._swept is None and self.keep_set and cfg.reachable.body is BodyModel.EXACT:
+            self._swept = _SWEPT.get(rs.key)
+            if self._swept is None:
+                self._swept = swept_cells(rs, self.scenario.vehicle, cfg.clothoid,
+                                          cfg.reachable, self._lot)  # fmt: skip
+                while len(_SWEPT) >= _SWEPT_KEPT:
+                    _SWEPT.pop(next(iter(_SWEPT)))
+                _SWEPT[rs.key] = self._swept
+        return self
+
+    def _kept_set(self, scen: Scenario, grown: list[NDArray[np.float64]]) -> ReachableSet:
+        """S_cfr of the lot with the objects ``grown`` from the set kept from the start
+        (:func:`~reachpark.planning.reachable_update.set_with_areas`, only the rollouts
+        whose swept region meets an object rolled out again)."""
+        self.prepare()
+        cfg = scen.planner
+        return set_with_areas(
+            self.base.reachable_set, lot_context(scen).lot, scen.vehicle, grown,
+            cfg.clothoid, cfg.reachable, self._swept,
+        )  # fmt: skip
 
     def __call__(
         self, pose: Sequence[float], objects: Sequence[NDArray[np.float64]]
@@ -178,22 +242,50 @@ class Replanner:
         keep = here.buffer(0.5 * near, quad_segs=2) if objects else here
         grown = _grown(objects, self.clearance, keep)
         pcfg = self.scenario.planner
-        r = rollout(pose, vehicle, pcfg.clothoid)
-        ver = verify_plan(r.path, self._lot, vehicle, pcfg, local_start=0) if r.success else None
-        if ver is not None and ver.ok and not ver.min_clearance_m < self.lot_clearance:
-            # the lot as planned (its cached structures), then the objects alone
-            fine = r.path.resample(pcfg.verify_step).poses
-            if not grown or float(footprint_distance(vehicle, fine, grown).min()) > 0.0:
-                return Replan(
-                    True, ReplanStatus.CLOTHOID, "clothoid from the present pose", r.path, 0,
-                    "clothoid",
-                )
-        scen = with_objects(self.scenario, grown)
-        planner = Planner(scen.with_start_pose(pose), cache_dir=self.cache_dir)
-        plan = planner.plan()
+        if in_set(self.base.reachable_set, pose) is not False:
+            r = rollout(pose, vehicle, pcfg.clothoid)
+            ver = None
+            if r.success:
+                ver = verify_plan(r.path, self._lot, vehicle, pcfg, local_start=0)
+            if ver is not None and ver.ok and not ver.min_clearance_m < self.lot_clearance:
+                # the lot as planned (its cached structures), then the objects alone
+                fine = r.path.resample(pcfg.verify_step).poses
+                if not grown or float(footprint_distance(vehicle, fine, grown).min()) > 0.0:
+                    return Replan(
+                        True, ReplanStatus.CLOTHOID, "clothoid from the present pose", r.path,
+                        0, "clothoid",
+                    )
+        planner = self.base
+        if grown:
+            scen = with_objects(self.scenario, grown)
+            kept = self._kept_set(scen, grown) if self.keep_set else None
+            planner = Planner(scen, cache_dir=self.cache_dir, reachable_set=kept)
+        plan = planner.plan(pose)
         if plan.success and plan.path is not None:
             return Replan(
                 True, ReplanStatus.PLANNED, f"planned around {len(objects)} object(s)",
                 plan.path, plan.local_start, plan.method,
             )
         return Replan(False, ReplanStatus.FAILED, f"no plan around the objects: {plan.message}")
+
+
+def in_set(rs: ReachableSet, pose: Sequence[float]) -> bool | None:
+    """Whether the grid point nearest to ``pose`` ``(x, y, psi)`` is in S_cfr of ``rs``
+    (None: the pose lies off the set's grid, more than half a cell beyond its ends).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ax = np.array([0.0, 1.0])
+    >>> free = np.zeros((2, 2, 2), dtype=bool); free[1, 0, 1] = True
+    >>> rs = ReachableSet(ax, ax, ax, free, free, {}, "")
+    >>> in_set(rs, (0.9, 0.2, 1.1)), in_set(rs, (0.2, 0.2, 0.2)), in_set(rs, (3.0, 0.0, 0.0))
+    (True, False, None)
+    """
+    idx = []
+    for axis, v in zip((rs.x, rs.y, rs.psi), pose, strict=True):
+        half = 0.5 * (float(axis[1] - axis[0]) if len(axis) > 1 else 0.0)
+        if not float(axis[0]) - half <= float(v) <= float(axis[-1]) + half:
+            return None
+        idx.append(int(np.abs(axis - float(v)).argmin()))
+    return bool(rs.collision_free[idx[0], idx[1], idx[2]])

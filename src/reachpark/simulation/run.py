@@ -297,6 +297,8 @@ def watch_for(
         cache_dir=cache_dir,
         lot_clearance=mon.lot_margin if mon.watch_lot else 0.0,
     )
+    if events and mon.replan:
+        replanner.prepare()  # the kept set's swept regions, before the objects appear
     obstacles = None
     if mon.watch_lot:
         obstacles = (lot if lot is not None else scen.build_lot()).obstacles
