@@ -16,12 +16,15 @@ Parts:
     computed before (``--runs`` calls each).
 ``loop``
     One closed loop on 7m-bottom, plan given: feedforward, MPC with the nominal 60 ms
-    steering dead time, EKF, the "mismatch" plant (``--runs`` seeds).
+    steering dead time, EKF, the "mismatch" plant, the lot watched as
+    :func:`reachpark.simulate` watches it (``--runs`` seeds).
 ``floor``
     The same closed loop unprofiled (``--runs`` seeds) beside its floor: the CPU time
     of the MPC's QP calls alone (OSQP's data update, warm start and solve, timed
     inside the loop) plus the plant alone (a fresh plant of the same seed driven by
-    the run's logged commands), and the loop's time over the floor.
+    the run's logged commands), and the loop's time over the floor; then the MPC's
+    steps split into OSQP's data update, its solve and the Python around them, and the
+    lot watch's time per plant step.
 ``reproduce``
     ``reachpark.reproduce`` of the six scenarios with one job, without the comparison
     studies, into a temporary directory (slow: about a minute; off by default).
@@ -53,6 +56,8 @@ from reachpark.reports.reproduce import reproduce
 from reachpark.simulation import DisturbanceConfig, track
 from reachpark.simulation.disturbance import realise
 from reachpark.simulation.plant import Plant
+from reachpark.simulation.run import watch_for
+from reachpark.simulation.watch import Watch
 
 
 def _component(filename: str) -> str:
@@ -135,7 +140,8 @@ def plan_part(runs: int, top: int) -> None:
 
 def _loop_case() -> tuple[Any, Any, Any, Any]:
     """7m-bottom's scenario and plan, the "mismatch" profile and the controller
-    (feedforward, MPC told the 60 ms dead time, EKF)."""
+    (feedforward, MPC told the 60 ms dead time, EKF); the run's watch comes from
+    :func:`_watch`."""
     scen = reachpark.load_scenario("7m-bottom")
     pl = reachpark.plan(scen)
     dist = DisturbanceConfig.profile("mismatch")
@@ -144,6 +150,11 @@ def _loop_case() -> tuple[Any, Any, Any, Any]:
         cfg, mpc=dataclasses.replace(cfg.mpc, steer_dead_time=dist.steer_dead_time)
     )
     return scen, pl, dist, cfg
+
+
+def _watch(scen: Any) -> Watch | None:
+    """A fresh watch of the scenario's lot (what ``reachpark.simulate`` runs with)."""
+    return watch_for(scen)
 
 
 def loop_part(runs: int, top: int) -> None:
@@ -159,21 +170,27 @@ def loop_part(runs: int, top: int) -> None:
             disturbance=dist,
             seed=next(seeds),
             local_start=pl.local_start,
+            watch=_watch(scen),
         )
 
     profile("closed loop 7m-bottom (mismatch, EKF)", one, runs, top)
 
 
 class _TimedQP:
-    """The MPC's OSQP calls with their CPU time summed (a proxy of ``LateralMPC.qp``)."""
+    """The MPC's OSQP calls with their CPU time summed (a proxy of ``LateralMPC.qp``),
+    in all and per call (``update``: the data update, with OSQP's refactorisation;
+    ``warm_start``; ``solve``)."""
 
     def __init__(self, qp: Any) -> None:
         self.qp, self.cpu = qp, 0.0
+        self.by: dict[str, float] = defaultdict(float)
 
     def _timed(self, name: str, *args: Any) -> Any:
         c = time.thread_time()
         out = getattr(self.qp, name)(*args)
-        self.cpu += time.thread_time() - c
+        dt = time.thread_time() - c
+        self.cpu += dt
+        self.by[name] += dt
         return out
 
     def update(self, *args: Any) -> None:
@@ -184,6 +201,21 @@ class _TimedQP:
 
     def solve(self) -> Any:
         return self._timed("solve")
+
+
+class _Timed:
+    """A method of an object wrapped to sum its calls' CPU time (``cpu``, ``calls``)."""
+
+    def __init__(self, obj: Any, name: str) -> None:
+        self.fn, self.cpu, self.calls = getattr(obj, name), 0.0, 0
+        setattr(obj, name, self)
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        c = time.thread_time()
+        out = self.fn(*args, **kwargs)
+        self.cpu += time.thread_time() - c
+        self.calls += 1
+        return out
 
 
 def _plant_alone(scen: Any, dist: Any, seed: int, log: dict[str, Any], n_max: int) -> float:
@@ -219,6 +251,9 @@ def floor_part(runs: int) -> None:
         lateral = MPCController(scen.vehicle, cfg)
         timed = _TimedQP(lateral.mpc.qp)
         lateral.mpc.qp = timed  # type: ignore[assignment]
+        step = _Timed(lateral.mpc, "step")
+        watch = _watch(scen)
+        must_stop = _Timed(watch, "must_stop") if watch is not None else None
         c = time.thread_time()
         res = track(
             pl.path,
@@ -229,17 +264,37 @@ def floor_part(runs: int) -> None:
             seed=seed,
             local_start=pl.local_start,
             lateral=lateral,
+            watch=watch,
         )
         loop = time.thread_time() - c
         plant = _plant_alone(scen, dist, seed, res.log, n_max)
         if seed > 0:  # the first run warms up
-            rows.append((loop, timed.cpu, plant))
-    loop, qp, plant = (statistics.median(r[i] for r in rows) for i in range(3))
+            n_plant = len(res.log["t"])
+            watch_s = must_stop.cpu if must_stop is not None else math.nan
+            rows.append(
+                (
+                    loop,
+                    timed.cpu,
+                    plant,
+                    1e3 * timed.by["update"] / step.calls,
+                    1e3 * timed.by["solve"] / step.calls,
+                    1e3 * (step.cpu - timed.cpu) / step.calls,
+                    1e6 * watch_s / n_plant,
+                    1e6 * (loop - step.cpu - plant) / n_plant,
+                )
+            )
+    med = [statistics.median(r[i] for r in rows) for i in range(len(rows[0]))]
+    loop, qp, plant, upd, sol, py, watch_us, rest_us = med
     print(
-        f"closed loop 7m-bottom (mismatch, EKF), CPU medians over {runs} seeds: loop "
-        f"{1e3 * loop:.0f} ms; floor {1e3 * (qp + plant):.0f} ms = QPs {1e3 * qp:.0f} ms + "
-        f"plant {1e3 * plant:.0f} ms; loop / floor {loop / (qp + plant):.2f} (load average "
+        f"closed loop 7m-bottom (mismatch, EKF, lot watched), CPU medians over {runs} seeds: "
+        f"loop {1e3 * loop:.0f} ms; floor {1e3 * (qp + plant):.0f} ms = QPs {1e3 * qp:.0f} ms "
+        f"+ plant {1e3 * plant:.0f} ms; loop / floor {loop / (qp + plant):.2f} (load average "
         f"{os.getloadavg()[0]:.1f})"
+    )
+    print(
+        f"  per MPC step (means): OSQP update {upd:.3f} ms, solve {sol:.3f} ms, Python around "
+        f"them {py:.3f} ms; per plant step: the lot watch {watch_us:.1f} us, everything "
+        f"but the MPC and the plant {rest_us:.1f} us"
     )
 
 
