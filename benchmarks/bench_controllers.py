@@ -31,7 +31,8 @@ from reachpark.control import (
     controller_names,
     make_controller,
 )
-from reachpark.control.mpc import _QP, LateralMPC
+from reachpark.control.mpc import LateralMPC
+from reachpark.control.mpc_qp import QPCalls
 from reachpark.simulation import DisturbanceConfig, track
 
 HORIZON = 30  # preview steps built for every request (the controllers take what they need)
@@ -166,7 +167,7 @@ def closed_loop(args: argparse.Namespace) -> None:
         mpcs = {}
         for k, (ov, fast) in variants.items():
             mpcs[k] = LateralMPC(veh, dataclasses.replace(mcfg, **ov))
-            mpcs[k].qp = _QP(mpcs[k].prob, fast=fast)
+            mpcs[k].qp = QPCalls(mpcs[k].prob, fast=fast)
         for ev in events:
             for k, m in mpcs.items():
                 if ev[0] == "reset":
@@ -223,7 +224,7 @@ def main() -> None:
         ctl = make_controller(kind, scen.vehicle, cfg)
         build = time.perf_counter() - t0
         if name != kind:
-            ctl.mpc.qp = _QP(ctl.mpc.prob, fast=False)
+            ctl.mpc.qp = QPCalls(ctl.mpc.prob, fast=False)
         mine = [_preview_cut(r, ctl.horizon) for r in reqs]
         wall, cpu = [], []
         for _ in range(args.repeat):

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
-from reachpark.control.mpc import _QP, _osqp_problem
+from reachpark.control.mpc_qp import QPCalls, osqp_problem
 from reachpark.errors import ConfigError
 from reachpark.vehicle import VehicleParams
 
@@ -22,7 +22,7 @@ def test_pattern_survives_zero_speed_and_straights():
     # cold solves of a transient need many ADMM iterations; in the loop warm starts
     # keep them at ~30
     mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
-    mpc.qp = _QP(mpc.prob, fast=False)  # OSQP's own class keeps the data it was given
+    mpc.qp = QPCalls(mpc.prob, fast=False)  # OSQP's own class keeps the data it was given
     n = mpc.N
     nnz = mpc.prob._derivative_cache["A"].nnz
     # standstill over the whole horizon and on a straight: the v dt and kappa entries are 0
@@ -37,7 +37,7 @@ def test_direct_solver_calls_give_the_public_api_bits():
     # the per-step calls straight into OSQP's compiled solver are the public class's
     # calls without its checks and copies: the same commands, bit for bit
     fast, public = LateralMPC(VEH, MPCConfig()), LateralMPC(VEH, MPCConfig())
-    public.qp = _QP(public.prob, fast=False)
+    public.qp = QPCalls(public.prob, fast=False)
     assert fast.qp._direct is not None and public.qp._direct is None
     n = fast.N
     rng = np.random.default_rng(4)
@@ -187,7 +187,7 @@ def test_osqp_stops_on_iterations_not_on_time():
     depend on machine load."""
     cfg = MPCConfig()
     eye = sp.csc_matrix(np.eye(2))
-    prob = _osqp_problem(eye, np.zeros(2), eye, -np.ones(2), np.ones(2), cfg)
+    prob = osqp_problem(eye, np.zeros(2), eye, -np.ones(2), np.ones(2), cfg)
     st = prob.settings
     assert st.max_iter == cfg.max_iter
     assert st.adaptive_rho_interval > 0

@@ -48,7 +48,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
@@ -57,6 +56,13 @@ from reachpark.control.delay import DeadTimeIdentifier, DeadTimePredictor
 from reachpark.control.lateral import LateralCommand, LateralRequest, Preview
 from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
+from reachpark.control.mpc_qp import (
+    QPCalls,
+    constraint_pattern,
+    cost_pattern,
+    osqp_problem,
+    step_data,
+)
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["LateralMPC", "MPCController", "MPCStep", "OffsetEstimator", "offset_free_target"]
@@ -109,223 +115,6 @@ def offset_free_target(
     return np.arctan(np.tan(delta_ff + offset) / (1.0 + gain)) - offset
 
 
-# ------------------------------------------------------------- QP structure
-def _csc_index(M: sp.csc_matrix, r: int, c: int) -> int:
-    """Position of the entry ``(r, c)`` in the data of the CSC matrix ``M``."""
-    start, stop = M.indptr[c], M.indptr[c + 1]
-    hit = np.flatnonzero(M.indices[start:stop] == r)
-    if len(hit) != 1:
-        raise RuntimeError(f"entry ({r}, {c}) missing from the sparsity pattern")
-    return int(start + hit[0])
-
-
-@dataclass(frozen=True, eq=False)
-class _CostPattern:
-    """The QP's cost matrix ``P = 2 H`` (upper triangle) and its time-varying entries."""
-
-    P: sp.csc_matrix
-    #: Stage weights of the scaled states ``(e_lat, e_psi, delta)``.
-    weights: NDArray[np.float64]
-    #: Data positions of the terminal block's 6 upper entries, and their (row, col)
-    #: within the block.
-    term_idx: NDArray[np.int64]
-    term_rc: list[tuple[int, int]]
-    #: Data positions of the lateral weights of stages 1 .. N - 1.
-    lat_idx: NDArray[np.int64]
-
-
-def _cost_pattern(cfg: MPCConfig, n_h: int, sc: NDArray[np.float64]) -> _CostPattern:
-    """Stage costs on the states 1 .. N - 1 and the inputs, a placeholder terminal
-    block (all its upper entries kept in the pattern)."""
-    nxv = 3 * (n_h + 1)
-    nv = nxv + n_h
-    H = np.zeros((nv, nv))
-    w = np.array([cfg.q_lat, cfg.q_psi, cfg.q_steer]) * sc**2
-    for k in range(1, n_h):
-        for j in range(3):
-            H[3 * k + j, 3 * k + j] += w[j]
-    for k in range(n_h):
-        u, d = nxv + k, 3 * k + 2
-        H[u, u] += cfg.r_steer + cfg.r_rate
-        H[d, d] += cfg.r_rate
-        H[d, u] += -cfg.r_rate
-        H[u, d] += -cfg.r_rate
-    t0, t1 = 3 * n_h, 3 * n_h + 2  # first and last row of the terminal block
-    rows, cols, vals = [], [], []
-    for r in range(nv):
-        for c in range(r, nv):
-            in_term = r >= t0 and c <= t1
-            if H[r, c] != 0.0 or in_term:
-                rows.append(r)
-                cols.append(c)
-                vals.append(2.0 * H[r, c] if not in_term else 1.0)
-    Pm = sp.csc_matrix((vals, (rows, cols)), shape=(nv, nv))
-    Pm.sort_indices()
-    upper = [(r, c) for r in range(t0, t1 + 1) for c in range(r, t1 + 1)]
-    return _CostPattern(
-        P=Pm,
-        weights=w,
-        term_idx=np.array([_csc_index(Pm, r, c) for r, c in upper], dtype=np.int64),
-        term_rc=[(r - t0, c - t0) for r, c in upper],
-        lat_idx=np.array([_csc_index(Pm, 3 * k, 3 * k) for k in range(1, n_h)], dtype=np.int64),
-    )
-
-
-@dataclass(frozen=True, eq=False)
-class _ConstraintPattern:
-    """The QP's constraint matrix: initial state, dynamics, steering, command and
-    rate bounds (in this order of rows)."""
-
-    A: sp.csc_matrix
-    #: Data positions of the time-varying dynamics entries, 3 per step:
-    #: ``v dt`` (e_lat row), ``-v dt kappa^2`` and ``v dt b`` (e_psi row).
-    var_idx: NDArray[np.int64]
-    dyn_row0: int
-    n_eq: int
-    bound_row0: int
-    rate_row0: int
-
-
-def _constraint_pattern(n_h: int, a: float) -> _ConstraintPattern:
-    """Rows of the constraints with 1.0 placeholders for the entries that vary per
-    step (they may be 0 but stay in the pattern)."""
-    nxv = 3 * (n_h + 1)
-    ar, ac, av = [0, 1, 2], [0, 1, 2], [1.0, 1.0, 1.0]  # initial state
-    row = dyn_row0 = 3
-    var_pos: list[tuple[int, int]] = []  # (row, col) of the time-varying entries
-    for k in range(n_h):
-        x0, x1, u = 3 * k, 3 * (k + 1), nxv + k
-        ar += [row, row, row]  # e_lat
-        ac += [x1, x0, x0 + 1]
-        av += [-1.0, 1.0, 1.0]
-        ar += [row + 1] * 4  # e_psi
-        ac += [x1 + 1, x0, x0 + 1, x0 + 2]
-        av += [-1.0, 1.0, 1.0, 1.0]
-        ar += [row + 2, row + 2]  # delta
-        ac += [x1 + 2, u]
-        av += [-1.0, 1.0 - a]
-        if a != 0.0:
-            ar.append(row + 2)
-            ac.append(x0 + 2)
-            av.append(a)
-        var_pos += [(row, x0 + 1), (row + 1, x0), (row + 1, x0 + 2)]
-        row += 3
-    n_eq = bound_row0 = row
-    for k in range(1, n_h + 1):  # steering bounds
-        ar.append(row)
-        ac.append(3 * k + 2)
-        av.append(1.0)
-        row += 1
-    for k in range(n_h):  # command bounds
-        ar.append(row)
-        ac.append(nxv + k)
-        av.append(1.0)
-        row += 1
-    rate_row0 = row
-    for k in range(n_h):  # rate: u_k - delta_k
-        ar += [row, row]
-        ac += [nxv + k, 3 * k + 2]
-        av += [1.0, -1.0]
-        row += 1
-    Am = sp.csc_matrix((av, (ar, ac)), shape=(row, nxv + n_h))
-    Am.sort_indices()
-    return _ConstraintPattern(
-        A=Am,
-        var_idx=np.array([_csc_index(Am, r, c) for r, c in var_pos], dtype=np.int64),
-        dyn_row0=dyn_row0,
-        n_eq=n_eq,
-        bound_row0=bound_row0,
-        rate_row0=rate_row0,
-    )
-
-
-def _osqp_problem(
-    P: sp.csc_matrix,
-    q: NDArray[np.float64],
-    A: sp.csc_matrix,
-    lo: NDArray[np.float64],
-    up: NDArray[np.float64],
-    cfg: MPCConfig,
-) -> osqp.OSQP:
-    """The OSQP problem, set up once (every step only updates its data)."""
-    prob = osqp.OSQP()
-    prob.setup(
-        P,
-        q,
-        A,
-        lo,
-        up,
-        eps_abs=cfg.eps_abs,
-        eps_rel=cfg.eps_rel,
-        max_iter=cfg.max_iter,
-        polishing=cfg.polishing,
-        check_termination=cfg.check_termination,
-        warm_starting=True,
-        # a fixed rho-adaptation interval: OSQP's default (0) adapts on measured
-        # setup time, which makes results depend on machine load
-        adaptive_rho_interval=25,
-        verbose=False,
-    )
-    return prob
-
-
-class _QP:
-    """The per-step calls into OSQP: data updates, warm start, solve.
-
-    OSQP's Python class re-checks its arguments, keeps a copy of the data for its
-    derivatives and builds a namespace of the whole info record on every call; per
-    MPC step that cost more than the solve itself. Where the compiled solver object
-    is reachable (``OSQP._solver`` of osqp 1.x) its methods are called directly, with
-    the same arguments and results; otherwise (``fast=False`` or another osqp) the
-    public methods are.
-    """
-
-    __slots__ = ("_direct", "prob")
-
-    def __init__(self, prob: osqp.OSQP, fast: bool = True) -> None:
-        self.prob = prob
-        solver = getattr(prob, "_solver", None)
-        needed = ("update_data_vec", "update_data_mat", "warm_start", "solve")
-        ok = fast and solver is not None and all(hasattr(solver, n) for n in needed)
-        self._direct = solver if ok else None
-
-    def update(
-        self,
-        q: NDArray[np.float64],
-        lo: NDArray[np.float64],
-        up: NDArray[np.float64],
-        Ax: NDArray[np.float64],
-        Ax_idx: NDArray[np.int64],
-        Px: NDArray[np.float64] | None,
-        Px_idx: NDArray[np.int64] | None,
-    ) -> None:
-        """New linear cost, bounds, constraint entries and (optionally) cost entries."""
-        s = self._direct
-        if s is None:
-            kw = dict(q=q, l=lo, u=up, Ax=Ax, Ax_idx=Ax_idx)
-            if Px is not None:
-                kw.update(Px=Px, Px_idx=Px_idx)
-            self.prob.update(**kw)
-            return
-        s.update_data_vec(q=q, l=lo, u=up)
-        s.update_data_mat(P_x=Px, P_i=Px_idx, A_x=Ax, A_i=Ax_idx)
-
-    def warm_start(self, x: NDArray[np.float64], y: NDArray[np.float64] | None) -> None:
-        """Primal (and dual, if given) starting point of the next solve."""
-        (self._direct or self.prob).warm_start(x, y)
-
-    def solve(self) -> tuple[str, int, NDArray[np.float64]]:
-        """Solve: ``(status, iterations, x)`` (``x`` a copy)."""
-        s = self._direct
-        if s is None:
-            res = self.prob.solve(raise_error=False)
-            info, x = res.info, res.x
-        else:
-            s.solve()
-            info, x = s.info, s.solution.x
-        return str(info.status), int(info.iter), np.array(x, dtype=float)
-
-
 class LateralMPC:
     """LTV-MPC of ``(e_lat, e_psi, delta)`` with the steering command as input.
 
@@ -362,11 +151,11 @@ class LateralMPC:
         # the QP's state variables are scaled: z = (e_lat / sl, e_psi / sp, delta), so
         # that all variables and weights are of order one (better ADMM convergence)
         self._sc = sc = np.array([0.01, 0.01, 1.0])
-        cost = _cost_pattern(cfg, n_h, sc)
+        cost = cost_pattern(cfg, n_h, sc)
         Pm = cost.P
         self._w = cost.weights
         self._term_idx, self._lat_idx, self._term_rc = cost.term_idx, cost.lat_idx, cost.term_rc
-        cons = _constraint_pattern(n_h, self.a)
+        cons = constraint_pattern(n_h, self.a)
         Am = cons.A
         self._A_idx = cons.var_idx
         self._dyn_row0, self._n_eq = cons.dyn_row0, cons.n_eq
@@ -383,9 +172,27 @@ class LateralMPC:
         self._Ax = np.empty(3 * n_h)
         self._m, self._nv = m, nv
         self._build_terminal_table(Pm)
-        self.prob = _osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
-        self.qp = _QP(self.prob)
+        self.prob = osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
+        self.qp = QPCalls(self.prob)
         self._Px = np.empty(len(self._px_idx))
+        self._xs = np.empty(nv)
+        self._z0 = np.empty(3)
+        self._wl = np.empty(max(n_h - 1, 0))
+        # the scalars of step_data: dt (1 + scale) and 1 + gain are set per step
+        self._par = np.array(
+            [
+                cfg.dt,
+                1.0,
+                self.l,
+                sc[0],
+                sc[1],
+                *self._w,
+                cfg.r_steer,
+                cfg.lat_speed_ref,
+                self._dyn_row0,
+            ],
+            dtype=float,
+        )
         self.failures = 0
         self.solve_ms: list[float] = []
         self.solve_cpu_ms: list[float] = []
@@ -412,6 +219,8 @@ class LateralMPC:
         self._term_key = (1, len(self._v_grid) - 1)
         self._term_vals = np.array([2.0 * P0[r, c] for r, c in self._term_rc])
         self._px_idx = np.concatenate([self._term_idx, self._lat_idx])
+        self._v_list = self._v_grid.tolist()
+        self._v_range = range(len(self._v_list))
 
     # ------------------------------------------------------------------ helpers
     def _lat_factor(self, v: float) -> float:
@@ -419,12 +228,6 @@ class LateralMPC:
         if ref <= 0:
             return 1.0
         return max(min(1.0, (v / ref) ** 2), 1e-3)
-
-    def _lat_factors(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
-        ref = self.cfg.lat_speed_ref
-        if ref <= 0:
-            return np.ones_like(v)
-        return np.minimum(np.maximum((v / ref) ** 2, 1e-3), 1.0)
 
     def _terminal(self, v: float) -> NDArray[np.float64]:
         cfg = self.cfg
@@ -450,7 +253,7 @@ class LateralMPC:
     ) -> NDArray[np.float64]:
         """Primal warm start: the last solution shifted by one MPC step."""
         n_h, nxv = self.N, self.nxv
-        xs = np.empty_like(x)
+        xs = self._xs
         xs[0 : nxv - 3] = x[3:nxv]
         xs[nxv - 3 : nxv] = x[nxv - 3 : nxv]
         xs[0:3] = state
@@ -488,64 +291,59 @@ class LateralMPC:
         """
         t0 = time.perf_counter()
         c0 = time.thread_time()
-        cfg, n_h, l = self.cfg, self.N, self.l
+        cfg, n_h = self.cfg, self.N
         va = np.asarray(v, dtype=float)
-        vdt = va * (cfg.dt * (1.0 + scale))
-        kap = np.asarray(kappa, dtype=float)
         dff = offset_free_target(np.asarray(delta_ff, dtype=float), offset, gain)
-        gk = 1.0 + gain
-        dfo = dff + offset
-        c = np.cos(dfo[:n_h])
-        b = gk / (l * c * c)
-        Ax = self._Ax
-        sl_, sp_ = self._sc[0], self._sc[1]
-        Ax[0::3] = vdt * (sp_ / sl_)
-        Ax[1::3] = -vdt * kap[:n_h] ** 2 * (sl_ / sp_)
-        Ax[2::3] = vdt * b / sp_
-        c1 = vdt * (gk * np.tan(dfo[:n_h]) / l - b * dff[:n_h] - kap[:n_h]) / sp_
-        z0 = (float(state[0]) / sl_, float(state[1]) / sp_, float(state[2]))
-        lo, up = self._l, self._u
-        lo[0:3] = z0
-        up[0:3] = z0
-        r = self._dyn_row0
-        lo[r + 1 : self._n_eq : 3] = -c1
-        up[r + 1 : self._n_eq : 3] = -c1
-        # linear cost: -2 H ref  (ref = feedforward states and steering)
-        ref = self._ref
-        ref[0 : self.nxv : 3] = np.asarray(e_lat_ff) / sl_
-        ref[1 : self.nxv : 3] = np.asarray(e_psi_ff) / sp_
-        ref[2 : self.nxv : 3] = dff
-        ref[self.nxv :] = dff[:n_h]
-        q = self._q
-        w = self._w
-        q[:] = 0.0
-        # lateral weight per stage, lowered at low speed (see MPCConfig.lat_speed_ref)
-        wl = w[0] * self._lat_factors(np.abs(va[1:n_h]))
-        q[3 : 3 * n_h : 3] = -2.0 * wl * ref[3 : 3 * n_h : 3]
-        for j in (1, 2):
-            q[3 + j : 3 * n_h : 3] = -2.0 * w[j] * ref[3 + j : 3 * n_h : 3]
-        # input terms: r_steer (u - dff)^2 ; r_rate (u - delta)^2 has no reference
-        q[self.nxv :] = -2.0 * cfg.r_steer * dff[:n_h]
+        dfo = dff[:n_h] + offset
+        par = self._par
+        par[0] = cfg.dt * (1.0 + scale)
+        par[1] = 1.0 + gain
+        z0 = self._z0
+        z0[0] = float(state[0]) / par[3]
+        z0[1] = float(state[1]) / par[4]
+        z0[2] = float(state[2])
+        ref, q, wl = self._ref, self._q, self._wl
+        # dynamics entries, bounds, reference and linear cost -2 H ref of the stages
+        # (the lateral weight per stage lowered at low speed: MPCConfig.lat_speed_ref)
+        step_data(
+            va,
+            np.asarray(kappa, dtype=float),
+            dff,
+            np.tan(dfo),
+            np.cos(dfo),
+            np.asarray(e_lat_ff, dtype=float),
+            np.asarray(e_psi_ff, dtype=float),
+            z0,
+            par,
+            self._Ax,
+            self._l,
+            self._u,
+            ref,
+            q,
+            wl,
+        )
         # terminal block
-        v_end = abs(float(v[-1]))
-        d_end = 1 if (v[-1] if v[-1] != 0 else (v[0] if v[0] != 0 else 1)) > 0 else -1
-        gi = int(np.argmin(np.abs(self._v_grid - max(v_end, cfg.terminal_min_speed))))
+        v_last, v_first = float(va[-1]), float(va[0])
+        v_end = abs(v_last)
+        d_end = 1 if (v_last if v_last != 0 else (v_first if v_first != 0 else 1)) > 0 else -1
+        vt = max(v_end, cfg.terminal_min_speed)
+        gi = min(self._v_range, key=lambda i: abs(self._v_list[i] - vt))
         P = self._P_table[d_end][gi]
-        xN = ref[3 * n_h : 3 * n_h + 3]
-        q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ xN)
+        q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ ref[3 * n_h : 3 * n_h + 3])
         Px: NDArray[np.float64] | None = None
         Px_idx: NDArray[np.int64] | None = None
-        if self.cfg.lat_speed_ref > 0 or self._term_key != (d_end, gi):
+        if cfg.lat_speed_ref > 0 or self._term_key != (d_end, gi):
             self._term_vals[:] = self._term_table[d_end][gi]
             self._term_key = (d_end, gi)
-            if self.cfg.lat_speed_ref > 0:
+            if cfg.lat_speed_ref > 0:
                 Px = self._Px
-                Px[: len(self._term_vals)] = self._term_vals
-                Px[len(self._term_vals) :] = 2.0 * wl
+                nt = len(self._term_vals)
+                Px[:nt] = self._term_vals
+                np.multiply(wl, 2.0, out=Px[nt:])
                 Px_idx = self._px_idx
             else:
                 Px, Px_idx = self._term_vals, self._term_idx
-        self.qp.update(q, lo, up, Ax, self._A_idx, Px, Px_idx)
+        self.qp.update(q, self._l, self._u, self._Ax, self._A_idx, Px, Px_idx)
         if self._last_x is not None:
             # the last iterate shifted by one step (primal; OSQP keeps the duals: shifting
             # them too was measured to need more iterations, not fewer)
@@ -557,7 +355,7 @@ class LateralMPC:
         status, iters, x_sol = self.qp.solve()
         solved = status == "solved"
         delta0 = float(state[2])
-        if np.all(np.isfinite(x_sol)):
+        if np.isfinite(x_sol).all():
             self._last_x = x_sol  # warm start, solved or not
         if solved:
             useq = x_sol[self.nxv :]
