@@ -8,7 +8,9 @@ import re
 
 import pytest
 
+from reachpark.reports import reproduce as rp
 from reachpark.reports.reproduce import reproduce
+from reachpark.studies.effects import effect_profiles
 
 
 @pytest.mark.slow
@@ -22,6 +24,7 @@ def test_reproduce_two_scenarios(tmp_path, rs_cache):
         progress=lines.append,
         jobs=1,
         cache_dir=rs_cache,
+        effects=False,
     )
     assert len(lines) == 2 and lines[0].startswith("[1/2] 7m-free")
     names = [e.name for e in res.entries]
@@ -62,7 +65,9 @@ def test_reproduce_two_scenarios(tmp_path, rs_cache):
 
 
 @pytest.mark.slow
-def test_reproduce_process_pool(tmp_path, rs_cache):
+def test_reproduce_process_pool(tmp_path, rs_cache, monkeypatch):
+    # the real-car effects of one of the scenarios, in the same pool
+    monkeypatch.setattr(rp, "EFFECT_CASES", ("7m-free",))
     res = reproduce(
         tmp_path / "rep",
         scenarios=["7m-free", "6m-free"],
@@ -71,7 +76,11 @@ def test_reproduce_process_pool(tmp_path, rs_cache):
         cache_dir=rs_cache,
     )
     assert [e.name for e in res.entries] == ["7m-free", "6m-free"]
-    assert set(res.timings) == {"7m-free", "6m-free"}
+    assert set(res.timings) == {"7m-free", "6m-free", "7m-free (real-car effects)"}
+    assert [r["effect"] for r in res.effect_rows] == [p[0] for p in effect_profiles()]
+    assert all(r["case"] == "7m-free" and r["n"] == 1 for r in res.effect_rows)
+    assert res.effect_rows[0]["statuses"] == "parked"
+    assert 'id="effects"' in res.index_html.read_text(encoding="utf-8")
     assert res.index_html.is_file()
     assert res.study_rows == []
 

@@ -185,6 +185,11 @@ def register_report(sub: argparse._SubParsersAction) -> None:
         help="leave out the scenarios with objects that appear (beyond the paper)",
     )
     p.add_argument(
+        "--no-effects",
+        action="store_true",
+        help="leave out the table 'which real-car effect costs what' (beyond the paper)",
+    )
+    p.add_argument(
         "--sweep",
         metavar="FILE",
         help="results of 'reachpark sweep examples/robustness.toml --out FILE': add its "

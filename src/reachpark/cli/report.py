@@ -54,6 +54,7 @@ def _reproduce_into(out: FsPath, args: argparse.Namespace, cache: FsPath | None)
         cache_dir=cache,
         studies=not args.no_studies,
         events=not args.no_events,
+        effects=not args.no_effects,
         sweep=args.sweep,
         holdout=args.holdout,
     )

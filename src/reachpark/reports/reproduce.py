@@ -41,6 +41,7 @@ from reachpark.errors import ConfigError
 from reachpark.io import save_simulation
 from reachpark.reports import plots, study_sections
 from reachpark.reports.animation import animate_run
+from reachpark.reports.effects_section import effects_section, effects_text
 from reachpark.reports.entries import (
     VARIANT_EVENTS,
     VARIANT_PAPER_WAY,
@@ -53,6 +54,7 @@ from reachpark.reports.results import results_text
 from reachpark.reports.sections import Figure
 from reachpark.reports.study_plots import plot_body_models, plot_controllers
 from reachpark.scenario import event_scenarios
+from reachpark.studies.effects import case_effect_rows
 from reachpark.studies.holdout import read_holdout
 from reachpark.studies.reproduction import PAPER_CASES, ScenarioRuns, scenario_runs
 
@@ -71,6 +73,9 @@ _FIG5_SCENARIO = "7m-free"
 _FIG6_SCENARIO = "7m-bottom"
 #: Scenario of the animation (the paper's video shows the 6 m case of its Fig. 10).
 _ANIMATION_SCENARIO = "6m-bottom"
+#: Scenarios of the section "which real-car effect costs what" (one task each, on the
+#: report's seed).
+EFFECT_CASES = ("7m-bottom", "6m-bottom")
 
 
 @dataclass
@@ -88,6 +93,9 @@ class ReproduceResult:
         paper_comparison`).
     study_rows : list of dict
         The comparison runs (:func:`reachpark.studies.comparison.study_row`).
+    effect_rows : list of dict
+        Which real-car effect costs what
+        (:func:`reachpark.studies.effects.case_effect_rows`).
     wall_s : float
         Wall time of the whole run [s].
     timings : dict
@@ -103,6 +111,7 @@ class ReproduceResult:
     wall_s: float
     study_rows: list[dict[str, Any]] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
+    effect_rows: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -113,9 +122,11 @@ class ReproduceResult:
         return main and events_as_expected(self.entries)
 
     def table_text(self) -> str:
-        """The results table as plain text (then the runs with objects that appear)."""
-        events = events_text(self.entries)
-        return results_text(self.entries) + (f"\n\n{events}" if events else "")
+        """The results table as plain text (then the runs with objects that appear and
+        the real-car effects)."""
+        parts = [results_text(self.entries), events_text(self.entries)]
+        parts.append(effects_text(self.effect_rows))
+        return "\n\n".join(p for p in parts if p)
 
 
 def comparison_sections(
@@ -201,9 +212,7 @@ def run_scenario(
 
     t0 = time.perf_counter()
     out = FsPath(out_dir)
-    runs = scenario_runs(
-        name, seed=seed, cache_dir=cache_dir, variants=variants, studies=studies
-    )
+    runs = scenario_runs(name, seed=seed, cache_dir=cache_dir, variants=variants, studies=studies)
     res, sname = runs.main, runs.scenario.name
     run_dir = out / "runs" / sname
     save_simulation(res, run_dir, figures=False)
@@ -322,6 +331,18 @@ def _task(args: tuple[Any, ...]) -> tuple[list[ReportEntry], list[dict[str, Any]
         return [entry], [], time.perf_counter() - t0
 
 
+def _effects_task(args: tuple[Any, ...]) -> tuple[list[dict[str, Any]], float]:
+    """The real-car effect rows of one case; a failure is logged and leaves none."""
+    case, seed, cache_dir = args
+    t0 = time.perf_counter()
+    try:
+        rows = case_effect_rows(case, [seed], cache_dir=cache_dir)
+    except Exception:
+        logger.exception("reproduce: real-car effect runs of %s failed", case)
+        rows = []
+    return rows, time.perf_counter() - t0
+
+
 def _clean(out: FsPath) -> None:
     """Remove what an earlier reproduce wrote (figures, run directories)."""
     figs = out / "figures"
@@ -388,23 +409,29 @@ def _run_tasks(
     studies: bool,
     jobs: int,
     done: Callable[..., None],
-) -> None:
+    effects: Sequence[str] = (),
+) -> dict[str, tuple[list[dict[str, Any]], float]]:
     """Run every scenario (in this process, or in a pool of ``jobs`` workers, longest
-    first) and pass each result to ``done(name, entries, rows, seconds)``."""
+    first) and pass each result to ``done(name, entries, rows, seconds)``; in the same
+    pool the real-car effects of the cases ``effects``, returned as ``{case: (rows,
+    seconds)}``."""
     if jobs == 1:
         for n in names:
             done(n, *_task((n, out, seed, cache, studies)))
-        return
+        return {c: _effects_task((c, seed, cache)) for c in effects}
     ctx = _mp_context()
     threads = max(1, (os.cpu_count() or 1) // jobs)
     with cf.ProcessPoolExecutor(
         max_workers=jobs, mp_context=ctx, initializer=_worker_init, initargs=(threads,)
     ) as pool:
+        # the effect cases first: each is several closed loops (longest first)
+        effs = {pool.submit(_effects_task, (c, seed, cache)): c for c in effects}
         futs = {
             pool.submit(_task, (n, str(out), seed, cache, studies)): n for n in _cost_order(names)
         }
         for f in cf.as_completed(futs):
             done(futs[f], *f.result())
+        return {c: f.result() for f, c in effs.items()}
 
 
 def _body_models(entries: Sequence[ReportEntry]) -> str:
@@ -455,6 +482,7 @@ def reproduce(
     sweep: str | os.PathLike[str] | None = None,
     holdout: str | os.PathLike[str] | None = None,
     events: bool = True,
+    effects: bool = True,
 ) -> ReproduceResult:
     """Run everything the paper shows, end to end, and write the report.
 
@@ -489,6 +517,10 @@ def reproduce(
         seeds): adds its section (nothing is run for it).
     events : bool
         With the default scenarios, also the scenarios with objects that appear.
+    effects : bool
+        Also the section "which real-car effect costs what" (:data:`EFFECT_CASES`
+        among the scenarios, on ``seed``; :func:`reachpark.studies.effects.
+        case_effect_rows`).
 
     Returns
     -------
@@ -532,13 +564,17 @@ def reproduce(
         if progress is not None:
             progress(_progress_line(name, entries[0], secs, len(results), total))
 
-    jobs = min(int(jobs), total)
-    _run_tasks(names, out, seed, cache, studies, jobs, done)
+    effect_cases = [c for c in EFFECT_CASES if c in names] if effects else []
+    jobs = min(int(jobs), total + len(effect_cases))
+    eff = _run_tasks(names, out, seed, cache, studies, jobs, done, effect_cases)
+    erows = [r for c in effect_cases for r in eff[c][0]]
+    timings.update({f"{c} (real-car effects)": eff[c][1] for c in effect_cases})
     entries = [e for n in names for e in results[n]]
     study_rows = [r for n in names for r in rows_of[n]]
     wall = time.perf_counter() - t0
     meta = _meta(seed, names, jobs, cache, entries, study_rows, sweep, holdout, wall)
     extra = comparison_sections(entries, study_rows, out, sweep=sweep, holdout=holdout)
+    extra += [s for s in (effects_section(erows),) if s is not None]
     built = build_report(entries, out, meta=meta, extra=extra)
     wall = time.perf_counter() - t0
     logger.info("reproduce: %d runs in %.1f s", len(entries), wall)
@@ -552,4 +588,5 @@ def reproduce(
         wall_s=wall,
         study_rows=study_rows,
         timings=timings,
+        effect_rows=erows,
     )

@@ -40,8 +40,10 @@ from reachpark.simulation.run import simulate
 __all__ = [
     "EFFECTS",
     "EFFECT_COLUMNS",
+    "case_effect_rows",
     "effect_profiles",
     "effect_rows",
+    "status_counts",
     "summarise_runs",
 ]
 
@@ -79,6 +81,7 @@ EFFECT_COLUMNS: tuple[str, ...] = (
     "max_final_psi_deg",
     "collisions",
     "not_parked",
+    "statuses",
 )
 
 
@@ -111,7 +114,8 @@ def summarise_runs(runs: Sequence[Mapping[str, Any]]) -> dict[str, float | int]:
     ``max_lat_m``, ``final_long_m``, ``final_lat_m``, ``final_psi_rad``, ``status``).
 
     The final position error is ``hypot(final_long_m, final_lat_m)``; ``not_parked``
-    counts runs that neither parked nor collided.
+    counts runs that neither parked nor collided; ``statuses`` names each status with
+    its count (``"parked"`` when all parked, ``"parked 2, off_goal 1"``).
     """
     if not runs:
         raise ConfigError("summarise_runs: no runs to summarise")
@@ -135,12 +139,28 @@ def summarise_runs(runs: Sequence[Mapping[str, Any]]) -> dict[str, float | int]:
         "max_final_psi_deg": float(np.max(psi)),
         "collisions": sum(s == "collision" for s in status),
         "not_parked": sum(s not in ("parked", "completed", "collision") for s in status),
+        "statuses": status_counts(status),
     }
 
 
-def _one(
-    scenario: Scenario, planned: Plan, dist: DisturbanceConfig, seed: int
-) -> dict[str, Any]:
+def status_counts(statuses: Iterable[str]) -> str:
+    """Each status with its count, most frequent first (alone: its name).
+
+    Examples
+    --------
+    >>> status_counts(["parked", "off_goal", "parked"]), status_counts(["parked"] * 3)
+    ('parked 2, off_goal 1', 'parked')
+    """
+    counts: dict[str, int] = {}
+    for s in statuses:
+        counts[s] = counts.get(s, 0) + 1
+    if len(counts) == 1:
+        return next(iter(counts))
+    ranked = sorted(counts.items(), key=lambda kv: -kv[1])
+    return ", ".join(f"{k} {n}" for k, n in ranked)
+
+
+def _one(scenario: Scenario, planned: Plan, dist: DisturbanceConfig, seed: int) -> dict[str, Any]:
     """One closed loop of an effect: the metrics it is summarised by."""
     r = simulate(scenario, seed=seed, disturbance=dist, plan=planned)
     m = r.metrics
@@ -148,6 +168,35 @@ def _one(
     out: dict[str, Any] = {k: m.get(k, math.nan) for k in (*keys, "final_psi_rad")}
     out["status"] = str(r.tracking.status) if r.tracking is not None else str(r.status)
     return out
+
+
+def case_effect_rows(
+    case: str | Scenario,
+    seeds: Iterable[int],
+    *,
+    executor: cf.Executor | None = None,
+    profiles: Sequence[tuple[str, DisturbanceConfig]] | None = None,
+    cache_dir: str | FsPath | None = None,
+) -> list[dict[str, Any]]:
+    """The rows of one case (see :func:`effect_rows`): planned once, every profile on
+    the same seeds."""
+    seeds = list(seeds)
+    if not seeds:
+        raise ConfigError("effect_rows: seeds is empty: expected at least one seed")
+    profiles = list(profiles) if profiles is not None else effect_profiles()
+    scen = load_scenario(case) if isinstance(case, str) else case
+    planned = plan(scen, cache_dir=cache_dir)
+    if not planned.success:
+        raise ConfigError(f"effect_rows: case {scen.name!r} could not be planned")
+    rows = []
+    for label, dist in profiles:
+        args = [(scen, planned, dist, s) for s in seeds]
+        if executor is None:
+            runs = [_one(*a) for a in args]
+        else:
+            runs = list(executor.map(_one, *zip(*args, strict=True)))
+        rows.append({"case": scen.name, "effect": label, **summarise_runs(runs)})
+    return rows
 
 
 def effect_rows(
@@ -181,18 +230,10 @@ def effect_rows(
     seeds = list(seeds)
     if not seeds:
         raise ConfigError("effect_rows: seeds is empty: expected at least one seed")
-    profiles = list(profiles) if profiles is not None else effect_profiles()
-    rows = []
-    for case in cases:
-        scen = load_scenario(case) if isinstance(case, str) else case
-        planned = plan(scen, cache_dir=cache_dir)
-        if not planned.success:
-            raise ConfigError(f"effect_rows: case {scen.name!r} could not be planned")
-        for label, dist in profiles:
-            args = [(scen, planned, dist, s) for s in seeds]
-            if executor is None:
-                runs = [_one(*a) for a in args]
-            else:
-                runs = list(executor.map(_one, *zip(*args, strict=True)))
-            rows.append({"case": scen.name, "effect": label, **summarise_runs(runs)})
-    return rows
+    return [
+        row
+        for case in cases
+        for row in case_effect_rows(
+            case, seeds, executor=executor, profiles=profiles, cache_dir=cache_dir
+        )
+    ]
