@@ -20,7 +20,10 @@ lot, the vehicle's S_r kept from the first lot; median and p95 of the whole plan
 Run: ``python benchmarks/bench_bays.py [--cases 200] [--seed 2026] [--angled 0.2]
 [--jobs 2] [--out rows.jsonl]``; with ``--out`` every finished case is appended as one JSON
 line, and ``--report rows.jsonl`` prints the table of such a file (also of a run cut
-short). With ``--jobs N`` the cases run in N processes (each keeps its own vehicle S_r);
+short). A run given an ``--out`` file that already holds cases resumes: the cases stored
+there are kept and not run again (each stored case must be the one this ``--seed`` and
+``--angled`` draw at its index, else the run stops with an error), and the table covers
+them all. With ``--jobs N`` the cases run in N processes (each keeps its own vehicle S_r);
 the cases are drawn in the parent, so the rows are the same for any N.
 """
 
@@ -30,6 +33,7 @@ import argparse
 import json
 import math
 import multiprocessing
+import os
 import statistics
 import sys
 import tempfile
@@ -276,6 +280,42 @@ def read_rows(path: str) -> list[tuple[Bay, dict[str, dict[str, Any]]]]:
     return [(Bay(**d["bay"]), d["methods"]) for d in items]
 
 
+def stored_rows(
+    path: str, cases: list[tuple[str, Bay]]
+) -> list[tuple[int, Bay, dict[str, dict[str, Any]]]]:
+    """The cases of ``cases`` already stored in the ``--out`` file ``path`` (none when
+    it does not exist); a stored case that is not the one drawn at its index is an
+    error (another ``--seed`` or ``--angled``), as is an index beyond ``cases``. A last
+    line cut short (the run killed while writing it) is removed from the file."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            lines = [line for line in f if line.strip()]
+    except FileNotFoundError:
+        return []
+    items = []
+    for k, line in enumerate(lines):
+        try:
+            items.append(json.loads(line))
+        except json.JSONDecodeError:
+            if k != len(lines) - 1:
+                raise SystemExit(f"{path}: line {k + 1} is not JSON") from None
+            # the run was killed while writing its last case: drop it, keep the rest
+            tmp = f"{path}.tmp"
+            with open(tmp, "w", encoding="utf-8") as f:
+                f.writelines(lines[:-1])
+            os.replace(tmp, path)
+    rows = {}
+    for d in items:
+        i = d["case"]
+        if not 0 <= i < len(cases) or Bay(**d["bay"]) != cases[i][1]:
+            raise SystemExit(
+                f"{path}: case {i} is not the case drawn by this --seed/--angled/--cases; "
+                "use another --out file"
+            )
+        rows[i] = (i, Bay(**d["bay"]), d["methods"])
+    return [rows[i] for i in sorted(rows)]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cases", type=int, default=200)
@@ -289,10 +329,15 @@ def main() -> None:
         report(read_rows(args.report))
         return
     cases = draw_cases(args.cases, args.seed, args.angled)
-    rows = []
+    rows = stored_rows(args.out, cases) if args.out else []
+    done = {i for i, _, _ in rows}
+    if done:
+        print(f"resuming: {len(done)} of {len(cases)} cases already in {args.out}", file=sys.stderr)
     out = open(args.out, "a", encoding="utf-8") if args.out else None  # noqa: SIM115
     with tempfile.TemporaryDirectory() as cache, multiprocessing.Pool(max(1, args.jobs)) as pool:
-        items = [(i, text, asdict(bay), cache) for i, (text, bay) in enumerate(cases)]
+        items = [
+            (i, text, asdict(bay), cache) for i, (text, bay) in enumerate(cases) if i not in done
+        ]
         for i, bay, r in pool.imap_unordered(_worker, items):
             rows.append((i, Bay(**bay), r))
             _log(i, rows[-1][1], r)

@@ -7,6 +7,7 @@ and rejects one through an obstacle, and a planned case passes it. No timing.
 """
 
 import importlib.util
+import json
 import math
 import pathlib
 import sys
@@ -99,3 +100,41 @@ def test_a_planned_case_passes_the_shapely_check(cases, tmp_path):
     assert set(rows) == {"reachable", "paper", "direct"}
     assert rows["reachable"]["label"] in ("stage", "fallback:direct", "fallback:extended")
     assert rows["reachable"]["shifts"] is not None and rows["reachable"]["length"] > 0
+
+
+def _store(path, items):
+    path.write_text("".join(json.dumps(d) + "\n" for d in items), encoding="utf-8")
+
+
+def test_resume_keeps_stored_cases_and_refuses_other_draws(cases, tmp_path):
+    from dataclasses import asdict
+
+    out = tmp_path / "rows.jsonl"
+    assert bench_bays.stored_rows(str(out), cases) == []  # no file yet: nothing stored
+    methods = {"direct": {"label": "stage", "shifts": 1}}
+    _store(out, [{"case": i, "bay": asdict(cases[i][1]), "methods": methods} for i in (3, 0)])
+    rows = bench_bays.stored_rows(str(out), cases)
+    assert [i for i, _, _ in rows] == [0, 3]
+    assert rows[1][1] == cases[3][1] and rows[1][2] == methods
+    # a case of another seed at the same index is refused, as is an index beyond the run
+    other = bench_bays.draw_cases(N, 8, 0.3)
+    _store(out, [{"case": 2, "bay": asdict(other[2][1]), "methods": methods}])
+    with pytest.raises(SystemExit, match="case 2 is not the case drawn"):
+        bench_bays.stored_rows(str(out), cases)
+    _store(out, [{"case": N, "bay": asdict(cases[0][1]), "methods": methods}])
+    with pytest.raises(SystemExit, match=f"case {N} is not"):
+        bench_bays.stored_rows(str(out), cases)
+
+
+def test_resume_drops_a_last_line_cut_short(cases, tmp_path):
+    from dataclasses import asdict
+
+    out = tmp_path / "rows.jsonl"
+    whole = json.dumps({"case": 1, "bay": asdict(cases[1][1]), "methods": {}}) + "\n"
+    out.write_text(whole + whole[: len(whole) // 2], encoding="utf-8")
+    rows = bench_bays.stored_rows(str(out), cases)
+    assert [i for i, _, _ in rows] == [1]
+    assert out.read_text(encoding="utf-8") == whole  # the cut line is gone, the rest kept
+    out.write_text(whole[:10] + "\n" + whole, encoding="utf-8")  # damage inside the file
+    with pytest.raises(SystemExit, match="line 1 is not JSON"):
+        bench_bays.stored_rows(str(out), cases)
