@@ -347,6 +347,12 @@ class Lot:
         self._cache[key] = df
         return df
 
+    def keep_distance_field(self, df: DistanceField) -> None:
+        """Use ``df`` as this lot's distance field at its resolution (one derived from
+        another lot's, e.g. :func:`reachpark.planning.reachable_update.
+        distance_field_with_areas`), unless the lot has one there already."""
+        self._cache.setdefault(("distance_field", round(df.resolution, 9)), df)
+
     def clearance(self, xs: ArrayLike, ys: ArrayLike) -> NDArray[np.float64]:
         """Exact Euclidean distance of points to the restricted areas or workspace edge
         (0 inside them)."""

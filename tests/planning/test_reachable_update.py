@@ -15,7 +15,11 @@ from reachpark.lot import footprint_distance
 from reachpark.planning.clothoid import rollout
 from reachpark.planning.config import ReachableConfig
 from reachpark.planning.reachable import compute_reachable_set_for_lot
-from reachpark.planning.reachable_update import set_with_areas, swept_cells
+from reachpark.planning.reachable_update import (
+    distance_field_with_areas,
+    set_with_areas,
+    swept_cells,
+)
 from reachpark.planning.replan import Replanner, ReplanStatus, in_set, with_objects
 from reachpark.scenario import load_scenario
 
@@ -128,6 +132,35 @@ def test_swept_cells_of_another_set_or_body_are_refused(base, swept):
     circles = dataclasses.replace(CFG, body="circles2")
     with pytest.raises(ConfigError, match=r"planner\.reachable\.body"):
         swept_cells(rs, scen.vehicle, scen.planner.clothoid, circles)
+
+
+@pytest.mark.parametrize("res", [0.025, 0.1])
+@pytest.mark.parametrize(
+    "objects",
+    [
+        [square(8.0, 0.0)],
+        [square(4.9, 1.5, 0.4)],  # over the parked neighbour's corner
+        [square(11.5, 5.8, 0.3), square(6.0, -3.0, 0.1)],  # at the wall, and a small one
+        [square(30.0, 0.0)],  # outside the lot
+    ],
+)
+def test_the_derived_distance_field_is_the_lots_own(objects, res):
+    scen = load_scenario("7m-bottom")
+    new = distance_field_with_areas(scen.build_lot().distance_field(res), objects)
+    own = with_objects(scen, objects).build_lot().distance_field(res)
+    assert (new.x0, new.y0, new.resolution) == (own.x0, own.y0, own.resolution)
+    assert np.array_equal(new.values, own.values)
+
+
+def test_a_lot_keeps_a_derived_distance_field_unless_it_has_one():
+    scen = load_scenario("7m-bottom")
+    obj = [square(8.0, 0.0)]
+    lot = with_objects(scen, obj).build_lot()
+    derived = distance_field_with_areas(scen.build_lot().distance_field(0.05), obj)
+    lot.keep_distance_field(derived)
+    assert lot.distance_field(0.05) is derived
+    lot.keep_distance_field(scen.build_lot().distance_field(0.05))  # has one: kept
+    assert lot.distance_field(0.05) is derived
 
 
 def test_the_pose_lookup_in_s_cfr(base):

@@ -25,11 +25,12 @@ import numba
 import numpy as np
 import shapely
 from numpy.typing import NDArray
+from scipy import ndimage
 from shapely.geometry import Polygon, box
 
 from reachpark.config import config_hash
 from reachpark.errors import CacheMismatchError, ConfigError
-from reachpark.lot import Lot
+from reachpark.lot import DistanceField, Lot, mark_intersecting
 from reachpark.planning._reach_kernel import arc_step, free_grid_lanes
 from reachpark.planning.clothoid import ClothoidConfig, curvature_law, step_length
 from reachpark.planning.collision import BodyModel, collision_model, sweep_growth
@@ -44,7 +45,7 @@ from reachpark.planning.reachable import (
 from reachpark.planning.reachable_tubes import body_rect
 from reachpark.vehicle import VehicleParams
 
-__all__ = ["SweptCells", "set_with_areas", "swept_cells"]
+__all__ = ["SweptCells", "distance_field_with_areas", "set_with_areas", "swept_cells"]
 
 #: Cell size [m] of the distance field of the new areas alone (it only decides which
 #: checks the collision pass may skip; every check it makes is exact).
@@ -326,3 +327,46 @@ def _mark_box(x, y, c, s, xr, xf, hw, g, grid, row):  # pragma: no cover - numba
         for j in range(j0, j1 + 1):
             b = i * ny + j
             row[b // 64] |= np.uint64(1) << np.uint64(b % 64)
+
+
+def distance_field_with_areas(base: DistanceField, areas: Sequence[Polygon]) -> DistanceField:
+    """The distance field of a lot with ``areas`` added, from the field ``base`` of the
+    lot without them (:meth:`reachpark.lot.Lot.distance_field`, same grid).
+
+    The Euclidean distance to a union is the smaller of the distances to its parts, so
+    the new field is the smaller of ``base`` and the field of the areas alone, which is
+    computed only in a window around them as wide as the largest distance of ``base``
+    (beyond it the areas are farther than anything ``base`` holds). Every step is
+    monotone, so the result is the field the lot with the areas computes itself.
+
+    Examples
+    --------
+    >>> from reachpark.scenario import load_scenario
+    >>> from reachpark.planning.replan import with_objects
+    >>> scen = load_scenario("7m-bottom")
+    >>> obj = np.array([[8.0, -1.0], [8.5, -1.0], [8.5, -0.5], [8.0, -0.5]])
+    >>> new = distance_field_with_areas(scen.build_lot().distance_field(0.05), [obj])
+    >>> own = with_objects(scen, [obj]).build_lot().distance_field(0.05)
+    >>> bool(np.array_equal(new.values, own.values))
+    True
+    """
+    res = base.resolution
+    nx, ny = base.values.shape
+    gx = base.x0 + res * np.arange(nx)
+    gy = base.y0 + res * np.arange(ny)
+    h = res / math.sqrt(2.0)
+    occ = np.zeros((nx, ny), dtype=np.bool_)
+    grown = shapely.union_all([shapely.Polygon(a).buffer(h, join_style="mitre") for a in areas])
+    mark_intersecting(occ, grown, gx, gy)
+    if not occ.any():
+        return base
+    i, j = np.nonzero(occ)
+    reach = int(math.ceil((float(base.values.max()) + 2.0 * res) / res)) + 2
+    wi = slice(max(int(i.min()) - reach, 0), min(int(i.max()) + reach + 1, nx))
+    wj = slice(max(int(j.min()) - reach, 0), min(int(j.max()) + reach + 1, ny))
+    dist = ndimage.distance_transform_edt(~occ[wi, wj]) * res
+    lb = np.maximum(dist - res * math.sqrt(2.0), 0.0)
+    lb[occ[wi, wj]] = 0.0
+    values = base.values.copy()
+    values[wi, wj] = np.minimum(values[wi, wj], lb)
+    return DistanceField(base.x0, base.y0, res, np.ascontiguousarray(values))

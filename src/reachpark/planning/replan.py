@@ -39,7 +39,12 @@ from reachpark.planning.clothoid import rollout
 from reachpark.planning.collision import BodyModel
 from reachpark.planning.pipeline import Planner, lot_context
 from reachpark.planning.reachable import ReachableSet
-from reachpark.planning.reachable_update import SweptCells, set_with_areas, swept_cells
+from reachpark.planning.reachable_update import (
+    SweptCells,
+    distance_field_with_areas,
+    set_with_areas,
+    swept_cells,
+)
 from reachpark.planning.verify import verify_plan
 from reachpark.scenario import Scenario
 from reachpark.vehicle import footprint
@@ -211,10 +216,13 @@ class Replanner:
         (:func:`~reachpark.planning.reachable_update.set_with_areas`, only the rollouts
         whose swept region meets an object rolled out again)."""
         self.prepare()
-        cfg = scen.planner
+        cfg, lot = scen.planner, lot_context(scen).lot
+        # the new lot's distance fields from the kept lot's (Hybrid A*, the set's)
+        for res in {cfg.reachable.df_resolution, cfg.hybrid_astar.distance_field_resolution}:
+            lot.keep_distance_field(distance_field_with_areas(self._lot.distance_field(res), grown))
         return set_with_areas(
-            self.base.reachable_set, lot_context(scen).lot, scen.vehicle, grown,
-            cfg.clothoid, cfg.reachable, self._swept,
+            self.base.reachable_set, lot, scen.vehicle, grown, cfg.clothoid, cfg.reachable,
+            self._swept,
         )  # fmt: skip
 
     def __call__(
