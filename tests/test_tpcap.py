@@ -20,6 +20,7 @@ from reachpark.tpcap import (
     perpendicular_case,
     scenario_from_case,
 )
+from suite_profile import count
 
 SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
 
@@ -102,7 +103,11 @@ def test_perpendicular_case_plans_and_outputs_world_frame():
     assert w.to_dict()["frame"] == "world"
 
 
-@settings(max_examples=4, deadline=None)
+# Each generated lot is a reachable set of its own and a direct search (the five took
+# 59 s in CI on 2 cores): 2 random lots in the default run, 4 in the thorough profile
+# (tests/suite_profile.py; CI runs both), and the one below in both.
+@pytest.mark.thorough
+@settings(max_examples=count(2, 4), deadline=None)
 @given(st.integers(0, 2**31 - 1))
 @example(41804)  # both slots beside the target were empty: no slot to classify
 def test_generated_lots_plan_or_fail_with_reason(seed):

@@ -40,6 +40,7 @@ COARSE = {
     "planner.reachable.resolution_psi_deg": 5.0,
 }
 PAPER_SCENARIOS = ("7m-free", "7m-top", "7m-bottom", "6m-free", "6m-top", "6m-bottom")
+_REACH_KERNEL_TESTS = Path(__file__).resolve().parent / "planning" / "test_reach_kernel.py"
 
 
 def _coarse_set(cache: Path) -> object:
@@ -66,6 +67,22 @@ def _goal_set_plan(cache: Path) -> object:
     return Planner(load_scenario("7m-bottom", COARSE)).plan()
 
 
+def _plain_kernel(cache: Path) -> object:
+    """Compiles the plain per-pose kernel of ``planning/test_reach_kernel.py`` (which
+    nothing but that file runs; a minute of one core on a 2-core machine) on a slice of
+    its grid, through that file's own call."""
+    from reachpark.planning.reachable import ReachableConfig
+    from reachpark.scenario import load_scenario
+
+    spec = importlib.util.spec_from_file_location("_warm_reach_kernel", _REACH_KERNEL_TESTS)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load {_REACH_KERNEL_TESTS}")
+    tests = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tests)
+    one_slice = ReachableConfig(**tests.SUB, x_range=(6.8, 7.0))
+    return tests._plain(load_scenario("7m-bottom"), one_slice)
+
+
 def _paper_set(name: str) -> Callable[[Path], object]:
     def task(cache: Path) -> object:
         from reachpark.planning.pipeline import Planner
@@ -78,10 +95,13 @@ def _paper_set(name: str) -> Callable[[Path], object]:
 
 
 #: name -> (the names it needs done first, the work). Taken in this order, each by the
-#: first free process whose needs are met.
+#: first free process whose needs are met. The plain kernel needs nothing: a process
+#: done with the direct plan compiles it while another still compiles the set's kernels
+#: (which every set task waits for).
 TASKS: dict[str, tuple[tuple[str, ...], Callable[[Path], object]]] = {
     "coarse set": ((), _coarse_set),
     "direct plan": ((), _direct_plan),
+    "plain kernel": ((), _plain_kernel),
     **{f"set {n}": (("coarse set",), _paper_set(n)) for n in PAPER_SCENARIOS},
     "goal-set plan": (("coarse set", "direct plan"), _goal_set_plan),
 }

@@ -448,14 +448,14 @@ def test_exact_footprint_verification_failure_is_reported(lot: Lot) -> None:
 @pytest.mark.thorough
 @pytest.mark.parametrize("width", [6.0, 7.0])
 def test_many_random_queries(width: float) -> None:
-    """Random aisle queries (the first 120 of the seeded 400 by default, all 400 in the
+    """Random aisle queries (the first 60 of the seeded 400 by default, all 400 in the
     thorough profile): every plan is checked, at least 37.5 % of the draws are solved."""
     lot_w = Lot.corridor_lot(CorridorLotParams(corridor_width=width), VEH)
     ha = HybridAStar(lot_w, VEH)
     rng = np.random.default_rng(42)
     xc = 4.655 + width / 2
     n_solved = 0
-    n_draws = count(120, 400)
+    n_draws = count(60, 400)
     for _ in range(n_draws):
         h = rng.choice([1.0, -1.0]) * math.pi / 2
         y = rng.uniform(-4.5, 1.8) * np.sign(h)

@@ -2,10 +2,11 @@
 first result is stored, then resumed; and processes planning at once on one cold cache.
 
 Each random moment and each round of racing processes costs a few process starts and
-closed-loop runs, so the default profile runs two moments per signal and command and
-four rounds, the thorough one (``REACHPARK_TEST_PROFILE=thorough``, run so in CI,
-``tests/suite_profile.py``) six moments and ten rounds; the default's moments and
-rounds are the first of the thorough ones.
+closed-loop runs (a sweep or tune moment 20-40 s of a 2-core machine), so the default
+profile runs one moment per signal and command and two rounds, the thorough one
+(``REACHPARK_TEST_PROFILE=thorough``, run so in CI, ``tests/suite_profile.py``) six
+moments and ten rounds; the default's moments and rounds are the first of the thorough
+ones.
 
 These tests own their processes (they kill them, then require every process of the
 killed run to be gone within 30 s): under pytest-xdist they run in the ``machine``
@@ -34,9 +35,9 @@ from suite_profile import count
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("machine")]
 
 #: Seeds of the random kill moments.
-MOMENTS = list(range(count(2, 6)))
+MOMENTS = list(range(count(1, 6)))
 #: Rounds of four processes planning on one cold cache.
-ROUNDS = count(4, 10)
+ROUNDS = count(2, 10)
 
 #: Runs of the sweep: the kill comes after the first row, while the others run or wait.
 SWEEP_RUNS = 4

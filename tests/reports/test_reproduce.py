@@ -3,18 +3,30 @@
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import re
 
 import pytest
 
 from reachpark.reports.reproduce import reproduce
+from reachpark.studies import comparison, reproduction
+from suite_profile import count
+
+#: Seeds of the comparison runs in the two-scenario run: each seed is 16 closed loops
+#: of the paper's case, so the default profile runs the first of reproduce's seeds,
+#: the thorough one (``tests/suite_profile.py``) all of them, as ``reproduce`` does.
+SEEDS = count(1, comparison.STUDY_SEEDS)
 
 
 @pytest.mark.slow
-def test_reproduce_two_scenarios(tmp_path, rs_cache):
+@pytest.mark.thorough
+def test_reproduce_two_scenarios(tmp_path, rs_cache, monkeypatch):
     # the session's set cache (shared with the planners fixture): the sets are not what
     # this test checks, and each would otherwise be computed again
+    if SEEDS != comparison.STUDY_SEEDS:
+        fewer = functools.partial(comparison.comparison_rows, seeds=SEEDS)
+        monkeypatch.setattr(reproduction, "comparison_rows", fewer)
     lines = []
     res = reproduce(
         tmp_path / "rep",
@@ -51,8 +63,9 @@ def test_reproduce_two_scenarios(tmp_path, rs_cache):
     studies = [(r["study"], r["scenario"]) for r in res.study_rows]
     assert studies.count(("paper_method", "7m-free")) == 1
     assert studies.count(("controllers", "7m-free")) == 4
-    assert studies.count(("controllers", "7m-bottom")) == 4 * 2 * 2
-    assert studies.count(("estimator", "7m-bottom")) == 4 * 2 * 2
+    assert studies.count(("controllers", "7m-bottom")) == 4 * 2 * SEEDS
+    assert studies.count(("estimator", "7m-bottom")) == 4 * 2 * SEEDS
+    assert {r["seed"] for r in res.study_rows if r["study"] != "paper_method"} == set(range(SEEDS))
     for anchor in ("paper-method", "estimator", "controllers"):
         assert f'id="{anchor}"' in text
     assert (tmp_path / "rep" / "figures" / "7m-bottom-bodies.png").is_file()
