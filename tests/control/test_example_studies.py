@@ -39,6 +39,20 @@ def test_robustness_sweep_covers_every_controller():
     }
     assert all(s.disturbance.name == "harsh" for s in study.scenarios)
     assert sorted({p["disturbance.scale"] for p in study.points()}) == [0.5, 1.0, 2.0, 3.5, 5.0]
+    # each axis alone from "harsh" at scale 1, the same points for every controller
+    base = {"disturbance.scale": 1.0, "disturbance.odometry_resolution": 0.0}
+    base["disturbance.steer_dead_time"] = 0.0
+    by_ctrl: dict[str, list] = {}
+    for p in study.points():
+        moved = [k for k, v in base.items() if p[k] != v]
+        assert len(moved) <= 1, p
+        by_ctrl.setdefault(p["controller.type"], []).append(tuple(p[k] for k in base))
+    first = by_ctrl["mpc"]
+    assert all(pts == first for pts in by_ctrl.values()) and len(first) == 11
+    assert sorted({p[1] for p in first}) == [0.0, 0.01, 0.02, 0.04]
+    assert sorted({p[2] for p in first}) == [0.0, 0.04, 0.08, 0.12]
+    # the controller is told nothing of the dead time
+    assert all(s.controller.mpc.steer_dead_time == 0.0 for s in study.scenarios)
 
 
 def test_campaign_is_a_thousand_runs_with_distinct_keys():
@@ -68,4 +82,3 @@ def test_ticks_delay_sweep_varies_the_plant_not_the_controller():
         assert d.name == "mild" and c.estimator == "auto"
         # the controller is told nothing: it identifies the dead time itself
         assert c.mpc.steer_dead_time == 0.0 and c.mpc.identify_dead_time
-

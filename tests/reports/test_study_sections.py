@@ -260,17 +260,27 @@ def test_robustness_curves_quantiles_and_crossings():
 
 
 def test_robustness_figure_names_the_swept_parameter():
-    from reachpark.studies.plots import plot_robustness
+    from reachpark.studies.plots import AXIS_LABELS, plot_robustness
 
     rows = [
-        {**r, "disturbance.odometry_resolution": r["disturbance.scale"] / 50}
+        {
+            **r,
+            "disturbance.odometry_resolution": r["disturbance.scale"] / 50,
+            "disturbance.scale": 1,
+        }
         for r in _sweep_rows()
     ]
     curves = robustness_curves(rows, parameter="disturbance.odometry_resolution")
     assert {c["parameter"] for c in curves} == {"disturbance.odometry_resolution"}
     assert curves[0]["scales"] == [0.01, 0.02, 0.04]
     fig = plot_robustness(curves)
-    assert {ax.get_xlabel() for ax in fig.axes} == {"disturbance.odometry_resolution"}
+    assert {ax.get_xlabel() for ax in fig.axes} == {AXIS_LABELS["disturbance.odometry_resolution"]}
+    # a curve along one axis takes only the runs with the others at their base
+    off_base = [{**r, "disturbance.steer_dead_time": 0.08} for r in rows]
+    assert not any(
+        c["scales"]
+        for c in robustness_curves(off_base, parameter="disturbance.odometry_resolution")
+    )
     fig = plot_robustness(robustness_curves(_sweep_rows()))
     assert {ax.get_xlabel() for ax in fig.axes} == {"disturbance scale (× the profile)"}
 
@@ -290,6 +300,48 @@ def test_sweep_csv_to_section(tmp_path):
     write_results([{**r, "disturbance.scale": None} for r in _sweep_rows()], bad)
     with pytest.raises(ConfigError, match=r"disturbance\.scale"):
         ss.sweep_robustness_section(bad, tmp_path / "rep")
+
+
+def _axes_rows():
+    """The scale rows, then each further axis alone at scale 1 (examples/robustness.toml)."""
+    base = {"disturbance.odometry_resolution": 0.0, "disturbance.steer_dead_time": 0.0}
+    rows = [{**r, **base} for r in _sweep_rows()]
+    ones = [r for r in rows if r["disturbance.scale"] == 1.0 and r["status"] != "error"]
+    for par, values in (
+        ("disturbance.odometry_resolution", (0.02, 0.04)),
+        ("disturbance.steer_dead_time", (0.04, 0.08, 0.12)),
+    ):
+        for v in values:
+            rows += [
+                {**r, par: v, "run_key": f"{r['run_key']}-{par}-{v}", "rmse_lat_m": 0.5 + v}
+                for r in ones
+            ]
+    return rows
+
+
+def test_sweep_with_tick_and_delay_axes(tmp_path):
+    csv = tmp_path / "axes.csv"
+    write_results(_axes_rows(), csv)
+    sec = ss.sweep_robustness_section(csv, tmp_path / "rep")
+    # the scale curves hold only the runs with exact odometry and no dead time
+    (table,) = sec.tables
+    header = [c.text for c in table.header]
+    assert header[3:6] == ["0.5× p50 / p95", "1× p50 / p95", "2× p50 / p95"]
+    lat = next(r for r in table.body if r[2].text.lower().startswith("lateral"))
+    assert all(float(x) < 0.1 for x in lat[4].text.split(" / "))  # 0.5 + v left out
+    ticks, dead = sec.subsections
+    assert ticks.anchor == "robustness-ticks" and dead.anchor == "robustness-dead-time"
+    assert [c.text for c in ticks.tables[0].header][3:6] == [
+        "0 m p50 / p95",
+        "0.02 m p50 / p95",
+        "0.04 m p50 / p95",
+    ]
+    assert len(dead.tables[0].header) == 3 + 4 + 3
+    for name in ("robustness-ticks.png", "robustness-dead-time.png"):
+        assert (tmp_path / "rep" / "figures" / name).stat().st_size > 1000
+    # a sweep of the scale alone has no subsection
+    write_results(_sweep_rows(), csv)
+    assert ss.sweep_robustness_section(csv, tmp_path / "rep").subsections == ()
 
 
 def test_report_sweep_on_the_command_line(tmp_path, capsys):

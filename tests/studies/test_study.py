@@ -59,6 +59,29 @@ q_lat = [5.0, 50.0]
     ]
 
 
+def test_zip_mode_takes_repeated_values_but_not_repeated_points(tmp_path):
+    """Each axis varied alone from a base point: values repeat across the points."""
+    axes = (
+        BASE
+        + """
+mode = "zip"
+[parameters]
+"disturbance.scale" = [0.5, 1.0, 1.0]
+"disturbance.odometry_resolution" = [0.0, 0.0, 0.02]
+"""
+    )
+    st = load_study(write_study(tmp_path, axes))
+    assert [p["disturbance.odometry_resolution"] for p in st.points()] == [0.0, 0.0, 0.02]
+    assert st.n_points == 3
+    twice = axes.replace("[0.0, 0.0, 0.02]", "[0.0, 0.0, 0.0]")
+    with pytest.raises(ConfigError, match=r"point 2 \(1\.0, 0\.0\) repeats point 1"):
+        load_study(write_study(tmp_path, twice))
+    # a grid still refuses a value twice
+    grid = axes.replace('mode = "zip"\n', "")
+    with pytest.raises(ConfigError, match="duplicate values"):
+        load_study(write_study(tmp_path, grid))
+
+
 @pytest.mark.parametrize(
     ("extra", "needles"),
     [

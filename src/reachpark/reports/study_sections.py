@@ -282,6 +282,19 @@ def robustness_section(
     """Robustness curves of a sweep (:func:`reachpark.studies.plots.robustness_curves`):
     p50 / p95 of the lateral and heading RMSE per disturbance scale and controller, with
     the scale at which they cross the paper's values."""
+    table = _robustness_table(curves)
+    n = max((max(c["n"]) for c in curves if c["n"]), default=0)
+    return Section(
+        "Robustness to the disturbance scale",
+        prose("robustness", source, n, sweep_facts(rows, curves)),
+        figures,
+        "robustness",
+        [table],
+    )
+
+
+def _robustness_table(curves: Sequence[Row], unit: str = "×") -> Table:
+    """p50 / p95 per point of each curve, the paper's value and the crossings."""
     scales = sorted({s for c in curves for s in c["scales"]})
     known = {c: i for i, c in enumerate(CONTROLLERS)}
     scen_order = {s: i for i, s in enumerate(dict.fromkeys(c["scenario"] for c in curves))}
@@ -306,20 +319,39 @@ def robustness_section(
         "scenario",
         "controller",
         "metric",
-        *(f"{float(s):g}× p50 / p95" for s in scales),
+        *(f"{float(s):g}{unit} p50 / p95" for s in scales),
         "paper",
         "p50 crosses at",
         "p95 crosses at",
     ]
     n = max((max(c["n"]) for c in curves if c["n"]), default=0)
-    table = Table(columns, body, left=3, notes=[prose_text("robustness_note", n)])
-    return Section(
-        "Robustness to the disturbance scale",
-        prose("robustness", source, n, sweep_facts(rows, curves)),
-        figures,
-        "robustness",
-        [table],
-    )
+    return Table(columns, body, left=3, notes=[prose_text("robustness_note", n)])
+
+
+#: The robustness sweep's axes besides the scale: (parameter, unit, title, figure).
+_AXES = (
+    ("disturbance.odometry_resolution", " m", "Along the wheel-tick size", "ticks"),
+    ("disturbance.steer_dead_time", " s", "Along an unknown steering dead time", "dead-time"),
+)
+
+
+def _axis_sections(rows: Sequence[Row], out: FsPath) -> list[Section]:
+    """A subsection per further axis the sweep varies (each alone, at scale 1)."""
+    subs = []
+    for par, unit, title, name in _AXES:
+        if len({str(r.get(par)) for r in rows if r.get(par) not in (None, "")}) < 2:
+            continue
+        curves = robustness_curves(rows, parameter=par)
+        if not any(c["scales"] for c in curves):
+            continue
+        fig_path = save_figure(plot_robustness(curves), out / "figures" / f"robustness-{name}.png")
+        caption = f"{title.lower()}: " + prose_text("robustness_caption")
+        fig = Figure(fig_path.relative_to(out).as_posix(), caption)
+        intro = prose("robustness_axis", par)
+        subs.append(
+            Section(title, intro, [fig], f"robustness-{name}", [_robustness_table(curves, unit)])
+        )
+    return subs
 
 
 def _crossing(v: Any) -> str:
@@ -354,7 +386,9 @@ def sweep_robustness_section(
     out = FsPath(out_dir)
     fig_path = save_figure(plot_robustness(curves), out / "figures" / "robustness.png")
     fig = Figure(fig_path.relative_to(out).as_posix(), prose_text("robustness_caption"))
-    return robustness_section(curves, [fig], src.name, rows)
+    section = robustness_section(curves, [fig], src.name, rows)
+    section.subsections = tuple(_axis_sections(rows, out))
+    return section
 
 
 # ------------------------------------------------------- tuned on held-out seeds

@@ -30,7 +30,9 @@ from reachpark.paper_reference import PAPER_RESULTS
 from reachpark.studies.sweep import SweepResult, as_float
 
 __all__ = [
+    "AXIS_LABELS",
     "DEFAULT_METRICS",
+    "ROBUSTNESS_AXES",
     "plot_heatmap",
     "plot_holdout",
     "plot_importances",
@@ -329,6 +331,33 @@ ROBUSTNESS_METRICS: tuple[tuple[str, str], ...] = tuple(
 )
 
 
+#: The axes of the robustness sweep (``examples/robustness.toml``) and the base value
+#: of each: a curve along one axis takes the runs with every other axis at its base.
+ROBUSTNESS_AXES: dict[str, float] = {
+    "disturbance.scale": 1.0,
+    "disturbance.odometry_resolution": 0.0,
+    "disturbance.steer_dead_time": 0.0,
+}
+
+
+#: The x-axis label of each robustness axis.
+AXIS_LABELS: dict[str, str] = {
+    "disturbance.scale": "disturbance scale (× the profile)",
+    "disturbance.odometry_resolution": "wheel-tick size [m] (0: exact odometry)",
+    "disturbance.steer_dead_time": "steering dead time unknown to the controller [s]",
+}
+
+
+def _at_base(row: Mapping[str, Any], parameter: str, base: Mapping[str, float]) -> bool:
+    """Every axis of ``base`` but ``parameter`` is at its base value in ``row`` (or not
+    in the row at all: a sweep of fewer axes)."""
+    for k, v in base.items():
+        x = row.get(k)
+        if k != parameter and x is not None and x != "" and float(x) != v:
+            return False
+    return True
+
+
 def _crossing(xs: Sequence[float], ys: Sequence[float], level: float | None) -> Any:
     """Where the piecewise-linear ``ys(xs)`` first rises above ``level``: a float, the
     text ``"< x0"`` when it starts above, or None when it never crosses."""
@@ -351,9 +380,13 @@ def robustness_curves(
     parameter: str = "disturbance.scale",
     group: str = "controller.type",
     metrics: Sequence[tuple[str, str]] = ROBUSTNESS_METRICS,
+    base: Mapping[str, float] = ROBUSTNESS_AXES,
 ) -> list[dict[str, Any]]:
     """p50 and p95 over seeds of each metric against ``parameter``, per scenario and
     ``group`` value, with the scale at which they cross the paper's value.
+
+    Only the runs with every other axis of ``base`` at its base value count (the
+    sweep varies each axis alone; a row without an axis counts as at its base).
 
     Parameters
     ----------
@@ -364,6 +397,8 @@ def robustness_curves(
         The swept parameter (x axis) and the parameter of one curve each.
     metrics : sequence of (str, str)
         Metric key and label.
+    base : mapping
+        Axes of the sweep and their base values (default :data:`ROBUSTNESS_AXES`).
 
     Returns
     -------
@@ -384,7 +419,7 @@ def robustness_curves(
     ([0.01, 0.03], 2.0)
     """
 
-    ok = [r for r in _ok(rows) if r.get(parameter) is not None]
+    ok = [r for r in _ok(rows) if r.get(parameter) is not None and _at_base(r, parameter, base)]
     out = []
     for scen in dict.fromkeys(r["scenario"] for r in ok):
         srows = [r for r in ok if r["scenario"] == scen]
@@ -454,7 +489,7 @@ def plot_robustness(curves: Sequence[Mapping[str, Any]]):
             )
         ax.set_title(f"{c['scenario']}: {c['label']}", fontsize=9)
         par = c.get("parameter", "disturbance.scale")
-        ax.set_xlabel("disturbance scale (× the profile)" if par == "disturbance.scale" else par)
+        ax.set_xlabel(AXIS_LABELS.get(par, par))
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
     axes[0][-1].legend(fontsize=6, ncols=2)

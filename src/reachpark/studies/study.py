@@ -20,7 +20,9 @@ A study file is TOML. Its top-level keys:
     Metrics to collect (default: every metric a run reports).
 ``mode``
     ``"grid"`` (default): every combination of the parameter values; ``"zip"``: the
-    i-th values of all parameters together (all parameters must have as many values).
+    i-th values of all parameters together (all parameters must have as many values;
+    a value may repeat, a point may not: e.g. each axis varied alone from a base
+    point, as ``examples/robustness.toml`` does).
 ``[overrides]``
     Fixed dotted-name overrides of every scenario (``"planner.reachable.resolution_x"
     = 0.3``); nested tables work too (``[overrides.controller.mpc]``).
@@ -200,8 +202,7 @@ def _seed(label: str, where: str, value: Any, *, maximum: int = MAX_SEED) -> int
         return check_seed("", where, value, maximum=maximum)
     except ConfigError:
         raise ConfigError(
-            f"{label}: {where} = {short_repr(value)}: expected an integer seed from 0 to "
-            f"{maximum}"
+            f"{label}: {where} = {short_repr(value)}: expected an integer seed from 0 to {maximum}"
         ) from None
 
 
@@ -266,7 +267,11 @@ def _range_values(
     return values, kind
 
 
-def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[Any, ...], str]:
+def _spec_values(
+    label: str, name: str, spec: Any, is_int: bool, repeats: bool = False
+) -> tuple[tuple[Any, ...], str]:
+    """The values of one varied parameter; ``repeats``: a value may come more than once
+    (mode "zip", whose points must differ instead)."""
     where = f"parameters.{name}"
     if isinstance(spec, list):
         values, kind = list(spec), "grid"
@@ -294,7 +299,7 @@ def _spec_values(label: str, name: str, spec: Any, is_int: bool) -> tuple[tuple[
     for v in values:
         if isinstance(v, Mapping):
             raise ConfigError(f"{label}: {where} = {spec!r}: values must be scalars or lists")
-    if len({repr(v) for v in values}) != len(values):
+    if not repeats and len({repr(v) for v in values}) != len(values):
         raise ConfigError(f"{label}: {where} = {spec!r}: duplicate values")
     return tuple(values), kind
 
@@ -477,8 +482,28 @@ def _load_scenarios(label: str, scen_names: Any, base: FsPath) -> tuple[list[str
     return labels, scenarios
 
 
+def _check_zip(label: str, params: Sequence[ParameterSpec]) -> None:
+    """Mode "zip": every parameter has as many values, and no point comes twice."""
+    if len({len(p.values) for p in params}) > 1:
+        lens = {p.name: len(p.values) for p in params}
+        raise ConfigError(f"{label}: mode = 'zip': every parameter needs as many values ({lens})")
+    seen: dict[str, int] = {}
+    for i, point in enumerate(zip(*(p.values for p in params), strict=True)):
+        j = seen.setdefault(repr(point), i)
+        if j != i:
+            raise ConfigError(
+                f"{label}: mode = 'zip': point {i} {point!r} repeats point {j}: "
+                "expected distinct points"
+            )
+
+
 def _parameters_section(
-    label: str, par_tbl: Any, valid: list[str], overrides: Mapping[str, Any], base: Scenario
+    label: str,
+    par_tbl: Any,
+    valid: list[str],
+    overrides: Mapping[str, Any],
+    base: Scenario,
+    mode: str = "grid",
 ) -> tuple[ParameterSpec, ...]:
     if not isinstance(par_tbl, Mapping):
         raise ConfigError(f"{label}: parameters = {par_tbl!r}: expected a table")
@@ -487,7 +512,7 @@ def _parameters_section(
         _check_name(label, "parameters", key, valid, base)
         if key in overrides:
             raise ConfigError(f"{label}: parameters.{key}: also set in [overrides]")
-        values, kind = _spec_values(label, key, spec, _is_int_field(base, key))
+        values, kind = _spec_values(label, key, spec, _is_int_field(base, key), mode == "zip")
         if key == "disturbance.profile":
             for v in values:
                 if v not in DISTURBANCE_PROFILES and v not in DEPRECATED_PROFILES:
@@ -593,13 +618,13 @@ def study_from_mapping(
             scenarios.append(scen.with_overrides(overrides) if overrides else scen)
         except ConfigError as exc:
             raise ConfigError(f"{label}: overrides (scenario {lab}): {exc}") from None
-    params = _parameters_section(label, data.get("parameters", {}), valid, overrides, scenarios[0])
     mode = data.get("mode", "grid")
     if mode not in ("grid", "zip"):
         raise ConfigError(f"{label}: mode = {mode!r}: expected 'grid' or 'zip'")
-    if mode == "zip" and len({len(p.values) for p in params}) > 1:
-        lens = {p.name: len(p.values) for p in params}
-        raise ConfigError(f"{label}: mode = 'zip': every parameter needs as many values ({lens})")
+    par_tbl = data.get("parameters", {})
+    params = _parameters_section(label, par_tbl, valid, overrides, scenarios[0], mode)
+    if mode == "zip":
+        _check_zip(label, params)
     seeds = _seeds(label, data)
     metrics = _metrics(label, data.get("metrics"))
     tune = (
