@@ -64,6 +64,32 @@ def test_slowing_wheel_reads_at_most_one_tick_over_the_time_since_the_edge():
     assert np.all(a[145:, 1] == 0.0)
 
 
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_a_wheel_at_rest_reads_the_middle_of_its_cell(res):
+    """Creeping at 8 cm/s, braked to a stop at every phase of a tick cell: once the
+    wheel stands (the timeout), the distance is the middle of the cell the edges say,
+    so within half a tick of the truth either way and not biased (it read the cell's
+    lower edge, up to a tick short, before)."""
+    errs = []
+    for stop in np.linspace(0.5, 0.5 + 2 * res, 41):
+        odo = TickOdometry(res, window=0.05, timeout=0.5, ts=TS)
+        s, v, est = 0.0, 0.08, 0.0
+        for _ in range(1500):
+            _, est = odo.update(s)
+            if s >= stop:
+                v = max(v - 0.6 * TS, 0.0)
+            s += TS * v
+        assert v == 0.0
+        cell = math.floor(s / res) * res
+        assert est == pytest.approx(cell + 0.5 * res, abs=1e-12)
+        errs.append(est - s)
+    assert max(abs(e) for e in errs) <= 0.5 * res + 1e-12
+    assert abs(float(np.mean(errs))) < 0.1 * res
+    # reversing from rest: the cell's middle, then the exact edge again
+    _, back = odo.update(cell - 0.25 * res)
+    assert back == pytest.approx(cell, abs=1e-12)
+
+
 def test_odometry_config_names_are_validated():
     from reachpark.errors import ConfigError
 

@@ -14,7 +14,13 @@ those edges, as production wheel-speed processing does:
   the last two edges. While no edge arrives the speed is at most one tick over the
   time since the last edge (the reading falls as the wheel slows), and after
   ``timeout`` without an edge the wheel stands (speed 0, the standstill flag of a
-  real wheel-speed module).
+  real wheel-speed module);
+* **distance at standstill**: the middle of the cell the edges say. The wheel stopped
+  somewhere in it before the next edge came, and the speed since the last edge no
+  longer tells where (it is the last period's until the wheel has stood a tick's time,
+  then one tick over the time since the edge), so the estimate is right to half a tick
+  either way. (Interpolating with that reading and dropping to the last edge at the
+  timeout left a car that had stopped mid-cell up to a tick short.)
 
 Edges are time-stamped exactly (linear between plant steps), as an encoder interface
 with a microsecond timer does; the plant step is 10 ms.
@@ -121,9 +127,13 @@ class TickOdometry:
         self.v = v = self._speed(t)
         # distance: the cell the edges say, the fraction from the speed since the edge
         e = self._edges
-        base = (self._n + (1 if self._dir < 0 else 0)) * res if e else self._n * res
-        frac = abs(v) * (t - e[-1]) if e else 0.0
-        frac = min(frac, 0.999 * res)
+        if not e:
+            return v, self._n * res
+        base = (self._n + (1 if self._dir < 0 else 0)) * res
+        if t - e[-1] > self._timeout:  # standstill: the middle of the cell
+            frac = 0.5 * res
+        else:
+            frac = min(abs(v) * (t - e[-1]), 0.999 * res)
         return v, base + (frac if self._dir >= 0 else -frac)
 
     def _speed(self, t: float) -> float:
