@@ -1,4 +1,4 @@
-"""interp_scalar against numpy.interp: the same doubles, bit for bit."""
+"""interp_scalar and interp_scalar_pair against numpy.interp: the same doubles, bit for bit."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from reachpark.interpolation import interp_scalar
+from reachpark.interpolation import interp_scalar, interp_scalar_pair
 
 finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
 
@@ -55,3 +55,29 @@ def test_non_finite_values():
         for x in (0.0, 0.5, 1.0, 1.5, 2.0):
             assert _same(interp_scalar(x, xp, fp), float(np.interp(x, xp, fp))), (x, fp)
     assert math.isnan(interp_scalar(math.nan, xp, [0.0, 1.0, 2.0]))
+
+
+@given(
+    st.lists(finite, min_size=1, max_size=30),
+    st.lists(finite, min_size=30, max_size=30),
+    st.lists(finite, min_size=30, max_size=30),
+    st.lists(finite, min_size=1, max_size=10),
+)
+def test_pair_is_two_numpy_calls(xs, fa, fb, queries):
+    xp = sorted(xs)
+    fa, fb = fa[: len(xp)], fb[: len(xp)]
+    for x in [*queries, *xp, xp[0] - 1.0, xp[-1] + 1.0]:
+        a, b = interp_scalar_pair(x, xp, fa, fb)
+        assert _same(a, float(np.interp(x, np.array(xp), np.array(fa)))), (x, xp, fa)
+        assert _same(b, float(np.interp(x, np.array(xp), np.array(fb)))), (x, xp, fb)
+
+
+def test_pair_non_finite_values_and_nan_query():
+    inf = math.inf
+    xp = [0.0, 1.0, 2.0]
+    for fp in ([inf, inf, 0.0], [0.0, inf, 1.0], [-inf, inf, 0.0]):
+        for x in (0.0, 0.5, 1.0, 1.5, 2.0):
+            a, b = interp_scalar_pair(x, xp, fp, [1.0, 2.0, 4.0])
+            assert _same(a, float(np.interp(x, xp, fp))), (x, fp)
+            assert b == float(np.interp(x, xp, [1.0, 2.0, 4.0]))
+    assert all(math.isnan(v) for v in interp_scalar_pair(math.nan, xp, xp, xp))

@@ -11,7 +11,7 @@ import numpy as np
 from reachpark.control.config import ControllerConfig, LongitudinalConfig
 from reachpark.control.feedforward import SegmentReference
 from reachpark.control.lateral import Preview
-from reachpark.interpolation import interp_scalar
+from reachpark.interpolation import interp_scalar, interp_scalar_pair
 from reachpark.vehicle import VehicleParams
 
 __all__ = ["SegmentTrack", "demand_accel", "horizon_preview", "speed_demand"]
@@ -85,8 +85,8 @@ def speed_demand(
 ) -> tuple[float, bool]:
     """Magnitude of the speed demand and whether the local (nu x) law applies."""
     lon = cfg.longitudinal
-    sg = seg.sl
-    vmag = min(interp_scalar(s, sg, seg.v_cap_l), interp_scalar(s, sg, seg.v_prof_l))
+    cap, prof = interp_scalar_pair(s, seg.sl, seg.v_cap_l, seg.v_prof_l)
+    vmag = min(cap, prof)
     local = seg.local_from is not None and s >= seg.local_from
     if local:
         vmag = min(vmag, lon.nu * max(x_meas, 0.0), vehicle.max_speed)

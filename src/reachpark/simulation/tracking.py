@@ -131,6 +131,8 @@ __all__ = ["LOG_COLUMNS", "Phase", "TrackingLoop", "TrackingResult", "TrackingSt
 log = logging.getLogger(__name__)
 
 _DRIVE, _STOP, _ALIGN, _DONE, _HOLD = (int(p) for p in Phase)
+#: The columns of a logged row (TrackingLoop._log_step), in its order.
+_COLUMNS = (*LOG_COLUMNS[:8], *EXTRA_COLUMNS)
 
 
 class TrackingLoop:
@@ -273,7 +275,8 @@ class TrackingLoop:
         self._du_max = T * rate if T > 1e-9 else rate * ts
         self._a_pred = cfg.feedforward.accel_margin * vehicle.max_accel
         self._kk = np.arange(self.lateral.horizon)
-        self._log: dict[str, list[float]] = {k: [] for k in (*LOG_COLUMNS[:8], *EXTRA_COLUMNS)}
+        # one row per plant step (columns _COLUMNS), made arrays by result()
+        self._rows: list[tuple[float, ...]] = []
         # with standstill steering the car first steers (standing) to the first part's
         # initial feedforward steering: j = -1 is that alignment phase
         self.j = -1 if cfg.standstill_steering else 0
@@ -543,7 +546,7 @@ class TrackingLoop:
             return
         self.path, self.ff = res.path, ff
         self.segs = [SegmentTrack(r, self.cfg.longitudinal.start_speed) for r in ff.segments]
-        self._pieces.append((len(self._log["t"]), res.path))
+        self._pieces.append((len(self._rows), res.path))
         self._final_j = len(self.segs) - 1
         self.j = -1
         self.seg = self.segs[0]
@@ -567,23 +570,27 @@ class TrackingLoop:
         self.offsets.restart_window(psi)
 
     def _log_step(self, t: float, mx: float, my: float, mp: float) -> None:
-        L, car = self._log, self.car
-        L["t"].append(t)
-        L["x"].append(car.x)
-        L["y"].append(car.y)
-        L["psi"].append(car.psi)
-        L["v"].append(car.v)
-        L["steer"].append(car.steer)
-        L["steer_cmd"].append(self.steer_cmd)
-        L["direction"].append(self.gear)
-        L["stage"].append(self.stage)
-        L["segment"].append(self.seg.ref.index)
-        L["phase"].append(self.phase)
-        L["v_des"].append(self.v_des)
-        L["accel_cmd"].append(self.a_cmd)
-        L["x_est"].append(mx)
-        L["y_est"].append(my)
-        L["psi_est"].append(mp)
+        car = self.car
+        self._rows.append(
+            (
+                t,
+                car.x,
+                car.y,
+                car.psi,
+                car.v,
+                car.steer,
+                self.steer_cmd,
+                self.gear,
+                self.stage,
+                self.seg.ref.index,
+                self.phase,
+                self.v_des,
+                self.a_cmd,
+                mx,
+                my,
+                mp,
+            )
+        )
 
     # ------------------------------------------------------------------ result
     def result(
@@ -602,7 +609,8 @@ class TrackingLoop:
             stats = {"feedforward_status": self.ff.status}
             return TrackingResult(False, self.status, self.message, {}, {}, stats, self.ff)
         status, message = self.status, self.message
-        logs = {k: np.asarray(v, dtype=float) for k, v in self._log.items()}
+        cols = np.array(self._rows, dtype=float).reshape(-1, len(_COLUMNS)).T.copy()
+        logs = dict(zip(_COLUMNS, cols, strict=True))
         logs.update(piece_errors(logs, self._pieces))
         coll_free: bool | None = None
         if collision_check is not None:
