@@ -297,7 +297,7 @@ def run_case(
 def print_effects(rows) -> None:
     hdr = (
         f"{'case':<10} {'effect':<48} {'p50 lat':>8} {'p95 lat':>8} {'p95 psi':>8} {'max lat':>8} "
-        f"{'p95 fpos':>8} {'p95 fdeg':>8} {'coll':>4} {'fail':>4}"
+        f"{'p95 fpos':>8} {'p95 fdeg':>8} {'coll':>4} {'fail':>4}  statuses"
     )
     print(hdr)
     print("-" * len(hdr))
@@ -306,7 +306,8 @@ def print_effects(rows) -> None:
             f"{r['case']:<10} {r['effect']:<48} {r['p50_rmse_lat_m']:8.4f} "
             f"{r['p95_rmse_lat_m']:8.4f} "
             f"{r['p95_rmse_psi_rad']:8.4f} {r['max_lat_m']:8.4f} {r['p95_final_pos_m']:8.4f} "
-            f"{r['p95_final_psi_deg']:8.3f} {r['collisions']:4d} {r['not_parked']:4d}"
+            f"{r['p95_final_psi_deg']:8.3f} {r['collisions']:4d} {r['not_parked']:4d}  "
+            f"{r['statuses']}"
         )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from synthetic_paths import parking_path
 
+from reachpark.control import ControllerConfig
 from reachpark.simulation import DisturbanceConfig, track
 from reachpark.simulation.wheel_ticks import TickOdometry, WheelObserver
 from reachpark.vehicle import VehicleParams
@@ -111,6 +113,35 @@ def test_ticks_alone_park_on_the_goal(res):
     assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.03
     assert abs(m["final_psi_rad"]) <= math.radians(0.6)
     assert m["rmse_lat_m"] <= 1.5 * ref.metrics["rmse_lat_m"] + 0.002
+
+
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_the_observer_on_every_part_stops_the_car_on_its_cusp(res):
+    """With ticks, the speed loop of the parts before the last reads the wheel observer
+    (controller.longitudinal.observer_everywhere): the car tracks its speed demand
+    better and stops closer to the cusp than when it reads the tick timing (a period
+    late by half a tick interval, stale until the next tick)."""
+    path, ls = parking_path(1, VEH)
+    base = DisturbanceConfig.profile("paper")
+    dist = DisturbanceConfig(**{**base.to_dict(), "odometry_resolution": res})
+    d = np.asarray(path.direction)
+    cusp = int(np.argmax(d != d[0])) - 1
+    out = {}
+    for flag in (False, True):
+        lon = dataclasses.replace(ControllerConfig().longitudinal, observer_everywhere=flag)
+        ctrl = dataclasses.replace(ControllerConfig(), longitudinal=lon)
+        r = track(path, vehicle=VEH, disturbance=dist, local_start=ls, controller=ctrl)
+        assert r.status == "parked", r.message
+        L = r.log
+        v, seg, vd = (np.asarray(L[k]) for k in ("v", "segment", "v_des"))
+        first = seg == seg[0]
+        k = next(i for i in range(1, len(v)) if first[i] and v[i] == 0.0 and v[i - 1] != 0.0)
+        along = math.cos(path.psi[cusp]) * (L["x"][k] - path.x[cusp])
+        along += math.sin(path.psi[cusp]) * (L["y"][k] - path.y[cusp])
+        drive = first & (vd != 0.0)
+        out[flag] = (abs(along), float(np.sqrt(np.mean((v[drive] - vd[drive]) ** 2))))
+    assert out[True][0] < out[False][0] and out[True][0] <= 0.5 * res + 0.005
+    assert out[True][1] < out[False][1]
 
 
 def _observe(res, accels, model_error=0.0, v0=0.0):

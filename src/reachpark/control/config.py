@@ -532,6 +532,10 @@ class LongitudinalConfig:
         estimated speed scale), the distance to go counts down with the wheel ticks,
         and the car brakes when it equals the braking distance through the powertrain
         lag (:class:`~reachpark.control.longitudinal.StopApproach`).
+    observer_everywhere : bool
+        With wheel ticks, the speed loop and the braking law read the wheel observer's
+        speed (the powertrain model between ticks, set at each tick) on every part, not
+        only on the final one; False: the tick-timing speed outside the final part.
     kp, ki, kd : float
         PID gains of the speed loop (acceleration command from the speed error); the
         reference's own acceleration is fed forward.
@@ -558,6 +562,7 @@ class LongitudinalConfig:
     creep_speed: float = 0.05
     creep_tick_rate: float = 4.0
     approach_distance: float = 0.5
+    observer_everywhere: bool = True
     kp: float = 4.0
     ki: float = 0.0
     kd: float = 0.0
@@ -580,6 +585,8 @@ class LongitudinalConfig:
         )
         _pos(self, o, ("creep_tick_rate",), allow_zero=True)
         _pos(self, o, ("ki", "kd", "ka"), allow_zero=True)
+        v = _bool(o, "observer_everywhere", self.observer_everywhere)
+        object.__setattr__(self, "observer_everywhere", v)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> LongitudinalConfig:

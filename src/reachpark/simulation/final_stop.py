@@ -1,6 +1,8 @@
 """The final stop of a run, as the tracking loop drives it from the wheel odometry.
 
-On the final part the loop hands its odometry to :class:`FinalStop` every step. With
+On the final part (with wheel ticks and ``controller.longitudinal.observer_everywhere``,
+the default: on every part, where the speed loop reads :attr:`FinalStop.v` too) the
+loop hands its odometry to :class:`FinalStop` every step. With
 wheel ticks the wheel's distance and speed come from the
 :class:`~reachpark.simulation.wheel_ticks.WheelObserver` while the car drives (the
 powertrain model between ticks, set at each tick: the speed loop and the stopping law

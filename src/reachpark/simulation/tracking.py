@@ -268,6 +268,8 @@ class TrackingLoop:
         self._own_gain = self._own_offsets and hasattr(self.estimator, "gain")
         self.speed = SpeedController(lon, vehicle, ts)
         self.final_stop = FinalStop(lon, vehicle, ts, self.sensors.ticks)
+        #: the speed loop reads the wheel observer in every part (wheel ticks on)
+        self._observed = self.sensors.ticks is not None and lon.observer_everywhere
         # the loop's own steering at standstill uses the vehicle's limits
         T = vehicle.steer_time_constant
         self._dmax = cfg.mpc.steer_margin * vehicle.max_steer
@@ -310,8 +312,9 @@ class TrackingLoop:
             if self._own_gain:
                 est.gain = self.estimator.gain  # type: ignore[attr-defined]
         v_meas, d_meas = odo[0], odo[1]
-        if self.j == self._final_j:
-            # the final stop counts the wheel distance in every phase
+        if self.j == self._final_j or self._observed:
+            # the final stop counts the wheel distance in every phase; with ticks the
+            # wheel observer runs in every part
             driving = self.phase == _DRIVE
             self.final_stop.sense(t, odo, driving, self.speed.accel, self.gear, est.scale)
         self.v_des = self.a_cmd = 0.0
@@ -378,7 +381,7 @@ class TrackingLoop:
         scale, fs = self.offsets.scale, self.final_stop
         # the final stop: distance to go from the wheel odometry, creep speed, the
         # speed from the wheel observer
-        v_sp, creep = v_meas, False
+        v_sp, creep = (fs.v if self._observed else v_meas), False
         if final:
             v_sp, (vmag, creep) = fs.v, fs.demand(seg.length - s_p, vmag)
         self.v_des = seg.d * vmag
@@ -563,7 +566,7 @@ class TrackingLoop:
         self.seg = self.segs[self.j]
         self.gear = self.seg.d
         self.phase = _DRIVE
-        if self.j == self._final_j:
+        if self.j == self._final_j or self._observed:
             self.final_stop.restart()
         self.lateral.reset()
         self.speed.reset()
