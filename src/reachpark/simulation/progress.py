@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
+from numpy.typing import NDArray
 
 from reachpark.control.config import ControllerConfig, LongitudinalConfig
 from reachpark.control.feedforward import SegmentReference
@@ -130,26 +132,30 @@ def horizon_preview(
     profile, local law and, with ``stop_cap``, the part end's ``k_stop`` cap, the
     feasible acceleration ``a_pred``) from arc length ``s_p`` at speed ``v_meas`` and
     the plan and feedforward interpolated at it; ``kk = arange(horizon)``, ``dt_m`` the
-    controller's step, ``mx`` the estimated x (the local law)."""
+    controller's step, ``mx`` the estimated x (the local law).
+
+    One compiled pass (:func:`_progress`) does the arithmetic of the numpy expressions
+    it replaced, operation for operation, so the preview is the same doubles."""
     n_h = len(kk)
-    v0 = abs(v_meas)
-    vk = np.full(n_h, max(v0, lon.start_speed))
-    for _ in range(2):
-        sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
-        cap = np.minimum(
-            np.interp(sk[:-1], seg.s, seg.v_cap), np.interp(sk[:-1], seg.s, seg.v_prof)
+    local = seg.local_from is not None
+    x_off = mx - interp_scalar(s_p, seg.sl, seg.xs) if local else 0.0
+    par = tuple(
+        float(p)
+        for p in (
+            s_p,
+            abs(v_meas),
+            lon.start_speed,
+            dt_m,
+            a_pred,
+            seg.local_from if local else 0.0,
+            lon.nu,
+            lon.k_stop if stop_cap else -1.0,
+            seg.length,
+            x_off,
         )
-        if seg.local_from is not None:
-            xk = np.interp(sk[:-1], seg.s, seg.x_path) + (mx - interp_scalar(s_p, seg.sl, seg.xs))
-            cap = np.where(
-                sk[:-1] >= seg.local_from,
-                np.minimum(cap, lon.nu * np.maximum(xk, 0.0)),
-                cap,
-            )
-        if stop_cap:
-            cap = np.minimum(cap, lon.k_stop * np.maximum(seg.length - sk[:-1], 0.0))
-        vk = np.minimum(cap, v0 + a_pred * (kk + 0.5) * dt_m)
-    sk = s_p + np.concatenate([[0.0], np.cumsum(vk * dt_m)])
+    )
+    sk, vk = np.empty(n_h + 1), np.empty(n_h)
+    _progress(seg.s, seg.v_cap, seg.v_prof, seg.x_path, local, par, sk, vk)
     r = seg.ref
     return Preview(
         s=sk,
@@ -159,3 +165,44 @@ def horizon_preview(
         e_lat_ff=np.interp(sk, r.s, r.e_lat),
         e_psi_ff=np.interp(sk, r.s, r.e_psi),
     )
+
+
+@njit(cache=True)
+def _progress(
+    s: NDArray[np.float64],
+    v_cap: NDArray[np.float64],
+    v_prof: NDArray[np.float64],
+    x_path: NDArray[np.float64],
+    local: bool,
+    par: tuple[float, ...],
+    sk: NDArray[np.float64],
+    vk: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled (checked against the numpy form in the tests)
+    """The predicted speeds ``vk`` per interval and arc lengths ``sk`` of
+    :func:`horizon_preview`, in place: two passes of the caps at the arc lengths the
+    speeds reach, then the arc lengths of the final speeds. ``par = (s_p, |v_meas|,
+    start_speed, dt_m, a_pred, local_from, nu, k_stop (negative: no stop cap), length,
+    mx - x_plan(s_p))``."""
+    s_p, v0, v_start, dt_m, a_pred, s_loc, nu, k_stop, length, x_off = par
+    n_h = vk.shape[0]
+    vk[:] = max(v0, v_start)
+    for _ in range(2):
+        sk[0] = s_p + 0.0
+        acc = 0.0
+        for k in range(n_h):
+            acc += vk[k] * dt_m
+            sk[k + 1] = s_p + acc
+        at = sk[:-1]
+        cap = np.minimum(np.interp(at, s, v_cap), np.interp(at, s, v_prof))
+        if local:
+            xk = np.interp(at, s, x_path) + x_off
+            cap = np.where(at >= s_loc, np.minimum(cap, nu * np.maximum(xk, 0.0)), cap)
+        if k_stop >= 0.0:
+            cap = np.minimum(cap, k_stop * np.maximum(length - at, 0.0))
+        for k in range(n_h):
+            vk[k] = min(cap[k], v0 + a_pred * (k + 0.5) * dt_m)
+    acc = 0.0
+    sk[0] = s_p + 0.0
+    for k in range(n_h):
+        acc += vk[k] * dt_m
+        sk[k + 1] = s_p + acc
