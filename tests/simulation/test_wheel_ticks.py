@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from synthetic_paths import parking_path
 
+from reachpark.control import ControllerConfig
 from reachpark.simulation import DisturbanceConfig, track
 from reachpark.simulation.wheel_ticks import TickOdometry, WheelObserver
 from reachpark.vehicle import VehicleParams
@@ -64,6 +66,32 @@ def test_slowing_wheel_reads_at_most_one_tick_over_the_time_since_the_edge():
     assert np.all(a[145:, 1] == 0.0)
 
 
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_a_wheel_at_rest_reads_the_middle_of_its_cell(res):
+    """Creeping at 8 cm/s, braked to a stop at every phase of a tick cell: once the
+    wheel stands (the timeout), the distance is the middle of the cell the edges say,
+    so within half a tick of the truth either way and not biased (it read the cell's
+    lower edge, up to a tick short, before)."""
+    errs = []
+    for stop in np.linspace(0.5, 0.5 + 2 * res, 41):
+        odo = TickOdometry(res, window=0.05, timeout=0.5, ts=TS)
+        s, v, est = 0.0, 0.08, 0.0
+        for _ in range(1500):
+            _, est = odo.update(s)
+            if s >= stop:
+                v = max(v - 0.6 * TS, 0.0)
+            s += TS * v
+        assert v == 0.0
+        cell = math.floor(s / res) * res
+        assert est == pytest.approx(cell + 0.5 * res, abs=1e-12)
+        errs.append(est - s)
+    assert max(abs(e) for e in errs) <= 0.5 * res + 1e-12
+    assert abs(float(np.mean(errs))) < 0.1 * res
+    # reversing from rest: the cell's middle, then the exact edge again
+    _, back = odo.update(cell - 0.25 * res)
+    assert back == pytest.approx(cell, abs=1e-12)
+
+
 def test_odometry_config_names_are_validated():
     from reachpark.errors import ConfigError
 
@@ -85,6 +113,35 @@ def test_ticks_alone_park_on_the_goal(res):
     assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.03
     assert abs(m["final_psi_rad"]) <= math.radians(0.6)
     assert m["rmse_lat_m"] <= 1.5 * ref.metrics["rmse_lat_m"] + 0.002
+
+
+@pytest.mark.parametrize("res", [0.02, 0.04])
+def test_the_observer_on_every_part_stops_the_car_on_its_cusp(res):
+    """With ticks, the speed loop of the parts before the last reads the wheel observer
+    (controller.longitudinal.observer_everywhere): the car tracks its speed demand
+    better and stops closer to the cusp than when it reads the tick timing (a period
+    late by half a tick interval, stale until the next tick)."""
+    path, ls = parking_path(1, VEH)
+    base = DisturbanceConfig.profile("paper")
+    dist = DisturbanceConfig(**{**base.to_dict(), "odometry_resolution": res})
+    d = np.asarray(path.direction)
+    cusp = int(np.argmax(d != d[0])) - 1
+    out = {}
+    for flag in (False, True):
+        lon = dataclasses.replace(ControllerConfig().longitudinal, observer_everywhere=flag)
+        ctrl = dataclasses.replace(ControllerConfig(), longitudinal=lon)
+        r = track(path, vehicle=VEH, disturbance=dist, local_start=ls, controller=ctrl)
+        assert r.status == "parked", r.message
+        L = r.log
+        v, seg, vd = (np.asarray(L[k]) for k in ("v", "segment", "v_des"))
+        first = seg == seg[0]
+        k = next(i for i in range(1, len(v)) if first[i] and v[i] == 0.0 and v[i - 1] != 0.0)
+        along = math.cos(path.psi[cusp]) * (L["x"][k] - path.x[cusp])
+        along += math.sin(path.psi[cusp]) * (L["y"][k] - path.y[cusp])
+        drive = first & (vd != 0.0)
+        out[flag] = (abs(along), float(np.sqrt(np.mean((v[drive] - vd[drive]) ** 2))))
+    assert out[True][0] < out[False][0] and out[True][0] <= 0.5 * res + 0.005
+    assert out[True][1] < out[False][1]
 
 
 def _observe(res, accels, model_error=0.0, v0=0.0):
