@@ -173,7 +173,7 @@ def loop_part(runs: int, top: int) -> None:
             watch=_watch(scen),
         )
 
-    profile("closed loop 7m-bottom (mismatch, EKF)", one, runs, top)
+    profile("closed loop 7m-bottom (mismatch, EKF, lot watched)", one, runs, top)
 
 
 class _TimedQP:
