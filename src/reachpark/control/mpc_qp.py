@@ -208,7 +208,7 @@ def step_data(
     ref: NDArray[np.float64],
     q: NDArray[np.float64],
     wl: NDArray[np.float64],
-) -> None:  # pragma: no cover - compiled (the replay test checks it bit for bit)
+) -> None:  # pragma: no cover - compiled (tests/control/test_mpc_qp.py: bit for bit)
     """One step's QP data in place: the dynamics entries ``Ax``, the bounds of the
     initial state and of the dynamics rows, the reference ``ref``, the linear cost
     ``q`` of the stages 0 .. N - 1 and the inputs, the lateral weights ``wl``.
