@@ -110,3 +110,38 @@ def test_obstacle_zone_validation():
         CorridorLotParams(corridor_width=-6.0)
     with pytest.raises(ConfigError, match="slot_width"):
         Lot.corridor_lot(CorridorLotParams(slot_width=1.8), V)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(
+        st.tuples(st.floats(-1.0, 12.0), st.floats(-6.0, 6.0), st.floats(-np.pi, np.pi)),
+        min_size=1,
+        max_size=25,
+    ),
+    st.integers(1, 7),
+    st.sampled_from([0.0, 0.1]),
+)
+def test_footprint_check_equals_the_two_tests(poses, stride, margin):
+    lot = Lot.corridor_lot(CorridorLotParams(corridor_width=7.0), V)
+    p = np.array(poses)
+    free, clear = lot.footprint_check(p, V, margin, clearance_stride=stride)
+    np.testing.assert_array_equal(free, lot.footprint_free(p, V, margin))
+    np.testing.assert_array_equal(clear, lot.footprint_clearance(p[::stride], V, margin))
+    assert clear.shape == (len(p[::stride]),)
+
+
+def test_footprint_clearance_is_the_distance_of_a_free_footprint(lot7):
+    # the goal footprint is free: its clearance is its exact distance to the areas
+    poly = shapely.Polygon(footprint(V, [[0.0, 0.0, 0.0]])[0])
+    d_areas = [poly.distance(a) for a in lot7.restricted_areas]
+    expected = min([*d_areas, poly.distance(lot7.workspace.exterior)])
+    assert lot7.footprint_clearance([[0.0, 0.0, 0.0]], V)[0] == pytest.approx(expected, abs=1e-12)
+    # a colliding footprint (over the parked neighbour) has clearance 0
+    assert lot7.footprint_clearance([[0.0, 2.9, 0.0]], V)[0] == 0.0
+
+
+@pytest.mark.parametrize("stride", [0, -1, 1.5, True, "2"])
+def test_footprint_check_refuses_a_bad_stride(lot7, stride):
+    with pytest.raises(ConfigError, match=r"footprint\.clearance_stride"):
+        lot7.footprint_check(np.zeros((1, 3)), V, clearance_stride=stride)

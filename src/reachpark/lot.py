@@ -382,24 +382,69 @@ class Lot:
         side, against the restricted areas and the workspace boundary (touching counts
         as collision). A bool per pose (shapely; the reference of the fast checks in
         :mod:`reachpark.planning.collision`)."""
-        corners = footprint(_grown(vehicle, margin), poses)
-        polys = shapely.polygons(corners)
-        inside = shapely.within(polys, self._workspace_prepared)
-        if not self.restricted_areas:
-            return inside
-        hit = shapely.intersects(polys, self.obstacles)
-        return inside & ~hit
+        return self._polygons_free(self._footprint_polygons(poses, vehicle, margin))
 
     def footprint_clearance(
         self, poses: ArrayLike, vehicle: VehicleParams, margin: float = 0.0
     ) -> NDArray[np.float64]:
         """Exact distance of each footprint (grown by ``margin``) to the nearest
         restricted area or the workspace boundary (0 if hit)."""
-        polys = shapely.polygons(footprint(_grown(vehicle, margin), poses))
+        polys = self._footprint_polygons(poses, vehicle, margin)
+        return self._polygons_clearance(polys, self._polygons_free(polys))
+
+    def footprint_check(
+        self,
+        poses: ArrayLike,
+        vehicle: VehicleParams,
+        margin: float = 0.0,
+        *,
+        clearance_stride: int = 1,
+    ) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """:meth:`footprint_free` of ``poses`` and :meth:`footprint_clearance` of
+        ``poses[::clearance_stride]`` from one set of footprints (each footprint built
+        and tested once; the same values as the two calls).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from reachpark.scenario import load_scenario
+        >>> sc = load_scenario("7m-bottom")
+        >>> poses = np.array([[0.0, 0.0, 0.0], [0.5, 3.0, 0.2], [1.0, 4.0, 0.4]])
+        >>> free, clear = sc.lot.footprint_check(poses, sc.vehicle, clearance_stride=2)
+        >>> bool((free == sc.lot.footprint_free(poses, sc.vehicle)).all())
+        True
+        >>> bool((clear == sc.lot.footprint_clearance(poses[::2], sc.vehicle)).all())
+        True
+        """
+        stride_ok = isinstance(clearance_stride, int) and not isinstance(clearance_stride, bool)
+        if not stride_ok or clearance_stride < 1:
+            raise ConfigError(
+                f"footprint.clearance_stride = {clearance_stride!r}: expected an integer >= 1"
+            )
+        polys = self._footprint_polygons(poses, vehicle, margin)
+        free = self._polygons_free(polys)
+        sub = slice(None, None, clearance_stride)
+        return free, self._polygons_clearance(polys[sub], free[sub])
+
+    @staticmethod
+    def _footprint_polygons(
+        poses: ArrayLike, vehicle: VehicleParams, margin: float
+    ) -> NDArray[np.object_]:
+        return shapely.polygons(footprint(_grown(vehicle, margin), poses))
+
+    def _polygons_free(self, polys: NDArray[np.object_]) -> NDArray[np.bool_]:
+        inside = shapely.within(polys, self._workspace_prepared)
+        if not self.restricted_areas:
+            return inside
+        hit = shapely.intersects(polys, self.obstacles)
+        return inside & ~hit
+
+    def _polygons_clearance(
+        self, polys: NDArray[np.object_], free: NDArray[np.bool_]
+    ) -> NDArray[np.float64]:
         d = shapely.distance(polys, self.obstacles) if self.restricted_areas else np.inf
         d_ws = shapely.distance(polys, self.workspace.exterior)
-        ok = self.footprint_free(poses, vehicle, margin)
-        return np.where(ok, np.minimum(d, d_ws), 0.0)
+        return np.where(free, np.minimum(d, d_ws), 0.0)
 
     def contains_pose(self, pose: ArrayLike) -> bool:
         """Whether the rear-axle point of ``pose`` lies inside the workspace."""

@@ -515,8 +515,9 @@ class Planner:
         why = None if loc.success else loc.message
         if loc.success and verify:
             v = verify_path(
-                loc.path, self.lot, self.vehicle, step=cfg.verify_step, margin=cfg.safety_margin
-            )
+                loc.path, self.lot, self.vehicle, step=cfg.verify_step,
+                margin=cfg.safety_margin, clearance=False,
+            )  # fmt: skip
             why = None if v.ok else v.failures[0]
         timing["local"] += time.perf_counter() - t0
         return loc, why

@@ -370,7 +370,7 @@ def _smooth_segment(
     z[:3, 0], z[:3, -1] = z0[:3, 0], z0[:3, -1]
     z[3] = np.clip(z[3], -kmax, kmax)
     out = _densify(z, length_opt, d, step)
-    ver = verify_path(out, lot, vehicle, step=verify_step, margin=margin)
+    ver = verify_path(out, lot, vehicle, step=verify_step, margin=margin, clearance=False)
     if not ver.ok:
         info["reason"] = f"verification: {ver.failures[0]}"
         return None, info

@@ -68,6 +68,7 @@ def verify_path(
     local_start: int | None = None,
     curvature_tol: float = 1e-6,
     margin: float = 0.0,
+    clearance: bool = True,
 ) -> Verification:
     """Check a path against the lot and the vehicle's limits.
 
@@ -88,12 +89,18 @@ def verify_path(
     margin : float
         Safety margin [m] the footprint is grown by on every side (the planners'
         ``safety_margin``).
+    clearance : bool
+        Compute ``min_clearance_m`` (the exact distance of every footprint of about
+        400 evenly spaced poses; NaN when False, for callers that need only the checks).
     """
     failures: list[str] = []
     fine = path.resample(step)
     poses = fine.poses
-    free = lot.footprint_free(poses, vehicle, margin)
-    clearance = lot.footprint_clearance(poses[:: max(1, len(poses) // 400)], vehicle, margin)
+    stride = max(1, len(poses) // 400)
+    if clearance:
+        free, clear = lot.footprint_check(poses, vehicle, margin, clearance_stride=stride)
+    else:
+        free, clear = lot.footprint_free(poses, vehicle, margin), np.empty(0)
     if not free.all():
         bad = poses[~free][0]
         failures.append(
@@ -124,7 +131,7 @@ def verify_path(
     return Verification(
         ok=not failures,
         failures=tuple(failures),
-        min_clearance_m=float(clearance.min()) if len(clearance) else float("nan"),
+        min_clearance_m=float(clear.min()) if len(clear) else float("nan"),
         n_checked=len(poses),
         details={"max_abs_curvature": kmax},
     )
