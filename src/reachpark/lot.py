@@ -410,10 +410,11 @@ class Lot:
         >>> from reachpark.scenario import load_scenario
         >>> sc = load_scenario("7m-bottom")
         >>> poses = np.array([[0.0, 0.0, 0.0], [0.5, 3.0, 0.2], [1.0, 4.0, 0.4]])
-        >>> free, clear = sc.lot.footprint_check(poses, sc.vehicle, clearance_stride=2)
-        >>> bool((free == sc.lot.footprint_free(poses, sc.vehicle)).all())
+        >>> lot = sc.build_lot()
+        >>> free, clear = lot.footprint_check(poses, sc.vehicle, clearance_stride=2)
+        >>> bool((free == lot.footprint_free(poses, sc.vehicle)).all())
         True
-        >>> bool((clear == sc.lot.footprint_clearance(poses[::2], sc.vehicle)).all())
+        >>> bool((clear == lot.footprint_clearance(poses[::2], sc.vehicle)).all())
         True
         """
         stride_ok = isinstance(clearance_stride, int) and not isinstance(clearance_stride, bool)

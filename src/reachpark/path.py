@@ -62,7 +62,7 @@ class Path:
                 raise ConfigError(
                     f"Path.{name}: shape {getattr(self, name).shape}, expected ({n},)"
                 )
-        if n and not np.all(np.isin(self.direction, (-1, 1))):
+        if n and not ((self.direction == 1) | (self.direction == -1)).all():
             raise ConfigError("Path.direction: expected only +1 and -1")
 
     # ------------------------------------------------------------------ basics

@@ -16,7 +16,7 @@ from reachpark.planning.pipeline import (
     lot_context,
     with_start,
 )
-from reachpark.planning.verify import verify_path
+from reachpark.planning.verify import verify_path, verify_plan
 from reachpark.scenario import load_scenario
 
 #: Gear shifts of the default (goal_set) plans today.
@@ -346,3 +346,25 @@ def test_plan_function_reuses_the_lot(planners):
     p2 = reachpark.plan(pl.scenario, reachable_set=pl.reachable_set, method="direct")
     assert p1.success and p2.success and p2.method == "direct"
     assert p1.lot is p2.lot is lot_context(pl.scenario).lot
+
+
+@pytest.mark.parametrize(
+    ("overrides", "smoother_status"),
+    [
+        ({}, "smoothed"),
+        ({"planner.smoother.max_iter": 1}, "raw"),
+        ({"planner.smoother.enabled": False}, "disabled"),
+    ],
+)
+def test_plan_reports_the_clearance_of_the_path_it_returns(planners, overrides, smoother_status):
+    # the raw plan's clearance is measured only where it stands (smoothing failed, off)
+    pl = planners["7m-bottom"]
+    scen = pl.scenario.with_overrides(overrides)
+    p = Planner(scen, reachable_set=pl.reachable_set).plan()
+    assert p.success, p.message
+    assert p.stats["smoother"]["status"] == smoother_status
+    ref = verify_plan(p.path, pl.lot, pl.vehicle, scen.planner, local_start=p.local_start)
+    assert ref.ok, ref.failures
+    assert p.verification.min_clearance_m == ref.min_clearance_m
+    assert p.verification.n_checked == ref.n_checked
+    assert 0.0 < p.verification.min_clearance_m < 1.0

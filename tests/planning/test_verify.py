@@ -3,7 +3,7 @@ import pytest
 
 from reachpark.lot import CorridorLotParams, Lot
 from reachpark.path import Path
-from reachpark.planning.verify import verify_path
+from reachpark.planning.verify import min_clearance, verify_path
 from reachpark.vehicle import VehicleParams
 
 V = VehicleParams()
@@ -45,3 +45,15 @@ def test_min_clearance_is_the_smallest_footprint_distance(lot7):
     # every pose is checked here (121 < 400): at most the goal footprint's clearance
     assert len(poses) < 400
     assert 0.0 < v.min_clearance_m <= lot7.footprint_clearance(np.zeros((1, 3)), V)[0]
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.1])
+def test_min_clearance_is_verify_paths(lot7, margin):
+    # out of the slot and back in, 12 m at 1 cm: every third pose's clearance measured
+    xs = np.linspace(0.0, 6.0, 40)
+    out = Path.from_poses(np.column_stack([xs, np.zeros(40), np.zeros(40)]), 1)
+    path = Path.concatenate([out, _reverse_in(6.0, 0.0)])
+    assert len(path.resample(0.01)) // 400 == 3
+    v = verify_path(path, lot7, V, step=0.01, margin=margin)
+    assert v.ok, v.failures
+    assert min_clearance(path, lot7, V, step=0.01, margin=margin) == v.min_clearance_m

@@ -85,7 +85,7 @@ from reachpark.planning.reachable import (
 )
 from reachpark.planning.selection import rank_candidates
 from reachpark.planning.smoother import smooth_global_stage
-from reachpark.planning.verify import Verification, verify_path, verify_plan
+from reachpark.planning.verify import Verification, min_clearance, verify_path, verify_plan
 from reachpark.scenario import Scenario, check_scenario
 
 __all__ = [
@@ -658,7 +658,10 @@ class Planner:
             turns = round((gpath.end[2] - lpath.psi[0]) / (2 * math.pi))
             if turns:
                 lpath = replace(lpath, psi=lpath.psi + 2 * math.pi * turns)
-        path, n_global, ver = self._join_verify(ctx, gpath, lpath)
+        # the raw plan's clearance is measured only if it stands (the smoothed one's
+        # replaces it otherwise)
+        smooth = gpath is not None and scen.planner.smoother.enabled
+        path, n_global, ver = self._join_verify(ctx, gpath, lpath, clearance=not smooth)
         if not ver.ok:
             logger.error("plan failed its own verification: %s", "; ".join(ver.failures))
             return ver.failures[0]
@@ -666,6 +669,8 @@ class Planner:
             smoothed = self._smoothed(ctx, gpath, lpath)
             if smoothed is not None:
                 path, n_global, ver = smoothed
+            elif smooth:
+                ver = self._with_clearance(ctx, path, ver)
         stage = np.array(["global"] * n_global + ["local"] * (len(path) - n_global))
         shifts = path.n_direction_changes
         # the ranked candidate's number in the paper's rule; the goal set has no ranking
@@ -688,16 +693,30 @@ class Planner:
         )  # fmt: skip
 
     def _join_verify(
-        self, ctx: _StageContext, gpath: Path | None, lpath: Path
+        self, ctx: _StageContext, gpath: Path | None, lpath: Path, *, clearance: bool = True
     ) -> tuple[Path, int, Verification]:
-        """The global and local stages joined, and their verification."""
+        """The global and local stages joined, and their verification (``clearance``:
+        with the minimum clearance)."""
         cfg = ctx.scenario.planner
         path = Path.concatenate([gpath, lpath] if gpath is not None else [lpath])
         n_global = len(path) - len(lpath)
         t0 = time.perf_counter()
-        ver = verify_plan(path, self.lot, self.vehicle, cfg, local_start=n_global)
+        ver = verify_plan(
+            path, self.lot, self.vehicle, cfg, local_start=n_global, clearance=clearance
+        )
         ctx.timing["verification"] += time.perf_counter() - t0
         return path, n_global, ver
+
+    def _with_clearance(self, ctx: _StageContext, path: Path, ver: Verification) -> Verification:
+        """``ver`` of ``path`` with its minimum clearance (as :func:`verify_plan`
+        measures it)."""
+        cfg = ctx.scenario.planner
+        t0 = time.perf_counter()
+        d = min_clearance(
+            path, self.lot, self.vehicle, step=cfg.verify_step, margin=cfg.safety_margin
+        )
+        ctx.timing["verification"] += time.perf_counter() - t0
+        return replace(ver, min_clearance_m=d)
 
     def _smoothed(
         self, ctx: _StageContext, gpath: Path, lpath: Path

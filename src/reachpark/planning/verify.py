@@ -28,6 +28,7 @@ __all__ = [
     "Verification",
     "check_plan_scenario",
     "check_same_problem",
+    "min_clearance",
     "verify_path",
     "verify_plan",
 ]
@@ -96,7 +97,7 @@ def verify_path(
     failures: list[str] = []
     fine = path.resample(step)
     poses = fine.poses
-    stride = max(1, len(poses) // 400)
+    stride = _clearance_stride(len(poses))
     if clearance:
         free, clear = lot.footprint_check(poses, vehicle, margin, clearance_stride=stride)
     else:
@@ -137,6 +138,34 @@ def verify_path(
     )
 
 
+def _clearance_stride(n: int) -> int:
+    """Every how many of ``n`` resampled poses the clearance is measured (about 400)."""
+    return max(1, n // 400)
+
+
+def min_clearance(
+    path: Path, lot: Lot, vehicle: VehicleParams, *, step: float = 0.05, margin: float = 0.0
+) -> float:
+    """The ``min_clearance_m`` :func:`verify_path` gives ``path`` with the same
+    ``step`` and ``margin`` (NaN for an empty path), without its checks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from reachpark.path import Path
+    >>> from reachpark.scenario import load_scenario
+    >>> sc = load_scenario("7m-bottom")
+    >>> xs = np.linspace(6.0, 0.0, 40)
+    >>> p = Path.from_poses(np.column_stack([xs, np.zeros(40), np.zeros(40)]), -1)
+    >>> lot = sc.build_lot()
+    >>> min_clearance(p, lot, sc.vehicle) == verify_path(p, lot, sc.vehicle).min_clearance_m
+    True
+    """
+    poses = path.resample(step).poses
+    clear = lot.footprint_clearance(poses[:: _clearance_stride(len(poses))], vehicle, margin)
+    return float(clear.min()) if len(clear) else float("nan")
+
+
 def verify_plan(
     path: Path,
     lot: Lot,
@@ -144,10 +173,12 @@ def verify_plan(
     planner: PlannerConfig,
     *,
     local_start: int | None = None,
+    clearance: bool = True,
 ) -> Verification:
     """:func:`verify_path` of a start-to-goal plan with the planner's settings: the
     footprint grown by ``planner.safety_margin``, resampled at ``planner.verify_step``,
-    ending at the goal within the local planner's tolerances."""
+    ending at the goal within the local planner's tolerances (``clearance``: as in
+    :func:`verify_path`)."""
     return verify_path(
         path,
         lot,
@@ -158,6 +189,7 @@ def verify_plan(
         eps_xy=math.hypot(planner.clothoid.eps_y, planner.clothoid.x_stop),
         eps_psi=planner.clothoid.eps_psi,
         local_start=local_start,
+        clearance=clearance,
     )
 
 
