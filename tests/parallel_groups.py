@@ -33,7 +33,8 @@ MACHINE_GROUP = "machine"
 #: their promise is that results do not depend on load.)
 #: The lane kernel's tests compare it with the plain per-pose kernel, which nothing but
 #: them compiles: on one worker, so that two workers do not both compile it at the same
-#: moment (in CI's log two of its tests, one per worker, took 78 and 83 s).
+#: moment (in CI's log two of its tests, one per worker, took 78 and 83 s). A run of the
+#: whole suite compiles it in its warm-up (``tests/warm_up.py``) before the workers start.
 GROUPED_MODULES: dict[str, str] = {
     "reliability/test_determinism.py": MACHINE_GROUP,
     "reliability/test_kill.py": MACHINE_GROUP,
