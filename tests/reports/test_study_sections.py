@@ -339,6 +339,14 @@ def test_sweep_with_tick_and_delay_axes(tmp_path):
     assert len(dead.tables[0].header) == 3 + 4 + 3
     for name in ("robustness-ticks.png", "robustness-dead-time.png"):
         assert (tmp_path / "rep" / "figures" / name).stat().st_size > 1000
+    # rendered: the subsections' anchors and figures in the page, their tables in
+    # summary.md
+    built = rh.build_report(_entries(), tmp_path / "rep", extra=[sec])
+    text = built.html.read_text(encoding="utf-8")
+    for anchor in ("robustness", "robustness-ticks", "robustness-dead-time"):
+        assert f'id="{anchor}"' in text
+    assert "figures/robustness-ticks.png" in text
+    assert "0.04 m p50 / p95" in built.summary.read_text(encoding="utf-8")
     # a sweep of the scale alone has no subsection
     write_results(_sweep_rows(), csv)
     assert ss.sweep_robustness_section(csv, tmp_path / "rep").subsections == ()
