@@ -134,7 +134,8 @@ def profile(label: str, fn: Callable[[], Any], runs: int, top: int) -> None:
 def plan_part(runs: int, top: int) -> None:
     for name in ("7m-bottom", "6m-top"):
         scen = reachpark.load_scenario(name)
-        rs = reachpark.Planner(scen).reachable_set
+        # the set cache of $REACHPARK_CACHE_DIR when it is set (None: computed here)
+        rs = reachpark.Planner(scen, cache_dir=os.environ.get("REACHPARK_CACHE_DIR")).reachable_set
         profile(f"plan {name}", lambda s=scen, r=rs: reachpark.plan(s, reachable_set=r), runs, top)
 
 
