@@ -3,10 +3,11 @@ stopped at once after Ctrl-C."""
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import time
 
-from reachpark.studies.pool import process_pool, stop_pool
+from reachpark.studies.pool import process_pool, stop_pool, worker_gone
 
 
 def _threads() -> int:
@@ -47,4 +48,21 @@ def test_stop_pool_terminates_a_worker_in_the_middle_of_a_run():
         assert [w.pid for w in workers] == [pid]
     finally:
         stop_pool(pool)
-    assert not workers[0].is_alive() and workers[0].exitcode is not None
+    # ended: its exit code known, or reaped by another waiter of this process (then
+    # multiprocessing never learns the exit code; CI saw ``is_alive()`` stay true)
+    assert worker_gone(workers[0])
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        pass  # reaped: gone
+    else:
+        assert workers[0].exitcode is not None  # a pid that exists is no zombie of ours
+
+
+def test_a_worker_reaped_by_another_waiter_counts_as_gone():
+    proc = multiprocessing.get_context("spawn").Process(target=time.sleep, args=(2.0,))
+    proc.start()
+    assert not worker_gone(proc)  # sleeping
+    os.waitpid(proc.pid, 0)  # someone else's waitpid takes the exit status
+    assert proc.is_alive()  # multiprocessing cannot tell any more ...
+    assert worker_gone(proc)  # ... but the pid is gone

@@ -38,7 +38,14 @@ THREAD_VARIABLES = (
     "NUMBA_NUM_THREADS",
 )
 
-__all__ = ["THREAD_VARIABLES", "InlineExecutor", "process_pool", "stop_pool", "worker_init"]
+__all__ = [
+    "THREAD_VARIABLES",
+    "InlineExecutor",
+    "process_pool",
+    "stop_pool",
+    "worker_gone",
+    "worker_init",
+]
 
 
 def process_pool(workers: int, *, threads_per_worker: int = 1) -> cf.ProcessPoolExecutor:
@@ -125,7 +132,8 @@ def stop_pool(executor: cf.Executor) -> None:
     """Stop a process pool now: queued runs cancelled, running workers terminated
     (after Ctrl-C, instead of waiting for the runs in flight).
 
-    A worker still alive 5 s after SIGTERM gets SIGKILL. The workers are taken before
+    A worker still alive 5 s after SIGTERM gets SIGKILL, and the call returns once
+    every worker has ended (:func:`worker_gone`; at most 10 s more). The workers are taken before
     the shutdown: ``ProcessPoolExecutor.shutdown`` drops
     its table of processes, and a worker left running would keep this process from
     exiting until its run ends (the interpreter joins the pool's threads at exit).
@@ -140,3 +148,22 @@ def stop_pool(executor: cf.Executor) -> None:
         if proc.is_alive():  # SIGTERM blocked (a mask inherited from a thread) or ignored
             proc.kill()
             proc.join(timeout=5)
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and not all(worker_gone(p) for p in procs):
+        time.sleep(0.02)
+
+
+def worker_gone(proc: Any) -> bool:
+    """Whether the worker process ``proc`` has ended: its exit code is known, or its
+    pid no longer exists (another waiter of this process reaped it, e.g. a
+    ``waitpid(-1)`` of a library's child watcher: then ``multiprocessing`` never
+    learns its exit code and ``is_alive()`` stays true)."""
+    if proc.exitcode is not None:
+        return True
+    try:
+        os.kill(proc.pid, 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # the pid was reused by another user's process
+        return True
+    return False
