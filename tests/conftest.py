@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 import pytest
@@ -43,22 +44,49 @@ def pytest_configure(config: pytest.Config) -> None:
     settings.load_profile("thorough" if name == "thorough" else "portable")
 
 
+#: The warm-up of this run (controller of a parallel run of the whole suite only).
+_WARM_UP = pytest.StashKey["warm_up.WarmUp"]()
+
+
 def pytest_sessionstart(session: pytest.Session) -> None:
-    """Before the workers start (pytest-xdist starts them after this hook): compile the
-    numba kernels and compute the paper scenarios' sets once (``tests/warm_up.py``)."""
+    """Before the workers start (pytest-xdist starts them after this hook): start
+    compiling the numba kernels and computing the paper scenarios' sets once
+    (``tests/warm_up.py``); the workers start and collect meanwhile, and
+    :func:`pytest_xdist_node_collection_finished` waits for it before any test runs."""
     workers = warm_up.workers(session.config)
     if workers < 2:
         return
     rs = session.config._tmp_path_factory.getbasetemp() / RS_CACHE  # the workers' shared_tmp
     rs.mkdir(exist_ok=True)
-    seconds, problems = warm_up.run(rs, workers)
-    say = session.config.pluginmanager.get_plugin("terminalreporter")
+    session.config.stash[_WARM_UP] = warm_up.start(rs, workers)
+
+
+def _finish_warm_up(config: pytest.Config) -> None:
+    w = config.stash.get(_WARM_UP, None)
+    if w is None or w.result is not None:
+        return
+    seconds, problems = w.wait()
+    say = config.pluginmanager.get_plugin("terminalreporter")
     if say is not None:
         say.write_line(
             f"warm-up (tests/warm_up.py): numba kernels and paper sets in {seconds:.0f} s"
         )
         for p in problems:
             say.write_line(f"warm-up: {p}")
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_node_collection_finished(node: Any, ids: list[str]) -> None:
+    """Before pytest-xdist schedules the first test (it does so once every worker has
+    collected, after this hook): wait for the warm-up."""
+    _finish_warm_up(node.config)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """A run that ends before scheduling (a collection error, Ctrl-C): stop the warm-up."""
+    w = session.config.stash.get(_WARM_UP, None)
+    if w is not None:
+        w.stop()
 
 
 def _module(item: pytest.Item) -> str | None:

@@ -68,3 +68,23 @@ def test_a_crashed_process_stops_the_processes_waiting_for_it(tmp_path, monkeypa
     monkeypatch.setattr(warm_up, "__file__", str(script))
     _, problems = warm_up.run(tmp_path / "rscache", 2)
     assert sorted(problems) == ["exit status -9", "exit status 7"]  # the waiting one killed
+
+
+SLEEP = """
+import time
+time.sleep(600)
+"""
+
+
+def test_start_returns_at_once_and_stop_ends_the_processes(tmp_path, monkeypatch):
+    """``start`` does not wait (the workers collect meanwhile); ``stop`` (a run ended
+    before its first test) kills what still runs, and ``wait`` then reports the same."""
+    script = tmp_path / "sleep.py"
+    script.write_text(SLEEP, encoding="utf-8")
+    monkeypatch.setattr(warm_up, "__file__", str(script))
+    w = warm_up.start(tmp_path / "rscache", 2)
+    assert len(w.procs) == 2 and [p.poll() for p in w.procs] == [None, None]
+    seconds, problems = w.stop()
+    assert problems == ["exit status -9", "exit status -9"]
+    assert all(p.returncode == -9 for p in w.procs)
+    assert w.wait() == (seconds, problems) and w.stop() == (seconds, problems)

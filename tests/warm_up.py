@@ -7,12 +7,14 @@ every pytest-xdist worker that reaches a planning test before the other has writ
 the cache compiles them again, as does every ``reachpark`` subprocess a test starts
 meanwhile. The six paper scenarios' sets (the ``planners`` fixture's, and those of
 the command-line tests planning them) would likewise be computed by whichever workers
-get there first. So ``tests/conftest.py`` runs this module first (the README's test
+get there first. So ``tests/conftest.py`` starts this module first (the README's test
 command and ``.ci/run``: the whole suite on workers, ``pytest_sessionstart`` of the
-controller): a few processes take the tasks below in turn, each task once, a task
-only after those it needs (a compiled kernel is then loaded from numba's cache, not
-compiled again). What they write is what the tests would have written: numba's cache
-and the run's set cache (``rs_cache``), both through atomic renames.
+controller) and waits for it before the first test is handed to a worker (the
+workers start and collect the tests meanwhile): a few processes take the tasks below
+in turn, each task once, a task only after those it needs (a compiled kernel is then
+loaded from numba's cache, not compiled again). What they write is what the tests
+would have written: numba's cache and the run's set cache (``rs_cache``), both through
+atomic renames.
 
 Run by hand: ``python tests/warm_up.py CACHE_DIR [PROCESSES]``.
 """
@@ -31,7 +33,7 @@ from pathlib import Path
 
 import pytest
 
-__all__ = ["TASKS", "TASKS_FAILED", "run", "work", "workers"]
+__all__ = ["TASKS", "TASKS_FAILED", "WarmUp", "run", "start", "work", "workers"]
 
 #: The planner on a coarse grid: a fraction of a second of work once compiled.
 COARSE = {
@@ -97,13 +99,15 @@ def _paper_set(name: str) -> Callable[[Path], object]:
 #: name -> (the names it needs done first, the work). Taken in this order, each by the
 #: first free process whose needs are met. The plain kernel needs nothing: a process
 #: done with the direct plan compiles it while another still compiles the set's kernels
-#: (which every set task waits for).
+#: (which every later task waits for). The goal-set plan (compiling the goal-set
+#: search, the longest task after the set's kernels) comes before the six sets (a few
+#: seconds each), so that no process computes sets while the last one compiles it.
 TASKS: dict[str, tuple[tuple[str, ...], Callable[[Path], object]]] = {
     "coarse set": ((), _coarse_set),
     "direct plan": ((), _direct_plan),
     "plain kernel": ((), _plain_kernel),
-    **{f"set {n}": (("coarse set",), _paper_set(n)) for n in PAPER_SCENARIOS},
     "goal-set plan": (("coarse set", "direct plan"), _goal_set_plan),
+    **{f"set {n}": (("coarse set",), _paper_set(n)) for n in PAPER_SCENARIOS},
 }
 
 
@@ -173,38 +177,74 @@ def _environment() -> dict[str, str]:
     return env
 
 
-def run(cache: Path, processes: int) -> tuple[float, list[str]]:
-    """Run the warm-up in ``processes`` processes (at most one per task); returns the
-    wall time and the stderr of every process that reported a failure."""
-    t0 = time.perf_counter()
-    n = max(1, min(processes, len(TASKS)))
-    with contextlib.ExitStack() as stack:
-        logs = [stack.enter_context(tempfile.TemporaryFile("w+")) for _ in range(n)]
-        procs = [
+class WarmUp:
+    """The warm-up processes of :func:`start`, running until :meth:`wait` (or
+    :meth:`stop`) is called."""
+
+    def __init__(self, cache: Path, processes: int) -> None:
+        self.t0 = time.perf_counter()
+        n = max(1, min(processes, len(TASKS)))
+        self._stack = contextlib.ExitStack()  # the logs, closed by stop()
+        self.logs = [
+            self._stack.enter_context(tempfile.TemporaryFile("w+"))  # noqa: SIM115
+            for _ in range(n)
+        ]
+        self.procs = [
             subprocess.Popen(
                 [sys.executable, __file__, str(cache)],
                 env=_environment(),
                 stdout=subprocess.DEVNULL,
                 stderr=log,
             )
-            for log in logs
+            for log in self.logs
         ]
+        self.result: tuple[float, list[str]] | None = None
+
+    def wait(self) -> tuple[float, list[str]]:
+        """Wait until every process has ended (or one crashed: the others are then
+        killed); returns the wall time since the start and the stderr of every
+        process that reported a failure. Later calls return the same."""
+        if self.result is not None:
+            return self.result
         try:
-            while None in (codes := [p.poll() for p in procs]):  # every process polled
+            while None in (codes := [p.poll() for p in self.procs]):  # every process polled
                 if any(c not in (None, 0, TASKS_FAILED) for c in codes):
                     break  # a crash: its tasks will never be done
                 time.sleep(0.2)
         finally:
-            for p in procs:
-                with contextlib.suppress(ProcessLookupError):
-                    p.kill()
-                p.wait()
+            result = self.stop()
+        return result
+
+    def stop(self) -> tuple[float, list[str]]:
+        """Kill what still runs and collect the processes' reports; returns what
+        :meth:`wait` returns (idempotent)."""
+        if self.result is not None:
+            return self.result
+        for p in self.procs:
+            with contextlib.suppress(ProcessLookupError):
+                p.kill()
+            p.wait()
         problems = []
-        for p, log in zip(procs, logs, strict=True):
+        for p, log in zip(self.procs, self.logs, strict=True):
             log.seek(0)
             if p.returncode != 0:
                 problems.append(log.read().strip() or f"exit status {p.returncode}")
-    return time.perf_counter() - t0, problems
+        self._stack.close()
+        self.result = (time.perf_counter() - self.t0, problems)
+        return self.result
+
+
+def start(cache: Path, processes: int) -> WarmUp:
+    """Start the warm-up in ``processes`` processes (at most one per task) and return
+    at once: the caller goes on (pytest-xdist starts its workers, which collect the
+    tests meanwhile) and calls :meth:`WarmUp.wait` before the first test runs."""
+    return WarmUp(cache, processes)
+
+
+def run(cache: Path, processes: int) -> tuple[float, list[str]]:
+    """Run the warm-up in ``processes`` processes (at most one per task); returns the
+    wall time and the stderr of every process that reported a failure."""
+    return start(cache, processes).wait()
 
 
 if __name__ == "__main__":
