@@ -94,9 +94,11 @@ def test_shapely_check_accepts_a_free_path_and_rejects_a_colliding_one(cases):
 
 
 @pytest.mark.slow
-def test_a_planned_case_passes_the_shapely_check(cases, tmp_path):
+def test_a_planned_case_passes_the_shapely_check(cases, rs_cache):
     text, _ = cases[0]
-    rows = bench_bays.run_case(text, str(tmp_path), None)
+    # the run's set cache: the TPCAP car's S_r (once per vehicle and grid) is shared
+    # with the other tests planning TPCAP lots; this lot's collision pass is its own
+    rows = bench_bays.run_case(text, str(rs_cache), None)
     assert set(rows) == {"reachable", "paper", "direct"}
     assert rows["reachable"]["label"] in ("stage", "fallback:direct", "fallback:extended")
     assert rows["reachable"]["shifts"] is not None and rows["reachable"]["length"] > 0

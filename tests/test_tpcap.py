@@ -20,7 +20,7 @@ from reachpark.tpcap import (
     perpendicular_case,
     scenario_from_case,
 )
-from suite_profile import count
+from suite_profile import count, variants
 
 SQUARE = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
 
@@ -250,8 +250,17 @@ def test_tight_bay_cases_cover_widths_sides_and_aisles():
     assert bays == {"bay240", "bay250", "bay260"} and sides == {"left", "right"}
 
 
+# Each tight bay is a reachable set of its own (a collision pass of its own): one bay of each
+# width in the default run, both sides among them, all six in the thorough profile.
 @pytest.mark.slow
-@pytest.mark.parametrize("name", TIGHT)
+@pytest.mark.thorough
+@pytest.mark.parametrize(
+    "name",
+    variants(
+        TIGHT,
+        ("perp-bay240-aisle55-left", "perp-bay250-aisle60-right", "perp-bay260-aisle70-left"),
+    ),
+)
 def test_tight_bay_cases_plan(name):
     p = Planner(load_tpcap(name)).plan()
     assert p.success, p.message

@@ -12,6 +12,7 @@ import math
 import pytest
 
 from reachpark.cli.main import main
+from suite_profile import variants
 
 pytestmark = pytest.mark.slow
 
@@ -37,10 +38,13 @@ def _recomputed(run_dir):
     return rmse, pos, psi
 
 
-@pytest.mark.parametrize(
-    "effect",
-    ["odometry_resolution = 0.02", "odometry_resolution = 0.04", "steer_dead_time = 0.1"],
-)
+EFFECTS = ["odometry_resolution = 0.02", "odometry_resolution = 0.04", "steer_dead_time = 0.1"]
+
+
+# A closed loop each: the 2 cm ticks and the dead time in the default run, the 4 cm
+# ticks too in the thorough profile (tests/suite_profile.py).
+@pytest.mark.thorough
+@pytest.mark.parametrize("effect", variants(EFFECTS, EFFECTS[::2]))
 def test_one_effect_on_paper_parks_within_3_cm(effect, tmp_path, capsys):
     cfg = tmp_path / "effect.toml"
     cfg.write_text(f"[disturbance]\n{effect}\n")

@@ -16,6 +16,7 @@ from reachpark.control.registry import CONTROLLERS, make_controller
 from reachpark.plugins import load_plugins
 from reachpark.scenario import builtin_scenarios, load_scenario
 from reachpark.vehicle import VehicleParams
+from suite_profile import variants
 
 EXAMPLE = Path(__file__).parents[2] / "examples" / "proportional_controller"
 MODULE = EXAMPLE / "reachpark_proportional.py"
@@ -118,12 +119,17 @@ def test_the_package_entry_point_finds_the_controller(tmp_path, monkeypatch):
     assert cls.__name__ == "Proportional" and "reachpark_proportional" in sys.modules
 
 
+# A closed loop each: a scenario of either corridor width in the
+# default run, all six in the thorough profile (tests/suite_profile.py).
 @pytest.mark.slow
-@pytest.mark.parametrize("name", builtin_scenarios())
-def test_the_example_parks_the_six_scenarios(proportional, name):
+@pytest.mark.thorough
+@pytest.mark.parametrize("name", variants(builtin_scenarios(), ("7m-bottom", "6m-top")))
+def test_the_example_parks_the_six_scenarios(proportional, name, rs_cache):
     import reachpark
 
-    run = reachpark.simulate(load_scenario(name), controller="proportional", seed=0)
+    scen = load_scenario(name)
+    # the run's set cache: the paper sets are the warm-up's (tests/warm_up.py)
+    run = reachpark.simulate(scen, controller="proportional", seed=0, cache_dir=rs_cache)
     m = run.metrics
     assert run.success, run.message
     assert m["collision_free"] and m["controller"] == "proportional"

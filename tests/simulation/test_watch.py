@@ -24,6 +24,7 @@ from reachpark.simulation.monitor import SafetyMonitor
 from reachpark.simulation.perception import Perception, objects_at
 from reachpark.simulation.watch import Action, Watch
 from reachpark.vehicle import VehicleParams
+from suite_profile import variants
 
 V = VehicleParams()
 
@@ -286,7 +287,12 @@ def _touched(run, scen):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["7m-bottom-pedestrian", "7m-bottom-box"])
+# The pedestrian (a moving object: the car waits, then replans) takes several times
+# the box's closed loop: the box in the default run, both in the thorough one.
+@pytest.mark.thorough
+@pytest.mark.parametrize(
+    "name", variants(["7m-bottom-pedestrian", "7m-bottom-box"], ["7m-bottom-box"])
+)
 def test_the_car_parks_around_objects_and_never_touches_them(name, planners, tmp_path):
     scen = load_scenario(name)
     plan = planners["7m-bottom"].plan()
