@@ -7,9 +7,20 @@ lateral (+-5 cm) and heading (+-0.05 rad) errors and a random wheel angle near t
 feedforward, at the speed of the profile (the same requests for every controller).
 Each built-in controller answers all of them; the table gives the median and p99 of
 the call's wall time and CPU time (thread time) and the median's ratio to the MPC's,
-measured in the same run. The row ``mpc (osqp api)`` is the same MPC calling OSQP
+measured in the same run. The row ``mpc (osqp)`` is the MPC on the sparse QP solved by
+OSQP (``controller.mpc.solver = "osqp"``), ``mpc (osqp api)`` the same calling OSQP
 through its public Python class instead of the compiled solver's methods (the same
 bits; the baseline of that change).
+
+``--closed-loop`` records the MPC steps of closed loops (``--loop-scenarios``, "paper"
+and "mismatch", EKF, ``--seeds`` seeds, with the default solver) and replays every step
+through each variant in turn: ``daqp`` (the default: the condensed QP, DAQP warm-started
+from the shifted active set), ``daqp unshifted`` (DAQP's own reuse of its last active
+set), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp api`` and any
+``--variant name=key:value,...`` of ``MPCConfig`` fields (on the default solver unless
+it sets ``solver``). The table gives the CPU time per step (median, p99, max), its
+ratio to OSQP's, the iterations, the fallbacks (steps not solved) and the largest
+difference of the command from OSQP's.
 """
 
 from __future__ import annotations
@@ -17,6 +28,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 import time
 from typing import Any
 
@@ -144,18 +156,32 @@ def _parse_variant(text: str) -> tuple[str, dict[str, Any]]:
     out: dict[str, Any] = {}
     for kv in filter(None, spec.split(",")):
         key, _, val = kv.partition(":")
-        out[key] = (
-            {"True": True, "False": False}.get(val)
-            if val in ("True", "False")
-            else (float(val) if any(c in val for c in ".e") else int(val))
-        )
+        out[key] = _value(val)
     return name, out
+
+
+def _value(text: str) -> Any:
+    """A variant's value: a bool, an int, a float, or else the text itself."""
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 def closed_loop(args: argparse.Namespace) -> None:
     """Replay the recorded MPC steps through every variant, in turn per step."""
     loops = _record_loops(args.loop_scenarios, args.seeds, args.cache)
-    variants = {"direct": ({}, True), "osqp api": ({}, False)}
+    osqp = {"solver": "osqp"}
+    variants: dict[str, tuple[dict[str, Any], bool]] = {
+        "daqp": ({"solver": "daqp"}, True),
+        "daqp unshifted": ({"solver": "daqp"}, False),
+        "osqp": (osqp, True),
+        "osqp api": (osqp, False),
+    }
     for text in args.variant:
         name, ov = _parse_variant(text)
         variants[name] = (ov, True)
@@ -166,8 +192,11 @@ def closed_loop(args: argparse.Namespace) -> None:
     for veh, mcfg, events in loops:
         mpcs = {}
         for k, (ov, fast) in variants.items():
-            mpcs[k] = LateralMPC(veh, dataclasses.replace(mcfg, **ov))
-            mpcs[k].qp = QPCalls(mpcs[k].prob, fast=fast)
+            m = mpcs[k] = LateralMPC(veh, dataclasses.replace(mcfg, **ov))
+            if m.dense is not None:
+                m.dense.shift = fast
+            else:
+                m.qp = QPCalls(m.prob, fast=fast)
         for ev in events:
             for k, m in mpcs.items():
                 if ev[0] == "reset":
@@ -179,22 +208,23 @@ def closed_loop(args: argparse.Namespace) -> None:
                 its[k].append(r.iterations)
                 us[k].append(r.u)
                 fb[k] += not r.solved
-    ref = np.asarray(us["direct"])
-    base = float(np.median(cpu["direct"]))
+    ref = np.asarray(us["osqp"])
+    base = float(np.median(cpu["osqp"]))
     print(
         f"{len(ref)} MPC steps of {len(loops)} closed loops ({', '.join(args.loop_scenarios)}; "
-        f"paper + mismatch, EKF, {args.seeds} seeds), replayed per variant in turn"
+        f"paper + mismatch, EKF, {args.seeds} seeds), replayed per variant in turn (load "
+        f"average {os.getloadavg()[0]:.1f})"
     )
     print(
-        f"{'variant':14s} {'cpu med ms':>10s} {'cpu p99':>8s} {'x direct':>8s} {'it med':>6s} "
-        f"{'it p99':>6s} {'it max':>6s} {'fallback':>8s} {'max |du| rad':>12s}"
+        f"{'variant':14s} {'cpu med ms':>10s} {'cpu p99':>8s} {'cpu max':>8s} {'x osqp':>7s} "
+        f"{'it med':>6s} {'it p99':>6s} {'it max':>6s} {'fallback':>8s} {'max |du| rad':>12s}"
     )
     for k in variants:
         c = np.asarray(cpu[k]) * 1e3
         it = np.asarray(its[k])
         print(
-            f"{k:14s} {np.median(c):10.4f} {np.percentile(c, 99):8.4f} "
-            f"{np.median(c) / (1e3 * base):8.3f} {np.median(it):6.0f} "
+            f"{k:14s} {np.median(c):10.4f} {np.percentile(c, 99):8.4f} {c.max():8.3f} "
+            f"{np.median(c) / (1e3 * base):7.3f} {np.median(it):6.0f} "
             f"{np.percentile(it, 99):6.0f} {it.max():6d} {fb[k]:8d} "
             f"{np.abs(np.asarray(us[k]) - ref).max():12.2e}"
         )
@@ -217,13 +247,15 @@ def main() -> None:
     reqs, scen = _requests(args.scenario, args.requests, cache=args.cache)
     print(f"{args.scenario}: {len(reqs)} requests x {args.repeat} passes per controller")
     rows = {}
-    for name in [*controller_names(), "mpc (osqp api)"]:
+    for name in [*controller_names(), "mpc (osqp)", "mpc (osqp api)"]:
         kind = name.split(" ")[0]
         cfg = ControllerConfig(**{**scen.controller.__dict__, "type": kind})
+        if name != kind:
+            cfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver="osqp"))
         t0 = time.perf_counter()
         ctl = make_controller(kind, scen.vehicle, cfg)
         build = time.perf_counter() - t0
-        if name != kind:
+        if name == "mpc (osqp api)":
             ctl.mpc.qp = QPCalls(ctl.mpc.prob, fast=False)
         mine = [_preview_cut(r, ctl.horizon) for r in reqs]
         wall, cpu = [], []

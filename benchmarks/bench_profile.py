@@ -20,11 +20,14 @@ Parts:
     :func:`reachpark.simulate` watches it (``--runs`` seeds).
 ``floor``
     The same closed loop unprofiled (``--runs`` seeds) beside its floor: the CPU time
-    of the MPC's QP calls alone (OSQP's data update, warm start and solve, timed
+    of the MPC's QP calls alone (the solver's data update, warm start and solve, timed
     inside the loop) plus the plant alone (a fresh plant of the same seed driven by
     the run's logged commands), and the loop's time over the floor; then the MPC's
-    steps split into OSQP's data update, its solve and the Python around them, and the
-    lot watch's time per plant step.
+    steps split into the QP's data update (DAQP: the condensing; OSQP: its update with
+    the refactorisation), its solve (DAQP: the change of variables, its update and
+    solve) and the Python around them, and the lot watch's time per plant step. Once
+    per solver of ``--solvers`` (default ``daqp osqp``: the MPC's two backends in the
+    same run, seed by seed in turn).
 ``reproduce``
     ``reachpark.reproduce`` of the six scenarios with one job, without the comparison
     studies, into a temporary directory (slow: about a minute; off by default).
@@ -40,6 +43,7 @@ from __future__ import annotations
 import argparse
 import cProfile
 import dataclasses
+import itertools
 import math
 import os
 import pstats
@@ -178,7 +182,7 @@ def loop_part(runs: int, top: int) -> None:
 
 
 class _TimedQP:
-    """The MPC's OSQP calls with their CPU time summed (a proxy of ``LateralMPC.qp``),
+    """The MPC's QP calls with their CPU time summed (a proxy of ``LateralMPC.qp``),
     in all and per call (``update``: the data update, with OSQP's refactorisation;
     ``warm_start``; ``solve``)."""
 
@@ -244,11 +248,12 @@ def _plant_alone(scen: Any, dist: Any, seed: int, log: dict[str, Any], n_max: in
     return time.thread_time() - c
 
 
-def floor_part(runs: int) -> None:
-    scen, pl, dist, cfg = _loop_case()
+def floor_part(runs: int, solvers: list[str]) -> None:
+    scen, pl, dist, cfg0 = _loop_case()
     n_max = math.ceil(scen.plant.max_duration / scen.plant.ts)
-    rows = []
-    for seed in range(runs + 1):
+    rows: dict[str, list[tuple[float, ...]]] = {s: [] for s in solvers}
+    for seed, solver in itertools.product(range(runs + 1), solvers):
+        cfg = dataclasses.replace(cfg0, mpc=dataclasses.replace(cfg0.mpc, solver=solver))
         lateral = MPCController(scen.vehicle, cfg)
         timed = _TimedQP(lateral.mpc.qp)
         lateral.mpc.qp = timed  # type: ignore[assignment]
@@ -272,7 +277,7 @@ def floor_part(runs: int) -> None:
         if seed > 0:  # the first run warms up
             n_plant = len(res.log["t"])
             watch_s = must_stop.cpu if must_stop is not None else math.nan
-            rows.append(
+            rows[solver].append(
                 (
                     loop,
                     timed.cpu,
@@ -284,19 +289,20 @@ def floor_part(runs: int) -> None:
                     1e6 * (loop - step.cpu - plant) / n_plant,
                 )
             )
-    med = [statistics.median(r[i] for r in rows) for i in range(len(rows[0]))]
-    loop, qp, plant, upd, sol, py, watch_us, rest_us = med
-    print(
-        f"closed loop 7m-bottom (mismatch, EKF, lot watched), CPU medians over {runs} seeds: "
-        f"loop {1e3 * loop:.0f} ms; floor {1e3 * (qp + plant):.0f} ms = QPs {1e3 * qp:.0f} ms "
-        f"+ plant {1e3 * plant:.0f} ms; loop / floor {loop / (qp + plant):.2f} (load average "
-        f"{os.getloadavg()[0]:.1f})"
-    )
-    print(
-        f"  per MPC step (means): OSQP update {upd:.3f} ms, solve {sol:.3f} ms, Python around "
-        f"them {py:.3f} ms; per plant step: the lot watch {watch_us:.1f} us, everything "
-        f"but the MPC and the plant {rest_us:.1f} us"
-    )
+    for solver, rs in rows.items():
+        med = [statistics.median(r[i] for r in rs) for i in range(len(rs[0]))]
+        loop, qp, plant, upd, sol, py, watch_us, rest_us = med
+        print(
+            f"closed loop 7m-bottom (mismatch, EKF, lot watched), MPC on {solver}, CPU "
+            f"medians over {runs} seeds: loop {1e3 * loop:.0f} ms; floor "
+            f"{1e3 * (qp + plant):.0f} ms = QPs {1e3 * qp:.0f} ms + plant {1e3 * plant:.0f} ms; "
+            f"loop / floor {loop / (qp + plant):.2f} (load average {os.getloadavg()[0]:.1f})"
+        )
+        print(
+            f"  per MPC step (means): QP update {upd:.3f} ms, solve {sol:.3f} ms, Python "
+            f"around them {py:.3f} ms; per plant step: the lot watch {watch_us:.1f} us, "
+            f"everything but the MPC and the plant {rest_us:.1f} us"
+        )
 
 
 def reproduce_part(top: int) -> None:
@@ -320,6 +326,13 @@ def main(argv: list[str] | None = None) -> int:
         choices=["plan", "loop", "floor", "reproduce"],
     )
     ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument(
+        "--solvers",
+        nargs="+",
+        default=["daqp", "osqp"],
+        choices=["daqp", "osqp"],
+        help="the MPC's QP solvers of --what floor",
+    )
     ap.add_argument("--top", type=int, default=12)
     args = ap.parse_args(argv)
     if "plan" in args.what:
@@ -327,7 +340,7 @@ def main(argv: list[str] | None = None) -> int:
     if "loop" in args.what:
         loop_part(args.runs, args.top)
     if "floor" in args.what:
-        floor_part(args.runs)
+        floor_part(args.runs, args.solvers)
     if "reproduce" in args.what:
         reproduce_part(args.top)
     return 0

@@ -1,11 +1,14 @@
 """Benchmark of the tracking stack: MPC step time, feedforward solve, closed-loop wall time.
 
-Run ``python benchmarks/bench_tracking.py [--repeat 5] [--synthetic]``. For every
-scenario (the six built-in scenarios, planned once with ``reachpark.plan``; or, with
-``--synthetic`` or when the planner is not available, the synthetic test paths) the
-closed loop is run ``--repeat`` times (seed 0, "paper" disturbances) and the table
-shows the median over the repeats of: MPC step time (median and p99 per run),
-feedforward solve time, wall time of the whole run, and the simulated duration.
+Run ``python benchmarks/bench_tracking.py [--repeat 5] [--synthetic] [--solvers daqp
+osqp]``. For every scenario (the six built-in scenarios, planned once with
+``reachpark.plan``; or, with ``--synthetic`` or when the planner is not available, the
+synthetic test paths) and every MPC solver of ``--solvers`` (``controller.mpc.solver``;
+default: the default solver alone) the closed loop is run ``--repeat`` times (seed 0,
+"paper" disturbances) and the table shows the median over the repeats of: MPC step
+time (median and p99 per run), feedforward solve time, wall time of the whole run, the
+simulated duration and the RMSEs; with two solvers, a last table gives the largest
+difference of the RMSEs and final errors between them over the scenarios.
 
 For scale, the same MPC problem is also solved through cvxpy (if importable), with
 the parameters updated per step, on the states logged by one run.
@@ -21,6 +24,7 @@ the same invocation so that the ratio is meaningful on a loaded machine.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import sys
@@ -30,6 +34,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig
+from reachpark.control.config import MPC_SOLVERS
 from reachpark.simulation import DisturbanceConfig, track
 from reachpark.vehicle import VehicleParams
 
@@ -121,6 +126,15 @@ def _cvxpy_mpc_ms(vehicle: VehicleParams, cfg: MPCConfig, steps: int = 200) -> f
 
 
 _PLAN: dict[str, object] = {}
+#: The metrics of a run compared between the solvers.
+_COMPARED = (
+    "rmse_lat_m",
+    "rmse_psi_rad",
+    "max_lat_m",
+    "final_long_m",
+    "final_lat_m",
+    "final_psi_rad",
+)
 
 
 def _one_run(job: tuple[str, str, int]) -> float:
@@ -181,6 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--realistic", action="store_true", help="original vs realistic loop")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--sweep", type=int, default=12, help="seeds of the throughput sweep")
+    ap.add_argument("--solvers", nargs="+", default=[MPCConfig().solver], choices=list(MPC_SOLVERS))
     args = ap.parse_args(argv)
     if args.realistic:
         realistic(args.repeat, args.workers, args.sweep)
@@ -196,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = ControllerConfig()
     dist = DisturbanceConfig.profile("paper")
     header = (
-        f"{'scenario':<18} {'mpc med ms':>10} {'mpc p99 ms':>10} {'cpu p99 ms':>10} "
+        f"{'scenario':<18} {'solver':<6} {'mpc med ms':>10} {'mpc p99 ms':>10} {'cpu p99 ms':>10} "
         f"{'ff solve s':>10} "
         f"{'wall s':>8} {'sim s':>7} {'rmse lat':>9} {'rmse psi':>9} {'fails':>5} status"
     )
@@ -209,33 +224,44 @@ def main(argv: list[str] | None = None) -> int:
     print(header)
     print("-" * len(header))
     last_vehicle = VehicleParams()
+    finals: dict[str, list[tuple[float, ...]]] = {sv: [] for sv in args.solvers}
     for name, path, ls, veh, check in cases:
-        runs = [
-            track(
-                path,
-                vehicle=veh,
-                controller=cfg,
-                disturbance=dist,
-                seed=0,
-                local_start=ls,
-                collision_check=check,
+        for solver in args.solvers:
+            scfg = dataclasses.replace(cfg, mpc=dataclasses.replace(cfg.mpc, solver=solver))
+            runs = [
+                track(
+                    path,
+                    vehicle=veh,
+                    controller=scfg,
+                    disturbance=dist,
+                    seed=0,
+                    local_start=ls,
+                    collision_check=check,
+                )
+                for _ in range(args.repeat)
+            ]
+            med = statistics.median
+            m = runs[-1].metrics
+            print(
+                f"{name:<18} {solver:<6} "
+                f"{med(r.metrics['mpc_solve_ms_median'] for r in runs):>10.3f} "
+                f"{med(r.metrics['mpc_solve_ms_p99'] for r in runs):>10.3f} "
+                f"{med(r.stats['mpc_cpu_ms_p99'] for r in runs):>10.3f} "
+                f"{med(r.stats['feedforward_solve_s'] for r in runs):>10.3f} "
+                f"{med(r.metrics['wall_s'] for r in runs):>8.3f} {m['duration_s']:>7.1f} "
+                f"{m['rmse_lat_m']:>9.4f} {m['rmse_psi_rad']:>9.4f} {m['mpc_failures']:>5d} "
+                f"{runs[-1].status}"
             )
-            for _ in range(args.repeat)
-        ]
-        med = statistics.median
-        m = runs[-1].metrics
-        print(
-            f"{name:<18} {med(r.metrics['mpc_solve_ms_median'] for r in runs):>10.3f} "
-            f"{med(r.metrics['mpc_solve_ms_p99'] for r in runs):>10.3f} "
-            f"{med(r.stats['mpc_cpu_ms_p99'] for r in runs):>10.3f} "
-            f"{med(r.stats['feedforward_solve_s'] for r in runs):>10.3f} "
-            f"{med(r.metrics['wall_s'] for r in runs):>8.3f} {m['duration_s']:>7.1f} "
-            f"{m['rmse_lat_m']:>9.4f} {m['rmse_psi_rad']:>9.4f} {m['mpc_failures']:>5d} "
-            f"{runs[-1].status}"
-        )
+            finals[solver].append(tuple(float(m[k]) for k in _COMPARED))
         last_vehicle = veh
+    if len(args.solvers) == 2:
+        a, b = (np.asarray(finals[sv]) for sv in args.solvers)
+        print(f"\nlargest |{args.solvers[0]} - {args.solvers[1]}| over the scenarios:")
+        for k, d in zip(_COMPARED, np.abs(a - b).max(axis=0), strict=True):
+            print(f"  {k:<22} {d:.3g}")
     # the MPC alone, for scale against cvxpy
-    mpc = LateralMPC(last_vehicle, cfg.mpc)
+    solver = args.solvers[0]
+    mpc = LateralMPC(last_vehicle, dataclasses.replace(cfg.mpc, solver=solver))
     n = mpc.N
     rng = np.random.default_rng(0)
     for _ in range(300):
@@ -254,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
     cv = _cvxpy_mpc_ms(last_vehicle, cfg.mpc)
     print()
     print(
-        f"MPC step alone (N = {n}, random states): reachpark/OSQP {ours:.3f} ms median, "
+        f"MPC step alone (N = {n}, random states): reachpark/{solver} {ours:.3f} ms median, "
         f"{ours99:.3f} ms p99 (CPU {cpu99:.3f} ms p99); "
         + (f"cvxpy/OSQP {cv:.3f} ms median" if cv is not None else "cvxpy not installed, skipped")
     )

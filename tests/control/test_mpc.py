@@ -1,4 +1,5 @@
-"""The OSQP LTV-MPC: fixed sparsity pattern, hard limits, failure handling."""
+"""The LTV-MPC on either solver: fixed sparsity pattern (OSQP), hard limits, failure
+handling."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ def _refs(n, delta=0.0, kappa=0.0):
 def test_pattern_survives_zero_speed_and_straights():
     # cold solves of a transient need many ADMM iterations; in the loop warm starts
     # keep them at ~30
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
+    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000, solver="osqp"))
     mpc.qp = QPCalls(mpc.prob, fast=False)  # OSQP's own class keeps the data it was given
     n = mpc.N
     nnz = mpc.prob._derivative_cache["A"].nnz
@@ -36,7 +37,7 @@ def test_pattern_survives_zero_speed_and_straights():
 def test_direct_solver_calls_give_the_public_api_bits():
     # the per-step calls straight into OSQP's compiled solver are the public class's
     # calls without its checks and copies: the same commands, bit for bit
-    fast, public = LateralMPC(VEH, MPCConfig()), LateralMPC(VEH, MPCConfig())
+    fast, public = (LateralMPC(VEH, MPCConfig(solver="osqp")) for _ in range(2))
     public.qp = QPCalls(public.prob, fast=False)
     assert fast.qp._direct is not None and public.qp._direct is None
     n = fast.N
@@ -53,9 +54,10 @@ def test_direct_solver_calls_give_the_public_api_bits():
     assert fast.failures == public.failures
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
 @pytest.mark.parametrize("direction", [1, -1])
-def test_corrects_lateral_error_with_the_right_sign(direction):
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
+def test_corrects_lateral_error_with_the_right_sign(direction, solver):
+    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000, solver=solver))
     n = mpc.N
     # car 5 cm left of the path, heading along it: it must first turn its heading
     # towards the path (e_psi < 0 forward, > 0 in reverse, since e_lat' = v e_psi),
@@ -67,8 +69,9 @@ def test_corrects_lateral_error_with_the_right_sign(direction):
     assert np.sign(psi_rate) == -direction
 
 
-def test_hard_steering_rate_and_angle_limits_under_step_reference():
-    cfg = MPCConfig()
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_hard_steering_rate_and_angle_limits_under_step_reference(solver):
+    cfg = MPCConfig(solver=solver)
     mpc = LateralMPC(VEH, cfg)
     n = mpc.N
     du = VEH.steer_time_constant * VEH.max_steer_rate
@@ -82,8 +85,15 @@ def test_hard_steering_rate_and_angle_limits_under_step_reference():
         delta = max(-VEH.max_steer, min(VEH.max_steer, delta))
 
 
-def test_solver_failure_counts_and_falls_back():
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=1, check_termination=1))
+@pytest.mark.parametrize(
+    "limits",
+    [
+        {"solver": "osqp", "max_iter": 1, "check_termination": 1},
+        {"solver": "daqp", "daqp_iter_limit": 1},
+    ],
+)
+def test_solver_failure_counts_and_falls_back(limits):
+    mpc = LateralMPC(VEH, MPCConfig(**limits))
     n = mpc.N
     out = [mpc.step((0.05, 0.01, 0.0), np.full(n, 0.5), *_refs(n, delta=0.1)) for _ in range(3)]
     assert all(not r.solved for r in out)

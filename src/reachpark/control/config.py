@@ -21,6 +21,7 @@ from reachpark.config import ParamTable, from_mapping
 from reachpark.control.registry import CONTROLLERS, ESTIMATORS
 
 __all__ = [
+    "MPC_SOLVERS",
     "ControllerConfig",
     "FeedforwardConfig",
     "LQRConfig",
@@ -44,9 +45,13 @@ def _frac(obj: Any, owner: str, names: tuple[str, ...]) -> None:
 _bool = check_bool
 
 
+#: The QP solvers of the MPC (:attr:`MPCConfig.solver`).
+MPC_SOLVERS = ("daqp", "osqp")
+
+
 @dataclass(frozen=True)
 class MPCConfig:
-    """Linear time-varying MPC on the path-error model, solved with OSQP.
+    """Linear time-varying MPC on the path-error model, solved with DAQP or OSQP.
 
     States ``(e_lat, e_psi, delta)`` (lateral error, heading error, actual front-wheel
     angle), input the steering command ``u`` through the actuator's first-order lag.
@@ -84,6 +89,17 @@ class MPCConfig:
         error model is not stabilisable).
     steer_margin, rate_margin : float
         Fractions of ``max_steer`` / ``max_steer_rate`` used as HARD constraints.
+    solver : {"daqp", "osqp"}
+        The QP solver of every step (the same problem either way). ``"daqp"``
+        (default): the QP condensed to the ``N`` input moves, solved by DAQP's dual
+        active set from the last step's active set shifted by one step
+        (:mod:`reachpark.control.mpc_condensed`); exact up to rounding, and its time per
+        step does not grow on the steps where ADMM converges slowly. ``"osqp"``: the
+        sparse QP with states and inputs as variables, solved by OSQP's ADMM to the
+        tolerances ``eps_abs``, ``eps_rel`` (:mod:`reachpark.control.mpc_qp`).
+    daqp_iter_limit : int
+        DAQP's iteration limit (each iteration adds or removes one constraint of the
+        ``3 N``; default 1000). A step that reaches it falls back as a failed solve does.
     eps_abs, eps_rel : float
         OSQP tolerances.
     max_iter : int
@@ -139,6 +155,8 @@ class MPCConfig:
     terminal_min_speed: float = 0.1
     steer_margin: float = 1.0
     rate_margin: float = 1.0
+    solver: str = "osqp"
+    daqp_iter_limit: int = 1000
     eps_abs: float = 1e-5
     eps_rel: float = 1e-5
     max_iter: int = 4000
@@ -189,6 +207,9 @@ class MPCConfig:
         _frac(self, o, ("steer_margin", "rate_margin", "offset_forgetting"))
         object.__setattr__(self, "horizon", check_int(o, "horizon", self.horizon, minimum=2))
         object.__setattr__(self, "max_iter", check_int(o, "max_iter", self.max_iter, minimum=1))
+        check_in(o, "solver", self.solver, MPC_SOLVERS)
+        it = check_int(o, "daqp_iter_limit", self.daqp_iter_limit, minimum=1)
+        object.__setattr__(self, "daqp_iter_limit", it)
         object.__setattr__(
             self,
             "check_termination",

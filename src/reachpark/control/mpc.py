@@ -48,6 +48,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
@@ -56,6 +57,7 @@ from reachpark.control.delay import DeadTimeIdentifier, DeadTimePredictor
 from reachpark.control.lateral import LateralCommand, LateralRequest, Preview
 from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
+from reachpark.control.mpc_condensed import DenseQPCalls
 from reachpark.control.mpc_qp import (
     QPCalls,
     constraint_pattern,
@@ -172,8 +174,8 @@ class LateralMPC:
         self._Ax = np.empty(3 * n_h)
         self._m, self._nv = m, nv
         self._build_terminal_table(Pm)
-        self.prob = osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
-        self.qp = QPCalls(self.prob)
+        self._term_gi = self._term_key
+        self._make_solver(Pm, Am)
         self._Px = np.empty(len(self._px_idx))
         self._xs = np.empty(nv)
         self._z0 = np.empty(3)
@@ -199,6 +201,29 @@ class LateralMPC:
         self._last_u: NDArray[np.float64] | None = None
         self._last_age = 0
         self._last_x: NDArray[np.float64] | None = None
+
+    def _make_solver(self, Pm: sp.csc_matrix, Am: sp.csc_matrix) -> None:
+        """The solver of ``MPCConfig.solver``: ``dense`` (the condensed problem's DAQP
+        workspace) or ``prob`` (OSQP's sparse problem), the other None; ``qp`` its
+        per-step calls."""
+        cfg = self.cfg
+        self.dense: DenseQPCalls | None = None
+        self.prob: osqp.OSQP | None = None
+        self.qp: QPCalls | DenseQPCalls
+        if cfg.solver == "daqp":
+            self.dense = self.qp = DenseQPCalls(
+                self.N,
+                self.a,
+                cfg.r_steer,
+                cfg.r_rate,
+                self.dmax,
+                self.du_max,
+                self._dyn_row0,
+                iter_limit=cfg.daqp_iter_limit,
+            )
+        else:
+            self.prob = osqp_problem(Pm, self._q, Am, self._l, self._u, cfg)
+            self.qp = QPCalls(self.prob)
 
     def _build_terminal_table(self, Pm: sp.csc_matrix) -> None:
         """Terminal cost (dlqr) per direction and speed; the cost matrix ``Pm`` starts
@@ -243,7 +268,9 @@ class LateralMPC:
         return cfg.terminal_weight * (sc[:, None] * S * sc[None, :])
 
     def reset(self) -> None:
-        """Forget the stored input sequence (at a new segment)."""
+        """Forget the stored input sequence and the warm start (at a new segment)."""
+        if self.dense is not None:
+            self.dense.reset()
         self._last_u = None
         self._last_age = 0
         self._last_x = None
@@ -260,6 +287,95 @@ class LateralMPC:
         xs[nxv : nxv + n_h - 1] = x[nxv + 1 :]
         xs[nxv + n_h - 1] = x[-1]
         return xs
+
+    def _step_data(
+        self,
+        state: tuple[float, float, float],
+        va: NDArray[np.float64],
+        kappa: NDArray[np.float64],
+        dff: NDArray[np.float64],
+        e_lat_ff: NDArray[np.float64],
+        e_psi_ff: NDArray[np.float64],
+        offset: float,
+        scale: float,
+        gain: float,
+    ) -> NDArray[np.float64]:
+        """This step's sparse QP data into the preallocated arrays; the scaled initial
+        state."""
+        cfg, n_h = self.cfg, self.N
+        dfo = dff[:n_h] + offset
+        par = self._par
+        par[0] = cfg.dt * (1.0 + scale)
+        par[1] = 1.0 + gain
+        z0 = self._z0
+        z0[0] = float(state[0]) / par[3]
+        z0[1] = float(state[1]) / par[4]
+        z0[2] = float(state[2])
+        # dynamics entries, bounds, reference and linear cost -2 H ref of the stages
+        # (the lateral weight per stage lowered at low speed: MPCConfig.lat_speed_ref)
+        step_data(
+            va,
+            np.asarray(kappa, dtype=float),
+            dff,
+            np.tan(dfo),
+            np.cos(dfo),
+            np.asarray(e_lat_ff, dtype=float),
+            np.asarray(e_psi_ff, dtype=float),
+            z0,
+            par,
+            self._Ax,
+            self._l,
+            self._u,
+            self._ref,
+            self._q,
+            self._wl,
+        )
+        return z0
+
+    def _terminal_cost(self, va: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The terminal block ``P`` (of ``X' H X``) for the speed and direction at the
+        horizon's end, with its linear cost written into ``q``."""
+        cfg, n_h = self.cfg, self.N
+        v_last, v_first = float(va[-1]), float(va[0])
+        v_end = abs(v_last)
+        d_end = 1 if (v_last if v_last != 0 else (v_first if v_first != 0 else 1)) > 0 else -1
+        vt = max(v_end, cfg.terminal_min_speed)
+        gi = min(self._v_range, key=lambda i: abs(self._v_list[i] - vt))
+        P = self._P_table[d_end][gi]
+        self._q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ self._ref[3 * n_h : 3 * n_h + 3])
+        self._term_gi = (d_end, gi)
+        return P
+
+    def _solve_osqp(
+        self, va: NDArray[np.float64], state: tuple[float, float, float], z0: NDArray[np.float64]
+    ) -> tuple[str, int, NDArray[np.float64]]:
+        """The sparse QP's update, warm start and solve by OSQP."""
+        cfg, n_h = self.cfg, self.N
+        self._terminal_cost(va)
+        d_end, gi = self._term_gi
+        Px: NDArray[np.float64] | None = None
+        Px_idx: NDArray[np.int64] | None = None
+        if cfg.lat_speed_ref > 0 or self._term_key != (d_end, gi):
+            self._term_vals[:] = self._term_table[d_end][gi]
+            self._term_key = (d_end, gi)
+            if cfg.lat_speed_ref > 0:
+                Px = self._Px
+                nt = len(self._term_vals)
+                Px[:nt] = self._term_vals
+                np.multiply(self._wl, 2.0, out=Px[nt:])
+                Px_idx = self._px_idx
+            else:
+                Px, Px_idx = self._term_vals, self._term_idx
+        self.qp.update(self._q, self._l, self._u, self._Ax, self._A_idx, Px, Px_idx)
+        if self._last_x is not None:
+            # the last iterate shifted by one step (primal; OSQP keeps the duals: shifting
+            # them too was measured to need more iterations, not fewer)
+            self.qp.warm_start(self._shifted(self._last_x, z0), None)
+        else:
+            # after a reset: the present state held over the horizon, duals zero
+            guess = np.concatenate([np.tile(z0, n_h + 1), np.full(n_h, float(state[2]))])
+            self.qp.warm_start(guess, np.zeros(self._m))
+        return self.qp.solve()
 
     # --------------------------------------------------------------------- step
     def step(
@@ -291,85 +407,32 @@ class LateralMPC:
         """
         t0 = time.perf_counter()
         c0 = time.thread_time()
-        cfg, n_h = self.cfg, self.N
-        va = np.asarray(v, dtype=float)
         dff = offset_free_target(np.asarray(delta_ff, dtype=float), offset, gain)
-        dfo = dff[:n_h] + offset
-        par = self._par
-        par[0] = cfg.dt * (1.0 + scale)
-        par[1] = 1.0 + gain
-        z0 = self._z0
-        z0[0] = float(state[0]) / par[3]
-        z0[1] = float(state[1]) / par[4]
-        z0[2] = float(state[2])
-        ref, q, wl = self._ref, self._q, self._wl
-        # dynamics entries, bounds, reference and linear cost -2 H ref of the stages
-        # (the lateral weight per stage lowered at low speed: MPCConfig.lat_speed_ref)
-        step_data(
-            va,
-            np.asarray(kappa, dtype=float),
-            dff,
-            np.tan(dfo),
-            np.cos(dfo),
-            np.asarray(e_lat_ff, dtype=float),
-            np.asarray(e_psi_ff, dtype=float),
-            z0,
-            par,
-            self._Ax,
-            self._l,
-            self._u,
-            ref,
-            q,
-            wl,
-        )
-        # terminal block
-        v_last, v_first = float(va[-1]), float(va[0])
-        v_end = abs(v_last)
-        d_end = 1 if (v_last if v_last != 0 else (v_first if v_first != 0 else 1)) > 0 else -1
-        vt = max(v_end, cfg.terminal_min_speed)
-        gi = min(self._v_range, key=lambda i: abs(self._v_list[i] - vt))
-        P = self._P_table[d_end][gi]
-        q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ ref[3 * n_h : 3 * n_h + 3])
-        Px: NDArray[np.float64] | None = None
-        Px_idx: NDArray[np.int64] | None = None
-        if cfg.lat_speed_ref > 0 or self._term_key != (d_end, gi):
-            self._term_vals[:] = self._term_table[d_end][gi]
-            self._term_key = (d_end, gi)
-            if cfg.lat_speed_ref > 0:
-                Px = self._Px
-                nt = len(self._term_vals)
-                Px[:nt] = self._term_vals
-                np.multiply(wl, 2.0, out=Px[nt:])
-                Px_idx = self._px_idx
-            else:
-                Px, Px_idx = self._term_vals, self._term_idx
-        self.qp.update(q, self._l, self._u, self._Ax, self._A_idx, Px, Px_idx)
-        if self._last_x is not None:
-            # the last iterate shifted by one step (primal; OSQP keeps the duals: shifting
-            # them too was measured to need more iterations, not fewer)
-            self.qp.warm_start(self._shifted(self._last_x, z0), None)
+        va = np.asarray(v, dtype=float)
+        z0 = self._step_data(state, va, kappa, dff, e_lat_ff, e_psi_ff, offset, scale, gain)
+        if self.dense is not None:
+            P = self._terminal_cost(va)
+            self.qp.update(self._Ax, self._l, self._q, self._wl, self._w, P, z0)
+            status, iters, x_sol = self.qp.solve()
         else:
-            # after a reset: the present state held over the horizon, duals zero
-            guess = np.concatenate([np.tile(z0, n_h + 1), np.full(n_h, float(state[2]))])
-            self.qp.warm_start(guess, np.zeros(self._m))
-        status, iters, x_sol = self.qp.solve()
+            status, iters, x_sol = self._solve_osqp(va, state, z0)
         solved = status == "solved"
         delta0 = float(state[2])
         if np.isfinite(x_sol).all():
             self._last_x = x_sol  # warm start, solved or not
         if solved:
-            useq = x_sol[self.nxv :]
+            useq = x_sol if self.dense is not None else x_sol[self.nxv :]
             self._last_u = useq
             self._last_age = 0
             u0, source = float(useq[0]), "mpc"
         else:
             self.failures += 1
             self._last_age += 1
-            if self._last_u is not None and self._last_age < n_h:
+            if self._last_u is not None and self._last_age < self.N:
                 u0, source = float(self._last_u[self._last_age]), "shifted"
             else:
                 u0, source = float(dff[0]), "feedforward"
-            log.debug("OSQP status %s: using %s input", status, source)
+            log.debug("QP status %s: using %s input", status, source)
         # always inside the hard limits (a solved QP already is, up to tolerance)
         u0 = self.limits.clip(u0, delta0)
         ms = (time.perf_counter() - t0) * 1e3
