@@ -14,9 +14,9 @@ bits; the baseline of that change).
 
 ``--closed-loop`` records the MPC steps of closed loops (``--loop-scenarios``, "paper"
 and "mismatch", EKF, ``--seeds`` seeds, with the default solver) and replays every step
-through each variant in turn: ``daqp`` (the default: the condensed QP, DAQP warm-started
-from the shifted active set), ``daqp unshifted`` (DAQP's own reuse of its last active
-set), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp api`` and any
+through each variant in turn (in an order rotated per step): ``daqp`` (the condensed
+QP, DAQP warm-started from the shifted active set), ``daqp unshifted`` (from the last
+active set as it was), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp api`` and any
 ``--variant name=key:value,...`` of ``MPCConfig`` fields (on the default solver unless
 it sets ``solver``). The table gives the CPU time per step (median, p99, max), its
 ratio to OSQP's, the iterations, the fallbacks (steps not solved) and the largest
@@ -197,8 +197,12 @@ def closed_loop(args: argparse.Namespace) -> None:
                 m.dense.shift = fast
             else:
                 m.qp = QPCalls(m.prob, fast=fast)
-        for ev in events:
-            for k, m in mpcs.items():
+        names = list(mpcs)
+        for i, ev in enumerate(events):
+            # each step through every variant, in an order rotated per step (the first
+            # to touch a step's arrays does not always pay for it)
+            for k in names[i % len(names) :] + names[: i % len(names)]:
+                m = mpcs[k]
                 if ev[0] == "reset":
                     m.reset()
                     continue

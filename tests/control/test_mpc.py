@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
 from reachpark.control.mpc_qp import QPCalls, osqp_problem
@@ -263,3 +265,21 @@ def test_gain_zero_gives_the_commands_of_the_model_without_gain_bit_for_bit():
         assert a.u == b.u and a.iterations == b.iterations
         differ += c.u != a.u
     assert differ >= 5  # (the others are at a hard limit of the rate or angle)
+
+
+@settings(max_examples=300, deadline=None)
+@given(vt=st.floats(0.0, 5.0, allow_nan=False))
+def test_terminal_speed_lookup_is_the_nearest_grid_speed(vt):
+    """The arithmetic lookup picks the speed the full scan picks (the first on a tie)."""
+    mpc = _LOOKUP
+    g = mpc._v_list
+    want = min(range(len(g)), key=lambda i: abs(g[i] - vt))
+    assert mpc._nearest_speed(vt) == want
+    for i in range(len(g)):  # the grid's own speeds and the midpoints between them
+        assert mpc._nearest_speed(g[i]) == i
+        if i:
+            mid = 0.5 * (g[i - 1] + g[i])
+            assert mpc._nearest_speed(mid) == min(range(len(g)), key=lambda j: abs(g[j] - mid))
+
+
+_LOOKUP = LateralMPC(VEH, MPCConfig())

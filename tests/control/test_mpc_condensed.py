@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 
 from reachpark.control import LateralMPC, MPCConfig
 from reachpark.control.mpc_condensed import (
-    DenseQPCalls,
     condense,
     condensed_constraints,
     from_ldp,
@@ -168,39 +167,38 @@ def test_warm_started_steps_agree_over_a_drive():
 
 def test_ldp_transform_round_trips():
     rng = np.random.default_rng(3)
-    n = 6
+    n, a = 6, 0.45
     M = rng.normal(size=(n, n))
     H = M @ M.T + n * np.eye(n)
     f = rng.normal(size=n)
-    G = rng.normal(size=(9, n))
-    L, Aw, fw = np.zeros((n, n)), np.zeros((9, n)), np.zeros(n)
-    assert to_ldp(H, f, G, L, Aw, fw)
+    C, _ = condensed_constraints(n, a)
+    G = np.vstack([np.eye(n), C])
+    L, Li, Aw, fw = np.zeros((n, n)), np.zeros((n, n)), np.zeros((3 * n, n)), np.zeros(n)
+    assert to_ldp(H, f, a, L, Li, Aw, fw)
     np.testing.assert_allclose(L @ L.T, H, atol=1e-12)
+    np.testing.assert_allclose(Li @ L, np.eye(n), atol=1e-12)
     u = rng.normal(size=n)
     w = L.T @ u
-    back = np.zeros(n)
-    from_ldp(L, w, back)
+    back, sense = np.zeros(n), np.zeros(3 * n, dtype=np.int32)
+    from_ldp(Li, w, np.zeros(3 * n), True, back, sense)
     np.testing.assert_allclose(back, u, atol=1e-12)
-    # the same rows
+    # the same rows, and the same minimiser without constraints (u* = -H^-1 f, w* = -fw)
     np.testing.assert_allclose(Aw @ w, G @ u, atol=1e-12)
-    # the same cost up to the constant -0.5 fw' fw... of the completed square: both
-    # minimisers coincide (u* = -H^-1 f, w* = -fw)
-    u_star = -np.linalg.solve(H, f)
-    np.testing.assert_allclose(L.T @ u_star, -fw, atol=1e-12)
-    assert not to_ldp(-H, f, G, L, Aw, fw)
+    np.testing.assert_allclose(L.T @ -np.linalg.solve(H, f), -fw, atol=1e-12)
+    assert not to_ldp(-H, f, a, L, Li, Aw, fw)
 
 
 def test_shifted_active_set_moves_each_block_one_step():
-    qp = DenseQPCalls(4, 0.5, 0.05, 0.3, 0.5, 0.1, 3)
-    lam = np.zeros(12)
+    n = 4
+    Li, w, u = np.eye(n), np.zeros(n), np.zeros(n)
+    lam = np.zeros(3 * n)
     lam[[1, 6, 11]] = [0.3, -0.2, 0.1]
-    qp._next_sense(lam)
-    want = np.zeros(12, dtype=np.int32)
-    want[[0, 5, 10, 11]] = [1, 3, 1, 1]
-    assert qp.sense.tolist() == want.tolist()
-    qp.shift = False
-    qp._next_sense(lam)
-    assert qp.sense.tolist() == [0, 1, 0, 0, 0, 0, 3, 0, 0, 0, 0, 1]
+    sense = np.zeros(3 * n, dtype=np.int32)
+    from_ldp(Li, w, lam, True, u, sense)
+    # 1 active at the upper bound, 3 at the lower; the last of a block keeps its own
+    assert sense.tolist() == [1, 0, 0, 0, 0, 3, 0, 0, 0, 0, 1, 1]
+    from_ldp(Li, w, lam, False, u, sense)
+    assert sense.tolist() == [0, 1, 0, 0, 0, 0, 3, 0, 0, 0, 0, 1]
 
 
 def test_solver_is_a_validated_config_field():

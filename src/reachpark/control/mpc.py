@@ -245,7 +245,7 @@ class LateralMPC:
         self._term_vals = np.array([2.0 * P0[r, c] for r, c in self._term_rc])
         self._px_idx = np.concatenate([self._term_idx, self._lat_idx])
         self._v_list = self._v_grid.tolist()
-        self._v_range = range(len(self._v_list))
+        self._dv = (self._v_list[-1] - self._v_list[0]) / (len(self._v_list) - 1)
 
     # ------------------------------------------------------------------ helpers
     def _lat_factor(self, v: float) -> float:
@@ -340,11 +340,24 @@ class LateralMPC:
         v_end = abs(v_last)
         d_end = 1 if (v_last if v_last != 0 else (v_first if v_first != 0 else 1)) > 0 else -1
         vt = max(v_end, cfg.terminal_min_speed)
-        gi = min(self._v_range, key=lambda i: abs(self._v_list[i] - vt))
+        gi = self._nearest_speed(vt)
         P = self._P_table[d_end][gi]
         self._q[3 * n_h : 3 * n_h + 3] = -2.0 * (P @ self._ref[3 * n_h : 3 * n_h + 3])
         self._term_gi = (d_end, gi)
         return P
+
+    def _nearest_speed(self, vt: float) -> int:
+        """Index of the terminal table's speed nearest to ``vt`` (the first on a tie):
+        the grid is uniform, so only the cells around ``(vt - v0) / dv`` are compared."""
+        g = self._v_list
+        k = len(g) - 1
+        c = int((vt - g[0]) / self._dv) if self._dv > 0 else 0
+        best, err = -1, math.inf
+        for i in range(max(c - 1, 0), min(c + 2, k) + 1):
+            e = abs(g[i] - vt)
+            if e < err:
+                best, err = i, e
+        return best if best >= 0 else (0 if vt <= g[0] else k)
 
     def _solve_osqp(
         self, va: NDArray[np.float64], state: tuple[float, float, float], z0: NDArray[np.float64]
@@ -418,8 +431,8 @@ class LateralMPC:
             status, iters, x_sol = self._solve_osqp(va, state, z0)
         solved = status == "solved"
         delta0 = float(state[2])
-        if np.isfinite(x_sol).all():
-            self._last_x = x_sol  # warm start, solved or not
+        if self.dense is None and np.isfinite(x_sol).all():
+            self._last_x = x_sol  # OSQP's warm start, solved or not
         if solved:
             useq = x_sol if self.dense is not None else x_sol[self.nxv :]
             self._last_u = useq

@@ -36,6 +36,7 @@ __all__ = [
     "to_ldp",
 ]
 
+
 def condensed_constraints(n_h: int, a: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The constant rows of the condensed constraints and the free steering response.
 
@@ -206,15 +207,21 @@ def _bounds(
 def to_ldp(
     H: NDArray[np.float64],
     f: NDArray[np.float64],
-    G: NDArray[np.float64],
+    a: float,
     L: NDArray[np.float64],
+    Li: NDArray[np.float64],
     Aw: NDArray[np.float64],
     fw: NDArray[np.float64],
 ) -> bool:  # pragma: no cover - compiled (tests/control/test_mpc_condensed.py)
-    """The QP ``min 0.5 u' H u + f' u``, ``bl <= G u <= bu`` in ``w = L' u`` (``H = L
-    L'``): ``min 0.5 w' w + fw' w``, ``bl <= Aw w <= bu`` with ``fw = L^-1 f`` and ``Aw =
-    G L^-T``, in place. Its Hessian is the identity, so DAQP's update of the problem
-    needs no factorisation of its own. False if ``H`` is not positive definite."""
+    """The condensed QP ``min 0.5 u' H u + f' u``, ``bl <= G u <= bu`` (``G`` the
+    identity over the rows of :func:`condensed_constraints` for the lag ``a``) in ``w =
+    L' u`` (``H = L L'``): ``min 0.5 w' w + fw' w``, ``bl <= Aw w <= bu`` with ``fw = L^-1
+    f`` and ``Aw = G L^-T``, in place; ``Li = L^-1``. Its Hessian is the identity, so
+    DAQP's update of the problem needs no factorisation of its own. The rows of ``Aw``
+    follow the lag's recursion (steering row ``k`` is ``a`` times row ``k - 1`` plus
+    ``(1 - a)`` times the input row ``k``; rate row ``k`` is the input row less the
+    steering row ``k - 1``): ``O(N^2)`` besides the factorisation. False if ``H`` is
+    not positive definite."""
     n = H.shape[0]
     for j in range(n):  # Cholesky, lower triangle
         s = H[j, j]
@@ -229,35 +236,63 @@ def to_ldp(
             for k in range(j):
                 t -= L[i, k] * L[j, k]
             L[i, j] = t / d
-    for j in range(n):  # fw = L^-1 f
-        t = f[j]
-        for k in range(j):
-            t -= L[j, k] * fw[k]
-        fw[j] = t / L[j, j]
-    for r in range(G.shape[0]):  # each row of Aw: L^-1 g
+    for i in range(n):  # L^-1, column by column
+        Li[i, i] = 1.0 / L[i, i]
+        for k in range(i):
+            Li[k, i] = 0.0
+        for j in range(i + 1, n):
+            t = 0.0
+            for k in range(i, j):
+                t -= L[j, k] * Li[k, i]
+            Li[j, i] = t / L[j, j]
+    for j in range(n):
+        t = 0.0
+        for k in range(j + 1):
+            t += Li[j, k] * f[k]
+        fw[j] = t
+    b = 1.0 - a
+    for i in range(n):  # rows: the input i, the steering i + 1, the rate i
         for j in range(n):
-            t = G[r, j]
-            for k in range(j):
-                t -= L[j, k] * Aw[r, k]
-            Aw[r, j] = t / L[j, j]
+            e = Li[j, i]
+            Aw[i, j] = e
+            prev = Aw[n + i - 1, j] if i > 0 else 0.0
+            Aw[n + i, j] = a * prev + b * e
+            Aw[2 * n + i, j] = e - prev
     return True
 
 
 @njit(cache=True)
-def from_ldp(L: NDArray[np.float64], w: NDArray[np.float64], u: NDArray[np.float64]) -> None:
-    """``u = L^-T w`` in place (back substitution)."""  # pragma: no cover - compiled
-    n = L.shape[0]
-    for j in range(n - 1, -1, -1):
-        t = w[j]
-        for k in range(j + 1, n):
-            t -= L[k, j] * u[k]
-        u[j] = t / L[j, j]
+def from_ldp(
+    Li: NDArray[np.float64],
+    w: NDArray[np.float64],
+    lam: NDArray[np.float64],
+    shift: bool,
+    u: NDArray[np.float64],
+    sense: NDArray[np.int32],
+) -> None:  # pragma: no cover - compiled (tests/control/test_mpc_condensed.py)
+    """``u = L^-T w`` in place, and the next solve's starting active set in ``sense``:
+    the constraints with a nonzero multiplier (DAQP's sign: positive at the upper
+    bound, negative at the lower), shifted by one step in each block of ``N``
+    constraints when ``shift``."""
+    n = Li.shape[0]
+    for k in range(n):
+        t = 0.0
+        for j in range(k, n):
+            t += Li[j, k] * w[j]
+        u[k] = t
+    m = sense.shape[0]
+    for r in range(m):
+        if shift and r % n == n - 1:
+            src = r  # the last of its block keeps its own
+        else:
+            src = r + 1 if shift else r
+        x = lam[src]
+        # DAQP's sense bits: 1 active, 2 at its lower bound
+        sense[r] = 1 if x > 0.0 else (3 if x < 0.0 else 0)
 
 
 #: DAQP's exit flags that mean a solution (optimal; soft-constraint optimal).
 _SOLVED = (1, 2)
-#: Bits of DAQP's constraint sense: active, at its lower bound.
-_ACTIVE, _LOWER = 1, 2
 
 
 class DenseQPCalls:
@@ -300,6 +335,7 @@ class DenseQPCalls:
         "G",
         "H",
         "L",
+        "Li",
         "Pk",
         "ak",
         "bl",
@@ -335,6 +371,7 @@ class DenseQPCalls:
         self.par = np.array([a, r_steer, r_rate, dmax, du_max, dyn_row0], dtype=float)
         self.H = np.eye(n_h)
         self.L = np.zeros((n_h, n_h))
+        self.Li = np.zeros((n_h, n_h))
         self.f = np.zeros(n_h)
         self.fw = np.zeros(n_h)
         self.u = np.zeros(n_h)
@@ -394,7 +431,7 @@ class DenseQPCalls:
     def solve(self) -> tuple[str, int, NDArray[np.float64]]:
         """Solve from the (shifted) last active set: ``(status, iterations, u)``; on a
         failure from the shifted set, once more from the empty one."""
-        if not to_ldp(self.H, self.f, self.G, self.L, self.Aw, self.fw):
+        if not to_ldp(self.H, self.f, self.par[0], self.L, self.Li, self.Aw, self.fw):
             self.reset()
             return "not positive definite", 0, np.full(self.n, np.nan)
         model = self.model
@@ -409,19 +446,6 @@ class DenseQPCalls:
         if flag not in _SOLVED:
             self.reset()
             return f"daqp exit flag {flag}", iters, np.full(self.n, np.nan)
-        self._next_sense(np.asarray(info["lam"], dtype=float))
         u = np.empty(self.n)
-        from_ldp(self.L, np.asarray(w, dtype=float), u)
+        from_ldp(self.Li, w, info["lam"], self.shift, u, self.sense)
         return "solved", iters, u
-
-    def _next_sense(self, lam: NDArray[np.float64]) -> None:
-        """The active set of this solution (sign of the multipliers), shifted by one
-        step in each block of ``N`` constraints when ``shift``."""
-        s = self.sense
-        s[:] = 0
-        s[lam > 0.0] = _ACTIVE
-        s[lam < 0.0] = _ACTIVE | _LOWER
-        if self.shift:
-            n = self.n
-            for r0 in range(0, self.m, n):
-                s[r0 : r0 + n - 1] = s[r0 + 1 : r0 + n]
