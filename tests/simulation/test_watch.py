@@ -264,6 +264,88 @@ def test_the_lot_watch_blocks_without_a_plan_and_can_be_switched_off():
         MonitorConfig(watch_lot="yes")
 
 
+# ---------------------------------------------------------------- the final correction
+class FakeCorrector(FakeReplanner):
+    def correction(self, pose, length):
+        self.calls.append((pose, length))
+        status = ReplanStatus.CORRECTION if self.ok else ReplanStatus.FAILED
+        return Replan(self.ok, status, "fake", method="correction", seconds=0.002)
+
+
+def test_the_final_correction_only_beyond_its_bounds_and_at_most_max_corrections():
+    cfg = MonitorConfig(correct_position=0.03, correct_heading_deg=0.6, max_corrections=2)
+    w = Watch([], V, PerceptionConfig(latency_s=0.0), cfg, FakeCorrector(True))
+    goal = (0.0, 0.0, 0.0)
+    # within both bounds (2.9 cm, 0.59 deg): the run ends, nothing is asked
+    assert w.at_goal(10.0, (0.02, -0.021, math.radians(0.59)), goal) is None
+    assert w.replanner.calls == [] and w.corrections == []
+    # 3.1 cm off, or 0.61 deg: a correction each, of the configured length
+    assert w.at_goal(11.0, (0.0, 0.031, 0.0), goal).success
+    assert w.at_goal(12.0, (0.0, 0.0, -math.radians(0.61)), goal).success
+    assert [c[1] for c in w.replanner.calls] == [cfg.correction_length] * 2
+    assert [c["status"] for c in w.corrections] == ["correction", "correction"]
+    # the third is refused: max_corrections = 2
+    assert w.at_goal(13.0, (0.0, 0.2, 0.0), goal) is None and len(w.corrections) == 2
+    m = w.metrics(np.zeros(1), *np.zeros((3, 1)))
+    assert m["final_corrections"] == 2 and m["replans"] == 0
+    # the goal's own heading counts, modulo 2 pi
+    w2 = Watch([], V, PerceptionConfig(latency_s=0.0), cfg, FakeCorrector(False))
+    assert w2.at_goal(1.0, (1.0, 2.0, 2 * math.pi + 0.5), (1.0, 2.0, 0.5)) is None
+    assert w2.corrections == []
+    # a failed correction is recorded, not counted as driven, and gives None
+    assert w2.at_goal(2.0, (1.0, 2.1, 0.5), (1.0, 2.0, 0.5)) is None
+    assert w2.corrections[0]["status"] == "failed"
+    assert w2.metrics(np.zeros(1), *np.zeros((3, 1)))["final_corrections"] == 0
+    # a replanner without corrections, or max_corrections = 0: never
+    w3 = Watch([], V, PerceptionConfig(), cfg, FakeReplanner(True))
+    assert w3.at_goal(1.0, (0.0, 0.5, 0.0), goal) is None
+    off = MonitorConfig(max_corrections=0)
+    w4 = Watch([], V, PerceptionConfig(), off, FakeCorrector(True))
+    assert w4.at_goal(1.0, (0.0, 0.5, 0.0), goal) is None and w4.replanner.calls == []
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "expected"),
+    [
+        ("correct_position", 0.0, "> 0"),
+        ("correct_heading_deg", -1.0, "> 0"),
+        ("correction_length", math.nan, "finite"),
+        ("max_corrections", 1.5, "integer"),
+    ],
+)
+def test_final_correction_parameters_are_validated(field, value, expected):
+    with pytest.raises(ConfigError, match=rf"MonitorConfig\.{field} = .*{expected}"):
+        MonitorConfig(**{field: value})
+
+
+def test_the_correction_drives_forward_then_the_clothoid_into_the_goal():
+    from reachpark.planning.replan import Replanner
+
+    scen = load_scenario("7m-bottom")
+    rp = Replanner(scen, lot_clearance=0.03)
+    pose = (0.01, -0.04, math.radians(1.5))
+    r = rp.correction(pose, 2.5)
+    assert r.success and r.status == ReplanStatus.CORRECTION and r.method == "correction"
+    p = r.path
+    assert p.n_direction_changes == 1 and p.direction[0] == 1 and p.direction[-1] == -1
+    assert np.allclose(p.start, pose, atol=1e-12)
+    fwd = p[: r.local_start]
+    # straight along the heading, 2.5 m
+    assert fwd.length == pytest.approx(2.5, abs=1e-9)
+    assert np.allclose(fwd.psi, pose[2]) and np.all(fwd.kappa == 0.0)
+    assert np.allclose(fwd.end[:2], [pose[0] + 2.5 * math.cos(pose[2]),
+                                     pose[1] + 2.5 * math.sin(pose[2])])  # fmt: skip
+    # the reverse is the local planner's rollout from there, ending at the goal
+    cl = scen.planner.clothoid
+    assert abs(p.end[1]) <= cl.eps_y and abs(p.end[2]) <= cl.eps_psi and p.end[0] <= cl.x_stop
+    lot = scen.build_lot()
+    assert lot.footprint_free(p.resample(0.05).poses, scen.vehicle).all()
+    # deep in the slot's back wall's direction the forward drive is long enough; a pose
+    # far outside the lot has no free correction
+    bad = rp.correction((40.0, 40.0, 0.0), 2.5)
+    assert not bad.success and bad.status == ReplanStatus.FAILED and bad.path is None
+
+
 def test_with_objects_adds_restricted_areas_in_both_frames():
     s = load_scenario("7m-bottom")
     obj = np.asarray(box(8.0, 0.0))
@@ -339,6 +421,29 @@ def test_the_lot_watch_keeps_a_mismatched_car_off_the_slot_wall(planners):
     assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.05
     stops = run.tracking.safety_log["stops"]
     assert [s["reason"] for s in stops] == ["lot"] * m["stops_for_lot"]
+
+
+@pytest.mark.slow
+def test_a_mismatched_car_off_the_goal_corrects_and_parks_precisely(planners):
+    """7m-bottom "mismatch" seed 1014 ends its final reverse 2.3 cm / 1.64 deg from
+    the goal without the final correction; with it (the default) the car drives
+    forward, reverses again and parks within 5 cm / 1 deg."""
+    scen = load_scenario("7m-bottom").with_overrides(
+        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+    )
+    plan = planners["7m-bottom"].plan()
+    off = reachpark.simulate(
+        scen.with_overrides({"simulation.monitor.max_corrections": 0}),
+        plan=plan, seed=1014, disturbance="mismatch",
+    )
+    assert off.metrics["final_corrections"] == 0
+    assert abs(off.metrics["final_psi_rad"]) > math.radians(1.0)
+    run = reachpark.simulate(scen, plan=plan, seed=1014, disturbance="mismatch")
+    m = run.metrics
+    assert run.success and m["final_corrections"] >= 1
+    assert math.hypot(m["final_long_m"], m["final_lat_m"]) <= 0.05
+    assert abs(m["final_psi_rad"]) <= math.radians(1.0)
+    assert run.tracking.log["direction"][-1] == -1
 
 
 def test_no_events_no_watch_unless_the_lot_is_watched():

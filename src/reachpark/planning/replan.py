@@ -66,6 +66,8 @@ class ReplanStatus(StrEnum):
     CLOTHOID = "clothoid"
     #: the planning pipeline found a verified plan around the objects
     PLANNED = "planned"
+    #: the final correction: forward along the heading, then the clothoid into the goal
+    CORRECTION = "correction"
     #: no verified plan from here with these objects
     FAILED = "failed"
 
@@ -235,6 +237,44 @@ class Replanner:
         res = dataclasses.replace(res, seconds=time.perf_counter() - t0)
         self.replans.append(res)
         return res
+
+    def correction(self, pose: Sequence[float], length: float) -> Replan:
+        """The final correction from ``pose`` ``(x, y, psi)`` (parking frame), a car
+        standing near the goal but not at it: ``length`` metres forward along its
+        heading (straight wheels), then the local planner's clothoid back into the goal,
+        verified with the exact footprint against the lot (and its clearance
+        ``lot_clearance``). When that is not free, two and then one third of
+        ``length``; a failed :class:`Replan` when none is.
+
+        Examples
+        --------
+        >>> from reachpark.scenario import load_scenario
+        >>> rp = Replanner(load_scenario("7m-bottom"), lot_clearance=0.03)
+        >>> r = rp.correction((0.02, -0.03, 0.02), 1.5)  # doctest: +SKIP
+        >>> str(r.status), r.path.n_direction_changes, r.local_start > 0  # doctest: +SKIP
+        ('correction', 1, True)
+        """
+        t0 = time.perf_counter()
+        res = self._correct(np.asarray(pose, dtype=float), float(length))
+        return dataclasses.replace(res, seconds=time.perf_counter() - t0)
+
+    def _correct(self, pose: NDArray[np.float64], length: float) -> Replan:
+        vehicle, pcfg = self.scenario.vehicle, self.scenario.planner
+        x0, y0, p0 = (float(v) for v in pose)
+        for frac in (1.0, 2.0 / 3.0, 1.0 / 3.0):
+            n = max(2, int(np.ceil(frac * length / pcfg.clothoid.plan_step)) + 1)
+            s = np.linspace(0.0, frac * length, n)
+            ahead = np.column_stack([x0 + s * np.cos(p0), y0 + s * np.sin(p0), np.full(n, p0)])
+            back = rollout(ahead[-1], vehicle, pcfg.clothoid)
+            if not back.success:
+                continue
+            forward = Path.from_poses(ahead, 1, kappa=np.zeros(n))
+            path = Path.concatenate([forward, back.path])
+            ver = verify_plan(path, self._lot, vehicle, pcfg, local_start=n)
+            if ver.ok and not ver.min_clearance_m < self.lot_clearance:
+                msg = f"final correction: {frac * length:.2f} m forward, the clothoid back"
+                return Replan(True, ReplanStatus.CORRECTION, msg, path, n, "correction")
+        return Replan(False, ReplanStatus.FAILED, "no free final correction from here")
 
     def _plan(self, pose: NDArray[np.float64], objects: Sequence[NDArray[np.float64]]) -> Replan:
         vehicle = self.scenario.vehicle

@@ -685,6 +685,21 @@ class MonitorConfig:
         Predicted clearance [m] to the lot below which the car stops (default 0.03 m;
         a stop also needs the prediction to come closer than the car is now, so a car
         standing near a wall may drive away from it).
+    correct_position, correct_heading_deg : float
+        The final correction: a car that ends its final maneuver with its *estimated*
+        pose farther than ``correct_position`` [m] or ``correct_heading_deg`` [deg] from
+        the goal, and inside the lot, drives forward ``correction_length`` metres along
+        its heading and reverses into the goal again on the local planner's clothoid
+        from there (:meth:`reachpark.planning.replan.Replanner.correction`; the lot
+        verified as for a plan), at most ``max_corrections`` times (default 0.03 m /
+        0.6 deg, below the 5 cm / 1 deg of a precise parking so that the estimate's own
+        error leaves room; a run that ends within them is untouched).
+    correction_length : float
+        Length [m] of the correction's forward drive (default 2.5 m: over a shorter one the
+        clothoid back corrects with sharper steering, which the car overshoots; shorter ones, down
+        to a third of it, are tried when it is not free).
+    max_corrections : int
+        Final corrections per run at most (default 2; 0: none).
     """
 
     enabled: bool = True
@@ -699,9 +714,16 @@ class MonitorConfig:
     check_every: int = 5
     watch_lot: bool = True
     lot_margin: float = 0.03
+    correct_position: float = 0.03
+    correct_heading_deg: float = 0.6
+    correction_length: float = 2.5
+    max_corrections: int = 2
 
     def __post_init__(self) -> None:
         check_bool("MonitorConfig", "enabled", self.enabled)
+        for name in ("correct_position", "correct_heading_deg", "correction_length"):
+            check_positive("MonitorConfig", name, getattr(self, name))
+        check_int("MonitorConfig", "max_corrections", self.max_corrections)
         check_bool("MonitorConfig", "replan", self.replan)
         check_bool("MonitorConfig", "watch_lot", self.watch_lot)
         for name in ("margin", "lookahead", "reaction_s", "wait_s", "lot_margin"):

@@ -230,6 +230,7 @@ class TrackingLoop:
         self.status: TrackingStatus | None = None
         self.message = ""
         self.k = 0
+        self.pose_est: tuple[float, float, float] = (math.nan, math.nan, math.nan)
         self.ff = ff = compute_feedforward(
             path, vehicle, cfg, local_start=local_start, initial_steer=initial_steer
         )
@@ -307,6 +308,7 @@ class TrackingLoop:
         fix = self.sensors.pose_fix(k, car)
         est = self.offsets
         mx, my, mp = self.estimator.update(k, odo, fix)
+        self.pose_est = (mx, my, mp)
         if self._own_offsets:
             est.offset, est.scale = self.estimator.offset, self.estimator.scale  # type: ignore[attr-defined]
             if self._own_gain:
@@ -343,10 +345,8 @@ class TrackingLoop:
         car.step(self.steer_cmd, self.a_cmd, self.gear)
         self.k = k + 1
         if self.k > self._n_max:
-            self._finish(
-                TrackingStatus.TIMEOUT,
-                f"simulated duration reached {self.pcfg.max_duration} s",
-            )
+            msg = f"simulated duration reached {self.pcfg.max_duration} s"
+            self._finish(TrackingStatus.TIMEOUT, msg)
 
     def run(self) -> TrackingLoop:
         """Step until the run ends; returns ``self``."""
@@ -357,8 +357,13 @@ class TrackingLoop:
     def _finish(self, status: TrackingStatus, message: str) -> None:
         self.status, self.message, self.running = status, message, False
 
-    def _arrive(self, message: str) -> None:
-        """The final maneuver is done: parked, or off the goal, or still moving."""
+    def _arrive(self, message: str, t: float) -> None:
+        """The final maneuver is done: parked, off the goal or still moving; or a final
+        correction from the estimated pose (:meth:`.Watch.at_goal`) when it is too far."""
+        if self.watch is not None:
+            res = self.watch.at_goal(t, self.pose_est, self.goal)
+            if res is not None and self._switch(res, t, self.pose_est[2]):
+                return
         car = self.car
         status, where = judge_stop((car.x, car.y, car.psi), self.goal, car.v, self.goal_tolerance)
         self._finish(status, f"{message}: {where}")
@@ -477,7 +482,7 @@ class TrackingLoop:
                 self._align_t0 = t
             elif self.j == self._final_j:
                 self.phase = _DONE
-                self._arrive(f"final maneuver completed at t = {t:.2f} s")
+                self._arrive(f"final maneuver completed at t = {t:.2f} s", t)
             else:
                 self.next_part(mp)
 
@@ -494,7 +499,7 @@ class TrackingLoop:
         if abs(d_meas - target) <= cfg.align_tolerance or t - self._align_t0 > cfg.align_timeout:
             if final:
                 self.phase = _DONE
-                self._arrive(f"final maneuver completed, wheels straight at t = {t:.2f} s")
+                self._arrive(f"final maneuver completed, wheels straight at t = {t:.2f} s", t)
             else:
                 self.next_part(mp)
 
@@ -538,15 +543,15 @@ class TrackingLoop:
                 f"t = {t:.2f} s ({len(w.replans)} replans)",  # type: ignore[union-attr]
             )
 
-    def _switch(self, res: Any, t: float, mp: float) -> None:
-        """Track the replanned path ``res.path`` from here on."""
+    def _switch(self, res: Any, t: float, mp: float) -> bool:
+        """Track ``res.path`` from here on (False: no feedforward, nothing changed)."""
         ff = compute_feedforward(
             res.path, self.vehicle, self.cfg, local_start=res.local_start,
             initial_steer=self.car.steer,
         )
         if not ff.success:
             log.info("replanned path without feedforward (%s): waiting", ff.message)
-            return
+            return False
         self.path, self.ff = res.path, ff
         self.segs = [SegmentTrack(r, self.cfg.longitudinal.start_speed) for r in ff.segments]
         self._pieces.append((len(self._rows), res.path))
@@ -559,6 +564,7 @@ class TrackingLoop:
             self._align_t0 = t
         else:
             self.next_part(mp)
+        return True
 
     def next_part(self, psi: float) -> None:
         """Start the next driving part (gear, resets of the controllers)."""

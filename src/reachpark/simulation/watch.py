@@ -9,8 +9,11 @@ way is clear, to replan from the estimated pose after ``wait_s`` (the replanner 
 callable ``(pose, objects) -> Replan``, e.g.
 :class:`reachpark.planning.replan.Replanner`), or, after ``block_timeout_s``, that the
 car is blocked; after a stop for the lot it replans at once (the lot does not move
-away) and, with no plan from there, is blocked. Every decision depends on simulated
-time only, never on wall time.
+away) and, with no plan from there, is blocked. A car that ends its final maneuver
+with its estimated pose beyond ``monitor.correct_position`` / ``correct_heading_deg``
+of the goal gets a final correction (:meth:`Watch.at_goal`: forward, then the clothoid
+back, from the replanner's ``correction``). Every decision depends on simulated time
+only, never on wall time.
 """
 
 from __future__ import annotations
@@ -67,6 +70,9 @@ class Watch:
         (``"object"`` or ``"lot"``).
     replans : list of dict
         Every replan: ``t``, ``x``, ``y``, ``status``, ``method``, ``latency_s``.
+    corrections : list of dict
+        Every final correction tried: ``t``, ``x``, ``y``, ``psi`` (the estimated pose),
+        ``status``, ``latency_s``.
     """
 
     def __init__(
@@ -90,6 +96,7 @@ class Watch:
         self.replanner = replanner if monitor.replan else None
         self.stops: list[dict[str, Any]] = []
         self.replans: list[dict[str, Any]] = []
+        self.corrections: list[dict[str, Any]] = []
         self._still_since: float | None = None
         self._last_try = -math.inf
         self._last = math.inf
@@ -271,6 +278,38 @@ class Watch:
         log.info("replan at t = %.2f s: %s (%s)", t, res.status, res.message)
         return res
 
+    # ------------------------------------------------------------------ at the goal
+    def at_goal(self, t: float, pose: Sequence[float], goal: Sequence[float]) -> Any:
+        """The final correction of a car standing at the end of its final maneuver
+        at the estimated ``pose``: a verified path (forward, then the clothoid back into
+        ``goal``; the replanner's ``correction``) when the pose is beyond
+        ``correct_position`` or ``correct_heading_deg`` of ``goal`` and fewer than
+        ``max_corrections`` were tried; else None (the run ends here)."""
+        c = self.config
+        correct = getattr(self.replanner, "correction", None)
+        if correct is None or len(self.corrections) >= c.max_corrections:
+            return None
+        gx, gy, gp = goal
+        far = math.hypot(pose[0] - gx, pose[1] - gy) > c.correct_position
+        turned = abs(math.remainder(pose[2] - gp, 2.0 * math.pi)) > math.radians(
+            c.correct_heading_deg
+        )
+        if not (far or turned):
+            return None
+        res = correct(tuple(float(p) for p in pose), c.correction_length)
+        self.corrections.append(
+            {
+                "t": t,
+                "x": float(pose[0]),
+                "y": float(pose[1]),
+                "psi": float(pose[2]),
+                "status": str(res.status),
+                "latency_s": res.seconds,
+            }
+        )
+        log.info("final correction at t = %.2f s: %s (%s)", t, res.status, res.message)
+        return res if res.success else None
+
     # ------------------------------------------------------------------ afterwards
     def metrics(
         self, t: NDArray[np.float64], x: NDArray[np.float64], y: NDArray[np.float64],
@@ -304,4 +343,5 @@ class Watch:
             "replan_latency_ms_median": float(np.median(lat)) if lat else math.nan,
             "min_clearance_m": float(clear.min()) if np.isfinite(clear).any() else math.nan,
             "object_contacts": int(np.count_nonzero(clear <= 0.0)),
+            "final_corrections": sum(r["status"] == "correction" for r in self.corrections),
         }
