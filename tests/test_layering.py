@@ -343,11 +343,11 @@ def test_reports_render_and_studies_run():
 
 
 def test_scenario_loads_no_solver():
-    """Loading a scenario imports no CasADi, OSQP or numba."""
+    """Loading a scenario imports no CasADi, DAQP, OSQP or numba."""
     code = (
         "import sys, reachpark.scenario as s\n"
         "s.load_scenario('7m-free')\n"
-        "heavy = sorted(m for m in ('casadi', 'osqp', 'numba') if m in sys.modules)\n"
+        "heavy = sorted(m for m in ('casadi', 'daqp', 'osqp', 'numba') if m in sys.modules)\n"
         "print(','.join(heavy))\n"
     )
     out = subprocess.run(

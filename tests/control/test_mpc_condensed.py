@@ -202,7 +202,7 @@ def test_shifted_active_set_moves_each_block_one_step():
 
 
 def test_solver_is_a_validated_config_field():
-    assert MPCConfig().solver in ("daqp", "osqp")
+    assert MPCConfig().solver == "daqp"
     with pytest.raises(ConfigError, match="solver"):
         MPCConfig(solver="qpoases")
     with pytest.raises(ConfigError, match="daqp_iter_limit"):

@@ -1,8 +1,9 @@
-"""Tracking control: feedforward (CasADi/IPOPT), lateral controllers (OSQP LTV-MPC, LQR,
-Stanley, pure pursuit; :mod:`reachpark.control.registry`), longitudinal control.
+"""Tracking control: feedforward (CasADi/IPOPT), lateral controllers (LTV-MPC on DAQP or
+OSQP, LQR, Stanley, pure pursuit; :mod:`reachpark.control.registry`), longitudinal
+control.
 
 The configuration classes are imported eagerly (they are plain data); the numerics
-(CasADi, OSQP, python-control) load on first use of a name that needs them, so that
+(CasADi, DAQP, OSQP, python-control) load on first use of a name that needs them, so that
 configuration code and the command line start fast.
 """
 

@@ -155,7 +155,7 @@ class MPCConfig:
     terminal_min_speed: float = 0.1
     steer_margin: float = 1.0
     rate_margin: float = 1.0
-    solver: str = "osqp"
+    solver: str = "daqp"
     daqp_iter_limit: int = 1000
     eps_abs: float = 1e-5
     eps_rel: float = 1e-5

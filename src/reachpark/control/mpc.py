@@ -1,4 +1,4 @@
-"""Linear time-varying MPC of the lateral motion, solved with OSQP.
+"""Linear time-varying MPC of the lateral motion, solved with DAQP (default) or OSQP.
 
 Error model (signed speed ``v``, negative in reverse; ``kappa`` the plan's geometric
 curvature, ``e_lat`` positive left of the plan's heading, ``e_psi = psi - psi_plan``),
@@ -35,7 +35,12 @@ speed predicted at the horizon's end (a table over speed and direction is comput
 construction; :mod:`reachpark.control.lqr` holds the model and imports python-control
 only then).
 
-If OSQP does not report ``"solved"``, the controller applies the last solved input
+``MPCConfig.solver`` picks the solver of this same QP: ``"daqp"`` (default) condenses it
+to the ``N`` input moves and solves it with DAQP's dual active set, warm-started from
+the last step's active set shifted by one step (:mod:`reachpark.control.mpc_condensed`);
+``"osqp"`` solves the sparse problem above by ADMM.
+
+If the solver does not report ``"solved"``, the controller applies the last solved input
 sequence shifted by the steps since it was computed (clipped to the constraints), or
 the feedforward when none is left, counts a failure and goes on.
 """
