@@ -78,7 +78,8 @@ def test_same_seed_is_bit_for_bit_and_seed_matters():
 
 
 def test_solver_failures_are_counted_and_the_run_goes_on():
-    cfg = ControllerConfig(mpc=MPCConfig(max_iter=2, check_termination=1))
+    # OSQP stopped after 2 ADMM iterations fails on most steps
+    cfg = ControllerConfig(mpc=MPCConfig(solver="osqp", max_iter=2, check_termination=1))
     r = track(
         straight_path(4.0, -1),
         vehicle=VEH,
