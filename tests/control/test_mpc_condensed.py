@@ -257,3 +257,12 @@ def test_condense_matches_its_closed_form_for_one_step():
     assert bu.tolist() + bl.tolist() == pytest.approx(
         [0.5, 0.5 - a * 0.1, 0.1 + 0.1, -0.5, -0.5 - a * 0.1, -0.1 + 0.1]
     )
+
+
+def test_daqp_stops_on_iterations_not_on_time():
+    """DAQP's stopping rule is counted work (its time limit 0: none), so that a step's
+    solution does not depend on machine load."""
+    mpc = LateralMPC(VEH, MPCConfig(daqp_iter_limit=77))
+    st = mpc.dense.model.settings
+    assert st["iter_limit"] == 77
+    assert st["time_limit"] == 0.0
