@@ -1,10 +1,13 @@
-"""The OSQP LTV-MPC: fixed sparsity pattern, hard limits, failure handling."""
+"""The LTV-MPC on either solver: fixed sparsity pattern (OSQP), hard limits, failure
+handling."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from reachpark.control import ControllerConfig, LateralMPC, MPCConfig, OffsetEstimator
 from reachpark.control.mpc_qp import QPCalls, osqp_problem
@@ -21,7 +24,7 @@ def _refs(n, delta=0.0, kappa=0.0):
 def test_pattern_survives_zero_speed_and_straights():
     # cold solves of a transient need many ADMM iterations; in the loop warm starts
     # keep them at ~30
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
+    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000, solver="osqp"))
     mpc.qp = QPCalls(mpc.prob, fast=False)  # OSQP's own class keeps the data it was given
     n = mpc.N
     nnz = mpc.prob._derivative_cache["A"].nnz
@@ -36,7 +39,7 @@ def test_pattern_survives_zero_speed_and_straights():
 def test_direct_solver_calls_give_the_public_api_bits():
     # the per-step calls straight into OSQP's compiled solver are the public class's
     # calls without its checks and copies: the same commands, bit for bit
-    fast, public = LateralMPC(VEH, MPCConfig()), LateralMPC(VEH, MPCConfig())
+    fast, public = (LateralMPC(VEH, MPCConfig(solver="osqp")) for _ in range(2))
     public.qp = QPCalls(public.prob, fast=False)
     assert fast.qp._direct is not None and public.qp._direct is None
     n = fast.N
@@ -53,9 +56,10 @@ def test_direct_solver_calls_give_the_public_api_bits():
     assert fast.failures == public.failures
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
 @pytest.mark.parametrize("direction", [1, -1])
-def test_corrects_lateral_error_with_the_right_sign(direction):
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000))
+def test_corrects_lateral_error_with_the_right_sign(direction, solver):
+    mpc = LateralMPC(VEH, MPCConfig(max_iter=4000, solver=solver))
     n = mpc.N
     # car 5 cm left of the path, heading along it: it must first turn its heading
     # towards the path (e_psi < 0 forward, > 0 in reverse, since e_lat' = v e_psi),
@@ -67,8 +71,9 @@ def test_corrects_lateral_error_with_the_right_sign(direction):
     assert np.sign(psi_rate) == -direction
 
 
-def test_hard_steering_rate_and_angle_limits_under_step_reference():
-    cfg = MPCConfig()
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_hard_steering_rate_and_angle_limits_under_step_reference(solver):
+    cfg = MPCConfig(solver=solver)
     mpc = LateralMPC(VEH, cfg)
     n = mpc.N
     du = VEH.steer_time_constant * VEH.max_steer_rate
@@ -82,8 +87,15 @@ def test_hard_steering_rate_and_angle_limits_under_step_reference():
         delta = max(-VEH.max_steer, min(VEH.max_steer, delta))
 
 
-def test_solver_failure_counts_and_falls_back():
-    mpc = LateralMPC(VEH, MPCConfig(max_iter=1, check_termination=1))
+@pytest.mark.parametrize(
+    "limits",
+    [
+        {"solver": "osqp", "max_iter": 1, "check_termination": 1},
+        {"solver": "daqp", "daqp_iter_limit": 1},
+    ],
+)
+def test_solver_failure_counts_and_falls_back(limits):
+    mpc = LateralMPC(VEH, MPCConfig(**limits))
     n = mpc.N
     out = [mpc.step((0.05, 0.01, 0.0), np.full(n, 0.5), *_refs(n, delta=0.1)) for _ in range(3)]
     assert all(not r.solved for r in out)
@@ -253,3 +265,21 @@ def test_gain_zero_gives_the_commands_of_the_model_without_gain_bit_for_bit():
         assert a.u == b.u and a.iterations == b.iterations
         differ += c.u != a.u
     assert differ >= 5  # (the others are at a hard limit of the rate or angle)
+
+
+@settings(max_examples=300, deadline=None)
+@given(vt=st.floats(0.0, 5.0, allow_nan=False))
+def test_terminal_speed_lookup_is_the_nearest_grid_speed(vt):
+    """The arithmetic lookup picks the speed the full scan picks (the first on a tie)."""
+    mpc = _LOOKUP
+    g = mpc._v_list
+    want = min(range(len(g)), key=lambda i: abs(g[i] - vt))
+    assert mpc._nearest_speed(vt) == want
+    for i in range(len(g)):  # the grid's own speeds and the midpoints between them
+        assert mpc._nearest_speed(g[i]) == i
+        if i:
+            mid = 0.5 * (g[i - 1] + g[i])
+            assert mpc._nearest_speed(mid) == min(range(len(g)), key=lambda j: abs(g[j] - mid))
+
+
+_LOOKUP = LateralMPC(VEH, MPCConfig())
