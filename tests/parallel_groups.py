@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-__all__ = ["GROUPED_FIXTURES", "GROUPED_MODULES", "MACHINE_GROUP", "group_of"]
+__all__ = ["GROUPED_FIXTURES", "GROUPED_MODULES", "MACHINE_GROUP", "MODULE_FIXTURES", "group_of"]
 
 MACHINE_GROUP = "machine"
 #: Test modules (paths below ``tests/``) whose tests load the machine on purpose or time
@@ -35,14 +35,27 @@ MACHINE_GROUP = "machine"
 #: them compiles: on one worker, so that two workers do not both compile it at the same
 #: moment (in CI's log two of its tests, one per worker, took 78 and 83 s). A run of the
 #: whole suite compiles it in its warm-up (``tests/warm_up.py``) before the workers start.
+#: The modules of :data:`MODULE_FIXTURES` each on one worker too.
 GROUPED_MODULES: dict[str, str] = {
     "reliability/test_determinism.py": MACHINE_GROUP,
     "reliability/test_kill.py": MACHINE_GROUP,
     "planning/test_reach_kernel.py": "plain-kernel",
 }
+#: Modules whose module-scoped fixture computes reachable sets (the vehicle set and its
+#: tubes; a paper set and the swept regions of its rollouts; the paper set on its full
+#: grid): a fixture is computed once per worker that runs a test of its module, so on
+#: one worker it is computed once, not once on each.
+MODULE_FIXTURES = (
+    "planning/test_reachable_tubes.py",
+    "planning/test_reachable_update.py",
+    "planning/test_reachable.py",
+)
+GROUPED_MODULES.update({m: m.removesuffix(".py") for m in MODULE_FIXTURES})
 #: Session fixtures that compute reachable sets: the tests using one run on one worker,
-#: so that a set is computed once, not by two workers at the same moment.
-GROUPED_FIXTURES: dict[str, str] = {"planners": "planners"}
+#: so that a set is computed once, not by two workers at the same moment. The report
+#: tests' coarse planner (``tests/reports/conftest.py``) and the closed-loop run made
+#: with it: once, not once per worker.
+GROUPED_FIXTURES: dict[str, str] = {"planners": "planners", "coarse_planner": "report-run"}
 
 
 def group_of(module: str | None, fixturenames: Iterable[str]) -> str | None:
@@ -53,6 +66,8 @@ def group_of(module: str | None, fixturenames: Iterable[str]) -> str | None:
     'machine'
     >>> group_of("planning/test_pipeline.py", ["tmp_path", "planners"])
     'planners'
+    >>> group_of("planning/test_reachable_tubes.py", ["vehicle"])
+    'planning/test_reachable_tubes'
     >>> group_of("test_lot.py", ["tmp_path"]) is None
     True
     """

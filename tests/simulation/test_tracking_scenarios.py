@@ -17,11 +17,11 @@ NAMES = list(TARGETS)
 
 
 @pytest.fixture(scope="module")
-def plans():
+def plans(rs_cache):
     out = {}
     for name in TARGETS:
         sc = reachpark.load_scenario(name)
-        pl = reachpark.plan(sc)
+        pl = reachpark.plan(sc, cache_dir=rs_cache)  # the warm-up's set (tests/warm_up.py)
         assert pl.success, pl.message
         out[name] = (sc, pl)
     return out
@@ -82,8 +82,8 @@ def test_paper_orientation_target(runs, name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["7m-bottom", "6m-bottom"])
-def test_smoothed_plans_stop_only_at_cusps(name):
-    run = reachpark.simulate(reachpark.load_scenario(name), seed=0)
+def test_smoothed_plans_stop_only_at_cusps(name, rs_cache):
+    run = reachpark.simulate(reachpark.load_scenario(name), seed=0, cache_dir=rs_cache)
     m = run.metrics
     assert run.success
     assert m["stops_not_at_cusps"] == 0
@@ -93,5 +93,5 @@ def test_smoothed_plans_stop_only_at_cusps(name):
     raw = reachpark.load_scenario(name).with_overrides(
         {"planner.smoother.enabled": False, "controller.feedforward.standstill_jump": 0.349}
     )
-    m_raw = reachpark.simulate(raw, seed=0).metrics
+    m_raw = reachpark.simulate(raw, seed=0, cache_dir=rs_cache).metrics
     assert m_raw["stops_not_at_cusps"] >= (1 if name == "7m-bottom" else 0)
