@@ -110,11 +110,13 @@ def test_perpendicular_case_plans_and_outputs_world_frame():
 @settings(max_examples=count(2, 4), deadline=None)
 @given(st.integers(0, 2**31 - 1))
 @example(41804)  # both slots beside the target were empty: no slot to classify
-def test_generated_lots_plan_or_fail_with_reason(seed):
+def test_generated_lots_plan_or_fail_with_reason(rs_cache, seed):
     case = perpendicular_case(seed)
     s = load_tpcap_text(case["text"])
     assert classify_scenario(s).perpendicular_reverse
-    p = Planner(s).plan()
+    # the run's set cache: the TPCAP car's S_r once for the run, each lot's collision
+    # pass its own
+    p = Planner(s, cache_dir=rs_cache).plan()
     if p.success:
         assert p.verification.ok
         assert p.lot.footprint_free(p.path.resample(0.05).poses, p.vehicle).all()
@@ -224,7 +226,10 @@ def test_cli_tpcap_vehicle_is_overridable(capsys, tmp_path):
     cfg = tmp_path / "steer.toml"
     cfg.write_text("[vehicle]\nmax_steer = 0.6\n")
     f = tmp_path / "plan.json"
-    code = main(["plan", "--tpcap", "perp-basic", "--config", str(cfg), "--out", str(f)])
+    # the case and its --config are loaded alike for every method (cli.core._load);
+    # --direct spares the other vehicle's reachable set (a set of its own)
+    argv = ["plan", "--tpcap", "perp-basic", "--config", str(cfg), "--direct", "--out", str(f)]
+    code = main(argv)
     out, _ = capsys.readouterr()
     assert code in (0, 1), out
     doc = json.loads(f.read_text())
