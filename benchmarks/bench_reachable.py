@@ -17,7 +17,20 @@ bit for bit. Target: at most 0.5 s per public-format lot with the exact body (id
 With ``--tubes`` also the collision pass with the swept tubes of the vehicle's S_r
 (:func:`~reachpark.planning.reachable.compute_vehicle_tubes`, built once: time and
 size printed), median of ``--runs`` in the same run, checked bit for bit.
-Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4] [--tubes]``.
+Profile (``--profile N``): for 7m-bottom and the first ``N`` generated real bays of
+``benchmarks/bench_bays.py`` (seed 2026), the per-lot collision pass on the vehicle's
+S_r rollout by rollout (:func:`~reachpark.planning.reach_profile.profile_collision_pass`,
+checked against the pass's S_cfr): rollouts checked, the share that collide and the share
+of those whose start pose collides, the quartiles of the first hit's place along the
+rollout (0 start, 1 goal), the steps the pass advances, the checks it runs and the exact
+tests among them; the pass's median time and, in the same run, the same rollouts against
+an empty lot (the cost of stepping them without a single obstacle: the floor of any pass
+that rolls every rollout out again); and the share of the free rollouts (a sample of
+``CELL_SAMPLE``) whose swept 0.5 m cells (:func:`~reachpark.planning.reachable_update.
+swept_cells`) miss every cell an obstacle touches: what a coarse per-vehicle cell cover
+would decide without rolling out.
+Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4] [--tubes]
+[--profile 3]``.
 """
 
 from __future__ import annotations
@@ -31,15 +44,28 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import replace
+from dataclasses import replace as dc_replace
+
+import numba
+import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
 
 import reachpark
+from reachpark.lot import Lot
+from reachpark.planning._reach_kernel import free_grid_lanes
+from reachpark.planning.collision import collision_model
+from reachpark.planning.reach_profile import profile_collision_pass
 from reachpark.planning.reachable import (
     compute_reachable_set_for_lot,
     compute_vehicle_reachable_set,
     compute_vehicle_tubes,
+    grid_axes,
+    reachable_slice,
+    rollout_law,
 )
-from reachpark.tpcap import builtin_cases, classify_scenario, load_tpcap
+from reachpark.planning.reachable_update import swept_cells
+from reachpark.tpcap import builtin_cases, classify_scenario, load_tpcap, scenario_from_case
 
 
 def timed(fn, n):
@@ -103,6 +129,93 @@ def new_lots(n_lots: int, runs: int, with_tubes: bool = False) -> None:
         print(row)
 
 
+def _empty_like(lot: Lot) -> Lot:
+    """A lot with the bounds of ``lot`` grown by 40 m and one tiny area far outside."""
+    x0, y0, x1, y1 = lot.bounds
+    speck = Polygon([(x0 - 30, y0 - 30), (x0 - 29.9, y0 - 30), (x0 - 29.9, y0 - 29.9)])
+    return Lot((speck,), box(x0 - 40, y0 - 40, x1 + 40, y1 + 40))
+
+
+#: Free rollouts sampled for the cell-cover share of ``--profile``.
+CELL_SAMPLE = 20000
+
+
+def _cell_decided(rs, scen) -> float:
+    """Share of a sample of the free rollouts of ``rs`` whose swept 0.5 m cells miss
+    every cell that an obstacle (or the outside of the workspace) touches."""
+    lot, v, c, r = scen.build_lot(), scen.vehicle, scen.planner.clothoid, scen.planner.reachable
+    idx = np.argwhere(rs.collision_free)
+    pick = idx[np.random.default_rng(0).permutation(len(idx))[:CELL_SAMPLE]]
+    sample = np.zeros_like(rs.collision_free)
+    sample[pick[:, 0], pick[:, 1], pick[:, 2]] = True
+    sw = swept_cells(dc_replace(rs, collision_free=sample), v, c, r, lot=lot)
+    (nx, ny), (x0, y0), h = sw.shape, sw.origin, sw.cell
+    i, j = np.divmod(np.arange(nx * ny), ny)
+    cells = shapely.box(x0 + h * i, y0 + h * j, x0 + h * (i + 1), y0 + h * (j + 1))
+    outside = box(*np.add(lot.bounds, (-50, -50, 50, 50))).difference(lot.workspace)
+    occ = shapely.intersects(shapely.union_all([*lot.restricted_areas, outside]), cells)
+    want = np.zeros(sw.bits.shape[1], dtype=np.uint64)
+    np.bitwise_or.at(
+        want,
+        np.flatnonzero(occ) // 64,
+        np.uint64(1) << (np.flatnonzero(occ) % 64).astype(np.uint64),
+    )
+    return float(1.0 - (sw.bits & want).any(axis=1).mean()) if len(pick) else float("nan")
+
+
+def _profile_lot(name: str, scen, vs, runs: int) -> None:
+    lot, v, c, r = scen.build_lot(), scen.vehicle, scen.planner.clothoid, scen.planner.reachable
+    use = vs if reachable_slice(vs, *grid_axes(lot, v, r)) is not None else None
+    t_pass, rs = timed(lambda: compute_reachable_set_for_lot(lot, v, c, r, vehicle_set=use), runs)
+    idx = np.argwhere(rs.reachable)
+    poses = np.column_stack([rs.x[idx[:, 0]], rs.y[idx[:, 1]], rs.psi[idx[:, 2]]])
+    law = rollout_law(v, c)
+    cm = collision_model(lot, v, r.body, r.safety_margin, r.df_resolution)
+    prof = profile_collision_pass(poses, law, r.rollout_allowance, cm)
+    same = bool(np.array_equal(prof.free, rs.collision_free[rs.reachable]))
+    empty = collision_model(_empty_like(lot), v, r.body, r.safety_margin, r.df_resolution)
+    ys, ps = rs.y, rs.psi
+    mirror = bool(np.allclose(ys, -ys[::-1], atol=1e-9) and np.allclose(ps, -ps[::-1]))
+    out = np.zeros(rs.shape, dtype=bool)
+
+    def floor():
+        n_share = 4 * numba.get_num_threads()
+        args = (rs.x, ys, ps, law, r.rollout_allowance, empty.arrays, rs.reachable, out)
+        free_grid_lanes(*args, mirror, n_share)
+
+    floor()  # warm-up
+    t_floor, _ = timed(floor, runs)
+    cell = _cell_decided(rs, scen)
+    s = prof.summary()
+    q = "/".join(f"{v:.2f}" for v in s["first_hit_q"])
+    print(
+        f"{name:12s} {s['rollouts']:8d} {s['colliding'] / max(s['rollouts'], 1):6.1%} "
+        f"{s['hit_at_start']:7.1%} {q:>14s} {s['stepped'] / 1e6:7.1f} "
+        f"{s['stepped_free'] / 1e6:7.1f} {s['checks'] / 1e6:7.1f} {s['exact'] / 1e6:7.1f} "
+        f"{t_pass:7.2f} {t_floor:7.2f} {cell:6.1%} {rs.stats['reachable_from']:8s} {same}"
+    )
+
+
+def profile(n_bays: int, runs: int) -> None:
+    """The collision pass of 7m-bottom and ``n_bays`` generated bays, rollout by rollout."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import bench_bays
+
+    lots = [("7m-bottom", reachpark.load_scenario("7m-bottom"))]
+    for i, (text, _) in enumerate(bench_bays.draw_cases(n_bays, 2026, 0.2)):
+        lots.append((f"bay {i}", scenario_from_case(text)))
+    s = lots[-1][1]
+    vs = compute_vehicle_reachable_set(s.vehicle, s.planner.clothoid, s.planner.reachable)
+    print(f"load (uptime): {os.getloadavg()[0]:.1f}; M = millions; seconds: median of {runs}")
+    print(
+        f"{'lot':12s} {'rollouts':>8s} {'collide':>6s} {'atstart':>7s} {'1st hit q':>14s} "
+        f"{'stepM':>7s} {'freeM':>7s} {'checkM':>7s} {'exactM':>7s} {'pass s':>7s} "
+        f"{'empty s':>7s} {'cells':>6s} {'S_r':8s} same"
+    )
+    for name, scen in lots:
+        _profile_lot(name, scen, vs, runs)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
@@ -110,7 +223,11 @@ def main() -> None:
     ap.add_argument("--lots", type=int, default=4, help="public-format lots (0: none)")
     ap.add_argument("--lots-only", action="store_true", help="only the new-lot section")
     ap.add_argument("--tubes", action="store_true", help="new lots with the vehicle's tubes too")
+    ap.add_argument("--profile", type=int, default=0, help="profile 7m-bottom and N bays")
     args = ap.parse_args()
+    if args.profile:
+        profile(args.profile, args.runs)
+        return
     if args.lots:
         new_lots(args.lots, args.runs, args.tubes)
     if args.lots_only:
@@ -123,13 +240,13 @@ def main() -> None:
         times = {}
         sets = {}
         for body in ("exact", "circles2"):
-            r = replace(s.planner.reachable, body=body)
+            r = dc_replace(s.planner.reachable, body=body)
             compute_reachable_set_for_lot(lot, v, c, r)  # warm-up (JIT, distance field)
             times[body], sets[body] = timed(
                 lambda lot=lot, v=v, c=c, r=r: compute_reachable_set_for_lot(lot, v, c, r),
                 args.runs,
             )
-        r2 = replace(s.planner.reachable, body="circles2")
+        r2 = dc_replace(s.planner.reachable, body="circles2")
         t_np, rs_np = timed(
             lambda lot=lot, v=v, c=c, r=r2: compute_reachable_set_for_lot(
                 lot, v, c, r, backend="numpy"
