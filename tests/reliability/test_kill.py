@@ -39,10 +39,8 @@ MOMENTS = list(range(count(1, 6)))
 #: Rounds of four processes planning on one cold cache.
 ROUNDS = count(2, 10)
 
-#: Runs of the sweep: the kill comes after the first row, while the others run or wait
-#: (on two workers: the first two run at once, the third starts when one of them ends,
-#: so the resumed run has one or two runs to do, one round of the pool).
-SWEEP_RUNS = 3
+#: Runs of the sweep: the kill comes after the first row, while the others run or wait.
+SWEEP_RUNS = 4
 SWEEP = f"""
 scenarios = ["7m-free"]
 seeds = {SWEEP_RUNS}
