@@ -8,9 +8,10 @@ closed loop runs, its ``trajectory.csv`` is written (``reachpark.io``) and the e
 are recomputed from that file alone, independently of the loop's own metrics: the part
 driven at each row is the count of gear changes in the ``direction`` column, the
 lateral and heading errors come from shapely's projection of the rear axle on that
-part's polyline (heading interpolated along the plan's arc length), the final error is
-the last row. The table gives, per case, the 95th percentile over the seeds of the
-lateral / heading RMSE, the largest lateral error and the final errors, the number of
+part's polyline (heading interpolated along the plan's arc length; the parts a run
+drives beyond the plan's, after a replan or a final correction, are left out), the final
+error is the last row. The table gives, per case, the 95th percentile over the seeds of
+the lateral / heading RMSE, the largest lateral error and the final errors, the number of
 collisions (exact footprint) and the largest disagreement between the recomputed and
 the loop's RMSEs. ``--out`` keeps the CSV files and a ``summary.json``. With a
 localisation bias in the profile, a second line gives the p95 of what the bias alone
@@ -23,9 +24,11 @@ goal's heading (the final error's longitudinal part, signed: past the goal posit
 
 Every loop has the watch of a default run: the safety monitor on the lot stops the car
 when the reference ahead, displaced by its lateral error, comes closer to the lot than
-``simulation.monitor.lot_margin``, and it replans from its estimated pose; a line
-"monitor" counts those stops and replans and the runs parked within 5 cm / 1 deg of the
-goal. ``--no-watch`` tracks the plan blindly (as before the monitor watched the lot).
+``simulation.monitor.lot_margin``, and it replans from its estimated pose; a car that
+ends beyond ``simulation.monitor.correct_position`` / ``correct_heading_deg`` of the goal
+drives a final correction; a line "monitor" counts those stops, replans and corrections
+and the runs parked within 5 cm / 1 deg of the goal. ``--no-watch`` tracks the plan
+blindly (as before the monitor watched the lot).
 
 ``--set KEY=VALUE`` overrides a scenario parameter before planning (repeatable), e.g.
 the planner's curvature reserve against a car that is not the model; ``--zero
@@ -88,8 +91,10 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
     data = np.genfromtxt(csv, delimiter=",", names=True)
     x, y, psi, d = data["x"], data["y"], data["psi"], data["direction"]
     part = np.concatenate([[0], np.cumsum(np.diff(d) != 0)])
-    e_lat = np.empty(len(x))
-    e_psi = np.empty(len(x))
+    # rows of parts the plan does not have (after a replan or a final correction: a
+    # path of their own) stay NaN and are left out
+    e_lat = np.full(len(x), np.nan)
+    e_psi = np.full(len(x), np.nan)
     for j, sl in enumerate(path.segment_slices()):
         m = part == j
         if not m.any():
@@ -106,9 +111,9 @@ def errors_from_csv(csv: FsPath, path) -> dict[str, float]:
         e_lat[m] = -dx * np.sin(heading) + dy * np.cos(heading)
         e_psi[m] = np.remainder(psi[m] - heading + math.pi, 2 * math.pi) - math.pi
     return {
-        "rmse_lat_m": float(np.sqrt(np.mean(e_lat**2))),
-        "rmse_psi_rad": float(np.sqrt(np.mean(e_psi**2))),
-        "max_lat_m": float(np.max(np.abs(e_lat))),
+        "rmse_lat_m": float(np.sqrt(np.nanmean(e_lat**2))),
+        "rmse_psi_rad": float(np.sqrt(np.nanmean(e_psi**2))),
+        "max_lat_m": float(np.nanmax(np.abs(e_lat))),
         "final_pos_m": float(math.hypot(x[-1], y[-1])),
         "final_psi_rad": float(abs(math.remainder(psi[-1], 2 * math.pi))),
     }
@@ -201,6 +206,7 @@ def run_seed(name, plan, sc, cfg, dist, seed, out: FsPath, truth: bool = False, 
     e["seed"] = seed
     e["lot_stops"] = int(m.get("stops_for_lot", 0))
     e["replans"] = int(m.get("replans", 0))
+    e["corrections"] = int(m.get("final_corrections", 0))
     e["parked_5cm_1deg"] = (
         e["status"] == "parked"
         and e["final_pos_m"] <= 0.05
@@ -342,6 +348,7 @@ def summarise(rows) -> dict[str, float]:
         "p05_stop_past_m": float(np.percentile([r["stop_past_m"] for r in rows], 5)),
         "lot_stops": sum(r["lot_stops"] for r in rows),
         "replans": sum(r["replans"] for r in rows),
+        "corrections": sum(r["corrections"] for r in rows),
         "parked_5cm_1deg": sum(r["parked_5cm_1deg"] for r in rows),
         "not_parked_seeds": [f"{r['seed']} {r['status']}" for r in rows if r["status"] != "parked"],
     }
@@ -488,7 +495,8 @@ def main(argv: list[str] | None = None) -> int:
                 bad = ", ".join(s["not_parked_seeds"])
                 print(
                     f"{'':<10} monitor: {s['lot_stops']} stops for the lot, {s['replans']} "
-                    f"replans; {s['parked_5cm_1deg']} of {s['n']} parked within 5 cm / 1 deg"
+                    f"replans, {s['corrections']} final corrections; "
+                    f"{s['parked_5cm_1deg']} of {s['n']} parked within 5 cm / 1 deg"
                     + (f"; not parked: {bad}" if bad else ""),
                     flush=True,
                 )

@@ -208,13 +208,13 @@ def test_start_closer_to_a_wall_than_the_circle_covers(planners):
 #: heuristic weight is 1.2: with 1.5 the search to 6m-top's J-optimal pose took 7
 #: gear shifts. 7m-top: the J-optimal pose of the exact S_cfr, (6.82, 1.5, 57 deg),
 #: cannot be reached driving backwards; 3 shifts, as in the paper.
-COST_J_REGRESSION = {
-    "7m-free": (1, 14.90),
-    "7m-top": (3, 19.19),
-    "7m-bottom": (1, 16.07),
-    "6m-free": (1, 14.37),
-    "6m-top": (5, 25.40),
-    "6m-bottom": (1, 15.96),
+COST_J_REGRESSION = {  # the clothoid stage at 0.85 of the steering limit (its default)
+    "7m-free": (1, 15.01),
+    "7m-top": (3, 18.47),
+    "7m-bottom": (1, 15.78),
+    "6m-free": (1, 14.50),
+    "6m-top": (5, 26.41),
+    "6m-bottom": (1, 15.65),
 }
 
 
@@ -269,13 +269,13 @@ def test_goal_set_ends_in_s_cfr_with_one_reverse_maneuver(planners, name):
 def test_goal_set_beats_the_fixed_intermediate_pose(planners):
     """The issue's example: the argmin of J took 4 gear shifts and 25.6 m (circle
     covers, the paper's law); with the exact footprint, the quartic law and the
-    set-consistent rollouts (0.05 m steps) it takes 2 and 17.6 m."""
+    set-consistent rollouts (0.05 m steps) it takes 2 and 17.5 m."""
     start = np.array([10.14, -1.57, math.radians(81)])
     pl = planners["7m-free"]
     old = _mode(pl, "cost_j").plan(start)
     new = pl.plan(start)
     assert old.success and new.success
-    assert old.gear_shifts == 2 and old.path.length == pytest.approx(17.63, abs=0.1)
+    assert old.gear_shifts == 2 and old.path.length == pytest.approx(17.53, abs=0.1)
     # a start 0.3 m from the far wall, nose to it: the goal set does no worse
     assert new.gear_shifts <= old.gear_shifts and new.path.length < 20.0
 

@@ -135,8 +135,16 @@ class ClothoidConfig:
         goal); with it the wheels run straight into the goal.
     steer_fraction : float
         The planner saturates the steering at this fraction of ``vehicle.max_steer``
-        (default 0.9, as Hybrid A*): a reference that asks for the full steering limit
-        leaves the tracking feedback nothing to work with.
+        (default 0.85; Hybrid A* plans at 0.9): a reference that asks for the full
+        steering limit leaves the tracking feedback nothing to work with, and the final
+        reverse is the one part a car cannot leave. A car that turns less than the model
+        (the "mismatch" profile: steering gain -5 %, wheelbase +3 %, and a steering
+        offset of up to 1.5 deg against the turn) reaches at full lock only about 0.90
+        of the limit's curvature, so a final clothoid planned at 0.9 kept its wheels at
+        the limit for most of the turn and it drifted wide (7m-bottom seeds 1000-1019:
+        a collision and 6 of 20 runs off 5 cm / 1 deg). 0.85 leaves it a reserve and
+        costs no gear shift on the six paper cases (1, 1, 1 / 3, 1, 1 as at 0.9;
+        ``reachpark plan CASE``); 0.8 costs two on 7m-top.
     """
 
     towing_distance: float = 0.02
@@ -148,7 +156,7 @@ class ClothoidConfig:
     max_length: float = 30.0
     ts: float = 0.01
     nu: float = 0.5
-    steer_fraction: float = 0.9
+    steer_fraction: float = 0.85
     law: str = "quartic"
     final_taper: float = 0.3
 
