@@ -15,6 +15,7 @@ import reachpark
 from reachpark.errors import ConfigError
 from reachpark.io import read_run_dir, save_simulation
 from reachpark.lot import footprint_distance
+from reachpark.planning.pipeline import Planner
 from reachpark.planning.replan import Replan, ReplanStatus, with_objects
 from reachpark.reports._data import run_view
 from reachpark.reports.safety_marks import safety_times
@@ -399,15 +400,20 @@ def test_an_object_in_the_slot_ends_blocked_at_standstill(planners):
 
 
 @pytest.mark.slow
-def test_the_lot_watch_keeps_a_mismatched_car_off_the_slot_wall(planners):
+def test_the_lot_watch_keeps_a_mismatched_car_off_the_slot_wall(rs_cache):
     """The "mismatch" car (steering gain -5 %, wheelbase +3 %) cannot turn as tight as
-    the plan's last reverse at full lock: tracked blindly it drifts into the slot's
-    wall (seed 1004); with the default watch it stops for the lot, replans from its
+    a last reverse planned without the curvature reserve (the clothoid stage at 0.9 of
+    the steering limit) at full lock: tracked blindly it drifts into the slot's wall
+    (seed 1004); with the default watch it stops for the lot, replans from its
     estimated pose and parks."""
     scen = load_scenario("7m-bottom").with_overrides(
-        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+        {
+            "controller.estimator": "ekf",
+            "controller.mpc.steer_dead_time": 0.06,
+            "planner.clothoid.steer_fraction": 0.9,
+        }
     )
-    plan = planners["7m-bottom"].plan()
+    plan = Planner(scen, cache_dir=rs_cache).plan()
     blind = reachpark.simulate(
         scen.with_overrides({"simulation.monitor.watch_lot": False}),
         plan=plan, seed=1004, disturbance="mismatch",
@@ -424,14 +430,19 @@ def test_the_lot_watch_keeps_a_mismatched_car_off_the_slot_wall(planners):
 
 
 @pytest.mark.slow
-def test_a_mismatched_car_off_the_goal_corrects_and_parks_precisely(planners):
-    """7m-bottom "mismatch" seed 1014 ends its final reverse 2.3 cm / 1.64 deg from
-    the goal without the final correction; with it (the default) the car drives
-    forward, reverses again and parks within 5 cm / 1 deg."""
+def test_a_mismatched_car_off_the_goal_corrects_and_parks_precisely(rs_cache):
+    """7m-bottom "mismatch" seed 1014, on the plan without the curvature reserve (the
+    clothoid stage at 0.9 of the steering limit), ends its final reverse 2.3 cm /
+    1.64 deg from the goal without the final correction; with it (the default) the car
+    drives forward, reverses again and parks within 5 cm / 1 deg."""
     scen = load_scenario("7m-bottom").with_overrides(
-        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+        {
+            "controller.estimator": "ekf",
+            "controller.mpc.steer_dead_time": 0.06,
+            "planner.clothoid.steer_fraction": 0.9,
+        }
     )
-    plan = planners["7m-bottom"].plan()
+    plan = Planner(scen, cache_dir=rs_cache).plan()
     off = reachpark.simulate(
         scen.with_overrides({"simulation.monitor.max_corrections": 0}),
         plan=plan, seed=1014, disturbance="mismatch",
