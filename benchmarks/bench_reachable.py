@@ -29,8 +29,13 @@ that rolls every rollout out again); and the share of the free rollouts (a sampl
 ``CELL_SAMPLE``) whose swept 0.5 m cells (:func:`~reachpark.planning.reachable_update.
 swept_cells`) miss every cell an obstacle touches: what a coarse per-vehicle cell cover
 would decide without rolling out.
+Unseen lots as a process (``--process N``): ``reachpark plan --tpcap CASE`` on generated
+real bays (seed 2026), each case a lot the set cache has not seen, in one cache
+directory whose vehicle S_r an untimed first case has stored (cold set cache per lot,
+vehicle set warm, numba's cache warm); the wall time of each process and the plan's
+own split (reachable set, Hybrid A*), median over the cases. Target 1.5 s (idle).
 Run: ``python benchmarks/bench_reachable.py [--numpy-runs N] [--lots 4] [--tubes]
-[--profile 3]``.
+[--profile 3] [--process 5]``.
 """
 
 from __future__ import annotations
@@ -216,6 +221,46 @@ def profile(n_bays: int, runs: int) -> None:
         _profile_lot(name, scen, vs, runs)
 
 
+def _plan_process(case: str, cache: str, out: str) -> tuple[float, dict]:
+    """Wall time of ``reachpark plan --tpcap case`` with the set cache ``cache``, and
+    the plan's ``timing_s``."""
+    env = dict(os.environ, REACHPARK_CACHE_DIR=cache)
+    cmd = [sys.executable, "-m", "reachpark.cli.main", "plan", "--tpcap", case, "--out", out]
+    t = time.perf_counter()
+    subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
+    wall = time.perf_counter() - t
+    with open(out, encoding="utf-8") as f:
+        return wall, json.load(f)["timing_s"]
+
+
+def processes(n_cases: int) -> None:
+    """``reachpark plan --tpcap`` on ``n_cases`` unseen generated bays, one process each."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import bench_bays
+
+    cases = [text for text, _ in bench_bays.draw_cases(n_cases + 1, 2026, 0.2)]
+    with tempfile.TemporaryDirectory() as tmp:
+        files = []
+        for i, text in enumerate(cases):
+            files.append(os.path.join(tmp, f"bay{i}.csv"))
+            with open(files[-1], "w", encoding="utf-8") as f:
+                f.write(text)
+        cache, out = os.path.join(tmp, "cache"), os.path.join(tmp, "plan.json")
+        wall, _ = _plan_process(files[0], cache, out)
+        print(f"first case (vehicle S_r computed and stored, not counted): {wall:.2f} s")
+        print(f"load (uptime) before: {os.getloadavg()[0]:.1f}")
+        print(f"{'case':6s} {'wall s':>7s} {'S_cfr s':>7s} {'HA* ms':>7s} {'total s':>7s}")
+        rows = []
+        for i, path in enumerate(files[1:], start=1):
+            wall, tm = _plan_process(path, cache, out)
+            r = (wall, tm["reachable_set"], tm["global"], tm["total"])
+            rows.append(r)
+            print(f"bay {i:<2d} {r[0]:7.2f} {r[1]:7.2f} {1e3 * r[2]:7.0f} {r[3]:7.2f}")
+        med = [statistics.median(c) for c in zip(*rows, strict=True)]
+        print(f"median {med[0]:7.2f} {med[1]:7.2f} {1e3 * med[2]:7.0f} {med[3]:7.2f}")
+        print(f"load (uptime) after: {os.getloadavg()[0]:.1f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=5)
@@ -224,7 +269,11 @@ def main() -> None:
     ap.add_argument("--lots-only", action="store_true", help="only the new-lot section")
     ap.add_argument("--tubes", action="store_true", help="new lots with the vehicle's tubes too")
     ap.add_argument("--profile", type=int, default=0, help="profile 7m-bottom and N bays")
+    ap.add_argument("--process", type=int, default=0, help="plan --tpcap on N unseen bays")
     args = ap.parse_args()
+    if args.process:
+        processes(args.process)
+        return
     if args.profile:
         profile(args.profile, args.runs)
         return
