@@ -14,7 +14,7 @@ bits; the baseline of that change).
 
 ``--closed-loop`` records the MPC steps of closed loops (``--loop-scenarios``, "paper"
 and "mismatch", EKF, ``--seeds`` seeds, with the default solver) and replays every step
-through each variant in turn (in an order rotated per step): ``daqp`` (the condensed
+through each variant in turn (in a random order per step): ``daqp`` (the condensed
 QP, DAQP warm-started from the shifted active set), ``daqp unshifted`` (from the last
 active set as it was), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp api`` and any
 ``--variant name=key:value,...`` of ``MPCConfig`` fields (on the default solver unless
@@ -189,6 +189,7 @@ def closed_loop(args: argparse.Namespace) -> None:
     its: dict[str, list[int]] = {k: [] for k in variants}
     us: dict[str, list[float]] = {k: [] for k in variants}
     fb = dict.fromkeys(variants, 0)
+    order = np.random.default_rng(0)
     for veh, mcfg, events in loops:
         mpcs = {}
         for k, (ov, fast) in variants.items():
@@ -198,10 +199,11 @@ def closed_loop(args: argparse.Namespace) -> None:
             else:
                 m.qp = QPCalls(m.prob, fast=fast)
         names = list(mpcs)
-        for i, ev in enumerate(events):
-            # each step through every variant, in an order rotated per step (the first
-            # to touch a step's arrays does not always pay for it)
-            for k in names[i % len(names) :] + names[: i % len(names)]:
+        for ev in events:
+            # each step through every variant in a random order (seeded): which variant
+            # runs first, or after which other one (whose data left the caches), changes
+            for j in order.permutation(len(names)):
+                k = names[j]
                 m = mpcs[k]
                 if ev[0] == "reset":
                     m.reset()
