@@ -86,9 +86,10 @@ class MPCStep:
     u : float
         Steering command to apply [rad].
     status : str
-        OSQP's status string.
+        The solver's status (``"solved"``, else OSQP's status string or DAQP's exit
+        flag).
     solved : bool
-        True if OSQP reported ``"solved"``.
+        True if the solver reported ``"solved"``.
     source : str
         ``"mpc"``, ``"shifted"`` (last solved sequence) or ``"feedforward"``.
     solve_ms : float
@@ -133,7 +134,7 @@ class LateralMPC:
     Attributes
     ----------
     failures : int
-        Steps where OSQP did not report ``"solved"``.
+        Steps where the solver did not report ``"solved"``.
     solve_ms : list of float
         Wall time of every step (update and solve) [ms].
     solve_cpu_ms : list of float
@@ -460,7 +461,7 @@ class LateralMPC:
 
 
 class MPCController:
-    """The OSQP LTV-MPC behind the :class:`~reachpark.control.lateral.LateralController`
+    """The LTV-MPC behind the :class:`~reachpark.control.lateral.LateralController`
     interface (``controller.type = "mpc"``).
 
     Parameters
