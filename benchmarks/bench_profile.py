@@ -23,11 +23,11 @@ Parts:
     of the MPC's QP calls alone (the solver's data update, warm start and solve, timed
     inside the loop) plus the plant alone (a fresh plant of the same seed driven by
     the run's logged commands), and the loop's time over the floor; then the MPC's
-    steps split into the QP's data update (DAQP: the condensing; OSQP: its update with
-    the refactorisation), its solve (DAQP: the change of variables, its update and
-    solve) and the Python around them, and the lot watch's time per plant step. Once
-    per solver of ``--solvers`` (default ``daqp osqp``: the MPC's two backends in the
-    same run, seed by seed in turn).
+    steps split into the QP's data update (OSQP: its update with the refactorisation;
+    DAQP: none, the step's compiled call builds the condensed QP and counts as Python
+    around), its solve (DAQP: its update and solve) and the Python around them, and the
+    lot watch's time per plant step. Once per solver of ``--solvers`` (default ``daqp
+    osqp``: the MPC's two backends in the same run, seed by seed in turn).
 ``reproduce``
     ``reachpark.reproduce`` of the six scenarios with one job, without the comparison
     studies, into a temporary directory (slow: about a minute; off by default).
@@ -204,8 +204,8 @@ class _TimedQP:
     def warm_start(self, *args: Any) -> None:
         self._timed("warm_start", *args)
 
-    def solve(self) -> Any:
-        return self._timed("solve")
+    def solve(self, *args: Any) -> Any:
+        return self._timed("solve", *args)
 
 
 class _Timed:

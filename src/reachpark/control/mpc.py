@@ -62,7 +62,7 @@ from reachpark.control.delay import DeadTimeIdentifier, DeadTimePredictor
 from reachpark.control.lateral import LateralCommand, LateralRequest, Preview
 from reachpark.control.limits import SteeringLimits
 from reachpark.control.lqr import error_model, lqr_gain, lqr_weights
-from reachpark.control.mpc_condensed import DenseQPCalls
+from reachpark.control.mpc_condensed import DenseQPCalls, dense_step
 from reachpark.control.mpc_qp import (
     QPCalls,
     constraint_pattern,
@@ -198,9 +198,19 @@ class LateralMPC:
                 cfg.r_steer,
                 cfg.lat_speed_ref,
                 self._dyn_row0,
+                cfg.dt,  # the dense step's own scalars
+                cfg.terminal_min_speed,
             ],
             dtype=float,
         )
+        # the dense step's workspace: (e_lat, e_psi, delta, offset, scale, gain), the
+        # sparse data (step_data's arrays, the offset-free target, its tan and cos)
+        self._state_w = np.zeros(6)
+        self._sparse_w = (
+            *(self._Ax, self._l, self._u, self._ref, self._q, self._wl, self._z0),
+            *(np.zeros(n_h + 1), np.zeros(n_h), np.zeros(n_h)),
+        )
+        self._P_arr = np.array([self._P_table[-1], self._P_table[1]])
         self.failures = 0
         self.solve_ms: list[float] = []
         self.solve_cpu_ms: list[float] = []
@@ -365,6 +375,42 @@ class LateralMPC:
                 best, err = i, e
         return best if best >= 0 else (0 if vt <= g[0] else k)
 
+    def _solve_dense(
+        self,
+        state: tuple[float, float, float],
+        v: NDArray[np.float64],
+        kappa: NDArray[np.float64],
+        delta_ff: NDArray[np.float64],
+        e_lat_ff: NDArray[np.float64],
+        e_psi_ff: NDArray[np.float64],
+        offset: float,
+        scale: float,
+        gain: float,
+    ) -> tuple[str, int, NDArray[np.float64]]:
+        """The condensed QP of the step, built in one compiled call (the sparse data,
+        the terminal cost, the condensing and the change of variables), solved by DAQP;
+        the offset-free target is left in ``_sparse_w[7]``."""
+        st = self._state_w
+        st[0], st[1], st[2] = state
+        st[3], st[4], st[5] = offset, scale, gain
+        ok = dense_step(
+            np.asarray(v, dtype=float),
+            np.asarray(kappa, dtype=float),
+            np.asarray(delta_ff, dtype=float),
+            np.asarray(e_lat_ff, dtype=float),
+            np.asarray(e_psi_ff, dtype=float),
+            st,
+            self._par,
+            self._sparse_w,
+            self._P_arr,
+            self._v_grid,
+            self._w,
+            self.dense.par,
+            self.dense.ak,
+            self.dense.work,
+        )
+        return self.qp.solve(ok)
+
     def _solve_osqp(
         self, va: NDArray[np.float64], state: tuple[float, float, float], z0: NDArray[np.float64]
     ) -> tuple[str, int, NDArray[np.float64]]:
@@ -426,14 +472,15 @@ class LateralMPC:
         """
         t0 = time.perf_counter()
         c0 = time.thread_time()
-        dff = offset_free_target(np.asarray(delta_ff, dtype=float), offset, gain)
-        va = np.asarray(v, dtype=float)
-        z0 = self._step_data(state, va, kappa, dff, e_lat_ff, e_psi_ff, offset, scale, gain)
         if self.dense is not None:
-            P = self._terminal_cost(va)
-            self.qp.update(self._Ax, self._l, self._q, self._wl, self._w, P, z0)
-            status, iters, x_sol = self.qp.solve()
+            status, iters, x_sol = self._solve_dense(
+                state, v, kappa, delta_ff, e_lat_ff, e_psi_ff, offset, scale, gain
+            )
+            dff = self._sparse_w[7]
         else:
+            dff = offset_free_target(np.asarray(delta_ff, dtype=float), offset, gain)
+            va = np.asarray(v, dtype=float)
+            z0 = self._step_data(state, va, kappa, dff, e_lat_ff, e_psi_ff, offset, scale, gain)
             status, iters, x_sol = self._solve_osqp(va, state, z0)
         solved = status == "solved"
         delta0 = float(state[2])

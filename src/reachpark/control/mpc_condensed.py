@@ -28,10 +28,13 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from reachpark.control.mpc_qp import step_data
+
 __all__ = [
     "DenseQPCalls",
     "condense",
     "condensed_constraints",
+    "dense_step",
     "from_ldp",
     "to_ldp",
 ]
@@ -98,13 +101,7 @@ def condense(
     a, r_steer, r_rate, dmax, du_max = par[0], par[1], par[2], par[3], par[4]
     r0 = int(par[5])
     b = 1.0 - a
-    # free response (u = 0)
-    zb[0, 0], zb[0, 1], zb[0, 2] = z0[0], z0[1], z0[2]
-    for k in range(n_h):
-        al, be, ga = Ax[3 * k], Ax[3 * k + 1], Ax[3 * k + 2]
-        zb[k + 1, 0] = zb[k, 0] + al * zb[k, 1]
-        zb[k + 1, 1] = be * zb[k, 0] + zb[k, 1] + ga * zb[k, 2] - lo[r0 + 3 * k + 1]
-        zb[k + 1, 2] = a * zb[k, 2]
+    _free_response(Ax, lo, z0, a, r0, zb)
     # cost-to-go P_k (k = 1 .. N) and its linear part p_k (kept in f's recursion)
     for i in range(3):
         for j in range(3):
@@ -149,6 +146,24 @@ def condense(
         p0, p1, p2 = n0, n1, n2
     _hessian(Ax, Pk, a, r_steer + r_rate, r_rate, H)
     _bounds(ak, z0[2], dmax, du_max, bu, bl)
+
+
+@njit(cache=True)
+def _free_response(
+    Ax: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    z0: NDArray[np.float64],
+    a: float,
+    r0: int,
+    zb: NDArray[np.float64],
+) -> None:  # pragma: no cover - compiled
+    """The states with every input zero, from ``z0``."""
+    zb[0, 0], zb[0, 1], zb[0, 2] = z0[0], z0[1], z0[2]
+    for k in range(Ax.shape[0] // 3):
+        al, be, ga = Ax[3 * k], Ax[3 * k + 1], Ax[3 * k + 2]
+        zb[k + 1, 0] = zb[k, 0] + al * zb[k, 1]
+        zb[k + 1, 1] = be * zb[k, 0] + zb[k, 1] + ga * zb[k, 2] - lo[r0 + 3 * k + 1]
+        zb[k + 1, 2] = a * zb[k, 2]
 
 
 @njit(cache=True)
@@ -291,6 +306,69 @@ def from_ldp(
         sense[r] = 1 if x > 0.0 else (3 if x < 0.0 else 0)
 
 
+@njit(cache=True)
+def dense_step(
+    va: NDArray[np.float64],
+    kap: NDArray[np.float64],
+    delta_ff: NDArray[np.float64],
+    e_lat_ff: NDArray[np.float64],
+    e_psi_ff: NDArray[np.float64],
+    state: NDArray[np.float64],
+    par: NDArray[np.float64],
+    sparse: tuple[NDArray[np.float64], ...],
+    P_tab: NDArray[np.float64],
+    v_grid: NDArray[np.float64],
+    w: NDArray[np.float64],
+    dpar: NDArray[np.float64],
+    ak: NDArray[np.float64],
+    dense: tuple[NDArray[np.float64], ...],
+) -> bool:  # pragma: no cover - compiled (tests/control/test_mpc_condensed.py)
+    """One MPC step's condensed QP from its inputs, in one compiled call: the
+    offset-free steering target, the sparse problem's data
+    (:func:`~reachpark.control.mpc_qp.step_data`), the terminal cost of the speed and
+    direction at the horizon's end, :func:`condense` and :func:`to_ldp`.
+
+    ``state = (e_lat, e_psi, delta, offset, scale, gain)``; ``par``: ``step_data``'s
+    scalars (its first two set here) followed by ``dt`` and the terminal speed floor;
+    ``sparse = (Ax, lo, up, ref, q, wl, z0, dff, tan_dfo, cos_dfo)`` and ``dense = (H,
+    f, bu, bl, Pk, zb, L, Li, Aw, fw)`` the workspaces; ``P_tab[d, i]`` the terminal
+    block of direction ``d`` (0 reverse, 1 forward) at the speed ``v_grid[i]``. False
+    if the condensed Hessian is not positive definite."""
+    Ax, lo, up, ref, q, wl, z0, dff, tan_dfo, cos_dfo = sparse
+    H, f, bu, bl, Pk, zb, L, Li, Aw, fw = dense
+    n_h = va.shape[0]
+    off, scale, gain = state[3], state[4], state[5]
+    for k in range(n_h + 1):
+        d = delta_ff[k]
+        if gain != 0.0:
+            d = np.arctan(np.tan(d + off) / (1.0 + gain)) - off
+        dff[k] = d
+        if k < n_h:
+            tan_dfo[k] = np.tan(d + off)
+            cos_dfo[k] = np.cos(d + off)
+    par[0] = par[11] * (1.0 + scale)
+    par[1] = 1.0 + gain
+    z0[0] = state[0] / par[3]
+    z0[1] = state[1] / par[4]
+    z0[2] = state[2]
+    step_data(va, kap, dff, tan_dfo, cos_dfo, e_lat_ff, e_psi_ff, z0, par, Ax, lo, up, ref, q, wl)
+    # the terminal block: the grid speed nearest the end speed (the first on a tie)
+    v_last, v_first = va[n_h - 1], va[0]
+    lead = v_last if v_last != 0.0 else (v_first if v_first != 0.0 else 1.0)
+    vt = max(abs(v_last), par[12])
+    gi, err = 0, np.inf
+    for i in range(v_grid.shape[0]):
+        e = abs(v_grid[i] - vt)
+        if e < err:
+            gi, err = i, e
+    P = P_tab[1 if lead > 0.0 else 0, gi]
+    r0 = 3 * n_h
+    for i in range(3):
+        q[r0 + i] = -2.0 * (P[i, 0] * ref[r0] + P[i, 1] * ref[r0 + 1] + P[i, 2] * ref[r0 + 2])
+    condense(Ax, lo, q, wl, w, P, z0, dpar, ak, H, f, bu, bl, Pk, zb)
+    return to_ldp(H, f, dpar[0], L, Li, Aw, fw)
+
+
 #: DAQP's exit flags that mean a solution (optimal; soft-constraint optimal).
 _SOLVED = (1, 2)
 
@@ -349,6 +427,7 @@ class DenseQPCalls:
         "sense",
         "shift",
         "u",
+        "work",
         "zb",
     )
 
@@ -382,6 +461,8 @@ class DenseQPCalls:
         self.zb = np.zeros((n_h + 1, 3))
         self.sense = np.zeros(self.m, dtype=np.int32)
         self.shift = shift
+        self.work = (self.H, self.f, self.bu, self.bl, self.Pk, self.zb, self.L, self.Li)
+        self.work += (self.Aw, self.fw)
         self.model = daqp.Model()
         self.model.setup(np.eye(n_h), self.fw, self.Aw, self.bu, self.bl, self.sense)
         self.model.settings = {"iter_limit": int(iter_limit)}
@@ -428,10 +509,14 @@ class DenseQPCalls:
         """Start the next solve from the empty active set."""
         self.sense[:] = 0
 
-    def solve(self) -> tuple[str, int, NDArray[np.float64]]:
+    def solve(self, prepared: bool | None = None) -> tuple[str, int, NDArray[np.float64]]:
         """Solve from the (shifted) last active set: ``(status, iterations, u)``; on a
-        failure from the shifted set, once more from the empty one."""
-        if not to_ldp(self.H, self.f, self.par[0], self.L, self.Li, self.Aw, self.fw):
+        failure from the shifted set, once more from the empty one. ``prepared``: the
+        result of :func:`dense_step`, which has made the change of variables already
+        (None: make it here, after :meth:`update`)."""
+        if prepared is None:
+            prepared = to_ldp(self.H, self.f, self.par[0], self.L, self.Li, self.Aw, self.fw)
+        if not prepared:
             self.reset()
             return "not positive definite", 0, np.full(self.n, np.nan)
         model = self.model
