@@ -238,7 +238,9 @@ def test_plugged_controller_and_estimator():
 def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
     """examples/curvature_reserve.toml plans within 0.85 of the steering limit, and the
     "mismatch" car (5 % less steering gain, 3 % longer wheelbase, 60 ms dead time) parks
-    without collision on seeds where it collides with the default plan."""
+    without collision on seeds where it collides with a plan without any reserve (every
+    stage at 0.9 of the steering limit, the clothoid stage's default before its own
+    reserve)."""
     import tomllib
     from pathlib import Path
 
@@ -248,7 +250,11 @@ def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
     frag = Path(__file__).resolve().parents[2] / "examples" / "curvature_reserve.toml"
     over = flatten(tomllib.loads(frag.read_text(encoding="utf-8")))
     base = reachpark.load_scenario("7m-bottom").with_overrides(
-        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+        {
+            "controller.estimator": "ekf",
+            "controller.mpc.steer_dead_time": 0.06,
+            "planner.clothoid.steer_fraction": 0.9,
+        }
     )
     reserve = base.with_overrides(over)
     plan = reachpark.plan(reserve)
@@ -256,7 +262,7 @@ def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
     veh = reserve.vehicle
     assert np.abs(plan.path.kappa).max() <= math.tan(0.95 * veh.max_steer) / veh.wheelbase
     default_plan = reachpark.plan(base)
-    # the default plan tracked blindly (no lot watch): it collides on 2 and 3
+    # the plan without a reserve tracked blindly (no lot watch): it collides on 2 and 3
     blind = base.with_overrides({"simulation.monitor.watch_lot": False})
     collided = 0
     for seed in (1, 2, 3):
@@ -270,15 +276,20 @@ def test_curvature_reserve_example_keeps_a_mismatched_car_off_the_obstacles():
 
 @pytest.mark.slow
 def test_collision_before_a_blocked_stop_is_a_collision():
-    """7m-bottom, "mismatch", seed 3, the default plan with the lot watch: the watch
-    stops the car when its predicted clearance falls below the margin, but the car has
-    touched the slot wall by then, and no plan leads on from there. The run is a
-    collision, not "blocked" (a collision overrides every ending but a failed
+    """7m-bottom, "mismatch", seed 3, planned without the final stage's curvature
+    reserve (the clothoid stage at 0.9 of the steering limit), with the lot watch: the
+    watch stops the car when its predicted clearance falls below the margin, but the
+    car has touched the slot wall by then, and no plan leads on from there. The run is
+    a collision, not "blocked" (a collision overrides every ending but a failed
     controller's)."""
     import reachpark
 
     base = reachpark.load_scenario("7m-bottom").with_overrides(
-        {"controller.estimator": "ekf", "controller.mpc.steer_dead_time": 0.06}
+        {
+            "controller.estimator": "ekf",
+            "controller.mpc.steer_dead_time": 0.06,
+            "planner.clothoid.steer_fraction": 0.9,
+        }
     )
     r = reachpark.simulate(base, seed=3, disturbance="mismatch")
     assert not r.metrics["collision_free"]

@@ -137,13 +137,14 @@ class ClothoidConfig:
         The planner saturates the steering at this fraction of ``vehicle.max_steer``
         (default 0.85; Hybrid A* plans at 0.9): a reference that asks for the full
         steering limit leaves the tracking feedback nothing to work with, and the final
-        reverse is the one part a car cannot leave. A car that turns less than the model
-        (the "mismatch" profile: steering gain -5 %, wheelbase +3 %, and a steering
-        offset of up to 1.5 deg against the turn) reaches at full lock only about 0.90
-        of the limit's curvature, so a final clothoid planned at 0.9 kept its wheels at
-        the limit for most of the turn and it drifted wide (7m-bottom seeds 1000-1019:
-        a collision and 6 of 20 runs off 5 cm / 1 deg). 0.85 leaves it a reserve and
-        costs no gear shift on the six paper cases (1, 1, 1 / 3, 1, 1 as at 0.9;
+        reverse is the one part a car cannot leave. At 0.9 the clothoid asks for 0.875 of
+        the curvature at the steering limit; a car that turns less than the model (the
+        "mismatch" profile: steering gain -5 %, wheelbase +3 %, and a steering offset of
+        up to 1.5 deg against the turn) reaches 0.87-0.92 of it at full lock, so it held
+        its wheels at the limit for most of the turn and drifted wide (7m-bottom seed
+        1007: 85 % of the final reverse at full lock, 11 cm off the plan, into the slot
+        wall). At 0.85 (0.816 of it) the car keeps a reserve of 7-13 %, and the six
+        paper cases keep their gear shifts (1, 1, 1 / 3, 1, 1 as at 0.9;
         ``reachpark plan CASE``); 0.8 costs two on 7m-top.
     """
 
