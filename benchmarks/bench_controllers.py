@@ -20,7 +20,9 @@ active set as it was), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp a
 ``--variant name=key:value,...`` of ``MPCConfig`` fields (on the default solver unless
 it sets ``solver``). The table gives the CPU time per step (median, p99, max), its
 ratio to OSQP's, the iterations, the fallbacks (steps not solved) and the largest
-difference of the command from OSQP's.
+difference of the command from OSQP's. ``--only NAME ...`` replays only those
+variants beside ``osqp`` (each variant's caches are then less often evicted by the
+others').
 """
 
 from __future__ import annotations
@@ -185,6 +187,8 @@ def closed_loop(args: argparse.Namespace) -> None:
     for text in args.variant:
         name, ov = _parse_variant(text)
         variants[name] = (ov, True)
+    if args.only:
+        variants = {k: v for k, v in variants.items() if k in args.only or k == "osqp"}
     cpu: dict[str, list[float]] = {k: [] for k in variants}
     its: dict[str, list[int]] = {k: [] for k in variants}
     us: dict[str, list[float]] = {k: [] for k in variants}
@@ -246,6 +250,9 @@ def main() -> None:
     ap.add_argument("--loop-scenarios", nargs="+", default=["7m-bottom", "6m-top"])
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--variant", action="append", default=[], help="name=key:value,...")
+    ap.add_argument(
+        "--only", nargs="+", default=[], help="replay only these variants (and osqp, the base)"
+    )
     args = ap.parse_args()
     if args.closed_loop:
         closed_loop(args)
