@@ -14,13 +14,15 @@ bits; the baseline of that change).
 
 ``--closed-loop`` records the MPC steps of closed loops (``--loop-scenarios``, "paper"
 and "mismatch", EKF, ``--seeds`` seeds, with the default solver) and replays every step
-through each variant in turn (in an order rotated per step): ``daqp`` (the condensed
+through each variant in turn (in a random order per step): ``daqp`` (the condensed
 QP, DAQP warm-started from the shifted active set), ``daqp unshifted`` (from the last
 active set as it was), ``osqp`` (the sparse QP, OSQP's compiled calls), ``osqp api`` and any
 ``--variant name=key:value,...`` of ``MPCConfig`` fields (on the default solver unless
 it sets ``solver``). The table gives the CPU time per step (median, p99, max), its
 ratio to OSQP's, the iterations, the fallbacks (steps not solved) and the largest
-difference of the command from OSQP's.
+difference of the command from OSQP's. ``--only NAME ...`` replays only those
+variants beside ``osqp`` (each variant's caches are then less often evicted by the
+others').
 """
 
 from __future__ import annotations
@@ -185,10 +187,13 @@ def closed_loop(args: argparse.Namespace) -> None:
     for text in args.variant:
         name, ov = _parse_variant(text)
         variants[name] = (ov, True)
+    if args.only:
+        variants = {k: v for k, v in variants.items() if k in args.only or k == "osqp"}
     cpu: dict[str, list[float]] = {k: [] for k in variants}
     its: dict[str, list[int]] = {k: [] for k in variants}
     us: dict[str, list[float]] = {k: [] for k in variants}
     fb = dict.fromkeys(variants, 0)
+    order = np.random.default_rng(0)
     for veh, mcfg, events in loops:
         mpcs = {}
         for k, (ov, fast) in variants.items():
@@ -198,10 +203,11 @@ def closed_loop(args: argparse.Namespace) -> None:
             else:
                 m.qp = QPCalls(m.prob, fast=fast)
         names = list(mpcs)
-        for i, ev in enumerate(events):
-            # each step through every variant, in an order rotated per step (the first
-            # to touch a step's arrays does not always pay for it)
-            for k in names[i % len(names) :] + names[: i % len(names)]:
+        for ev in events:
+            # each step through every variant in a random order (seeded): which variant
+            # runs first, or after which other one (whose data left the caches), changes
+            for j in order.permutation(len(names)):
+                k = names[j]
                 m = mpcs[k]
                 if ev[0] == "reset":
                     m.reset()
@@ -244,6 +250,9 @@ def main() -> None:
     ap.add_argument("--loop-scenarios", nargs="+", default=["7m-bottom", "6m-top"])
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--variant", action="append", default=[], help="name=key:value,...")
+    ap.add_argument(
+        "--only", nargs="+", default=[], help="replay only these variants (and osqp, the base)"
+    )
     args = ap.parse_args()
     if args.closed_loop:
         closed_loop(args)

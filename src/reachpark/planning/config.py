@@ -135,8 +135,17 @@ class ClothoidConfig:
         goal); with it the wheels run straight into the goal.
     steer_fraction : float
         The planner saturates the steering at this fraction of ``vehicle.max_steer``
-        (default 0.9, as Hybrid A*): a reference that asks for the full steering limit
-        leaves the tracking feedback nothing to work with.
+        (default 0.85; Hybrid A* plans at 0.9): a reference that asks for the full
+        steering limit leaves the tracking feedback nothing to work with, and the final
+        reverse is the one part a car cannot leave. At 0.9 the clothoid asks for 0.875 of
+        the curvature at the steering limit; a car that turns less than the model (the
+        "mismatch" profile: steering gain -5 %, wheelbase +3 %, and a steering offset of
+        up to 1.5 deg against the turn) reaches 0.87-0.92 of it at full lock, so it held
+        its wheels at the limit for most of the turn and drifted wide (7m-bottom seed
+        1007: 85 % of the final reverse at full lock, 11 cm off the plan, into the slot
+        wall). At 0.85 (0.816 of it) the car keeps a reserve of 7-13 %, and the six
+        paper cases keep their gear shifts (1, 1, 1 / 3, 1, 1 as at 0.9;
+        ``reachpark plan CASE``); 0.8 costs two on 7m-top.
     """
 
     towing_distance: float = 0.02
@@ -148,7 +157,7 @@ class ClothoidConfig:
     max_length: float = 30.0
     ts: float = 0.01
     nu: float = 0.5
-    steer_fraction: float = 0.9
+    steer_fraction: float = 0.85
     law: str = "quartic"
     final_taper: float = 0.3
 
