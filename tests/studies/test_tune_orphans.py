@@ -58,3 +58,30 @@ def test_claimed_trial_of_another_live_process_is_left(tmp_path):
     storage.set_trial_user_attr(tid, "pid", os.getppid())
     assert fail_orphans(st, storage, pid=os.getpid()) == 0
     assert _states(st) == ["RUNNING"]
+
+
+@pytest.mark.parametrize("attr", ["host", "pid"])
+def test_trial_claimed_halfway_is_failed_when_nobody_can_own_it(tmp_path, attr):
+    """A kill between the objective's two writes leaves ``host`` without ``pid`` (or
+    the reverse): such a trial is treated as unclaimed, not left RUNNING for good."""
+    st, storage = _study(tmp_path)
+    (t,) = st.get_trials(deepcopy=False)
+    tid = storage.get_trial_id_from_study_id_trial_number(
+        storage.get_study_id_from_name("s"), t.number
+    )
+    value = socket.gethostname() if attr == "host" else os.getppid()
+    storage.set_trial_user_attr(tid, attr, value)
+    assert fail_orphans(st, storage, pid=os.getpid()) == 1
+    assert _states(st) == ["FAIL"]
+
+
+def test_trial_claimed_halfway_is_left_while_another_run_may_own_it(tmp_path):
+    st, storage = _study(tmp_path)
+    st.set_user_attr(f"session {socket.gethostname()} {os.getppid()}", time.time())
+    (t,) = st.get_trials(deepcopy=False)
+    tid = storage.get_trial_id_from_study_id_trial_number(
+        storage.get_study_id_from_name("s"), t.number
+    )
+    storage.set_trial_user_attr(tid, "host", socket.gethostname())
+    assert fail_orphans(st, storage, pid=os.getpid()) == 0
+    assert _states(st) == ["RUNNING"]

@@ -193,7 +193,9 @@ def fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
     run), or those of ``pid``; returns how many. A RUNNING trial without ``host`` /
     ``pid`` (killed, or interrupted by Ctrl-C, between Optuna's ask and the objective's
     first line) is failed when no other run can own it: every open run record of the
-    study is of this machine and is ``pid``'s or of a process that is gone."""
+    study is of this machine and is ``pid``'s or of a process that is gone. So is a
+    trial with only one of the two (the objective writes them one after the other: a
+    kill can land between them)."""
     if storage is None:
         return 0
     host = socket.gethostname()
@@ -204,9 +206,9 @@ def fail_orphans(ostudy: Any, storage: Any, *, pid: int | None = None) -> int:
         if t.state.name != "RUNNING":
             continue
         tpid = t.user_attrs.get("pid")
-        if "host" not in t.user_attrs and tpid is None:
-            orphan = nobody
-        elif t.user_attrs.get("host") != host or not isinstance(tpid, int):
+        if "host" not in t.user_attrs or not isinstance(tpid, int):
+            orphan = nobody  # unclaimed, or claimed halfway
+        elif t.user_attrs["host"] != host:
             continue
         else:
             orphan = (pid is not None and tpid == pid) or (pid is None and not _pid_alive(tpid))
