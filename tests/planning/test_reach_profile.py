@@ -33,10 +33,14 @@ def test_profile_verdicts_are_the_collision_pass(case):
     lot, veh, cl = scen.build_lot(), scen.vehicle, scen.planner.clothoid
     rs = compute_reachable_set_for_lot(lot, veh, cl, COARSE)
     idx = np.argwhere(rs.reachable)
+    # a seeded sample of S_r: the verdicts are per pose, so any subset checks them (the
+    # whole S_r costs tens of seconds in the per-pose profile)
+    pick = np.random.default_rng(20).choice(len(idx), size=min(4000, len(idx)), replace=False)
+    idx = idx[np.sort(pick)]
     poses = np.column_stack([rs.x[idx[:, 0]], rs.y[idx[:, 1]], rs.psi[idx[:, 2]]])
     cm = collision_model(lot, veh, COARSE.body, COARSE.safety_margin, COARSE.df_resolution)
     prof = profile_collision_pass(poses, rollout_law(veh, cl), COARSE.rollout_allowance, cm)
-    assert np.array_equal(prof.free, rs.collision_free[rs.reachable])
+    assert np.array_equal(prof.free, rs.collision_free[tuple(idx.T)])
     assert 0 < prof.free.sum() < len(poses)
     assert (prof.checks >= 1).all() and (prof.checks <= prof.steps + 1).all()
     assert (prof.exact <= prof.checks).all() and prof.exact.sum() > 0
