@@ -8,7 +8,10 @@ for Automated Vertical Parking System") as far as this toolkit can express it:
 * S_cfr is computed with the paper's two-circle body (``planner.reachable.body =
   "circles2"``) and the paper's cubic curvature law (``planner.clothoid.law =
   "paper"``: the car parks with its wheels turned);
-* the global stage is Hybrid A*'s raw path (``planner.smoother.enabled = false``).
+* the global stage is Hybrid A*'s raw path (``planner.smoother.enabled = false``);
+* the local planner's clothoid may use 0.9 of the steering limit
+  (``planner.clothoid.steer_fraction = 0.9``), not the default's 0.85 (this project's
+  curvature reserve for a car that is not its model).
 
 Hybrid A* itself keeps the exact footprint: the paper does not say how its search
 checks collisions, and the two-circle cover (1.4 m radius) boxes the 6m-top start in
@@ -53,6 +56,7 @@ PAPER_METHOD: Mapping[str, Any] = MappingProxyType(
         "planner.clothoid.law": "paper",
         "planner.smoother.enabled": False,
         "planner.hybrid_astar.goal_patience": 2000,
+        "planner.clothoid.steer_fraction": 0.9,
     }
 )
 
@@ -70,6 +74,13 @@ PAPER_WAY_UNSTATED: Mapping[str, str] = MappingProxyType(
         "planner.hybrid_astar.goal_patience": (
             "2000 (the paper states none; with 0 the plans of 7m-top and 6m-bottom take 5 "
             "gear shifts against the paper's 3, with 2000 they take 1 and 3)"
+        ),
+        "planner.clothoid.steer_fraction": (
+            "0.9 (the paper states none; this project's default 0.85 keeps a curvature "
+            "reserve for a car that is not its model, and takes the paper-way run of "
+            "6m-bottom from 3 gear shifts to 5: its plan reaches a different intermediate "
+            "pose, and the car tracking it without steering at standstill is stopped by the "
+            "lot watch and replans)"
         ),
         "planner.hybrid_astar.body": (
             '"exact" (the paper does not say how its search checks collisions; with its two '

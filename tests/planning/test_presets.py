@@ -21,6 +21,8 @@ def test_paper_method_overrides_only_the_planner():
     p = scen.planner
     assert p.selection.mode == "cost_j" and p.reachable.body == "circles2"
     assert p.clothoid.law == "paper" and not p.smoother.enabled
+    # the paper's clothoid without this project's curvature reserve (the default's 0.85)
+    assert p.clothoid.steer_fraction == 0.9 != base.planner.clothoid.steer_fraction
     assert p.hybrid_astar.body == base.planner.hybrid_astar.body  # exact: see the module
     assert scen.lot == base.lot and scen.vehicle == base.vehicle
     assert base.planner.selection.mode == "goal_set"  # the input is not changed
