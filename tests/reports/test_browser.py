@@ -65,8 +65,9 @@ def page(browser):
     if not REPORT.is_file():
         pytest.skip(f"no reference report at {REPORT.name}")
     browser.get(REPORT.as_uri())
-    for img in browser.find_elements("tag name", "img"):  # lazy images load when in view
-        browser.execute_script("arguments[0].scrollIntoView();", img)
+    # lazy images load only once in view, and scrolling past one quickly may never start
+    # it: ask for every image at once (the test checks that each loads, not when)
+    browser.execute_script("document.querySelectorAll('img').forEach(i => i.loading = 'eager')")
     WebDriverWait(browser, 120).until(  # generous: a loaded machine starves the browser
         lambda d: d.execute_script("return Array.from(document.images).every(i => i.complete)")
     )
