@@ -105,7 +105,8 @@ def _kill_at_random(
     # the command's first line (once the interpreter has started and imported the
     # command: a Ctrl-C during start-up is Python's own), then its first stored result
     # (``stored()`` > 0) and a random moment while the other runs are in flight or
-    # queued: the kill always finds finished work to keep and unfinished work to redo.
+    # queued, before a second result: the kill always finds finished work to keep and
+    # unfinished work to redo.
     # Without ``stored``: a random moment of the first 6 s.
     first = proc.stderr.readline()
     if stored is None:
@@ -114,7 +115,12 @@ def _kill_at_random(
         deadline = time.monotonic() + 600.0  # a guard against a hang, not a speed promise
         while not stored() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
-        time.sleep(rng.uniform(0.0, 1.5))
+        # ... and before a second result is stored: a Ctrl-C lets the runs in flight
+        # finish, so a later one could find nothing left to redo (with short runs the
+        # whole random moment may hold two more results)
+        until = time.monotonic() + rng.uniform(0.0, 1.5)
+        while time.monotonic() < until and stored() < 2 and proc.poll() is None:
+            time.sleep(0.01)
         assert proc.poll() is None, "the run ended before the kill: " + first + proc.stderr.read()
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
